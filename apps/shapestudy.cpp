@@ -1,0 +1,263 @@
+// shapestudy: angle-of-repose studies of particle shape representations on one DEM solver.
+//   shapestudy [run] [--case F] --shape clump --device II --seed 3 --out runs/x.h5
+//   shapestudy info  [same options]      resolved case, pipeline, mass properties, time step
+//   shapestudy report FILE.h5 --csv F    export the reference sphere centres (round-robin format)
+#include "core/config.h"
+#include "core/error.h"
+#include "core/version.h"
+#include "io/libversions.h"
+#include "io/binary.h"
+#include "io/results.h"
+#include "scene/case.h"
+#include "scene/runner.h"
+#include "shapes/registry.h"
+
+#include <CLI/CLI.hpp>
+#include <omp.h>
+
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <iostream>
+#include <sstream>
+
+namespace {
+
+struct Options {
+  ss::CaseOverrides co;
+  std::string out;
+  int threads = 0;
+  std::int64_t trials = 1;
+  bool quiet = false;
+  std::string checkpoint;
+  std::string resume;
+  std::int64_t stop_after = -1;
+};
+
+void add_case_options(CLI::App& app, Options& o) {
+  std::string shapes;
+  for (const auto& r : ss::representations())
+    shapes += std::string("\n    ") + r.name + ": " + r.summary;
+  app.add_option("--case", o.co.case_path,
+                 "Case file (TOML). Without it the built-in case of --device is used "
+                 "(cases/device1.toml or cases/device2.toml).");
+  app.add_option("--shape", o.co.shape, "Particle representation (run.shape):" + shapes);
+  app.add_option("--device", o.co.device,
+                 "TC105 device (run.device): I = plane-strain box, front panel lifted; "
+                 "II = cylinder on a plate, wall lowered. Default: II.");
+  app.add_option("--seed", o.co.seed, "Random seed for particle generation (run.seed).");
+  app.add_option("--particles", o.co.particles,
+                 "Number of particles (run.particles). Below the full count (2150 / 2700) every "
+                 "device length is scaled by (N / N_full)^(1/3) so a pile still forms.");
+  app.add_flag("--no-scale", o.co.no_scale, "Keep the full device geometry with --particles.");
+  app.add_option("--set", o.co.sets,
+                 "Override any case value: --set key=value (TOML value), e.g. "
+                 "--set contact.normal=hertz --set time.dt_fraction=0.1. Repeatable.");
+  app.add_flag("--force", o.co.force, "Run even with a time step above the stable one.");
+}
+
+void print_setup(const ss::CaseSetup& c, std::ostream& os) {
+  os << "case        " << c.case_source << "\n";
+  os << "device      " << c.device << ", shape " << c.shape << ", seed " << c.seed << ", "
+     << c.particles << " particles";
+  if (c.scale != 1.0) os << " (device lengths scaled by " << c.scale << ")";
+  os << "\n";
+  const auto& t = c.tmpl;
+  os << "particle    mass " << t.mass << " kg, volume " << t.volume * 1e9 << " mm^3, inertia ("
+     << t.inertia.x() << ", " << t.inertia.y() << ", " << t.inertia.z() << ") kg m^2"
+     << (t.isotropic ? " [isotropic]" : "") << "; " << t.elements.size() << " element(s); "
+     << t.mass_method << "\n";
+  os << "time step   dt = " << c.dt << " s = " << c.dt / c.ts.dt_cr << " dt_cr (dt_cr = sqrt(M/K_n) = "
+     << c.ts.dt_cr << " s); stable limit " << c.ts.dt_stable << " s (m_eff = " << c.ts.m_eff
+     << " kg = " << c.ts.m_eff / c.ts.mass << " M, " << c.ts.how << ")\n";
+}
+
+int cmd_info(Options& o) {
+  ss::CaseSetup c = ss::resolve_case(o.co);
+  std::cout << ss::code_version() << "\n" << ss::library_versions() << "\n\n";
+  print_setup(c, std::cout);
+  const auto& t = c.tmpl;
+  std::cout << "bounding    radius " << t.bound_radius * 1e3 << " mm, largest lever arm "
+            << t.lever_arm * 1e3 << " mm, mass tolerance " << t.mass_rel_tolerance << "\n";
+  std::cout << "elements   ";
+  for (const auto& e : t.elements)
+    std::cout << " (" << e.local.x() * 1e3 << ", " << e.local.y() * 1e3 << ", " << e.local.z() * 1e3
+              << ") mm r = " << e.radius * 1e3 << " mm;";
+  std::cout << "\n";
+  const auto& pp = c.phys.particle_particle;
+  const auto& pw = c.phys.particle_wall;
+  std::cout << "contact     " << c.phys.law.describe() << "\n";
+  std::cout << "  particle-particle: k_n " << pp.kn << " N/m, k_t/k_n " << pp.kt_over_kn
+            << ", mu " << pp.mu << ", e " << pp.restitution << " (zeta " << pp.zeta << ")\n";
+  std::cout << "  particle-wall:     k_n " << pw.kn << " N/m, k_t/k_n " << pw.kt_over_kn
+            << ", mu " << pw.mu << ", e " << pw.restitution << " (zeta " << pw.zeta << ")\n";
+  if (c.phys.law.normal == "hertz")
+    std::cout << "  Hertz: E* " << pp.e_star << " Pa, G* " << pp.g_star << " Pa\n";
+  ss::Trial trial(c);
+  std::cout << "device      ";
+  for (const auto& l : trial.device().describe()) std::cout << l << "\n";
+  std::cout << "walls       " << trial.world().walls.size() << ":";
+  for (const auto& w : trial.world().walls) std::cout << " " << w.name << ";";
+  std::cout << "\nstages     ";
+  for (const auto& s : trial.device().stages()) std::cout << " " << s.name << ";";
+  std::cout << "\npipeline (one step):\n";
+  int k = 1;
+  for (const auto& s : trial.simulation().stages()) std::cout << "  " << k++ << ". " << s << "\n";
+  std::cout << "\nresolved case:\n" << c.cfg.resolved_toml() << "\n";
+  return 0;
+}
+
+std::string default_out(const ss::CaseSetup& c) {
+  std::ostringstream s;
+  s << "runs/device" << c.device << "-" << c.shape << "-n" << c.particles << "-s" << c.seed << ".h5";
+  return s.str();
+}
+
+int cmd_run(Options& o) {
+  if (o.threads > 0) omp_set_num_threads(o.threads);
+  const int threads = omp_get_max_threads();
+  ss::CaseSetup c;
+  if (!o.resume.empty()) {
+    ss::io::BinReader in(o.resume);
+    const std::string toml = in.str();
+    ss::CaseOverrides co;
+    co.force = true;  // the checkpointed case was accepted when it started
+    ss::Config cfg = ss::Config::from_string(toml, "case stored in " + o.resume);
+    // resolve_case reads from a file or built-in text: write the stored case to a temp file.
+    const std::string tmp = o.resume + ".case.toml";
+    { std::ofstream f(tmp); f << toml; }
+    co.case_path = tmp;
+    c = ss::resolve_case(co);
+    std::filesystem::remove(tmp);
+  } else {
+    c = ss::resolve_case(o.co);
+  }
+  if (o.out.empty()) o.out = default_out(c);
+  const std::filesystem::path outp(o.out);
+  if (outp.has_parent_path()) std::filesystem::create_directories(outp.parent_path());
+  if (!o.quiet) {
+    print_setup(c, std::cout);
+    std::cout << "threads     " << threads << "\n" << std::flush;
+  }
+  ss::io::H5Writer h5(o.out);
+  std::vector<double> thetas;
+  for (std::int64_t k = 0; k < o.trials; ++k) {
+    ss::CaseSetup ck = c;
+    if (k > 0) {
+      ss::CaseOverrides co = o.co;
+      co.seed = static_cast<std::int64_t>(c.seed) + k;
+      ck = ss::resolve_case(co);
+    }
+    ss::Trial trial(ck);
+    ss::RunControl rc;
+    rc.threads = threads;
+    rc.progress = !o.quiet;
+    rc.checkpoint_path = o.checkpoint.empty() && ck.checkpoint_interval > 0 ? o.out + ".ckpt" : o.checkpoint;
+    rc.resume_path = k == 0 ? o.resume : "";
+    rc.stop_after_steps = o.stop_after;
+    const bool complete = trial.run(rc);
+    if (!complete) {
+      std::cout << "stopped at step " << trial.world().step << "; checkpoint " << rc.checkpoint_path
+                << " (resume with --resume " << rc.checkpoint_path << ")\n";
+      return 3;
+    }
+    const ss::io::TrialRecord r = trial.record();
+    char group[32];
+    std::snprintf(group, sizeof group, "/trials/%03lld", static_cast<long long>(k));
+    ss::io::write_trial(h5, o.trials == 1 ? "/" : group, r);
+    if (!o.quiet || o.trials > 1) {
+      std::cout << "trial " << k << " seed " << ck.seed << ": ";
+      if (r.has_aor)
+        std::cout << "AOR " << r.aor.theta_deg << " deg (from body centres " << r.aor_body.theta_deg
+                  << " deg)";
+      else
+        std::cout << "no AOR";
+      std::cout << "; " << r.n_left << " left, " << r.n_sunk << " sunk of " << r.n_generated
+                << "; " << r.steps << " steps, " << r.sim_time << " s simulated in " << r.wall_time_s
+                << " s (" << static_cast<double>(r.steps) * static_cast<double>(ck.tmpl.elements.size()) *
+                                 static_cast<double>(r.n_generated) / r.wall_time_s
+                << " sphere-steps/s)\n";
+      if (!r.warnings.empty()) std::cout << "warnings:\n" << r.warnings;
+    }
+    if (r.has_aor) thetas.push_back(r.aor.theta_deg);
+  }
+  if (o.trials > 1) {
+    h5.attr("/trials", "count", static_cast<std::int64_t>(o.trials));
+    double m = 0, s2 = 0;
+    for (double t : thetas) m += t;
+    m /= static_cast<double>(std::max<std::size_t>(1, thetas.size()));
+    for (double t : thetas) s2 += (t - m) * (t - m);
+    const double sd = thetas.size() > 1 ? std::sqrt(s2 / static_cast<double>(thetas.size() - 1)) : 0.0;
+    std::cout << "AOR over " << thetas.size() << " trials: mean " << m << " deg, sd " << sd << " deg\n";
+  }
+  h5.commit();
+  if (!o.checkpoint.empty() || c.checkpoint_interval > 0) {
+    std::error_code ec;
+    std::filesystem::remove(o.checkpoint.empty() ? o.out + ".ckpt" : o.checkpoint, ec);
+  }
+  std::cout << "result      " << o.out << "\n";
+  return 0;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  CLI::App app{"shapestudy: angle of repose of the TC105 round robin with four particle "
+               "representations on one DEM solver.\nWithout a subcommand it runs a case."};
+  app.set_version_flag("--version", std::string(ss::code_version()));
+  Options o;
+  add_case_options(app, o);
+  app.add_option("--out", o.out, "Result file (HDF5). Default runs/device<D>-<shape>-n<N>-s<seed>.h5");
+  app.add_option("--trials", o.trials, "Run K trials with seeds seed, seed+1, ... into one file.")
+      ->check(CLI::Range(1, 100000));
+  app.add_option("--threads", o.threads, "OpenMP threads (default: all cores).")->check(CLI::Range(0, 1024));
+  app.add_flag("--quiet", o.quiet, "Print only the result line.");
+  app.add_option("--checkpoint", o.checkpoint,
+                 "Checkpoint file (written every output.checkpoint_interval s of wall time).");
+  app.add_option("--resume", o.resume, "Resume a run from a checkpoint file.");
+  app.add_option("--stop-after", o.stop_after,
+                 "Stop after this many steps, writing the checkpoint (batch time limits).");
+
+  Options io;
+  auto* info = app.add_subcommand("info", "Print the resolved case, pipeline, mass properties and "
+                                          "time step without running.");
+  add_case_options(*info, io);
+  auto* run = app.add_subcommand("run", "Run a case (the default).");
+  Options ro;
+  add_case_options(*run, ro);
+  run->add_option("--out", ro.out, "Result file (HDF5).");
+  run->add_option("--trials", ro.trials, "Number of trials.")->check(CLI::Range(1, 100000));
+  run->add_option("--threads", ro.threads, "OpenMP threads.");
+  run->add_flag("--quiet", ro.quiet, "Print only the result line.");
+  run->add_option("--checkpoint", ro.checkpoint, "Checkpoint file.");
+  run->add_option("--resume", ro.resume, "Resume from a checkpoint.");
+  run->add_option("--stop-after", ro.stop_after, "Stop after this many steps.");
+  auto* report = app.add_subcommand("report", "Export a result file's reference sphere centres as CSV.");
+  std::string rep_in, rep_csv;
+  report->add_option("file", rep_in, "Result file (HDF5)")->required();
+  report->add_option("--csv", rep_csv, "CSV file to write (default: FILE with .csv)");
+  app.require_subcommand(0, 1);
+
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    return app.exit(e);
+  }
+  try {
+    if (*info) return cmd_info(io);
+    if (*report) {
+      if (rep_csv.empty()) rep_csv = std::filesystem::path(rep_in).replace_extension(".csv").string();
+      ss::io::export_spheres_csv(rep_in, rep_csv);
+      std::cout << "wrote " << rep_csv << "\n";
+      return 0;
+    }
+    if (*run) return cmd_run(ro);
+    return cmd_run(o);
+  } catch (const ss::ConfigError& e) {
+    std::cerr << "shapestudy: error: " << e.what() << "\n";
+    return 2;
+  } catch (const std::exception& e) {
+    std::cerr << "shapestudy: error: " << e.what() << "\n";
+    return 1;
+  }
+}

@@ -1,0 +1,7 @@
+find_package(benchmark CONFIG REQUIRED)
+add_executable(ss_bench_kernels kernels_bench.cpp)
+target_compile_options(ss_bench_kernels PRIVATE ${SS_WARNINGS})
+target_link_libraries(ss_bench_kernels PRIVATE ss_scene benchmark::benchmark benchmark::benchmark_main)
+add_executable(ss_bench_run run_bench.cpp)
+target_compile_options(ss_bench_run PRIVATE ${SS_WARNINGS})
+target_link_libraries(ss_bench_run PRIVATE ss_scene)

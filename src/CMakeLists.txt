@@ -1,0 +1,55 @@
+# One static library per layer; dependencies point one way:
+# core <- shapes <- contact <- solver <- measure/io/scene <- apps.
+# Heavy third-party headers (HDF5, CGAL, OpenVDB, FCL) stay PRIVATE inside small libraries so their
+# flags (CGAL's -frounding-math) never reach the hot loops.
+
+# --- compiled-in data: data/tc105.toml and the built-in cases ---
+set(SS_EMBED_FILES ${CMAKE_SOURCE_DIR}/data/tc105.toml ${CMAKE_SOURCE_DIR}/cases/device1.toml
+    ${CMAKE_SOURCE_DIR}/cases/device2.toml)
+set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS ${SS_EMBED_FILES})
+file(READ ${CMAKE_SOURCE_DIR}/data/tc105.toml SS_TC105_TEXT)
+file(READ ${CMAKE_SOURCE_DIR}/cases/device1.toml SS_CASE_DEVICE1)
+file(READ ${CMAKE_SOURCE_DIR}/cases/device2.toml SS_CASE_DEVICE2)
+configure_file(${CMAKE_CURRENT_SOURCE_DIR}/core/embedded_data.cpp.in
+               ${CMAKE_CURRENT_BINARY_DIR}/embedded_data.cpp @ONLY)
+configure_file(${CMAKE_CURRENT_SOURCE_DIR}/core/version.cpp.in
+               ${CMAKE_CURRENT_BINARY_DIR}/version.cpp @ONLY)
+
+function(ss_library name)
+  cmake_parse_arguments(A "" "" "SOURCES;PUBLIC;PRIVATE" ${ARGN})
+  add_library(${name} STATIC ${A_SOURCES})
+  target_include_directories(${name} PUBLIC ${CMAKE_SOURCE_DIR}/src)
+  target_compile_options(${name} PRIVATE ${SS_WARNINGS})
+  target_link_libraries(${name} PUBLIC ${A_PUBLIC} PRIVATE ${A_PRIVATE})
+endfunction()
+
+file(GLOB SS_CORE_SRC CONFIGURE_DEPENDS core/*.cpp)
+ss_library(ss_core SOURCES ${SS_CORE_SRC} ${CMAKE_CURRENT_BINARY_DIR}/embedded_data.cpp
+           ${CMAKE_CURRENT_BINARY_DIR}/version.cpp
+           PUBLIC Eigen3::Eigen OpenMP::OpenMP_CXX PRIVATE tomlplusplus::tomlplusplus)
+
+file(GLOB_RECURSE SS_SHAPES_SRC CONFIGURE_DEPENDS shapes/*.cpp)
+ss_library(ss_shapes SOURCES ${SS_SHAPES_SRC} PUBLIC ss_core)
+
+file(GLOB_RECURSE SS_CONTACT_SRC CONFIGURE_DEPENDS contact/*.cpp)
+ss_library(ss_contact SOURCES ${SS_CONTACT_SRC} PUBLIC ss_shapes)
+
+file(GLOB SS_SOLVER_SRC CONFIGURE_DEPENDS solver/*.cpp)
+ss_library(ss_solver SOURCES ${SS_SOLVER_SRC} PUBLIC ss_contact)
+
+file(GLOB SS_MEASURE_SRC CONFIGURE_DEPENDS measure/*.cpp)
+ss_library(ss_measure SOURCES ${SS_MEASURE_SRC} PUBLIC ss_solver)
+
+# HDF5 only inside io/h5file.cpp.
+ss_library(ss_h5 SOURCES io/h5file.cpp PUBLIC ss_core PRIVATE hdf5::hdf5)
+# Versions of the geometry libraries wired for the later representations (recorded in outputs).
+ss_library(ss_libversions SOURCES io/libversions.cpp PUBLIC ss_core
+           PRIVATE CGAL::CGAL ccd fcl OpenVDB::openvdb)
+
+file(GLOB SS_IO_SRC CONFIGURE_DEPENDS io/*.cpp)
+list(REMOVE_ITEM SS_IO_SRC ${CMAKE_CURRENT_SOURCE_DIR}/io/h5file.cpp
+     ${CMAKE_CURRENT_SOURCE_DIR}/io/libversions.cpp)
+ss_library(ss_io SOURCES ${SS_IO_SRC} PUBLIC ss_solver ss_measure ss_h5 ss_libversions)
+
+file(GLOB SS_SCENE_SRC CONFIGURE_DEPENDS scene/*.cpp)
+ss_library(ss_scene SOURCES ${SS_SCENE_SRC} PUBLIC ss_solver ss_measure ss_io)

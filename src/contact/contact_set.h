@@ -1,0 +1,52 @@
+// A set of contact candidates with their history: the Verlet list of the broad phase. A candidate
+// exists while two elements are within the skin; it holds the per-contact state of the active
+// sub-models (history stride = sum of their sizes, 0 when nothing needs history), so history
+// survives every rebuild of the list for as long as the pair stays a candidate.
+#pragma once
+
+#include "contact/geom.h"
+
+#include <cstdint>
+#include <vector>
+
+namespace ss {
+
+struct ContactSet {
+  /// Candidates of one pair type form one contiguous batch: one kernel lookup per batch.
+  struct Batch {
+    std::uint8_t kind_a = 0, kind_b = 0;  ///< element kinds (b: wall kind for wall sets)
+    std::size_t begin = 0, end = 0;
+  };
+  std::vector<std::uint32_t> a, b;   ///< element a; element b or wall index
+  std::vector<ContactGeom> geom;     ///< this step's geometry
+  std::vector<std::uint8_t> touching;
+  std::vector<Vec3> force;           ///< force on A at geom.point, world
+  std::vector<Vec3> couple;          ///< extra couple on A (-couple on B); only with rolling
+  std::vector<double> hist;          ///< history, `stride` doubles per candidate
+  int stride = 0;
+  bool has_couple = false;
+  std::vector<Batch> batches;
+  /// Per-body gather lists (CSR): entries of body i in [offset[i], offset[i+1]); an entry
+  /// e >= 0 is candidate e seen from A, e < 0 is candidate -e-1 seen from B.
+  std::vector<std::uint32_t> gather_offset;
+  std::vector<std::int32_t> gather_entry;
+
+  std::size_t size() const { return a.size(); }
+  std::size_t touching_count() const {
+    std::size_t n = 0;
+    for (auto t : touching) n += t;
+    return n;
+  }
+  /// Resizes the per-candidate arrays to n (history zero-filled).
+  void resize(std::size_t n) {
+    a.resize(n);
+    b.resize(n);
+    geom.resize(n);
+    touching.assign(n, 0);
+    force.assign(n, Vec3::Zero());
+    if (has_couple) couple.assign(n, Vec3::Zero());
+    hist.assign(n * static_cast<std::size_t>(stride), 0.0);
+  }
+};
+
+}  // namespace ss

@@ -1,0 +1,52 @@
+// A contact law = one sub-model per slot, composed at compile time; the run picks one
+// instantiation once (select_law) and calls it once per contact set per step: no virtual call
+// and no allocation per contact.
+#pragma once
+
+#include "contact/contact_set.h"
+#include "contact/law/params.h"
+#include "contact/wall.h"
+#include "core/types.h"
+
+#include <string>
+#include <vector>
+
+namespace ss {
+
+/// What the law needs of the bodies (read-only views into the world's arrays).
+struct LawInput {
+  const Vec3* body_x = nullptr;
+  const Vec3* body_v = nullptr;
+  const Vec3* body_w = nullptr;
+  const double* body_mass = nullptr;
+  const std::uint32_t* elem_body = nullptr;
+  const Wall* walls = nullptr;
+  double dt = 0;
+};
+
+/// The choices of a law, as read from the case file.
+struct LawChoice {
+  std::string normal = "linear";       ///< linear | hertz
+  std::string damping = "viscous";     ///< none | viscous
+  std::string tangential = "spring";   ///< none | spring
+  std::string rolling = "none";        ///< none (rolling models come with the sphere issue)
+  /// History doubles per contact of this combination.
+  int history_size() const;
+  /// Printable description, e.g. "normal=linear damping=viscous tangential=spring".
+  std::string describe() const;
+};
+
+/// Applies the law to every candidate of a set: reads geom/touching, writes force, updates
+/// history. `wall_set`: b indexes walls (wall velocity, m* = m_a).
+using LawFn = void (*)(const LawInput& in, const PairParams& p, ContactSet& s, bool wall_set);
+
+/// The instantiation for a choice (throws for an unknown combination).
+LawFn select_law(const LawChoice& c);
+
+/// Allowed values per slot, for validation and messages.
+const std::vector<std::string>& normal_models();
+const std::vector<std::string>& damping_models();
+const std::vector<std::string>& tangential_models();
+const std::vector<std::string>& rolling_models();
+
+}  // namespace ss

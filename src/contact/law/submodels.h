@@ -1,0 +1,106 @@
+// Contact-law sub-models. A law is one choice per slot (normal, damping, tangential); each
+// sub-model states how much per-contact history it needs, and only the chosen ones exist in a
+// run. Equations: docs/models.md.
+//
+// Inputs common to all: overlap delta > 0, normal n (B to A), relative velocity of A with
+// respect to B at the contact point, effective mass m*, effective radius R*.
+#pragma once
+
+#include "contact/law/params.h"
+#include "core/types.h"
+
+#include <cmath>
+
+namespace ss::law {
+
+// ---------------------------------------------------------------- normal
+/// Linear spring (Voigt with the damping slot): F = k_n delta.
+struct NormalLinear {
+  static constexpr const char* name = "linear";
+  static constexpr int history = 0;
+  static constexpr double damping_scale = 1.0;
+  /// Elastic force and tangent stiffness.
+  static void elastic(const PairParams& p, double delta, double /*r_eff*/, double& fe,
+                      double& k) {
+    k = p.kn;
+    fe = p.kn * delta;
+  }
+  static double tangential_stiffness(const PairParams& p, double k, double /*delta*/,
+                                     double /*r_eff*/) {
+    return p.kt_over_kn * k;
+  }
+};
+
+/// Hertz: F = 4/3 E* sqrt(R*) delta^(3/2), tangent stiffness S_n = 2 E* sqrt(R* delta);
+/// Mindlin tangential stiffness k_t = 8 G* sqrt(R* delta).
+struct NormalHertz {
+  static constexpr const char* name = "hertz";
+  static constexpr int history = 0;
+  static constexpr double damping_scale = 0.9128709291752769;  // sqrt(5/6), Tsuji et al. 1992
+  static void elastic(const PairParams& p, double delta, double r_eff, double& fe, double& k) {
+    const double a = std::sqrt(r_eff * delta);
+    k = 2.0 * p.e_star * a;
+    fe = (2.0 / 3.0) * k * delta;
+  }
+  static double tangential_stiffness(const PairParams& p, double /*k*/, double delta,
+                                     double r_eff) {
+    return 8.0 * p.g_star * std::sqrt(r_eff * delta);
+  }
+};
+
+// ---------------------------------------------------------------- damping
+/// No damping: elastic contacts (energy-conservation tests).
+struct DampingNone {
+  static constexpr const char* name = "none";
+  static double coefficient(const PairParams&, double, double, double) { return 0.0; }
+};
+/// Viscous dashpot from restitution: c = 2 scale zeta sqrt(m* S_n).
+struct DampingViscous {
+  static constexpr const char* name = "viscous";
+  static double coefficient(const PairParams& p, double k, double m_eff, double scale) {
+    return 2.0 * scale * p.zeta * std::sqrt(m_eff * k);
+  }
+};
+
+// ---------------------------------------------------------------- tangential
+/// Frictionless.
+struct TangentialNone {
+  static constexpr const char* name = "none";
+  static constexpr int history = 0;
+  static Vec3 force(const PairParams&, const Vec3&, const Vec3&, double, double, double,
+                    double*) {
+    return Vec3::Zero();
+  }
+};
+
+/// Elastic spring with history xi (the accumulated tangential displacement), re-projected onto
+/// the current tangent plane each step with its length kept, and a Coulomb cap mu |F_n| at which
+/// the spring is reset to the cap (sliding).
+struct TangentialSpring {
+  static constexpr const char* name = "spring";
+  static constexpr int history = 3;
+  static Vec3 force(const PairParams& p, const Vec3& n, const Vec3& vt, double fn, double kt,
+                    double dt, double* h) {
+    Vec3 xi(h[0], h[1], h[2]);
+    const double len2 = xi.squaredNorm();
+    if (len2 > 0) {
+      xi -= n * n.dot(xi);  // rotate into the current tangent plane
+      const double l2 = xi.squaredNorm();
+      if (l2 > 0) xi *= std::sqrt(len2 / l2);
+    }
+    xi += vt * dt;
+    Vec3 ft = -kt * xi;
+    const double cap = p.mu * fn;
+    const double ft2 = ft.squaredNorm();
+    if (ft2 > cap * cap) {
+      ft *= cap / std::sqrt(ft2);
+      xi = (kt > 0) ? Vec3(-ft / kt) : Vec3(Vec3::Zero());
+    }
+    h[0] = xi.x();
+    h[1] = xi.y();
+    h[2] = xi.z();
+    return ft;
+  }
+};
+
+}  // namespace ss::law

@@ -1,0 +1,48 @@
+// The pair table: one batch kernel per (element kind, element kind) and per (element kind, wall
+// kind). Kinds register their own cells (src/contact/register_all.cpp); an empty cell is a pair
+// that cannot collide and is refused when a scene needs it. Kernels see the canonical order
+// kind_a <= kind_b; the broad phase flips pairs once when it makes them.
+#pragma once
+
+#include "contact/contact_set.h"
+#include "contact/wall.h"
+#include "shapes/shape.h"
+
+#include <cstddef>
+
+namespace ss {
+
+/// What narrow-phase kernels may read.
+struct NarrowInput {
+  const Vec3* elem_pos = nullptr;
+  const double* elem_radius = nullptr;
+  const std::uint32_t* elem_body = nullptr;
+  const Vec3* body_x = nullptr;
+  const Quat* body_q = nullptr;
+  const std::uint16_t* body_tmpl = nullptr;
+  const ShapeTemplate* templates = nullptr;
+  const Wall* walls = nullptr;
+};
+
+/// Computes geom/touching for candidates [begin, end) of a set.
+using BatchKernel = void (*)(const NarrowInput& in, ContactSet& s, std::size_t begin,
+                             std::size_t end);
+
+struct PairTable {
+  BatchKernel pp[kMaxElemKinds][kMaxElemKinds] = {};
+  BatchKernel pw[kMaxElemKinds][kNumWallKinds] = {};
+  const char* pp_name[kMaxElemKinds][kMaxElemKinds] = {};
+  const char* pw_name[kMaxElemKinds][kNumWallKinds] = {};
+  const char* elem_name[kMaxElemKinds] = {};
+};
+
+/// The filled table (built once, thread-safe).
+const PairTable& pair_table();
+
+/// Registration hooks, one per element kind (called from register_all.cpp).
+void register_sphere_pairs(PairTable& t);
+
+/// Name of a wall kind.
+const char* wall_kind_name(WallKind k);
+
+}  // namespace ss

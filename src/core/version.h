@@ -1,0 +1,5 @@
+#pragma once
+namespace ss {
+/// Code version: project version and git description at configure time.
+const char* code_version();
+}  // namespace ss

@@ -1,0 +1,153 @@
+#include "io/results.h"
+
+#include "core/error.h"
+
+#include <cstdio>
+#include <fstream>
+#include <iomanip>
+
+namespace ss::io {
+
+BodySnapshot BodySnapshot::of(const World& w) {
+  BodySnapshot s;
+  const BodyArrays& B = w.bodies;
+  s.n = B.size();
+  for (std::size_t i = 0; i < s.n; ++i) {
+    for (int k = 0; k < 3; ++k) {
+      s.position.push_back(B.x[i][k]);
+      s.velocity.push_back(B.v[i][k]);
+      s.angular_velocity.push_back(B.w[i][k]);
+    }
+    s.quaternion.push_back(B.q[i].w());
+    s.quaternion.push_back(B.q[i].x());
+    s.quaternion.push_back(B.q[i].y());
+    s.quaternion.push_back(B.q[i].z());
+    s.alive.push_back(B.alive[i]);
+  }
+  return s;
+}
+
+void reference_spheres(const World& w, std::vector<double>& xyz, std::vector<std::int32_t>& body) {
+  std::vector<Vec3> pts;
+  for (std::uint32_t b = 0; b < w.bodies.size(); ++b) {
+    if (!w.bodies.alive[b]) continue;
+    pts.clear();
+    w.reference_points(b, pts);
+    for (const Vec3& p : pts) {
+      xyz.insert(xyz.end(), {p.x(), p.y(), p.z()});
+      body.push_back(static_cast<std::int32_t>(b));
+    }
+  }
+}
+
+namespace {
+void write_snapshot(H5Writer& w, const std::string& g, const BodySnapshot& s) {
+  w.dataset(g + "/position", {s.n, 3}, s.position.data());
+  w.dataset(g + "/quaternion", {s.n, 4}, s.quaternion.data());
+  w.dataset(g + "/velocity", {s.n, 3}, s.velocity.data());
+  w.dataset(g + "/angular_velocity", {s.n, 3}, s.angular_velocity.data());
+  w.dataset(g + "/alive", {s.n}, s.alive.data());
+}
+std::string join(const std::string& root, const std::string& p) {
+  return root == "/" ? "/" + p : root + "/" + p;
+}
+}  // namespace
+
+void write_trial(H5Writer& w, const std::string& root, const TrialRecord& r) {
+  const std::string run = join(root, "run");
+  w.group(run);
+  w.attr(run, "code_version", r.code_version);
+  w.attr(run, "library_versions", r.library_versions);
+  w.attr(run, "case_toml", r.case_toml);
+  w.attr(run, "case_source", r.case_source);
+  w.attr(run, "shape", r.shape);
+  w.attr(run, "device", r.device);
+  w.attr(run, "label", r.label);
+  w.attr(run, "seed", r.seed);
+  w.attr(run, "threads", r.threads);
+  w.attr(run, "start_time", r.start_time);
+  w.attr(run, "end_time", r.end_time);
+  w.attr(run, "wall_time_s", r.wall_time_s);
+  w.attr(run, "sim_time_s", r.sim_time);
+  w.attr(run, "steps", r.steps);
+  w.attr(run, "neighbour_rebuilds", r.rebuilds);
+  w.attr(run, "dt", r.dt);
+  w.attr(run, "dt_cr", r.dt_cr);
+  w.attr(run, "dt_stable", r.dt_stable);
+  w.attr(run, "dt_over_dtcr", r.dt / r.dt_cr);
+  w.attr(run, "scale", r.scale);
+  w.attr(run, "n_generated", r.n_generated);
+  w.attr(run, "n_left", r.n_left);
+  w.attr(run, "n_sunk", r.n_sunk);
+  w.attr(run, "particle_mass", r.mass);
+  w.attr(run, "particle_volume", r.volume);
+  w.attr(run, "particle_inertia", r.inertia);
+  w.attr(run, "pipeline", r.pipeline);
+  w.attr(run, "warnings", r.warnings);
+  std::string names;
+  for (const auto& n : r.stage_names) names += (names.empty() ? "" : "\n") + n;
+  w.attr(run, "stage_names", names);
+  w.attr(run, "stage_end_time", r.stage_end_time);
+
+  write_snapshot(w, join(root, "bodies/initial"), r.initial);
+  write_snapshot(w, join(root, "bodies/final"), r.final_state);
+  w.dataset(join(root, "spheres/final"), {r.sphere_body.size(), 3}, r.spheres.data());
+  w.dataset(join(root, "spheres/body"), {r.sphere_body.size()}, r.sphere_body.data());
+
+  if (r.has_aor) {
+    const std::string m = join(root, "measure/aor");
+    w.group(m);
+    w.attr(m, "theta_deg", r.aor.theta_deg);
+    w.attr(m, "theta_body_deg", r.aor_body.theta_deg);
+    w.attr(m, "apex", std::vector<double>{r.aor.apex.x(), r.aor.apex.y(), r.aor.apex.z()});
+    w.attr(m, "apex_body", static_cast<std::int64_t>(r.aor.apex_body));
+    w.attr(m, "apex_height", r.aor.z_apex_height);
+    w.attr(m, "horizontal_distance", r.aor.horizontal_distance);
+    w.attr(m, "bodies_counted", static_cast<std::int64_t>(r.aor.bodies_counted));
+    if (!r.aor.theta_i_deg.empty()) {
+      w.dataset(m + "/theta_i_deg", {r.aor.theta_i_deg.size()}, r.aor.theta_i_deg.data());
+      w.dataset(m + "/theta_i_body_deg", {r.aor_body.theta_i_deg.size()},
+                r.aor_body.theta_i_deg.data());
+    }
+  }
+  const std::string s = join(root, "series");
+  const std::size_t n = r.series.time.size();
+  w.dataset(s + "/time", {n}, r.series.time.data());
+  w.dataset(s + "/kinetic_energy", {n}, r.series.kinetic_energy.data());
+  w.dataset(s + "/contacts", {n}, r.series.contacts.data());
+  w.dataset(s + "/bodies", {n}, r.series.bodies.data());
+  w.dataset(s + "/stage", {n}, r.series.stage.data());
+}
+
+void export_spheres_csv(const std::string& h5_path, const std::string& csv_path) {
+  H5Reader in(h5_path);
+  std::vector<std::string> roots;
+  if (in.exists("/run")) {
+    roots.push_back("");
+  } else if (in.exists("/trials")) {
+    for (const auto& c : in.children("/trials")) roots.push_back("/trials/" + c);
+  } else {
+    throw RuntimeError(h5_path + ": not a shapestudy result (no /run and no /trials)");
+  }
+  const std::string tmp = csv_path + ".tmp";
+  {
+    std::ofstream out(tmp);
+    if (!out) throw RuntimeError("cannot write " + tmp);
+    out << "# reference sphere centres (m) of every particle left, from " << h5_path << "\n";
+    out << "trial,body,x,y,z\n";
+    out << std::setprecision(9);
+    for (std::size_t t = 0; t < roots.size(); ++t) {
+      std::vector<std::size_t> dims;
+      const auto xyz = in.read_doubles(roots[t] + "/spheres/final", &dims);
+      const auto body = in.read_ints(roots[t] + "/spheres/body");
+      for (std::size_t i = 0; i < body.size(); ++i)
+        out << t << "," << body[i] << "," << xyz[3 * i] << "," << xyz[3 * i + 1] << ","
+            << xyz[3 * i + 2] << "\n";
+    }
+    if (!out) throw RuntimeError("error while writing " + tmp);
+  }
+  if (std::rename(tmp.c_str(), csv_path.c_str()) != 0)
+    throw RuntimeError("cannot rename " + tmp + " to " + csv_path);
+}
+
+}  // namespace ss::io

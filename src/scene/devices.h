@@ -1,0 +1,69 @@
+// The two TC105 devices as scenes: their walls, where particles are generated, the stages of the
+// procedure with their wall motions, the sinks and the AOR measure. DESIGN section 6; the
+// dimensions and every ASSUMED value come from the case file's [device] table.
+#pragma once
+
+#include "core/config.h"
+#include "core/rng.h"
+#include "measure/aor.h"
+#include "solver/world.h"
+
+#include <memory>
+#include <string>
+#include <vector>
+
+namespace ss {
+
+/// A wall motion of a stage: `wall` moves at `velocity` until it has travelled `distance`
+/// (or, with until_clear, until the device says it has cleared the pile).
+struct StageMotion {
+  std::size_t wall = 0;
+  Vec3 velocity = Vec3::Zero();
+  double distance = 0;
+  bool until_clear = false;
+};
+
+/// One stage of a procedure. It ends when every motion has stopped, it has lasted
+/// settle_min_time, and the particles are at rest (or after settle_max_time, with a warning).
+struct StageDef {
+  std::string name;
+  std::vector<StageMotion> motions;
+};
+
+/// Both AOR values of a run.
+struct AorMeasure {
+  measure::AorResult ref;   ///< from the reference sphere centres (the paper's definition)
+  measure::AorResult body;  ///< from body centres
+};
+
+class DeviceScene {
+ public:
+  virtual ~DeviceScene() = default;
+  /// "I" or "II".
+  virtual std::string name() const = 0;
+  /// Reads the [device] keys, scales lengths by `scale`, checks them against the particle size.
+  virtual void configure(Config& cfg, double scale, const ShapeTemplate& t) = 0;
+  /// Adds walls and generates `n` particles of template `tmpl` without overlap, with random
+  /// orientations.
+  virtual void build(World& w, std::uint16_t tmpl, std::int64_t n, Rng& rng) const = 0;
+  virtual std::vector<StageDef> stages() const = 0;
+  /// True when body b can no longer touch the pile (removed and counted).
+  virtual bool should_sink(const World& w, std::uint32_t b) const = 0;
+  /// For until_clear motions.
+  virtual bool cleared(const World& w, const StageMotion& m) const = 0;
+  virtual AorMeasure measure(const World& w) const = 0;
+  /// Lines for `info`: dimensions after scaling.
+  virtual std::vector<std::string> describe() const = 0;
+};
+
+/// "I" or "II"; nullptr otherwise.
+std::unique_ptr<DeviceScene> make_device(const std::string& name);
+
+/// Lattice sites for n non-overlapping bodies of bounding radius rb: layers of a square lattice of
+/// spacing 2 rb (1 + gap) from z0 upward, restricted to the footprint `inside(x, y)`.
+/// Throws if a layer holds no site.
+std::vector<Vec3> lattice_sites(std::int64_t n, double rb, double gap, double z0, double xmin,
+                                double xmax, double ymin, double ymax,
+                                bool (*inside)(double, double, const double*), const double* arg);
+
+}  // namespace ss

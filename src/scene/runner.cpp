@@ -1,0 +1,274 @@
+#include "scene/runner.h"
+
+#include "core/error.h"
+#include "core/version.h"
+#include "io/checkpoint.h"
+#include "io/libversions.h"
+
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <ctime>
+#include <sstream>
+#include <unistd.h>
+
+namespace ss {
+
+std::string now_iso8601() {
+  const std::time_t t = std::time(nullptr);
+  char buf[32];
+  std::strftime(buf, sizeof buf, "%Y-%m-%dT%H:%M:%SZ", std::gmtime(&t));
+  return buf;
+}
+
+Trial::Trial(const CaseSetup& c) : c_(c) {
+  device_ = make_device(c_.device);
+  if (!device_) throw RuntimeError("unknown device " + c_.device);
+  Config cfg = c_.cfg;
+  device_->configure(cfg, c_.scale, c_.tmpl);
+  const std::uint16_t t = world_.add_template(c_.tmpl);
+  Rng rng(c_.seed);
+  device_->build(world_, t, c_.particles, rng);
+  generated_ = static_cast<std::int64_t>(world_.bodies.size());
+  world_.dt = c_.dt;
+  PhysicsOptions phys = c_.phys;
+  stages_ = device_->stages();
+  for (const auto& s : stages_) phys.moving_walls = phys.moving_walls || !s.motions.empty();
+  sim_ = std::make_unique<Simulation>(world_, phys);
+  const auto every = std::max<std::int64_t>(1, std::llround(c_.rest.check_interval / c_.dt));
+  std::ostringstream sink;
+  sink << "sinks: remove particles that left the device (every " << every << " steps)";
+  sim_->add_stage(sink.str(), [this, every] {
+    if (world_.step % every) return;
+    bool any = false;
+    for (std::uint32_t b = 0; b < world_.bodies.size(); ++b)
+      if (world_.bodies.alive[b] && device_->should_sink(world_, b)) {
+        world_.kill_body(b);
+        any = true;
+      }
+    if (any) sim_->broad_phase().invalidate();
+  });
+  initial_ = io::BodySnapshot::of(world_);
+  st_.stage_end_time.assign(stages_.size(), -1.0);
+}
+
+bool Trial::at_rest() const {
+  const std::size_t n = world_.alive_count();
+  if (n == 0) return true;
+  const double mean_ke = world_.kinetic_energy() / static_cast<double>(n);
+  return mean_ke < 0.5 * c_.tmpl.mass * c_.rest.speed * c_.rest.speed;
+}
+
+void Trial::begin_stage(const StageDef& s) {
+  st_.stage_begun = true;
+  st_.stage_start = world_.time;
+  st_.motions_end = s.motions.empty() ? world_.time : -1.0;
+  st_.motion_start.clear();
+  st_.motion_active.clear();
+  for (const auto& m : s.motions) {
+    world_.walls[m.wall].velocity = m.velocity;
+    st_.motion_start.push_back(world_.walls[m.wall].origin);
+    st_.motion_active.push_back(1);
+  }
+}
+
+void Trial::checkpoint(const std::string& path) const {
+  io::BinWriter out(path);
+  out.str(c_.cfg.resolved_toml());
+  io::write_world_state(out, world_, sim_->broad_phase());
+  out.pod(st_.stage);
+  out.pod(st_.stage_begun);
+  out.pod(st_.stage_start);
+  out.pod(st_.motions_end);
+  out.vec(st_.motion_start);
+  out.vec(st_.motion_active);
+  out.pod(st_.next_check);
+  out.pod(st_.next_series);
+  out.vec(st_.stage_end_time);
+  out.vec(st_.series.time);
+  out.vec(st_.series.kinetic_energy);
+  out.vec(st_.series.contacts);
+  out.vec(st_.series.bodies);
+  out.vec(st_.series.stage);
+  out.str(st_.warnings);
+  out.pod(wall_time_);
+  out.str(start_time_);
+  out.commit();
+}
+
+void Trial::resume(const std::string& path) {
+  io::BinReader in(path);
+  (void)in.str();  // the case, read by the caller to build this trial
+  io::read_world_state(in, world_, sim_->broad_phase());
+  st_.stage = in.pod<int>();
+  st_.stage_begun = in.pod<bool>();
+  st_.stage_start = in.pod<double>();
+  st_.motions_end = in.pod<double>();
+  st_.motion_start = in.vec<Vec3>();
+  st_.motion_active = in.vec<std::uint8_t>();
+  st_.next_check = in.pod<double>();
+  st_.next_series = in.pod<double>();
+  st_.stage_end_time = in.vec<double>();
+  st_.series.time = in.vec<double>();
+  st_.series.kinetic_energy = in.vec<double>();
+  st_.series.contacts = in.vec<double>();
+  st_.series.bodies = in.vec<double>();
+  st_.series.stage = in.vec<double>();
+  st_.warnings = in.str();
+  wall_time_ = in.pod<double>();
+  start_time_ = in.str();
+}
+
+bool Trial::run(const RunControl& rc) {
+  threads_ = rc.threads;
+  if (!rc.resume_path.empty()) resume(rc.resume_path);
+  if (start_time_.empty()) start_time_ = now_iso8601();
+  using clock = std::chrono::steady_clock;
+  const auto t0 = clock::now();
+  const double wall0 = wall_time_;
+  auto last_ckpt = t0;
+  auto last_progress = t0;
+  std::int64_t steps_at_progress = world_.step;
+  const bool tty = rc.progress && isatty(2);
+
+  while (st_.stage < static_cast<int>(stages_.size())) {
+    const StageDef& s = stages_[static_cast<std::size_t>(st_.stage)];
+    if (!st_.stage_begun) begin_stage(s);
+    sim_->step();
+    // Motions by distance stop exactly at their target.
+    for (std::size_t k = 0; k < s.motions.size(); ++k) {
+      if (!st_.motion_active[k] || s.motions[k].until_clear) continue;
+      Wall& w = world_.walls[s.motions[k].wall];
+      const Vec3 d = w.origin - st_.motion_start[k];
+      if (d.norm() >= s.motions[k].distance) {
+        w.origin = st_.motion_start[k] + s.motions[k].velocity.normalized() * s.motions[k].distance;
+        w.velocity.setZero();
+        st_.motion_active[k] = 0;
+      }
+    }
+    if (world_.time + 0.5 * world_.dt >= st_.next_series) {
+      st_.series.sample(world_.time, world_.kinetic_energy(),
+                        static_cast<double>(world_.pp.touching_count() + world_.pw.touching_count()),
+                        static_cast<double>(world_.alive_count()), st_.stage);
+      st_.next_series += c_.series_interval;
+    }
+    if (world_.time + 0.5 * world_.dt >= st_.next_check) {
+      st_.next_check += c_.rest.check_interval;
+      for (std::size_t k = 0; k < s.motions.size(); ++k)
+        if (st_.motion_active[k] && s.motions[k].until_clear && device_->cleared(world_, s.motions[k])) {
+          world_.walls[s.motions[k].wall].velocity.setZero();
+          st_.motion_active[k] = 0;
+        }
+      bool moving = false;
+      for (auto a : st_.motion_active) moving = moving || a;
+      if (!moving && st_.motions_end < 0) st_.motions_end = world_.time;
+      if (!std::isfinite(world_.kinetic_energy()))
+        throw RuntimeError("the kinetic energy is not finite at t = " + std::to_string(world_.time) +
+                           " s: the run is unstable (time step, overlap or stiffness)");
+      if (!moving) {
+        const double since = world_.time - st_.motions_end;
+        const double in_stage = world_.time - st_.stage_start;
+        const bool rest = in_stage >= c_.settle_min_time && since >= 0.5 * c_.settle_min_time && at_rest();
+        const bool timeout = since >= c_.settle_max_time;
+        if (rest || timeout) {
+          if (!rest) {
+            std::ostringstream w;
+            w << "stage '" << s.name << "' ended after settle_max_time = " << c_.settle_max_time
+              << " s without reaching rest (mean KE per body "
+              << world_.kinetic_energy() / std::max<double>(1.0, static_cast<double>(world_.alive_count()))
+              << " J)\n";
+            st_.warnings += w.str();
+          }
+          st_.stage_end_time[static_cast<std::size_t>(st_.stage)] = world_.time;
+          ++st_.stage;
+          st_.stage_begun = false;
+        }
+      }
+      const auto now = clock::now();
+      if (tty && std::chrono::duration<double>(now - last_progress).count() > 0.5) {
+        const double sps = static_cast<double>(world_.step - steps_at_progress) /
+                           std::chrono::duration<double>(now - last_progress).count();
+        double eta = -1;
+        for (std::size_t k = 0; k < s.motions.size(); ++k)
+          if (st_.motion_active[k] && !s.motions[k].until_clear) {
+            const double left = s.motions[k].distance -
+                                (world_.walls[s.motions[k].wall].origin - st_.motion_start[k]).norm();
+            eta = std::max(eta, left / s.motions[k].velocity.norm() / world_.dt / sps);
+          }
+        std::fprintf(stderr, "\r[%d/%zu %s] t = %.3f s, %.0f steps/s, %zu bodies%s        ",
+                     std::min(st_.stage + 1, static_cast<int>(stages_.size())), stages_.size(),
+                     s.name.c_str(), world_.time, sps, world_.alive_count(),
+                     eta >= 0 ? (", stage motion ETA " + std::to_string(static_cast<int>(eta)) + " s").c_str() : "");
+        last_progress = now;
+        steps_at_progress = world_.step;
+      }
+      if (!rc.checkpoint_path.empty() && c_.checkpoint_interval > 0 &&
+          std::chrono::duration<double>(now - last_ckpt).count() >= c_.checkpoint_interval) {
+        wall_time_ = wall0 + std::chrono::duration<double>(now - t0).count();
+        checkpoint(rc.checkpoint_path);
+        last_ckpt = now;
+      }
+    }
+    if (rc.stop_after_steps >= 0 && world_.step >= rc.stop_after_steps &&
+        st_.stage < static_cast<int>(stages_.size())) {
+      wall_time_ = wall0 + std::chrono::duration<double>(clock::now() - t0).count();
+      if (!rc.checkpoint_path.empty()) checkpoint(rc.checkpoint_path);
+      return false;
+    }
+  }
+  if (tty) std::fprintf(stderr, "\n");
+  wall_time_ = wall0 + std::chrono::duration<double>(clock::now() - t0).count();
+  end_time_ = now_iso8601();
+  done_ = true;
+  return true;
+}
+
+io::TrialRecord Trial::record() const {
+  io::TrialRecord r;
+  r.code_version = code_version();
+  r.library_versions = library_versions();
+  r.case_toml = c_.cfg.resolved_toml();
+  r.case_source = c_.case_source;
+  r.shape = c_.shape;
+  r.device = c_.device;
+  r.label = c_.label;
+  r.seed = static_cast<std::int64_t>(c_.seed);
+  r.threads = threads_;
+  r.start_time = start_time_;
+  r.end_time = end_time_;
+  r.wall_time_s = wall_time_;
+  r.sim_time = world_.time;
+  r.steps = world_.step;
+  r.rebuilds = sim_->broad_phase().rebuilds();
+  r.dt = world_.dt;
+  r.dt_cr = c_.ts.dt_cr;
+  r.dt_stable = c_.ts.dt_stable;
+  r.scale = c_.scale;
+  r.n_generated = generated_;
+  r.n_left = static_cast<std::int64_t>(world_.alive_count());
+  r.n_sunk = world_.sunk;
+  r.mass = c_.tmpl.mass;
+  r.volume = c_.tmpl.volume;
+  r.inertia = {c_.tmpl.inertia.x(), c_.tmpl.inertia.y(), c_.tmpl.inertia.z()};
+  for (const auto& s : sim_->stages()) r.pipeline += s + "\n";
+  r.warnings = st_.warnings;
+  for (const auto& s : stages_) r.stage_names.push_back(s.name);
+  r.stage_end_time = st_.stage_end_time;
+  r.initial = initial_;
+  r.final_state = io::BodySnapshot::of(world_);
+  io::reference_spheres(world_, r.spheres, r.sphere_body);
+  if (done_) {
+    try {
+      const AorMeasure m = device_->measure(world_);
+      r.aor = m.ref;
+      r.aor_body = m.body;
+      r.has_aor = true;
+    } catch (const std::exception& e) {
+      r.warnings += std::string("no AOR: ") + e.what() + "\n";
+    }
+  }
+  r.series = st_.series;
+  return r;
+}
+
+}  // namespace ss

@@ -1,0 +1,73 @@
+// Runs one trial of a case: builds the world, runs the device's stages with their end conditions,
+// sinks particles that left, samples the series, checkpoints, measures the AOR.
+#pragma once
+
+#include "io/results.h"
+#include "scene/case.h"
+#include "scene/devices.h"
+#include "solver/simulation.h"
+
+#include <functional>
+#include <memory>
+#include <string>
+
+namespace ss {
+
+struct RunControl {
+  int threads = 1;
+  bool progress = false;            ///< progress line on stderr (only on a terminal)
+  std::string checkpoint_path;      ///< where checkpoints go (empty: none)
+  std::string resume_path;          ///< resume from this checkpoint
+  std::int64_t stop_after_steps = -1;  ///< stop (after a checkpoint) at this step: tests, batch limits
+};
+
+/// The state of a run (everything a checkpoint holds besides the world).
+struct RunState {
+  int stage = 0;
+  bool stage_begun = false;
+  double stage_start = 0;
+  double motions_end = -1;          ///< time all motions of the stage stopped (-1: moving)
+  std::vector<Vec3> motion_start;
+  std::vector<std::uint8_t> motion_active;
+  double next_check = 0, next_series = 0;
+  std::vector<double> stage_end_time;
+  io::Series series;
+  std::string warnings;
+};
+
+class Trial {
+ public:
+  explicit Trial(const CaseSetup& c);
+  /// Runs to the end (or to stop_after_steps). Returns true when all stages completed.
+  bool run(const RunControl& rc);
+  /// The record of the trial (valid after a completed run).
+  io::TrialRecord record() const;
+  World& world() { return world_; }
+  Simulation& simulation() { return *sim_; }
+  const DeviceScene& device() const { return *device_; }
+  const CaseSetup& setup() const { return c_; }
+  /// Writes a checkpoint now.
+  void checkpoint(const std::string& path) const;
+
+ private:
+  void resume(const std::string& path);
+  bool at_rest() const;
+  void begin_stage(const StageDef& s);
+  CaseSetup c_;
+  World world_;
+  std::unique_ptr<DeviceScene> device_;
+  std::unique_ptr<Simulation> sim_;
+  std::vector<StageDef> stages_;
+  RunState st_;
+  io::BodySnapshot initial_;
+  std::int64_t generated_ = 0;
+  double wall_time_ = 0;
+  std::string start_time_, end_time_;
+  int threads_ = 1;
+  bool done_ = false;
+};
+
+/// Current UTC time, ISO 8601.
+std::string now_iso8601();
+
+}  // namespace ss

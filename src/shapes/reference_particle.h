@@ -1,0 +1,28 @@
+// The reference particle of a study: for TC105, four equal spheres on a regular tetrahedron
+// (data/tc105.toml [particle]). Every representation carries its reference sphere centres, so that
+// all are measured the same way (AOR apex, round-robin export).
+#pragma once
+
+#include "core/config.h"
+#include "shapes/shape.h"
+
+#include <vector>
+
+namespace ss {
+
+struct ReferenceParticle {
+  std::vector<Vec3> centres;   ///< sphere centres, input frame
+  std::vector<double> radii;   ///< sphere radii
+  double density = 0;          ///< kg/m^3
+  SolidProperties solid;       ///< exact union of the spheres (volume, centroid, inertia / density)
+  double rel_tolerance = 0;    ///< stated accuracy of `solid`
+  Mat3 body_to_input = Mat3::Identity();  ///< principal axes of the union
+  /// Sphere centres in the union's principal (body) frame.
+  std::vector<Vec3> body_centres() const;
+};
+
+/// Reads [particle] (sphere_radius, sphere_centres, density) and computes the union's mass
+/// properties.
+ReferenceParticle read_reference_particle(Config& cfg);
+
+}  // namespace ss

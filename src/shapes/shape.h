@@ -1,0 +1,74 @@
+// What a particle *is*: the immutable template shared by all particles of one kind.
+//
+// Every representation (clump, sphere, and later potential particles and level sets) is built
+// from one or more collision *elements*. The solver pairs elements, never representations: a clump
+// is a body with several sphere elements, a sphere representation a body with one. A new
+// representation adds an element kind (or reuses one), its kernels in src/contact/pairs and one
+// registration; the solver does not change.
+#pragma once
+
+#include "core/types.h"
+
+#include <cstdint>
+#include <memory>
+#include <string>
+#include <vector>
+
+namespace ss {
+
+/// Kinds of collision element. The pair table is indexed by these.
+enum ElemKind : std::uint8_t {
+  kElemSphere = 0,
+  kMaxElemKinds = 8,  ///< table size; later representations take the next values
+};
+
+/// Kinds of wall (analytic, kinematic). The element-wall table is indexed by these.
+enum WallKind : std::uint8_t {
+  kWallPanel = 0,     ///< finite rectangle
+  kWallDisk = 1,      ///< finite circular plate
+  kWallCylinder = 2,  ///< lateral surface of a finite cylinder (contact from inside or outside)
+  kNumWallKinds = 3,
+};
+
+/// One collision element of a template, in the body (principal) frame.
+struct ElementDef {
+  ElemKind kind = kElemSphere;
+  Vec3 local = Vec3::Zero();  ///< centre in the body frame
+  double radius = 0;          ///< sphere radius / bounding radius of the element
+};
+
+/// Immutable shape template: geometry, mass properties and what the kernels need.
+struct ShapeTemplate {
+  std::string representation;  ///< "clump", "sphere", ...
+  double density = 0;          ///< kg/m^3
+  double volume = 0;           ///< m^3, of the true solid (union for clumps)
+  double mass = 0;             ///< kg
+  Vec3 inertia = Vec3::Zero(); ///< principal moments, kg m^2
+  bool isotropic = false;      ///< principal moments equal within isotropic_tolerance
+  double isotropic_tolerance = 0;  ///< relative spread of the moments accepted as isotropic
+  std::vector<ElementDef> elements;   ///< collision elements, body frame
+  std::vector<Vec3> reference_points; ///< TC105 reference sphere centres, body frame (AOR, export)
+  double bound_radius = 0;     ///< radius of a sphere about the centre of mass enclosing the body
+  double lever_arm = 0;        ///< largest distance from the centre of mass to a contact point
+  double mass_rel_tolerance = 0;  ///< stated relative error of the mass properties
+  std::string mass_method;     ///< how mass properties were obtained
+  /// Effective mass at the largest lever arm, 1 / (1/m + L^2 / I_min) (time-step estimate).
+  double effective_mass() const {
+    const double imin = inertia.minCoeff();
+    return 1.0 / (1.0 / mass + lever_arm * lever_arm / imin);
+  }
+};
+
+/// Mass properties of a general solid given in some input frame.
+struct SolidProperties {
+  double volume = 0;
+  Vec3 centroid = Vec3::Zero();
+  Mat3 inertia = Mat3::Zero();  ///< about the centroid, input axes
+};
+
+/// Fills mass, principal inertia and the body frame of `t` from solid properties; returns the
+/// rotation R (body -> input frame) so that input point p maps to body point R^T (p - centroid).
+Mat3 set_principal_frame(ShapeTemplate& t, const SolidProperties& s, double density,
+                         double isotropic_tolerance);
+
+}  // namespace ss

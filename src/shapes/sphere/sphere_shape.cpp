@@ -1,0 +1,30 @@
+#include "shapes/sphere/sphere_shape.h"
+
+#include "shapes/reference_particle.h"
+
+#include <cmath>
+
+namespace ss {
+
+ShapeTemplate build_sphere(Config& cfg) {
+  const ReferenceParticle ref = read_reference_particle(cfg);
+  double r = cfg.number("shape.sphere.radius", 0.0, Bounds::nonneg(), "m (0: equal volume)");
+  if (r == 0.0) r = std::cbrt(3.0 * ref.solid.volume / (4.0 * kPi));
+  ShapeTemplate t;
+  t.representation = "sphere";
+  t.density = ref.density;
+  t.volume = 4.0 / 3.0 * kPi * r * r * r;
+  t.mass = t.density * t.volume;
+  t.inertia.setConstant(0.4 * t.mass * r * r);
+  t.isotropic = true;
+  t.mass_method = "analytic sphere";
+  t.elements.push_back(ElementDef{kElemSphere, Vec3::Zero(), r});
+  t.bound_radius = r;
+  t.lever_arm = r;
+  // The carried tetrahedron: only a convention for a sphere, so the AOR from body centres is
+  // stored as well.
+  t.reference_points = ref.body_centres();
+  return t;
+}
+
+}  // namespace ss

@@ -1,0 +1,328 @@
+#include "solver/broadphase.h"
+
+#include "contact/pair_table.h"
+
+#include <algorithm>
+#include <cmath>
+#include <omp.h>
+
+namespace ss {
+
+namespace {
+
+// Candidates of one category (kind_a, kind_b) contiguous, each category sorted by (a, b).
+// Input is sorted by a (then b) except for flipped mixed-kind pairs; a counting sort by category
+// keeps that order, and mixed categories are sorted explicitly.
+void order_by_category(std::vector<std::uint32_t>& na, std::vector<std::uint32_t>& nb,
+                       const std::vector<std::uint8_t>& ka, const std::vector<std::uint8_t>& kb,
+                       int n_kb) {
+  const std::size_t n = na.size();
+  if (n == 0) return;
+  const int n_cat = kMaxElemKinds * n_kb;
+  std::vector<std::size_t> count(static_cast<std::size_t>(n_cat) + 1, 0);
+  auto cat = [&](std::size_t i) { return ka[na[i]] * n_kb + kb[nb[i]]; };
+  bool single = true;
+  const int c0 = cat(0);
+  for (std::size_t i = 0; i < n; ++i) {
+    const int c = cat(i);
+    single = single && c == c0;
+    ++count[static_cast<std::size_t>(c) + 1];
+  }
+  if (single) return;  // one category: the input order is kept
+  for (int c = 0; c < n_cat; ++c) count[static_cast<std::size_t>(c) + 1] += count[static_cast<std::size_t>(c)];
+  std::vector<std::uint32_t> oa(n), ob(n);
+  std::vector<std::size_t> pos(count.begin(), count.end() - 1);
+  for (std::size_t i = 0; i < n; ++i) {
+    const std::size_t p = pos[static_cast<std::size_t>(cat(i))]++;
+    oa[p] = na[i];
+    ob[p] = nb[i];
+  }
+  na.swap(oa);
+  nb.swap(ob);
+}
+
+}  // namespace
+
+void merge_candidates(ContactSet& s, std::vector<std::uint32_t>&& na,
+                      std::vector<std::uint32_t>&& nb, const std::vector<std::uint8_t>& kind_a,
+                      const std::vector<std::uint8_t>& kind_b,
+                      const std::vector<std::uint32_t>& elem_body, std::size_t n_bodies,
+                      bool wall_set) {
+  const int n_kb = wall_set ? kNumWallKinds : kMaxElemKinds;
+  order_by_category(na, nb, kind_a, kind_b, n_kb);
+  // Mixed-kind categories may hold flipped pairs out of (a, b) order: sort each such run.
+  {
+    std::size_t i = 0;
+    const std::size_t n = na.size();
+    while (i < n) {
+      std::size_t j = i;
+      const auto ca = kind_a[na[i]], cb = kind_b[nb[i]];
+      while (j < n && kind_a[na[j]] == ca && kind_b[nb[j]] == cb) ++j;
+      if (!wall_set && ca != cb) {
+        std::vector<std::pair<std::uint32_t, std::uint32_t>> run;
+        for (std::size_t k = i; k < j; ++k) run.emplace_back(na[k], nb[k]);
+        std::sort(run.begin(), run.end());
+        for (std::size_t k = i; k < j; ++k) std::tie(na[k], nb[k]) = run[k - i];
+      }
+      i = j;
+    }
+  }
+
+  // History merge: both lists are ordered by (kind_a, kind_b, a, b).
+  auto key_less = [&](std::uint32_t a1, std::uint32_t b1, std::uint32_t a2, std::uint32_t b2) {
+    const int c1 = kind_a[a1] * n_kb + kind_b[b1], c2 = kind_a[a2] * n_kb + kind_b[b2];
+    if (c1 != c2) return c1 < c2;
+    if (a1 != a2) return a1 < a2;
+    return b1 < b2;
+  };
+  std::vector<std::uint32_t> oa = std::move(s.a), ob = std::move(s.b);
+  std::vector<double> oh = std::move(s.hist);
+  std::vector<Vec3> oc = std::move(s.couple);
+  const std::size_t n = na.size();
+  s.a = std::move(na);
+  s.b = std::move(nb);
+  s.resize(n);
+  const auto st = static_cast<std::size_t>(s.stride);
+  if (st > 0 || s.has_couple) {
+    std::size_t i = 0, j = 0;
+    while (i < oa.size() && j < n) {
+      if (oa[i] == s.a[j] && ob[i] == s.b[j]) {
+        for (std::size_t k = 0; k < st; ++k) s.hist[j * st + k] = oh[i * st + k];
+        if (s.has_couple && i < oc.size()) s.couple[j] = oc[i];
+        ++i;
+        ++j;
+      } else if (key_less(oa[i], ob[i], s.a[j], s.b[j])) {
+        ++i;
+      } else {
+        ++j;
+      }
+    }
+  }
+
+  // Batches.
+  s.batches.clear();
+  for (std::size_t i = 0; i < n;) {
+    std::size_t j = i;
+    const auto ca = kind_a[s.a[i]], cb = kind_b[s.b[i]];
+    while (j < n && kind_a[s.a[j]] == ca && kind_b[s.b[j]] == cb) ++j;
+    s.batches.push_back({ca, cb, i, j});
+    i = j;
+  }
+
+  // Gather lists per body.
+  s.gather_offset.assign(n_bodies + 1, 0);
+  for (std::size_t p = 0; p < n; ++p) {
+    ++s.gather_offset[elem_body[s.a[p]] + 1];
+    if (!wall_set) ++s.gather_offset[elem_body[s.b[p]] + 1];
+  }
+  for (std::size_t i = 0; i < n_bodies; ++i) s.gather_offset[i + 1] += s.gather_offset[i];
+  s.gather_entry.assign(s.gather_offset[n_bodies], 0);
+  std::vector<std::uint32_t> fill(s.gather_offset.begin(), s.gather_offset.end() - 1);
+  for (std::size_t p = 0; p < n; ++p) {
+    s.gather_entry[fill[elem_body[s.a[p]]]++] = static_cast<std::int32_t>(p);
+    if (!wall_set) s.gather_entry[fill[elem_body[s.b[p]]]++] = -static_cast<std::int32_t>(p) - 1;
+  }
+}
+
+bool BroadPhase::needs_rebuild(const World& w) const {
+  if (!valid_ || elem_ref_.size() != w.elems.size() || wall_ref_.size() != w.walls.size())
+    return true;
+  double emax2 = 0;
+  const auto n = static_cast<std::ptrdiff_t>(w.elems.size());
+#pragma omp parallel for reduction(max : emax2) schedule(static)
+  for (std::ptrdiff_t i = 0; i < n; ++i) {
+    if (!w.elems.alive[i]) continue;
+    emax2 = std::max(emax2, (w.elems.pos[i] - elem_ref_[i]).squaredNorm());
+  }
+  double wmax = 0;
+  for (std::size_t k = 0; k < w.walls.size(); ++k)
+    wmax = std::max(wmax, (w.walls[k].origin - wall_ref_[k]).norm());
+  const double emax = std::sqrt(emax2);
+  return 2.0 * emax > skin_ || emax + wmax > skin_;
+}
+
+void BroadPhase::restore(std::vector<Vec3> elem_ref, std::vector<Vec3> wall_ref,
+                         std::int64_t rebuilds) {
+  elem_ref_ = std::move(elem_ref);
+  wall_ref_ = std::move(wall_ref);
+  rebuilds_ = rebuilds;
+  valid_ = true;
+}
+
+void BroadPhase::build_pairs(World& w, std::vector<std::uint32_t>& na,
+                             std::vector<std::uint32_t>& nb) {
+  const ElementArrays& E = w.elems;
+  const std::size_t n = E.size();
+  na.clear();
+  nb.clear();
+  // Grid over live elements.
+  Vec3 lo = Vec3::Constant(1e300), hi = Vec3::Constant(-1e300);
+  double rmax = 0;
+  std::size_t n_alive = 0;
+  for (std::size_t i = 0; i < n; ++i) {
+    if (!E.alive[i]) continue;
+    lo = lo.cwiseMin(E.pos[i]);
+    hi = hi.cwiseMax(E.pos[i]);
+    rmax = std::max(rmax, E.radius[i]);
+    ++n_alive;
+  }
+  if (n_alive < 2) return;
+  double h = 2.0 * rmax + skin_;
+  const Vec3 ext = hi - lo;
+  auto dims = [&](double hh, long& nx, long& ny, long& nz) {
+    nx = static_cast<long>(ext.x() / hh) + 1;
+    ny = static_cast<long>(ext.y() / hh) + 1;
+    nz = static_cast<long>(ext.z() / hh) + 1;
+  };
+  long nx, ny, nz;
+  dims(h, nx, ny, nz);
+  const double max_cells = 4.0 * static_cast<double>(n_alive) + 64.0;
+  while (static_cast<double>(nx) * static_cast<double>(ny) * static_cast<double>(nz) > max_cells) {
+    h *= 1.25;
+    dims(h, nx, ny, nz);
+  }
+  const std::size_t n_cells = static_cast<std::size_t>(nx * ny * nz);
+  cell_start_.assign(n_cells + 1, 0);
+  elem_cell_.assign(n, 0);
+  const double inv_h = 1.0 / h;
+  for (std::size_t i = 0; i < n; ++i) {
+    if (!E.alive[i]) continue;
+    const Vec3 r = (E.pos[i] - lo) * inv_h;
+    const long ix = std::min(nx - 1, static_cast<long>(r.x()));
+    const long iy = std::min(ny - 1, static_cast<long>(r.y()));
+    const long iz = std::min(nz - 1, static_cast<long>(r.z()));
+    const auto c = static_cast<std::uint32_t>(ix + nx * (iy + ny * iz));
+    elem_cell_[i] = c;
+    ++cell_start_[c + 1];
+  }
+  for (std::size_t c = 0; c < n_cells; ++c) cell_start_[c + 1] += cell_start_[c];
+  cell_elems_.assign(cell_start_[n_cells], 0);
+  {
+    std::vector<std::uint32_t> fill(cell_start_.begin(), cell_start_.end() - 1);
+    for (std::size_t i = 0; i < n; ++i)
+      if (E.alive[i]) cell_elems_[fill[elem_cell_[i]]++] = static_cast<std::uint32_t>(i);
+  }
+
+  // Each thread takes a contiguous range of elements; concatenating the ranges in order gives a
+  // list sorted by (a, b) whatever the thread count.
+  const double skin = skin_;
+  std::vector<std::vector<std::uint32_t>> bufa, bufb;
+#pragma omp parallel
+  {
+    const int nt = omp_get_num_threads(), tid = omp_get_thread_num();
+#pragma omp single
+    {
+      bufa.resize(static_cast<std::size_t>(nt));
+      bufb.resize(static_cast<std::size_t>(nt));
+    }
+    auto& la = bufa[static_cast<std::size_t>(tid)];
+    auto& lb = bufb[static_cast<std::size_t>(tid)];
+    const std::size_t i0 = n * static_cast<std::size_t>(tid) / static_cast<std::size_t>(nt);
+    const std::size_t i1 = n * static_cast<std::size_t>(tid + 1) / static_cast<std::size_t>(nt);
+    std::vector<std::uint32_t> tmp;
+    for (std::size_t i = i0; i < i1; ++i) {
+      if (!E.alive[i]) continue;
+      tmp.clear();
+      const std::uint32_t c = elem_cell_[i];
+      const long ix = c % nx, iy = (c / nx) % ny, iz = c / (nx * ny);
+      const Vec3 pi = E.pos[i];
+      const double ri = E.radius[i] + skin;
+      const std::uint32_t bi = E.body[i];
+      for (long dz = -1; dz <= 1; ++dz) {
+        const long z = iz + dz;
+        if (z < 0 || z >= nz) continue;
+        for (long dy = -1; dy <= 1; ++dy) {
+          const long y = iy + dy;
+          if (y < 0 || y >= ny) continue;
+          for (long dx = -1; dx <= 1; ++dx) {
+            const long x = ix + dx;
+            if (x < 0 || x >= nx) continue;
+            const auto cc = static_cast<std::size_t>(x + nx * (y + ny * z));
+            for (std::uint32_t k = cell_start_[cc]; k < cell_start_[cc + 1]; ++k) {
+              const std::uint32_t j = cell_elems_[k];
+              if (j <= i || E.body[j] == bi) continue;
+              const double rs = ri + E.radius[j];
+              if ((E.pos[j] - pi).squaredNorm() < rs * rs) tmp.push_back(j);
+            }
+          }
+        }
+      }
+      std::sort(tmp.begin(), tmp.end());
+      for (std::uint32_t j : tmp) {
+        const auto ii = static_cast<std::uint32_t>(i);
+        if (E.kind[ii] <= E.kind[j]) {
+          la.push_back(ii);
+          lb.push_back(j);
+        } else {  // canonical order: lower kind first
+          la.push_back(j);
+          lb.push_back(ii);
+        }
+      }
+    }
+  }
+  std::size_t total = 0;
+  for (auto& v : bufa) total += v.size();
+  na.reserve(total);
+  nb.reserve(total);
+  for (std::size_t t = 0; t < bufa.size(); ++t) {
+    na.insert(na.end(), bufa[t].begin(), bufa[t].end());
+    nb.insert(nb.end(), bufb[t].begin(), bufb[t].end());
+  }
+}
+
+void BroadPhase::build_walls(World& w, std::vector<std::uint32_t>& na,
+                             std::vector<std::uint32_t>& nb) {
+  const ElementArrays& E = w.elems;
+  const std::size_t n = E.size();
+  na.clear();
+  nb.clear();
+  if (w.walls.empty()) return;
+  const double skin = skin_;
+  std::vector<std::vector<std::uint32_t>> bufa, bufb;
+#pragma omp parallel
+  {
+    const int nt = omp_get_num_threads(), tid = omp_get_thread_num();
+#pragma omp single
+    {
+      bufa.resize(static_cast<std::size_t>(nt));
+      bufb.resize(static_cast<std::size_t>(nt));
+    }
+    auto& la = bufa[static_cast<std::size_t>(tid)];
+    auto& lb = bufb[static_cast<std::size_t>(tid)];
+    const std::size_t i0 = n * static_cast<std::size_t>(tid) / static_cast<std::size_t>(nt);
+    const std::size_t i1 = n * static_cast<std::size_t>(tid + 1) / static_cast<std::size_t>(nt);
+    for (std::size_t i = i0; i < i1; ++i) {
+      if (!E.alive[i]) continue;
+      for (std::size_t k = 0; k < w.walls.size(); ++k) {
+        if (wall_distance(w.walls[k], E.pos[i]) < E.radius[i] + skin) {
+          la.push_back(static_cast<std::uint32_t>(i));
+          lb.push_back(static_cast<std::uint32_t>(k));
+        }
+      }
+    }
+  }
+  for (std::size_t t = 0; t < bufa.size(); ++t) {
+    na.insert(na.end(), bufa[t].begin(), bufa[t].end());
+    nb.insert(nb.end(), bufb[t].begin(), bufb[t].end());
+  }
+}
+
+void BroadPhase::rebuild(World& w) {
+  std::vector<std::uint32_t> na, nb;
+  build_pairs(w, na, nb);
+  merge_candidates(w.pp, std::move(na), std::move(nb), w.elems.kind, w.elems.kind, w.elems.body,
+                   w.bodies.size(), false);
+  std::vector<std::uint8_t> wall_kinds(w.walls.size());
+  for (std::size_t k = 0; k < w.walls.size(); ++k) wall_kinds[k] = w.walls[k].kind;
+  std::vector<std::uint32_t> wa, wb;
+  build_walls(w, wa, wb);
+  merge_candidates(w.pw, std::move(wa), std::move(wb), w.elems.kind, wall_kinds, w.elems.body,
+                   w.bodies.size(), true);
+  elem_ref_ = w.elems.pos;
+  wall_ref_.resize(w.walls.size());
+  for (std::size_t k = 0; k < w.walls.size(); ++k) wall_ref_[k] = w.walls[k].origin;
+  valid_ = true;
+  ++rebuilds_;
+}
+
+}  // namespace ss

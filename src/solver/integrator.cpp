@@ -1,0 +1,118 @@
+#include "solver/integrator.h"
+
+#include <cmath>
+
+namespace ss {
+
+namespace {
+
+// Rotation about body axis k by angle phi: q <- q * rot_k(phi); Lb <- rot_k(-phi) Lb.
+inline void rotate_axis(Quat& q, Vec3& Lb, int k, double phi) {
+  const double c = std::cos(0.5 * phi), s = std::sin(0.5 * phi);
+  Quat r(c, 0, 0, 0);
+  r.vec()[k] = s;
+  q = q * r;
+  const double cp = std::cos(phi), sp = std::sin(phi);
+  const int i = (k + 1) % 3, j = (k + 2) % 3;
+  const double li = Lb[i], lj = Lb[j];
+  Lb[i] = cp * li + sp * lj;
+  Lb[j] = -sp * li + cp * lj;
+}
+
+inline Quat exp_map(const Vec3& phi) {
+  const double a = phi.norm();
+  if (a < 1e-12) {
+    Quat r(1.0, 0.5 * phi.x(), 0.5 * phi.y(), 0.5 * phi.z());
+    return r.normalized();
+  }
+  const double s = std::sin(0.5 * a) / a;
+  return Quat(std::cos(0.5 * a), s * phi.x(), s * phi.y(), s * phi.z());
+}
+
+}  // namespace
+
+void dlm_free_rotation(Quat& q, Vec3& Lb, const Vec3& inv_I, double h) {
+  rotate_axis(q, Lb, 0, 0.5 * h * Lb[0] * inv_I[0]);
+  rotate_axis(q, Lb, 1, 0.5 * h * Lb[1] * inv_I[1]);
+  rotate_axis(q, Lb, 2, h * Lb[2] * inv_I[2]);
+  rotate_axis(q, Lb, 1, 0.5 * h * Lb[1] * inv_I[1]);
+  rotate_axis(q, Lb, 0, 0.5 * h * Lb[0] * inv_I[0]);
+  q.normalize();
+}
+
+void integrate_bodies(World& w) {
+  BodyArrays& B = w.bodies;
+  ElementArrays& E = w.elems;
+  const double dt = w.dt;
+  const auto n = static_cast<std::ptrdiff_t>(B.size());
+#pragma omp parallel for schedule(static)
+  for (std::ptrdiff_t i = 0; i < n; ++i) {
+    if (!B.alive[i]) continue;
+    B.v[i] += B.f[i] * (B.inv_mass[i] * dt);
+    B.x[i] += B.v[i] * dt;
+    B.L[i] += B.t[i] * dt;
+    Mat3 R;
+    if (B.isotropic[i]) {
+      B.w[i] = B.L[i] * B.inv_inertia[i][0];
+      B.q[i] = exp_map(B.w[i] * dt) * B.q[i];
+      B.q[i].normalize();
+      R = B.q[i].toRotationMatrix();
+    } else {
+      const Mat3 R0 = B.q[i].toRotationMatrix();
+      Vec3 Lb = R0.transpose() * B.L[i];
+      dlm_free_rotation(B.q[i], Lb, B.inv_inertia[i], dt);
+      R = B.q[i].toRotationMatrix();
+      B.w[i] = R * B.inv_inertia[i].cwiseProduct(Lb);
+    }
+    const std::uint32_t e0 = B.elem_begin[i], ne = B.elem_count[i];
+    for (std::uint32_t k = 0; k < ne; ++k) E.pos[e0 + k] = B.x[i] + R * E.local[e0 + k];
+  }
+}
+
+void gather_contact_forces(World& w) {
+  BodyArrays& B = w.bodies;
+  const ContactSet& P = w.pp;
+  const ContactSet& W = w.pw;
+  const bool pp_ok = P.gather_offset.size() == B.size() + 1;
+  const bool pw_ok = W.gather_offset.size() == B.size() + 1;
+  const auto n = static_cast<std::ptrdiff_t>(B.size());
+#pragma omp parallel for schedule(static)
+  for (std::ptrdiff_t i = 0; i < n; ++i) {
+    Vec3 f = Vec3::Zero(), t = Vec3::Zero();
+    if (B.alive[i]) {
+      const Vec3 xi = B.x[i];
+      if (pp_ok) {
+        for (std::uint32_t k = P.gather_offset[i]; k < P.gather_offset[i + 1]; ++k) {
+          const std::int32_t e = P.gather_entry[k];
+          if (e >= 0) {
+            if (!P.touching[e]) continue;
+            const Vec3& F = P.force[e];
+            f += F;
+            t += (P.geom[e].point - xi).cross(F);
+            if (P.has_couple) t += P.couple[e];
+          } else {
+            const auto p = static_cast<std::size_t>(-e - 1);
+            if (!P.touching[p]) continue;
+            const Vec3& F = P.force[p];
+            f -= F;
+            t -= (P.geom[p].point - xi).cross(F);
+            if (P.has_couple) t -= P.couple[p];
+          }
+        }
+      }
+      if (pw_ok) {
+        for (std::uint32_t k = W.gather_offset[i]; k < W.gather_offset[i + 1]; ++k) {
+          const auto p = static_cast<std::size_t>(W.gather_entry[k]);
+          if (!W.touching[p]) continue;
+          f += W.force[p];
+          t += (W.geom[p].point - xi).cross(W.force[p]);
+          if (W.has_couple) t += W.couple[p];
+        }
+      }
+    }
+    B.f[i] = f;
+    B.t[i] = t;
+  }
+}
+
+}  // namespace ss

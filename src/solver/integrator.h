@@ -1,0 +1,24 @@
+// Rigid-body time integration (leapfrog, velocities and angular momenta at half steps).
+//
+// Translation: v += (f/m) dt, x += v dt. Rotation: L (world) += t dt, then the free rotation over
+// dt: for an isotropic body q <- exp(w dt) q with w = L / I (fast path); for a general body the
+// symplectic splitting of Dullweber, Leimkuhler and McLachlan (1997), rotations about the body
+// axes x(dt/2) y(dt/2) z(dt) y(dt/2) x(dt/2), each exact, which keeps |L| and the energy of a
+// free body bounded and reproduces the intermediate-axis instability.
+#pragma once
+
+#include "solver/world.h"
+
+namespace ss {
+
+/// One step of every live body; updates element positions.
+void integrate_bodies(World& w);
+
+/// Free rotation of one body over h by the DLM splitting (exposed for tests): q is the
+/// orientation, Lb the angular momentum in the body frame, inv_I the inverse principal moments.
+void dlm_free_rotation(Quat& q, Vec3& Lb, const Vec3& inv_I, double h);
+
+/// Sum of contact forces and torques on each body (deterministic: fixed order per body).
+void gather_contact_forces(World& w);
+
+}  // namespace ss

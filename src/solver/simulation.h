@@ -1,0 +1,71 @@
+// The step pipeline. It is assembled once from what the scene asks for: an effect that is off
+// has no stage (and, for contact sub-models, no per-contact state). `stages()` lists it; `shapestudy
+// info` prints it.
+#pragma once
+
+#include "contact/law/law.h"
+#include "contact/law/params.h"
+#include "solver/broadphase.h"
+#include "solver/world.h"
+
+#include <functional>
+#include <string>
+#include <vector>
+
+namespace ss {
+
+/// What physics a scene uses.
+struct PhysicsOptions {
+  LawChoice law;
+  PairParams particle_particle;
+  PairParams particle_wall;
+  Vec3 gravity = Vec3::Zero();
+  double global_damping = 0;  ///< Cundall's local non-viscous damping coefficient; 0 = off
+  double skin = 0;            ///< Verlet skin, m
+  bool moving_walls = false;  ///< some wall has a motion program
+};
+
+class Simulation {
+ public:
+  struct Stage {
+    std::string name;
+    std::function<void()> run;
+  };
+
+  /// Builds the pipeline for world w (which must outlive the simulation).
+  Simulation(World& w, const PhysicsOptions& opt);
+
+  /// Advances one time step.
+  void step();
+  /// Advances n steps.
+  void run_steps(std::int64_t n) {
+    for (std::int64_t i = 0; i < n; ++i) step();
+  }
+
+  /// Appends a stage after integration (sinks, scene actions).
+  void add_stage(std::string name, std::function<void()> fn);
+
+  /// The pipeline, one line per stage.
+  std::vector<std::string> stages() const;
+
+  World& world() { return w_; }
+  const World& world() const { return w_; }
+  BroadPhase& broad_phase() { return bp_; }
+  const BroadPhase& broad_phase() const { return bp_; }
+  const PhysicsOptions& options() const { return opt_; }
+  /// Contact-set history stride (doubles per candidate).
+  int history_stride() const { return w_.pp.stride; }
+  /// Recomputes contact forces for the current positions without advancing (for output).
+  void refresh_forces();
+
+ private:
+  void narrow_phase();
+  World& w_;
+  PhysicsOptions opt_;
+  BroadPhase bp_;
+  LawFn law_ = nullptr;
+  std::vector<Stage> stages_;
+  std::vector<Stage> post_;
+};
+
+}  // namespace ss

@@ -1,0 +1,16 @@
+find_package(GTest CONFIG REQUIRED)
+include(GoogleTest)
+
+# One test binary per layer keeps rebuilds small; every file is *_test.cpp.
+file(GLOB_RECURSE SS_TEST_SRC CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*_test.cpp)
+add_executable(ss_tests ${SS_TEST_SRC} support/test_util.cpp)
+target_include_directories(ss_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+target_compile_options(ss_tests PRIVATE ${SS_WARNINGS})
+target_link_libraries(ss_tests PRIVATE ss_scene GTest::gtest GTest::gtest_main)
+target_compile_definitions(ss_tests PRIVATE
+  SS_SOURCE_DIR="${CMAKE_SOURCE_DIR}" SS_APP="$<TARGET_FILE:shapestudy>")
+add_dependencies(ss_tests shapestudy)
+gtest_discover_tests(ss_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600)
+
+add_test(NAME scripts_compare
+         COMMAND /usr/bin/python3 ${CMAKE_SOURCE_DIR}/tests/scripts/test_compare.py)

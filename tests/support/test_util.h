@@ -1,0 +1,27 @@
+// Helpers shared by the tests: small worlds with explicit bodies, the TC105 case, temp dirs.
+#pragma once
+
+#include "core/config.h"
+#include "shapes/shape.h"
+#include "solver/simulation.h"
+#include "solver/world.h"
+
+#include <string>
+
+namespace ss::test {
+
+/// A sphere template of radius r and density rho.
+ShapeTemplate sphere_template(double r, double rho);
+/// A clump template from centres/radii (union mass properties), density rho.
+ShapeTemplate clump_template(const std::vector<Vec3>& centres, const std::vector<double>& radii,
+                             double rho);
+/// The built-in case of a device with overrides, as a Config.
+Config tc105_case(const std::string& device = "II");
+/// Pair parameters with given k_n, friction coefficient, restitution (e = 1: no damping).
+PairParams params(double kn, double mu, double e, double kt_over_kn = 0.8235);
+/// A fresh temporary directory (removed by the caller or left in /tmp).
+std::string temp_dir(const std::string& name);
+/// Runs a command, returns its exit status; output captured into *out when given.
+int run_command(const std::string& cmd, std::string* out = nullptr);
+
+}  // namespace ss::test
