@@ -1,0 +1,23 @@
+#!/usr/bin/env bash
+# Installs the Debian 12 packages shapestudy needs (run as root). Does nothing when all are there.
+set -euo pipefail
+PKGS=(cmake g++ ninja-build ccache git
+  libcgal-dev libeigen3-dev libccd-dev libfcl-dev libopenvdb-dev libboost-iostreams-dev
+  libhdf5-dev libopenmpi-dev openmpi-bin libtbb-dev libcli11-dev libtomlplusplus-dev
+  libgtest-dev libbenchmark-dev
+  python3-numpy python3-matplotlib python3-h5py hdf5-tools)
+missing=()
+for p in "${PKGS[@]}"; do
+  dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")
+done
+if [ ${#missing[@]} -eq 0 ]; then
+  echo "install-deps: all packages present"
+  exit 0
+fi
+echo "install-deps: installing ${missing[*]}"
+if [ "$(id -u)" -ne 0 ]; then
+  echo "install-deps: run as root (sudo $0)" >&2
+  exit 1
+fi
+apt-get update -q
+DEBIAN_FRONTEND=noninteractive apt-get install -y -q --no-install-recommends "${missing[@]}"
