@@ -1,1 +1,130 @@
+// Google Benchmark kernels: the hot loops one at a time, on a dense random packing of TC105
+// clumps (members overlapping their neighbours as in a settled pile).
+#include "contact/law/law.h"
+#include "contact/pair_table.h"
+#include "contact/pairs/sphere_sphere.h"
+#include "core/config.h"
+#include "core/rng.h"
+#include "scene/case.h"
+#include "solver/integrator.h"
+#include "solver/simulation.h"
+
 #include <benchmark/benchmark.h>
+#include <omp.h>
+
+#include <memory>
+
+namespace {
+
+// A cubic lattice of n^3 clumps spaced so that neighbouring members touch with a small overlap.
+struct Packing {
+  ss::World w;
+  std::unique_ptr<ss::Simulation> sim;
+  explicit Packing(int n, const std::string& tangential = "spring") {
+    ss::CaseOverrides o;
+    o.sets.push_back("contact.tangential=\"" + tangential + "\"");
+    ss::CaseSetup c = ss::resolve_case(o);
+    const auto t = w.add_template(c.tmpl);
+    ss::Rng rng(7);
+    const double a = 1.55 * c.tmpl.bound_radius;  // closer than 2 bounding radii: interpenetrating shells
+    for (int i = 0; i < n; ++i)
+      for (int j = 0; j < n; ++j)
+        for (int k = 0; k < n; ++k) w.add_body(t, ss::Vec3(i * a, j * a, k * a), rng.rotation());
+    w.dt = c.dt;
+    ss::PhysicsOptions p = c.phys;
+    p.gravity.setZero();
+    sim = std::make_unique<ss::Simulation>(w, p);
+    sim->refresh_forces();
+  }
+};
+
+void set_threads(benchmark::State& st) { omp_set_num_threads(static_cast<int>(st.range(1))); }
+
+void BM_NarrowSphereSphere(benchmark::State& st) {
+  set_threads(st);
+  Packing p(static_cast<int>(st.range(0)));
+  const ss::PairTable& tab = ss::pair_table();
+  ss::NarrowInput in;
+  in.elem_pos = p.w.elems.pos.data();
+  in.elem_radius = p.w.elems.radius.data();
+  for (auto _ : st) {
+    tab.pp[ss::kElemSphere][ss::kElemSphere](in, p.w.pp, 0, p.w.pp.size());
+    benchmark::ClobberMemory();
+  }
+  st.counters["candidates"] = static_cast<double>(p.w.pp.size());
+  st.counters["touching"] = static_cast<double>(p.w.pp.touching_count());
+  st.SetItemsProcessed(st.iterations() * static_cast<std::int64_t>(p.w.pp.size()));
+}
+
+void BM_LawLinearSpring(benchmark::State& st) {
+  set_threads(st);
+  Packing p(static_cast<int>(st.range(0)));
+  ss::LawChoice lc;
+  const ss::LawFn law = ss::select_law(lc);
+  ss::LawInput in{p.w.bodies.x.data(), p.w.bodies.v.data(), p.w.bodies.w.data(),
+                  p.w.bodies.mass.data(), p.w.elems.body.data(), nullptr, p.w.dt};
+  const ss::PairParams pp = p.sim->options().particle_particle;
+  for (auto _ : st) {
+    law(in, pp, p.w.pp, false);
+    benchmark::ClobberMemory();
+  }
+  st.counters["touching"] = static_cast<double>(p.w.pp.touching_count());
+  st.SetItemsProcessed(st.iterations() * static_cast<std::int64_t>(p.w.pp.size()));
+}
+
+void BM_BroadPhaseRebuild(benchmark::State& st) {
+  set_threads(st);
+  Packing p(static_cast<int>(st.range(0)));
+  for (auto _ : st) {
+    p.sim->broad_phase().rebuild(p.w);
+    benchmark::ClobberMemory();
+  }
+  st.counters["elements"] = static_cast<double>(p.w.elems.size());
+  st.SetItemsProcessed(st.iterations() * static_cast<std::int64_t>(p.w.elems.size()));
+}
+
+void BM_GatherForces(benchmark::State& st) {
+  set_threads(st);
+  Packing p(static_cast<int>(st.range(0)));
+  for (auto _ : st) {
+    ss::gather_contact_forces(p.w);
+    benchmark::ClobberMemory();
+  }
+  st.SetItemsProcessed(st.iterations() * static_cast<std::int64_t>(p.w.bodies.size()));
+}
+
+void BM_Integrate(benchmark::State& st) {
+  set_threads(st);
+  Packing p(static_cast<int>(st.range(0)));
+  p.w.dt = 1e-12;  // keep the state fixed while timing
+  for (auto _ : st) {
+    ss::integrate_bodies(p.w);
+    benchmark::ClobberMemory();
+  }
+  st.SetItemsProcessed(st.iterations() * static_cast<std::int64_t>(p.w.bodies.size()));
+}
+
+// A whole step of the packed scene (no rebuild is due: the packing is static at dt ~ 0).
+void BM_FullStep(benchmark::State& st) {
+  set_threads(st);
+  Packing p(static_cast<int>(st.range(0)));
+  p.w.dt = 1e-9;  // keep the packing in place: the rebuild is timed on its own
+  for (auto _ : st) p.sim->step();
+  st.counters["sphere-steps/s"] = benchmark::Counter(
+      static_cast<double>(p.w.elems.size()) * static_cast<double>(st.iterations()),
+      benchmark::Counter::kIsRate);
+  st.counters["body-steps/s"] = benchmark::Counter(
+      static_cast<double>(p.w.bodies.size()) * static_cast<double>(st.iterations()),
+      benchmark::Counter::kIsRate);
+}
+
+// 14^3 = 2744 clumps, about the Device II count; 1 and 2 threads.
+#define SS_ARGS ->Args({14, 1})->Args({14, 2})->Unit(benchmark::kMicrosecond)
+BENCHMARK(BM_NarrowSphereSphere) SS_ARGS;
+BENCHMARK(BM_LawLinearSpring) SS_ARGS;
+BENCHMARK(BM_BroadPhaseRebuild) SS_ARGS;
+BENCHMARK(BM_GatherForces) SS_ARGS;
+BENCHMARK(BM_Integrate) SS_ARGS;
+BENCHMARK(BM_FullStep) SS_ARGS;
+
+}  // namespace
