@@ -62,7 +62,8 @@ void BM_LawLinearSpring(benchmark::State& st) {
   ss::LawChoice lc;
   const ss::LawFn law = ss::select_law(lc);
   ss::LawInput in{p.w.bodies.x.data(), p.w.bodies.v.data(), p.w.bodies.w.data(),
-                  p.w.bodies.mass.data(), p.w.elems.body.data(), nullptr, p.w.dt};
+                  p.w.bodies.mass.data(), p.w.bodies.inv_inertia.data(),
+                  p.w.elems.body.data(), nullptr, p.w.dt};
   const ss::PairParams pp = p.sim->options().particle_particle;
   for (auto _ : st) {
     law(in, pp, p.w.pp, false);

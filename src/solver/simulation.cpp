@@ -16,7 +16,8 @@ Simulation::Simulation(World& w, const PhysicsOptions& opt) : w_(w), opt_(opt), 
   const int stride = opt.law.history_size();
   w_.pp.stride = stride;
   w_.pw.stride = stride;
-  w_.pp.has_couple = w_.pw.has_couple = false;
+  // Only a law with rolling resistance has the per-contact couple array.
+  w_.pp.has_couple = w_.pw.has_couple = opt.law.rolling != "none";
 
   // Which pair types can occur: element kinds present among templates, wall kinds present.
   std::set<int> ek;
@@ -61,8 +62,8 @@ Simulation::Simulation(World& w, const PhysicsOptions& opt) : w_(w), opt_(opt), 
                          std::to_string(stride) + " doubles/contact)",
                      [this] {
                        LawInput in{w_.bodies.x.data(), w_.bodies.v.data(), w_.bodies.w.data(),
-                                   w_.bodies.mass.data(), w_.elems.body.data(), w_.walls.data(),
-                                   w_.dt};
+                                   w_.bodies.mass.data(), w_.bodies.inv_inertia.data(),
+                                   w_.elems.body.data(), w_.walls.data(), w_.dt};
                        law_(in, opt_.particle_particle, w_.pp, false);
                        law_(in, opt_.particle_wall, w_.pw, true);
                      }});

@@ -42,6 +42,21 @@ TimeStepInfo estimate_time_step(const std::vector<ShapeTemplate>& templates, con
   const double kn_ref = law.normal == "linear" ? pp.kn : ts.k_max;
   ts.dt_cr = std::sqrt(ts.mass / kn_ref);
   ts.dt_stable = std::sqrt(ts.m_eff / ts.k_max);
+  if (law.rolling == "epsd") {
+    // Rotational spring k_r = 2.25 k mu_r^2 R*^2 acting on the pair's rolling inertia (at least
+    // I_min / 2 for two equal bodies): dt <= sqrt(i_r / k_r) with the same margin.
+    double imin = 1e300;
+    for (const auto& t : templates) imin = std::min(imin, t.inertia.minCoeff());
+    const double kr_pp = 2.25 * ts.k_max * pp.mu_r * pp.mu_r * 0.25 * rmax * rmax;
+    const double kr_pw = 2.25 * ts.k_max * pw.mu_r * pw.mu_r * rmax * rmax;
+    const double dt_pp = kr_pp > 0 ? std::sqrt(0.5 * imin / kr_pp) : 1e300;
+    const double dt_pw = kr_pw > 0 ? std::sqrt(imin / kr_pw) : 1e300;
+    ts.dt_rolling = std::min(dt_pp, dt_pw);
+    if (ts.dt_rolling < ts.dt_stable) {
+      ts.dt_stable = ts.dt_rolling;
+      ts.how += "; limited by the EPSD rolling stiffness";
+    }
+  }
   return ts;
 }
 

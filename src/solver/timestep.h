@@ -24,6 +24,7 @@ struct TimeStepInfo {
   double k_max = 0;       ///< stiffest contact stiffness used, N/m
   double dt_cr = 0;       ///< sqrt(M / K_n), the paper's reference
   double dt_stable = 0;   ///< our stability limit
+  double dt_rolling = 0;  ///< limit from the rolling stiffness alone (EPSD), 0 when off
   std::string how;        ///< how k_max was obtained
 };
 

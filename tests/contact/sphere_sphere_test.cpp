@@ -137,7 +137,8 @@ struct TwoBodyLaw {
     s.touching[0] = 1;
   }
   Vec3 apply(const ss::PairParams& p) {
-    ss::LawInput in{x.data(), v.data(), w.data(), m.data(), elem_body.data(), nullptr, dt};
+    ss::LawInput in{.body_x = x.data(), .body_v = v.data(), .body_w = w.data(), .body_mass = m.data(),
+                    .elem_body = elem_body.data(), .walls = nullptr, .dt = dt};
     law(in, p, s, false);
     return s.force[0];
   }

@@ -115,13 +115,20 @@ TEST(Stability, FastImpactOnPlate) {
   EXPECT_GT(w.bodies.x[0].z(), 0.0);  // above the floor
 }
 
-// A clump resting on a plate for 1e5 steps: no drift, no energy growth.
+// A clump resting on a plate for 1e5 steps: no drift, no energy growth. It is placed on a face
+// (three members touching), the way a tetrahedron comes to rest. (Dropped on a vertex with spin
+// it can keep spinning like a top for seconds: point contacts have no spin resistance.)
 TEST(Stability, LongRestOnPlate) {
   const ShapeTemplate t = tc105_clump();
   World w;
   const auto id = w.add_template(t);
   w.walls.push_back(floor_panel());
-  w.add_body(id, Vec3(0, 0, 0.006), Quat::Identity());
+  const auto& e = t.elements;
+  Vec3 n = (e[1].local - e[0].local).cross(e[2].local - e[0].local).normalized();
+  if (n.dot(e[3].local - e[0].local) > 0) n = -n;  // outward from the face: toward the floor
+  const Quat q = Quat::FromTwoVectors(n, -Vec3::UnitZ());
+  const double h = -(q * e[0].local).z();  // centre of mass above the face members
+  w.add_body(id, Vec3(0, 0, h + e[0].radius), q);
   w.dt = 1.57e-5;
   PhysicsOptions p = tc105_physics(3.101e-3);
   p.gravity = Vec3(0, 0, -9.81);

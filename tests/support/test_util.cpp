@@ -51,7 +51,7 @@ PairParams params(double kn, double mu, double e, double kt_over_kn) {
   p.kn = kn;
   p.mu = mu;
   p.restitution = e;
-  p.zeta = damping_ratio(e);
+  p.zeta = damping_ratio_no_attraction(e);  // as the case does for the linear law
   p.kt_over_kn = kt_over_kn;
   return p;
 }

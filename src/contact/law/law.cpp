@@ -4,6 +4,7 @@
 #include "core/error.h"
 
 #include <cmath>
+#include <type_traits>
 
 namespace ss {
 
@@ -14,17 +15,44 @@ double damping_ratio(double e) {
   return -l / std::sqrt(kPi * kPi + l * l);
 }
 
+double restitution_no_attraction(double zeta) {
+  if (zeta <= 0) return 1.0;
+  // Linear oscillator delta(t) = v0/wd exp(-b t) sin(wd t) with w0 = 1, b = zeta, wd =
+  // sqrt(1 - zeta^2); the contact ends when F = delta + 2 b delta' = 0, i.e. at
+  // wd t* = pi - atan2(2 b wd, 1 - 2 b^2), and e = -delta'(t*) / v0.
+  const double b = zeta, wd = std::sqrt(1.0 - zeta * zeta);
+  const double phase = kPi - std::atan2(2.0 * b * wd, 1.0 - 2.0 * b * b);
+  const double t = phase / wd;
+  return -std::exp(-b * t) * (std::cos(phase) - b / wd * std::sin(phase));
+}
+
+double damping_ratio_no_attraction(double e) {
+  if (!(e > 0 && e <= 1)) throw RuntimeError("restitution must be in (0, 1]");
+  if (e == 1.0) return 0.0;
+  // restitution_no_attraction decreases monotonically in zeta on [0, 1): bisection.
+  double lo = 0.0, hi = 0.999;
+  if (restitution_no_attraction(hi) > e)
+    throw RuntimeError("restitution " + std::to_string(e) + " is below what a linear dashpot gives");
+  for (int i = 0; i < 100; ++i) {
+    const double mid = 0.5 * (lo + hi);
+    (restitution_no_attraction(mid) > e ? lo : hi) = mid;
+  }
+  return 0.5 * (lo + hi);
+}
+
 namespace {
 
-template <class N, class D, class T>
+template <class N, class D, class T, class R>
 void run_law(const LawInput& in, const PairParams& p, ContactSet& s, bool wall_set) {
   const auto n_c = static_cast<std::ptrdiff_t>(s.size());
   const int stride = s.stride;
+  constexpr int kRollOffset = T::history;  // history layout: tangential, then rolling
 #pragma omp parallel for schedule(static)
   for (std::ptrdiff_t i = 0; i < n_c; ++i) {
     double* h = stride ? &s.hist[static_cast<std::size_t>(i) * stride] : nullptr;
     if (!s.touching[i]) {
       s.force[i].setZero();
+      if constexpr (!std::is_same_v<R, law::RollingNone>) s.couple[i].setZero();
       for (int k = 0; k < stride; ++k) h[k] = 0.0;  // history ends with the contact
       continue;
     }
@@ -50,13 +78,34 @@ void run_law(const LawInput& in, const PairParams& p, ContactSet& s, bool wall_s
     const double kt = N::tangential_stiffness(p, k, g.overlap, g.r_eff);
     const Vec3 ft = T::force(p, g.normal, vt, fn, kt, in.dt, h);
     s.force[i] = fn * g.normal + ft;
+    if constexpr (!std::is_same_v<R, law::RollingNone>) {
+      Vec3 wrel = in.body_w[ba];
+      double inv_ir = in.body_inv_inertia[ba].maxCoeff();
+      if (!wall_set) {
+        const std::uint32_t bb = in.elem_body[s.b[i]];
+        wrel -= in.body_w[bb];
+        inv_ir += in.body_inv_inertia[bb].maxCoeff();
+      }
+      const Vec3 wr = wrel - g.normal * g.normal.dot(wrel);
+      s.couple[i] = R::couple(p, g.normal, wr, fn, g.r_eff, k, 1.0 / inv_ir, in.dt,
+                              h ? h + kRollOffset : nullptr);
+    }
   }
 }
 
+template <class N, class D, class T>
+LawFn pick_r(const LawChoice& c) {
+  if (c.rolling == "none") return &run_law<N, D, T, law::RollingNone>;
+#ifndef SS_NO_ROLLING
+  if (c.rolling == "constant_torque") return &run_law<N, D, T, law::RollingConstantTorque>;
+  if (c.rolling == "epsd") return &run_law<N, D, T, law::RollingEpsd>;
+#endif
+  throw RuntimeError("unknown rolling model '" + c.rolling + "' (or not compiled in)");
+}
 template <class N, class D>
 LawFn pick_t(const LawChoice& c) {
-  if (c.tangential == "none") return &run_law<N, D, law::TangentialNone>;
-  if (c.tangential == "spring") return &run_law<N, D, law::TangentialSpring>;
+  if (c.tangential == "none") return pick_r<N, D, law::TangentialNone>(c);
+  if (c.tangential == "spring") return pick_r<N, D, law::TangentialSpring>(c);
   throw RuntimeError("unknown tangential model '" + c.tangential + "'");
 }
 template <class N>
@@ -69,7 +118,6 @@ LawFn pick_d(const LawChoice& c) {
 }  // namespace
 
 LawFn select_law(const LawChoice& c) {
-  if (c.rolling != "none") throw RuntimeError("unknown rolling model '" + c.rolling + "'");
   if (c.normal == "linear") return pick_d<law::NormalLinear>(c);
   if (c.normal == "hertz") return pick_d<law::NormalHertz>(c);
   throw RuntimeError("unknown normal model '" + c.normal + "'");
@@ -78,6 +126,7 @@ LawFn select_law(const LawChoice& c) {
 int LawChoice::history_size() const {
   int h = 0;
   if (tangential == "spring") h += law::TangentialSpring::history;
+  if (rolling == "epsd") h += law::RollingEpsd::history;
   return h;
 }
 
@@ -99,7 +148,11 @@ const std::vector<std::string>& tangential_models() {
   return v;
 }
 const std::vector<std::string>& rolling_models() {
+#ifndef SS_NO_ROLLING
+  static const std::vector<std::string> v = {"none", "constant_torque", "epsd"};
+#else
   static const std::vector<std::string> v = {"none"};
+#endif
   return v;
 }
 

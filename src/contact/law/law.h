@@ -19,6 +19,7 @@ struct LawInput {
   const Vec3* body_v = nullptr;
   const Vec3* body_w = nullptr;
   const double* body_mass = nullptr;
+  const Vec3* body_inv_inertia = nullptr;  ///< principal 1/I (rolling inertia: the largest 1/I)
   const std::uint32_t* elem_body = nullptr;
   const Wall* walls = nullptr;
   double dt = 0;
@@ -29,7 +30,7 @@ struct LawChoice {
   std::string normal = "linear";       ///< linear | hertz
   std::string damping = "viscous";     ///< none | viscous
   std::string tangential = "spring";   ///< none | spring
-  std::string rolling = "none";        ///< none (rolling models come with the sphere issue)
+  std::string rolling = "none";        ///< none | constant_torque | epsd
   /// History doubles per contact of this combination.
   int history_size() const;
   /// Printable description, e.g. "normal=linear damping=viscous tangential=spring".

@@ -103,4 +103,68 @@ struct TangentialSpring {
   }
 };
 
+// ---------------------------------------------------------------- rolling
+// Rolling sub-models act on the relative rolling velocity w_r = w_rel - (w_rel . n) n with
+// w_rel = w_A - w_B, and return the couple on A (B receives its opposite). i_r is the rolling
+// inertia of the pair, 1 / (1/I_A + 1/I_B) (I_A against a wall). Ai et al. (2011).
+
+/// No rolling resistance.
+struct RollingNone {
+  static constexpr const char* name = "none";
+  static constexpr int history = 0;
+  static Vec3 couple(const PairParams&, const Vec3&, const Vec3&, double, double, double, double,
+                     double, double*) {
+    return Vec3::Zero();
+  }
+};
+
+/// Type A, constant torque: M = -mu_r R* F_n w_r / |w_r|, limited so that it cannot reverse the
+/// rolling velocity within one step (|M| <= i_r |w_r| / dt): the rotation stops, it does not
+/// oscillate.
+struct RollingConstantTorque {
+  static constexpr const char* name = "constant_torque";
+  static constexpr int history = 0;
+  static Vec3 couple(const PairParams& p, const Vec3& /*n*/, const Vec3& wr, double fn,
+                     double r_eff, double /*kn*/, double i_r, double dt, double*) {
+    const double w = wr.norm();
+    if (w <= 0) return Vec3::Zero();
+    const double m = std::min(p.mu_r * r_eff * fn, i_r * w / dt);
+    return -m / w * wr;
+  }
+};
+
+/// Type C, elastic-plastic spring-dashpot (EPSD): spring torque M_k += -k_r w_r dt with
+/// k_r = 2.25 k_n mu_r^2 R*^2, capped at M_m = mu_r R* |F_n| (full mobilisation); viscous part
+/// -C_r w_r with C_r = eta_r 2 sqrt(i_r k_r), only below the cap. The stored torque (history, 3
+/// doubles) is re-projected onto the tangent plane, length kept, when the normal turns.
+struct RollingEpsd {
+  static constexpr const char* name = "epsd";
+  static constexpr int history = 3;
+  static Vec3 couple(const PairParams& p, const Vec3& n, const Vec3& wr, double fn, double r_eff,
+                     double kn, double i_r, double dt, double* h) {
+    Vec3 mk(h[0], h[1], h[2]);
+    const double len2 = mk.squaredNorm();
+    if (len2 > 0) {
+      mk -= n * n.dot(mk);
+      const double l2 = mk.squaredNorm();
+      if (l2 > 0) mk *= std::sqrt(len2 / l2);
+    }
+    const double kr = 2.25 * kn * p.mu_r * p.mu_r * r_eff * r_eff;
+    mk -= kr * dt * wr;
+    const double mm = p.mu_r * r_eff * fn;
+    Vec3 m;
+    const double mk2 = mk.squaredNorm();
+    if (mk2 >= mm * mm) {
+      if (mk2 > 0) mk *= mm / std::sqrt(mk2);
+      m = mk;  // full mobilisation: no damping
+    } else {
+      m = mk - p.eta_r * 2.0 * std::sqrt(i_r * kr) * wr;
+    }
+    h[0] = mk.x();
+    h[1] = mk.y();
+    h[2] = mk.z();
+    return m;
+  }
+};
+
 }  // namespace ss::law

@@ -1,0 +1,317 @@
+// Broad phase (cell grid + Verlet skin): the candidate lists are compared with a brute-force
+// O(n^2) search written here; history survives rebuilds; dead bodies are dropped; the rebuild
+// criterion fires at half the skin; and a whole run is bit-identical with 1 and 2 threads.
+#include "contact/wall.h"
+#include "solver/broadphase.h"
+#include "solver/simulation.h"
+#include "solver/world.h"
+#include "support/test_util.h"
+
+#include <gtest/gtest.h>
+
+#include <omp.h>
+
+#include <algorithm>
+#include <cmath>
+#include <cstring>
+#include <random>
+#include <set>
+#include <utility>
+#include <vector>
+
+namespace {
+
+using ss::Quat;
+using ss::Vec3;
+using Pair = std::pair<std::uint32_t, std::uint32_t>;
+
+/// A two-sphere clump (members at +-0.6 r along the body x axis, radius r). The mass properties
+/// are a plausible approximation: the broad phase does not use them.
+ss::ShapeTemplate dimer(double r, double rho) {
+  ss::ShapeTemplate t;
+  t.representation = "clump";
+  t.density = rho;
+  t.volume = 2 * 4.0 / 3.0 * ss::kPi * r * r * r;
+  t.mass = rho * t.volume;
+  t.inertia = t.mass * r * r * Vec3(0.4, 0.76, 0.76);
+  t.isotropic = false;
+  t.elements.push_back({ss::kElemSphere, Vec3(-0.6 * r, 0, 0), r});
+  t.elements.push_back({ss::kElemSphere, Vec3(0.6 * r, 0, 0), r});
+  t.bound_radius = t.lever_arm = 1.6 * r;
+  return t;
+}
+
+constexpr double kR = 1e-3;
+
+/// 250 dimers (500 spheres) of two sizes at random positions and orientations in a box of side
+/// 20 r above a panel at z = 0 (the lowest ones within the skin of it), with random velocities.
+void random_cloud(ss::World& w, std::uint64_t seed) {
+  std::mt19937_64 rng(seed);
+  std::uniform_real_distribution<double> U(0.0, 1.0);
+  ss::Wall floor;
+  floor.kind = ss::kWallPanel;
+  floor.origin = Vec3(10 * kR, 10 * kR, 0);
+  floor.normal = Vec3::UnitZ();
+  floor.u = Vec3::UnitX();
+  floor.v = Vec3::UnitY();
+  floor.half_u = floor.half_v = 15 * kR;
+  w.walls.push_back(floor);
+  const auto t0 = w.add_template(dimer(kR, 2500)), t1 = w.add_template(dimer(0.6 * kR, 2500));
+  for (int i = 0; i < 250; ++i) {
+    const Vec3 x = 20 * kR * Vec3(U(rng), U(rng), U(rng)) + Vec3(0, 0, 0.9 * kR);
+    Quat qr(U(rng) - 0.5, U(rng) - 0.5, U(rng) - 0.5, U(rng) - 0.5);
+    qr.normalize();
+    const Vec3 v = 0.05 * Vec3(U(rng) - 0.5, U(rng) - 0.5, U(rng) - 0.5);
+    w.add_body(i % 3 == 0 ? t1 : t0, x, qr, v, 20.0 * Vec3(U(rng) - 0.5, U(rng) - 0.5, 0));
+  }
+}
+
+/// Brute force: element pairs (i < j) of different live bodies within r_i + r_j + skin, with
+/// the same strict comparison of squared distances as a contact-range test.
+std::vector<Pair> brute_pairs(const ss::World& w, double skin) {
+  std::vector<Pair> out;
+  const auto& E = w.elems;
+  for (std::uint32_t i = 0; i < E.size(); ++i)
+    for (std::uint32_t j = i + 1; j < E.size(); ++j) {
+      if (!E.alive[i] || !E.alive[j] || E.body[i] == E.body[j]) continue;
+      const double rs = (E.radius[i] + skin) + E.radius[j];
+      if ((E.pos[j] - E.pos[i]).squaredNorm() < rs * rs) out.emplace_back(i, j);
+    }
+  return out;
+}
+
+std::vector<Pair> brute_walls(const ss::World& w, double skin) {
+  std::vector<Pair> out;
+  for (std::uint32_t i = 0; i < w.elems.size(); ++i)
+    for (std::uint32_t k = 0; k < w.walls.size(); ++k)
+      if (w.elems.alive[i] && ss::wall_distance(w.walls[k], w.elems.pos[i]) < w.elems.radius[i] + skin)
+        out.emplace_back(i, k);
+  return out;
+}
+
+std::vector<Pair> candidates(const ss::ContactSet& s) {
+  std::vector<Pair> out;
+  for (std::size_t k = 0; k < s.size(); ++k) out.emplace_back(s.a[k], s.b[k]);
+  return out;
+}
+
+ss::PhysicsOptions options() {
+  ss::PhysicsOptions o;
+  o.law.normal = "linear";
+  o.law.damping = "viscous";
+  o.law.tangential = "spring";
+  o.particle_particle = ss::test::params(50, 0.5, 0.5);
+  o.particle_wall = o.particle_particle;
+  o.skin = 0.3 * kR;
+  return o;
+}
+
+// The grid finds exactly the brute-force candidate set, in (a, b) order, with no pair of one
+// body, and the wall candidates are the elements within r + skin of the wall.
+TEST(BroadPhase, CandidatesEqualTheBruteForceList) {
+  ss::World w;
+  random_cloud(w, 7);
+  ASSERT_EQ(w.elems.size(), 500u);
+  const ss::PhysicsOptions o = options();
+  ss::Simulation sim(w, o);
+  sim.broad_phase().rebuild(w);
+  const std::vector<Pair> got = candidates(w.pp), want = brute_pairs(w, o.skin);
+  ASSERT_GT(want.size(), 200u);  // a dense cloud: the test means something
+  EXPECT_EQ(got, want);          // same pairs, same (a, b) order
+  for (std::size_t k = 0; k < w.pp.size(); ++k)
+    EXPECT_NE(w.elems.body[w.pp.a[k]], w.elems.body[w.pp.b[k]]) << k;
+  const std::vector<Pair> wall_want = brute_walls(w, o.skin);
+  ASSERT_GT(wall_want.size(), 5u);
+  std::vector<Pair> wall_got = candidates(w.pw);
+  std::sort(wall_got.begin(), wall_got.end());
+  EXPECT_EQ(wall_got, wall_want);
+  // After the bodies move (200 steps), a rebuild still matches the brute force.
+  sim.run_steps(200);
+  sim.broad_phase().rebuild(w);
+  EXPECT_EQ(candidates(w.pp), brute_pairs(w, o.skin));
+}
+
+// History of a candidate that persists across a rebuild stays attached to its (a, b); a new
+// candidate starts with zero history.
+TEST(BroadPhase, HistoryOfAPersistingPairSurvivesARebuild) {
+  ss::World w;
+  random_cloud(w, 11);
+  const ss::PhysicsOptions o = options();
+  ss::Simulation sim(w, o);
+  ss::BroadPhase& bp = sim.broad_phase();
+  bp.rebuild(w);
+  const int st = w.pp.stride;
+  ASSERT_EQ(st, 3);
+  // Tag every candidate's history with its own (a, b, k).
+  std::set<Pair> before;
+  for (std::size_t k = 0; k < w.pp.size(); ++k) {
+    w.pp.hist[k * st + 0] = w.pp.a[k];
+    w.pp.hist[k * st + 1] = w.pp.b[k];
+    w.pp.hist[k * st + 2] = 1000.0 + static_cast<double>(k);
+    before.insert({w.pp.a[k], w.pp.b[k]});
+  }
+  for (std::size_t k = 0; k < w.pw.size(); ++k) w.pw.hist[k * st] = 7.0 + w.pw.a[k];
+  // Move every body a little (random, up to 0.4 skin): some pairs leave, some come.
+  std::mt19937_64 rng(3);
+  std::uniform_real_distribution<double> U(-1.0, 1.0);
+  for (std::uint32_t b = 0; b < w.bodies.size(); ++b) {
+    w.bodies.x[b] += 0.4 * o.skin / std::sqrt(3.0) * Vec3(U(rng), U(rng), U(rng));
+    w.update_elements(b);
+  }
+  bp.invalidate();
+  ASSERT_TRUE(bp.needs_rebuild(w));
+  bp.rebuild(w);
+  ASSERT_EQ(candidates(w.pp), brute_pairs(w, o.skin));
+  std::size_t kept = 0, fresh = 0;
+  std::set<double> tags;
+  for (std::size_t k = 0; k < w.pp.size(); ++k) {
+    const Pair p{w.pp.a[k], w.pp.b[k]};
+    if (before.count(p)) {
+      ++kept;
+      EXPECT_EQ(w.pp.hist[k * st + 0], p.first);
+      EXPECT_EQ(w.pp.hist[k * st + 1], p.second);
+      EXPECT_GE(w.pp.hist[k * st + 2], 1000.0);
+      tags.insert(w.pp.hist[k * st + 2]);
+    } else {
+      ++fresh;
+      for (int c = 0; c < st; ++c) EXPECT_EQ(w.pp.hist[k * st + c], 0.0);
+    }
+  }
+  EXPECT_EQ(tags.size(), kept);  // each old history went to exactly one new candidate
+  EXPECT_GT(kept, 100u);
+  EXPECT_GT(fresh + (before.size() - kept), 0u);  // the list did change
+  for (std::size_t k = 0; k < w.pw.size(); ++k) {
+    if (w.pw.hist[k * st] != 0.0) {
+      EXPECT_EQ(w.pw.hist[k * st], 7.0 + w.pw.a[k]);
+    }
+  }
+}
+
+// A killed body's elements appear in no candidate (pairs or walls), and the rest of the list is
+// the brute force over the live elements.
+TEST(BroadPhase, KilledBodyLeavesTheCandidateLists) {
+  ss::World w;
+  random_cloud(w, 5);
+  const ss::PhysicsOptions o = options();
+  ss::Simulation sim(w, o);
+  sim.broad_phase().rebuild(w);
+  // Kill the body with the most candidates, and one touching the floor.
+  std::vector<int> count(w.bodies.size(), 0);
+  for (std::size_t k = 0; k < w.pp.size(); ++k) {
+    ++count[w.elems.body[w.pp.a[k]]];
+    ++count[w.elems.body[w.pp.b[k]]];
+  }
+  const auto victim =
+      static_cast<std::uint32_t>(std::max_element(count.begin(), count.end()) - count.begin());
+  ASSERT_GT(count[victim], 0);
+  ASSERT_GT(w.pw.size(), 0u);
+  const std::uint32_t floor_victim = w.elems.body[w.pw.a[0]];
+  w.kill_body(victim);
+  w.kill_body(floor_victim);
+  sim.broad_phase().invalidate();
+  sim.step();  // rebuilds, and a step with dead bodies runs
+  for (std::size_t k = 0; k < w.pp.size(); ++k) {
+    EXPECT_NE(w.elems.body[w.pp.a[k]], victim);
+    EXPECT_NE(w.elems.body[w.pp.b[k]], victim);
+    EXPECT_NE(w.elems.body[w.pp.a[k]], floor_victim);
+    EXPECT_NE(w.elems.body[w.pp.b[k]], floor_victim);
+  }
+  for (std::size_t k = 0; k < w.pw.size(); ++k) {
+    EXPECT_NE(w.elems.body[w.pw.a[k]], victim);
+    EXPECT_NE(w.elems.body[w.pw.a[k]], floor_victim);
+  }
+  sim.broad_phase().rebuild(w);
+  EXPECT_EQ(candidates(w.pp), brute_pairs(w, o.skin));
+  // The dead bodies take no force and do not move.
+  const Vec3 xv = w.bodies.x[victim];
+  sim.run_steps(5);
+  EXPECT_EQ(w.bodies.x[victim], xv);
+  EXPECT_EQ(w.bodies.f[victim], Vec3::Zero());
+}
+
+// The lists cover every contact as long as no element moved more than skin / 2 (two elements
+// approaching each other close the skin between them), or an element plus a wall more than the
+// skin: just below stays valid, just above needs a rebuild.
+TEST(BroadPhase, NeedsRebuildOnceAnElementMovedHalfTheSkin) {
+  ss::World w;
+  random_cloud(w, 9);
+  const ss::PhysicsOptions o = options();
+  ss::Simulation sim(w, o);
+  ss::BroadPhase& bp = sim.broad_phase();
+  bp.rebuild(w);
+  EXPECT_FALSE(bp.needs_rebuild(w));
+  const double s = o.skin;
+  const Vec3 dir = Vec3(1, -2, 2) / 3.0;
+  const std::uint32_t b = 17;
+  const Vec3 x0 = w.bodies.x[b];
+  w.bodies.x[b] = x0 + 0.49 * s * dir;
+  w.update_elements(b);
+  EXPECT_FALSE(bp.needs_rebuild(w));
+  w.bodies.x[b] = x0 + 0.51 * s * dir;
+  w.update_elements(b);
+  EXPECT_TRUE(bp.needs_rebuild(w));
+  // A rotation moves the elements too (members at 0.6 r from the centre).
+  w.bodies.x[b] = x0;
+  w.update_elements(b);
+  EXPECT_FALSE(bp.needs_rebuild(w));
+  const Quat q0 = w.bodies.q[b];
+  const double lever = w.templates[w.bodies.tmpl[b]].elements[0].local.norm();
+  const double chord = 0.6 * s;  // > skin / 2
+  w.bodies.q[b] = Quat(Eigen::AngleAxisd(2 * std::asin(0.5 * chord / lever),
+                                         q0 * Vec3::UnitZ())) * q0;
+  w.update_elements(b);
+  EXPECT_TRUE(bp.needs_rebuild(w));
+  w.bodies.q[b] = q0;
+  w.update_elements(b);
+  EXPECT_FALSE(bp.needs_rebuild(w));
+  // Walls: a wall moved by 0.6 skin alone is fine; with an element moved 0.45 skin it is not.
+  w.walls[0].origin += Vec3(0, 0, 0.6 * s);
+  EXPECT_FALSE(bp.needs_rebuild(w));
+  w.bodies.x[b] = x0 + 0.45 * s * dir;
+  w.update_elements(b);
+  EXPECT_TRUE(bp.needs_rebuild(w));
+  // After the rebuild the references are the new positions.
+  bp.rebuild(w);
+  EXPECT_FALSE(bp.needs_rebuild(w));
+}
+
+/// Positions and orientations after 200 steps of the cloud falling on the panel under gravity.
+std::vector<double> falling_cloud_state(int threads) {
+  omp_set_num_threads(threads);
+  ss::World w;
+  random_cloud(w, 21);
+  w.dt = 2e-6;
+  ss::PhysicsOptions o = options();
+  o.gravity = Vec3(0, 0, -9.81);
+  ss::Simulation sim(w, o);
+  std::size_t touching_steps = 0;
+  for (int k = 0; k < 200; ++k) {
+    sim.step();
+    touching_steps += w.pp.touching_count() > 0 && w.pw.touching_count() > 0;
+  }
+  EXPECT_EQ(touching_steps, 200u);  // contacts (pairs and wall) all along: the forces matter
+  std::vector<double> out;
+  for (std::size_t i = 0; i < w.bodies.size(); ++i) {
+    for (int c = 0; c < 3; ++c) out.push_back(w.bodies.x[i][c]);
+    for (int c = 0; c < 3; ++c) out.push_back(w.bodies.v[i][c]);
+    for (int c = 0; c < 4; ++c) out.push_back(w.bodies.q[i].coeffs()[c]);
+  }
+  for (const double h : w.pp.hist) out.push_back(h);
+  return out;
+}
+
+// Determinism: every reduction is in a fixed order (per-body gather lists, candidate lists
+// concatenated by thread ranges in element order), so 1 and 2 threads give bit-identical results.
+TEST(BroadPhase, RunIsBitIdenticalWithOneAndTwoThreads) {
+  const int saved = omp_get_max_threads();
+  const std::vector<double> one = falling_cloud_state(1);
+  const std::vector<double> two = falling_cloud_state(2);
+  omp_set_num_threads(saved);
+  ASSERT_EQ(one.size(), two.size());
+  EXPECT_EQ(std::memcmp(one.data(), two.data(), one.size() * sizeof(double)), 0);
+  std::size_t differ = 0;
+  for (std::size_t i = 0; i < one.size(); ++i) differ += one[i] != two[i];
+  EXPECT_EQ(differ, 0u);
+}
+
+}  // namespace
