@@ -18,3 +18,9 @@ inline double deg2rad(double d) { return d * kPi / 180.0; }
 inline double rad2deg(double r) { return r * 180.0 / kPi; }
 
 }  // namespace ss
+
+namespace ss {
+/// Loops over fewer items than this run on one thread: forking threads for a few hundred
+/// contacts costs more than it saves (used as `#pragma omp parallel for if(n > kOmpMinItems)`).
+constexpr long kOmpMinItems = 2048;
+}  // namespace ss

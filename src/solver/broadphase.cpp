@@ -48,7 +48,7 @@ void merge_candidates(ContactSet& s, std::vector<std::uint32_t>&& na,
                       const std::vector<std::uint8_t>& kind_b,
                       const std::vector<std::uint32_t>& elem_body, std::size_t n_bodies,
                       bool wall_set) {
-  const int n_kb = wall_set ? kNumWallKinds : kMaxElemKinds;
+  const int n_kb = wall_set ? static_cast<int>(kNumWallKinds) : static_cast<int>(kMaxElemKinds);
   order_by_category(na, nb, kind_a, kind_b, n_kb);
   // Mixed-kind categories may hold flipped pairs out of (a, b) order: sort each such run.
   {
@@ -129,7 +129,7 @@ bool BroadPhase::needs_rebuild(const World& w) const {
     return true;
   double emax2 = 0;
   const auto n = static_cast<std::ptrdiff_t>(w.elems.size());
-#pragma omp parallel for reduction(max : emax2) schedule(static)
+#pragma omp parallel for reduction(max : emax2) schedule(static) if (n > kOmpMinItems)
   for (std::ptrdiff_t i = 0; i < n; ++i) {
     if (!w.elems.alive[i]) continue;
     emax2 = std::max(emax2, (w.elems.pos[i] - elem_ref_[i]).squaredNorm());
@@ -207,7 +207,7 @@ void BroadPhase::build_pairs(World& w, std::vector<std::uint32_t>& na,
   // list sorted by (a, b) whatever the thread count.
   const double skin = skin_;
   std::vector<std::vector<std::uint32_t>> bufa, bufb;
-#pragma omp parallel
+#pragma omp parallel if (n > static_cast<std::size_t>(kOmpMinItems))
   {
     const int nt = omp_get_num_threads(), tid = omp_get_thread_num();
 #pragma omp single
@@ -279,7 +279,7 @@ void BroadPhase::build_walls(World& w, std::vector<std::uint32_t>& na,
   if (w.walls.empty()) return;
   const double skin = skin_;
   std::vector<std::vector<std::uint32_t>> bufa, bufb;
-#pragma omp parallel
+#pragma omp parallel if (n > static_cast<std::size_t>(kOmpMinItems))
   {
     const int nt = omp_get_num_threads(), tid = omp_get_thread_num();
 #pragma omp single

@@ -45,7 +45,7 @@ void integrate_bodies(World& w) {
   ElementArrays& E = w.elems;
   const double dt = w.dt;
   const auto n = static_cast<std::ptrdiff_t>(B.size());
-#pragma omp parallel for schedule(static)
+#pragma omp parallel for schedule(static) if (n > kOmpMinItems)
   for (std::ptrdiff_t i = 0; i < n; ++i) {
     if (!B.alive[i]) continue;
     B.v[i] += B.f[i] * (B.inv_mass[i] * dt);
@@ -76,7 +76,7 @@ void gather_contact_forces(World& w) {
   const bool pp_ok = P.gather_offset.size() == B.size() + 1;
   const bool pw_ok = W.gather_offset.size() == B.size() + 1;
   const auto n = static_cast<std::ptrdiff_t>(B.size());
-#pragma omp parallel for schedule(static)
+#pragma omp parallel for schedule(static) if (n > kOmpMinItems)
   for (std::ptrdiff_t i = 0; i < n; ++i) {
     Vec3 f = Vec3::Zero(), t = Vec3::Zero();
     if (B.alive[i]) {

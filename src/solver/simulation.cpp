@@ -76,7 +76,7 @@ Simulation::Simulation(World& w, const PhysicsOptions& opt) : w_(w), opt_(opt), 
                          BodyArrays& B = w_.bodies;
                          const Vec3 g = opt_.gravity;
                          const auto n = static_cast<std::ptrdiff_t>(B.size());
-#pragma omp parallel for schedule(static)
+#pragma omp parallel for schedule(static) if (n > kOmpMinItems)
                          for (std::ptrdiff_t i = 0; i < n; ++i) B.f[i] += B.mass[i] * g;
                        }});
   }
@@ -87,7 +87,7 @@ Simulation::Simulation(World& w, const PhysicsOptions& opt) : w_(w), opt_(opt), 
                          BodyArrays& B = w_.bodies;
                          const double a = opt_.global_damping;
                          const auto n = static_cast<std::ptrdiff_t>(B.size());
-#pragma omp parallel for schedule(static)
+#pragma omp parallel for schedule(static) if (n > kOmpMinItems)
                          for (std::ptrdiff_t i = 0; i < n; ++i)
                            for (int k = 0; k < 3; ++k) {
                              const double vk = B.v[i][k], wk2 = B.w[i][k];

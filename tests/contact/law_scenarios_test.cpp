@@ -10,16 +10,30 @@
 
 #include <gtest/gtest.h>
 
+#include <omp.h>
+
 #include <algorithm>
 #include <cmath>
 #include <vector>
-#include <cstdio> // DBG
 
 namespace {
 
 using ss::kPi;
 using ss::Quat;
 using ss::Vec3;
+
+/// These worlds have one to three bodies: run them on one OpenMP thread (a fork/join per stage
+/// and step costs more than the work, and much more on a loaded machine). Restored on exit.
+class OneThread {
+ public:
+  OneThread() : saved_(omp_get_max_threads()) { omp_set_num_threads(1); }
+  ~OneThread() { omp_set_num_threads(saved_); }
+  OneThread(const OneThread&) = delete;
+  OneThread& operator=(const OneThread&) = delete;
+
+ private:
+  int saved_;
+};
 
 ss::LawChoice law(const char* normal, const char* damping, const char* tangential) {
   ss::LawChoice c;
@@ -45,6 +59,7 @@ struct CollisionResult {
 /// approaching along +x at speed v. Runs until the contact has ended and the spheres are apart.
 CollisionResult collide(const ss::LawChoice& c, const ss::PairParams& p, double r, double rho,
                         double v, double dt) {
+  const OneThread one;
   ss::World w;
   const auto tm = w.add_template(ss::test::sphere_template(r, rho));
   const double gap = 20 * v * dt;
@@ -84,13 +99,15 @@ CollisionResult collide(const ss::LawChoice& c, const ss::PairParams& p, double 
 }
 
 /// Restitution of the linear spring-dashpot m x'' = -k x - c x' when the force is not allowed to
-/// become attractive (the contact ends where k x + c x' = 0, before x = 0): with damping ratio z,
-/// e = exp(-z / sqrt(1 - z^2) (pi - atan(2 z sqrt(1 - z^2) / (1 - 2 z^2)))) for z < 1/sqrt 2
+/// become attractive (the contact ends where k x + c x' = 0, before x = 0). With damping ratio z
+/// and x = v0/wd exp(-z w t) sin(wd t), wd = w sqrt(1 - z^2), the force vanishes at
+/// wd t* = pi - atan2(2 z sqrt(1 - z^2), 1 - 2 z^2), where x' = -v0 exp(-z w t*) exactly, so
+/// e = exp(-z / sqrt(1 - z^2) (pi - atan2(2 z sqrt(1 - z^2), 1 - 2 z^2)))
 /// (Schwager and Poeschel, Phys. Rev. E 2007). Without the clamp it would be
 /// exp(-pi z / sqrt(1 - z^2)), which is the e that damping_ratio() inverts.
 double clamped_dashpot_restitution(double z) {
   const double s = std::sqrt(1 - z * z);
-  return std::exp(-z / s * (kPi - std::atan(2 * z * s / (1 - 2 * z * z))));
+  return std::exp(-z / s * (kPi - std::atan2(2 * z * s, 1 - 2 * z * z)));
 }
 
 constexpr double kR = 1e-3, kRho = 2500;
@@ -109,6 +126,20 @@ TEST(LawScenarios, DampingRatioInvertsTheDashpotRestitution) {
     EXPECT_NEAR(std::exp(-kPi * z / std::sqrt(1 - z * z)), e, 1e-14 * e) << e;
   }
   EXPECT_EQ(ss::damping_ratio(1.0), 0.0);
+}
+
+// With no attractive force the contact ends early and the classic zeta gives a larger e
+// (Schwager and Poeschel: 0.550 for 0.5); damping_ratio_no_attraction inverts the closed form
+// of the clamped dashpot written above, independently, and needs more damping than the classic.
+TEST(LawScenarios, DampingRatioNoAttractionInvertsTheClampedDashpot) {
+  for (double e : {0.2, 0.5, 0.809, 0.99}) {
+    const double z = ss::damping_ratio_no_attraction(e);
+    EXPECT_NEAR(clamped_dashpot_restitution(z), e, 1e-12) << e;
+    EXPECT_GT(z, ss::damping_ratio(e)) << e;
+    EXPECT_NEAR(ss::restitution_no_attraction(z), e, 1e-12) << e;
+  }
+  EXPECT_NEAR(clamped_dashpot_restitution(ss::damping_ratio(0.5)), 0.5503, 1e-4);
+  EXPECT_EQ(ss::damping_ratio_no_attraction(1.0), 0.0);
 }
 
 class ViscousCollision : public ::testing::TestWithParam<double> {};
@@ -150,7 +181,6 @@ TEST(LawScenarios, UndampedLinearCollisionIsElastic) {
   const ss::PairParams p = ss::test::params(kn, 0.0, 1.0);
   const double tc = linear_contact_time(kn, 0.0), dt = tc / 2000;
   const CollisionResult res = collide(law("linear", "none", "none"), p, kR, kRho, 0.5, dt);
-  std::printf("DBG lin e-1 %g ke %g p %g steps %g dmax %g\n", res.v_after/res.v_before-1, res.ke_after/res.ke_before-1, (res.p_after - res.p_before).norm()/res.p_before.norm(), res.contact_steps*dt/tc, res.max_overlap/(0.5 * std::sqrt(0.5*res.mass / kn))); // DBG
   EXPECT_NEAR(res.v_after / res.v_before, 1.0, 1e-3);
   EXPECT_NEAR(res.ke_after, res.ke_before, 1e-4 * res.ke_before);
   EXPECT_LE((res.p_after - res.p_before).norm(), 1e-12 * res.p_before.norm());
@@ -174,7 +204,6 @@ TEST(LawScenarios, HertzCollisionConservesEnergyAndReachesTheHertzOverlap) {
   const CollisionResult res = collide(law("hertz", "none", "none"), p, kR, kRho, v, tc / 2000);
   const double delta_max =
       std::pow(15 * m_eff * v * v / (16 * p.e_star * std::sqrt(r_eff)), 0.4);
-  std::printf("DBG hertz dmax %g/%g ke %g v %g steps %g\n", res.max_overlap, delta_max, res.ke_after/res.ke_before-1, res.v_after/res.v_before, res.contact_steps/2000.); // DBG
   EXPECT_NEAR(res.max_overlap, delta_max, 0.02 * delta_max);
   EXPECT_NEAR(res.ke_after, res.ke_before, 1e-3 * res.ke_before);
   EXPECT_NEAR(res.v_after / res.v_before, 1.0, 1e-3);
@@ -193,6 +222,7 @@ class ObliqueImpact : public ::testing::TestWithParam<double> {};
 TEST_P(ObliqueImpact, GrossSlidingReboundFollowsImpulseTheory) {
   const double e = GetParam(), mu = 0.3, vn = 0.5, vt = 3.0, kn = 1e5, r = kR;
   ASSERT_GT(vt, 2.5 * 3.5 * mu * (1 + e) * vn);  // gross sliding with margin
+  const OneThread one;
   ss::World w;
   ss::Wall floor;
   floor.kind = ss::kWallPanel;
@@ -223,9 +253,8 @@ TEST_P(ObliqueImpact, GrossSlidingReboundFollowsImpulseTheory) {
   }
   ASSERT_TRUE(was);
   ASSERT_EQ(w.pw.touching_count(), 0u);
-  const double dv = mu * (1 + e) * vn;
+  const double dv = mu * (1 + o.particle_wall.restitution) * vn;  // the pair's e
   const Vec3 vel = w.bodies.v[b], om = w.bodies.w[b];
-  std::printf("DBG oblique e=%g dvt %.6f om %.6f vz %.6f\n", e, (vt-vel.x())/dv-1, om.y()/(2.5*dv/r)-1, w.bodies.v[b].z()/vn); // DBG
   EXPECT_NEAR(vel.x(), vt - dv, 0.02 * (vt - dv));
   EXPECT_NEAR(vt - vel.x(), dv, 0.02 * dv);  // the change itself, the sharper check
   EXPECT_NEAR(om.y(), 2.5 * dv / r, 0.02 * 2.5 * dv / r);
@@ -251,6 +280,7 @@ struct InclineResult {
 /// tilting gravity: first it settles under the normal component g cos(theta) only, then the
 /// tangential component g sin(theta) along +x is switched on and it runs 0.3 s.
 InclineResult incline(double theta, double mu) {
+  const OneThread one;
   const double r = kR, g = 9.81, kn = 100;
   InclineResult out;
   out.r = r;
@@ -304,7 +334,6 @@ InclineResult incline(double theta, double mu) {
   }
   out.accel = (w.bodies.v[b].x() - v1) / (n * w.dt - t1);
   EXPECT_EQ(w.pw.touching_count(), 3u);  // it neither tipped nor lifted off
-  std::printf("DBG incline th=%g disp=%g r accel=%g\n", theta, out.max_disp / r, out.accel); // DBG
   return out;
 }
 

@@ -1,8 +1,11 @@
 // Sphere against the analytic walls: rectangular panel, circular disk, cylinder shell. The wall
 // point nearest to the sphere centre is found by hand (face, edge, corner, rim); the contact is
-// there when that distance d is below r, with overlap r - d, normal from the nearest point to the
-// centre (the wall is B, the sphere A), and the contact point in the middle of the overlap,
-// nearest + n (r - d) / 2. Walls are two-sided.
+// there when that distance d is below r, with overlap delta = r - d, normal n from the nearest
+// point to the centre (the wall is B, the sphere A), and the contact point in the middle of the
+// overlap: the overlap lies between the wall point q and the sphere's deepest point c - r n =
+// q - delta n, so the point is q - n delta / 2 (as for two spheres, where it is B's surface point
+// minus n delta / 2). Walls are two-sided.
+#include "contact/pairs/sphere_sphere.h"
 #include "contact/pairs/sphere_wall.h"
 #include "contact/wall.h"
 
@@ -27,14 +30,15 @@ void expect_vec_near(const Vec3& a, const Vec3& b, double tol) {
   EXPECT_NEAR(a.z(), b.z(), tol);
 }
 
-/// Expected contact from the hand-found nearest point q: d = |c - q|, n = (c - q)/d.
+/// Expected contact from the hand-found nearest point q: d = |c - q|, n = (c - q)/d, point in the
+/// middle of q and the sphere's deepest point c - r n.
 void expect_contact(const ContactGeom& g, const Vec3& c, double r, const Vec3& q,
                     double tol = 1e-15) {
   const double d = (c - q).norm();
   const Vec3 n = (c - q) / d;
   EXPECT_NEAR(g.overlap, r - d, tol);
   expect_vec_near(g.normal, n, 1e-12);
-  expect_vec_near(g.point, q + 0.5 * (r - d) * n, tol);
+  expect_vec_near(g.point, 0.5 * (q + (c - r * n)), tol);
   EXPECT_NEAR(g.r_eff, r, 0.0);
 }
 
@@ -63,7 +67,7 @@ TEST(SpherePanel, FaceContact) {
   ASSERT_TRUE(sphere_panel(c, r, w, g));
   EXPECT_NEAR(g.overlap, 0.0375, 1e-15);
   expect_vec_near(g.normal, Vec3::UnitZ(), 1e-14);
-  expect_vec_near(g.point, Vec3(1.2, 1.9, 3.0 + 0.5 * 0.0375), 1e-15);
+  expect_vec_near(g.point, Vec3(1.2, 1.9, 3.0 - 0.5 * 0.0375), 1e-15);  // deepest z 2.9625
 }
 
 // Behind the panel (two-sided): the normal is -n and the overlap the same.
@@ -76,7 +80,7 @@ TEST(SpherePanel, BehindThePanelTheNormalFlips) {
   ASSERT_TRUE(sphere_panel(c, r, w, g));
   EXPECT_NEAR(g.overlap, 0.0375, 1e-15);
   expect_vec_near(g.normal, -Vec3::UnitZ(), 1e-14);
-  expect_vec_near(g.point, Vec3(1.2, 1.9, 3.0 - 0.5 * 0.0375), 1e-15);
+  expect_vec_near(g.point, Vec3(1.2, 1.9, 3.0 + 0.5 * 0.0375), 1e-15);  // deepest z 3.0375
 }
 
 // Past the edge u = +half_u: the nearest point is on the edge, (0.5, b, 0) in panel
@@ -91,7 +95,7 @@ TEST(SpherePanel, EdgeContactUsesTheNearestPointOnTheEdge) {
   ASSERT_TRUE(sphere_panel(c, r, w, g));
   EXPECT_NEAR(g.overlap, 0.05, 1e-15);
   expect_vec_near(g.normal, Vec3(0.6, 0, 0.8), 1e-14);
-  expect_vec_near(g.point, q + 0.025 * Vec3(0.6, 0, 0.8), 1e-15);
+  expect_vec_near(g.point, q - 0.025 * Vec3(0.6, 0, 0.8), 1e-15);
   // Past the edge v = -half_v, from below.
   const Vec3 q2 = o + Vec3(-0.2, -0.3, 0);
   const Vec3 c2 = q2 + Vec3(0, -0.048, -0.064);  // d = 0.08
@@ -113,7 +117,7 @@ TEST(SpherePanel, CornerContact) {
   ASSERT_TRUE(sphere_panel(c, r, w, g));
   EXPECT_NEAR(g.overlap, 0.04, 1e-15);
   expect_vec_near(g.normal, Vec3(1, 2, 2) / 3.0, 1e-14);
-  expect_vec_near(g.point, q + 0.02 * Vec3(1, 2, 2) / 3.0, 1e-15);
+  expect_vec_near(g.point, q - 0.02 * Vec3(1, 2, 2) / 3.0, 1e-15);
 }
 
 // Just apart: at h = r(1 + 1e-9) over the face, at distance r(1 + 1e-9) from an edge (while
@@ -150,7 +154,26 @@ TEST(SpherePanel, RotatedPanelGivesTheRotatedContact) {
   ASSERT_TRUE(sphere_panel(o + R * c, r, wr, g));
   EXPECT_NEAR(g.overlap, 0.05, 1e-14);
   expect_vec_near(g.normal, R * Vec3(0.6, 0, 0.8), 1e-13);
-  expect_vec_near(g.point, o + R * (q + 0.025 * Vec3(0.6, 0, 0.8)), 1e-14);
+  expect_vec_near(g.point, o + R * (q - 0.025 * Vec3(0.6, 0, 0.8)), 1e-14);
+}
+
+// A plane is the limit of a sphere of infinite radius: a sphere against a panel and the same
+// sphere against a sphere of radius R whose surface is tangent to the panel at the nearest point
+// give the same overlap, normal and contact point up to O(delta^2 / R).
+TEST(SpherePanel, ContactAgreesWithTheLargeSphereLimit) {
+  const Wall w = panel(Vec3(1, 2, 3));
+  const double r = 0.1, big = 1e4;
+  const Vec3 c = Vec3(1.1, 2.05, 3.07);  // delta = 0.03 over the face
+  ContactGeom gp, gs;
+  ASSERT_TRUE(sphere_panel(c, r, w, gp));
+  const Vec3 cb = Vec3(1.1, 2.05, 3.0 - big);  // big sphere below, touching the plane z = 3
+  ASSERT_TRUE(ss::pairs::sphere_sphere(c, r, cb, big, gs));
+  EXPECT_NEAR(gp.overlap, gs.overlap, 1e-10);
+  expect_vec_near(gp.normal, gs.normal, 1e-12);
+  expect_vec_near(gp.point, gs.point, 1e-9);
+  // The point lies inside both bodies: within r of the sphere centre and behind the wall face.
+  EXPECT_LT((gp.point - c).norm(), r);
+  EXPECT_LT((gp.point - w.origin).dot(w.normal), 0.0);
 }
 
 // ------------------------------------------------------------------------------ disk
@@ -174,7 +197,7 @@ TEST(SphereDisk, FaceContactAndTwoSided) {
   ASSERT_TRUE(sphere_disk(c, r, w, g));
   EXPECT_NEAR(g.overlap, 0.03, 1e-15);
   expect_vec_near(g.normal, Vec3::UnitZ(), 1e-14);
-  expect_vec_near(g.point, o + Vec3(0.3, -0.2, 0.015), 1e-15);
+  expect_vec_near(g.point, o + Vec3(0.3, -0.2, -0.015), 1e-15);  // between z = 0 and -0.03
   ASSERT_TRUE(sphere_disk(o + Vec3(0.3, -0.2, -0.07), r, w, g));
   expect_vec_near(g.normal, -Vec3::UnitZ(), 1e-14);
   EXPECT_NEAR(g.overlap, 0.03, 1e-15);
@@ -193,7 +216,7 @@ TEST(SphereDisk, RimContactBeyondTheRadius) {
   ASSERT_TRUE(sphere_disk(c, r, w, g));
   EXPECT_NEAR(g.overlap, 0.05, 1e-15);
   expect_vec_near(g.normal, 0.6 * e + Vec3(0, 0, 0.8), 1e-14);
-  expect_vec_near(g.point, q + 0.025 * (0.6 * e + Vec3(0, 0, 0.8)), 1e-15);
+  expect_vec_near(g.point, q - 0.025 * (0.6 * e + Vec3(0, 0, 0.8)), 1e-15);
   // Just apart at the rim: distance r (1 + 1e-9) from the rim point, height below r.
   const Vec3 c_far = q + r * (1 + 1e-9) * (0.6 * e + Vec3(0, 0, 0.8));
   EXPECT_FALSE(sphere_disk(c_far, r, w, g));
@@ -231,7 +254,8 @@ Wall cylinder(const Vec3& o) {
 }
 
 // From inside: centre at radius 0.45 (r = 0.1): overlap 0.05, the nearest wall point is at
-// radius 0.5 in the same direction and the normal points inward, toward the axis.
+// radius 0.5 in the same direction and the normal points inward, toward the axis; the overlap
+// spans radii 0.5 to 0.55, its middle is at 0.525.
 TEST(SphereCylinder, FromInsideNormalPointsToTheAxis) {
   const Vec3 o(0.2, -0.1, 1.0);
   const Wall w = cylinder(o);
@@ -242,10 +266,10 @@ TEST(SphereCylinder, FromInsideNormalPointsToTheAxis) {
   ASSERT_TRUE(sphere_cylinder(c, r, w, g));
   EXPECT_NEAR(g.overlap, 0.05, 1e-15);
   expect_vec_near(g.normal, -e, 1e-14);
-  expect_vec_near(g.point, o + 0.475 * e + Vec3(0, 0, 0.1), 1e-15);
+  expect_vec_near(g.point, o + 0.525 * e + Vec3(0, 0, 0.1), 1e-15);
 }
 
-// From outside: centre at radius 0.56: overlap 0.04, outward normal.
+// From outside: centre at radius 0.56: overlap 0.04 (radii 0.46 to 0.5), outward normal.
 TEST(SphereCylinder, FromOutsideNormalPointsAway) {
   const Vec3 o(0.2, -0.1, 1.0);
   const Wall w = cylinder(o);
@@ -256,7 +280,7 @@ TEST(SphereCylinder, FromOutsideNormalPointsAway) {
   ASSERT_TRUE(sphere_cylinder(c, r, w, g));
   EXPECT_NEAR(g.overlap, 0.04, 1e-14);
   expect_vec_near(g.normal, e, 1e-14);
-  expect_vec_near(g.point, o + 0.52 * e + Vec3(0, 0, -0.15), 1e-14);
+  expect_vec_near(g.point, o + 0.48 * e + Vec3(0, 0, -0.15), 1e-14);
 }
 
 // Beyond axial_max the nearest point is on the rim circle (radius 0.5, axial 0.4). From outside:
@@ -272,7 +296,7 @@ TEST(SphereCylinder, NearTheRimTheNearestPointIsOnTheRimCircle) {
   ASSERT_TRUE(sphere_cylinder(q + 0.04 * e + 0.03 * z, r, w, g));
   EXPECT_NEAR(g.overlap, 0.05, 1e-14);
   expect_vec_near(g.normal, 0.8 * e + 0.6 * z, 1e-13);
-  expect_vec_near(g.point, q + 0.025 * (0.8 * e + 0.6 * z), 1e-14);
+  expect_vec_near(g.point, q - 0.025 * (0.8 * e + 0.6 * z), 1e-14);
   ASSERT_TRUE(sphere_cylinder(q - 0.04 * e + 0.03 * z, r, w, g));
   EXPECT_NEAR(g.overlap, 0.05, 1e-14);
   expect_vec_near(g.normal, -0.8 * e + 0.6 * z, 1e-13);
@@ -321,7 +345,7 @@ TEST(SphereCylinder, TiltedAxis) {
 // ------------------------------------------------------------------------------ wall_distance
 
 // wall_distance (used by the broad phase) and the kernels agree: wherever a kernel reports a
-// contact, the distance to the wall is r - overlap and the nearest point is point - n overlap/2;
+// contact, the distance to the wall is r - overlap and the nearest point is point + n overlap/2;
 // wherever the distance is below r (and not zero), the kernel reports a contact.
 TEST(SphereWallDistance, AgreesWithTheKernelsOverlap) {
   std::mt19937_64 rng(12345);
@@ -347,7 +371,7 @@ TEST(SphereWallDistance, AgreesWithTheKernelsOverlap) {
       if (hit) {
         ++contacts[k];
         EXPECT_NEAR(d, r - g.overlap, 1e-14) << "wall " << k << " at " << c.transpose();
-        expect_vec_near(ss::wall_closest_point(w, c), g.point - 0.5 * g.overlap * g.normal,
+        expect_vec_near(ss::wall_closest_point(w, c), g.point + 0.5 * g.overlap * g.normal,
                         1e-14);
       } else {
         EXPECT_GE(d, r * (1 - 1e-14)) << "wall " << k << " at " << c.transpose();

@@ -25,6 +25,18 @@ using ss::Quat;
 using ss::Vec3;
 using Pair = std::pair<std::uint32_t, std::uint32_t>;
 
+/// Sets the OpenMP thread count for a scope (restored on exit).
+class Threads {
+ public:
+  explicit Threads(int n) : saved_(omp_get_max_threads()) { omp_set_num_threads(n); }
+  ~Threads() { omp_set_num_threads(saved_); }
+  Threads(const Threads&) = delete;
+  Threads& operator=(const Threads&) = delete;
+
+ private:
+  int saved_;
+};
+
 /// A two-sphere clump (members at +-0.6 r along the body x axis, radius r). The mass properties
 /// are a plausible approximation: the broad phase does not use them.
 ss::ShapeTemplate dimer(double r, double rho) {
@@ -108,13 +120,17 @@ ss::PhysicsOptions options() {
 
 // The grid finds exactly the brute-force candidate set, in (a, b) order, with no pair of one
 // body, and the wall candidates are the elements within r + skin of the wall.
+// The build is threaded by element ranges: done with 2 threads (and 1, further down).
 TEST(BroadPhase, CandidatesEqualTheBruteForceList) {
   ss::World w;
   random_cloud(w, 7);
   ASSERT_EQ(w.elems.size(), 500u);
   const ss::PhysicsOptions o = options();
   ss::Simulation sim(w, o);
-  sim.broad_phase().rebuild(w);
+  {
+    const Threads two(2);
+    sim.broad_phase().rebuild(w);
+  }
   const std::vector<Pair> got = candidates(w.pp), want = brute_pairs(w, o.skin);
   ASSERT_GT(want.size(), 200u);  // a dense cloud: the test means something
   EXPECT_EQ(got, want);          // same pairs, same (a, b) order
@@ -126,6 +142,7 @@ TEST(BroadPhase, CandidatesEqualTheBruteForceList) {
   std::sort(wall_got.begin(), wall_got.end());
   EXPECT_EQ(wall_got, wall_want);
   // After the bodies move (200 steps), a rebuild still matches the brute force.
+  const Threads one(1);
   sim.run_steps(200);
   sim.broad_phase().rebuild(w);
   EXPECT_EQ(candidates(w.pp), brute_pairs(w, o.skin));
@@ -206,6 +223,7 @@ TEST(BroadPhase, KilledBodyLeavesTheCandidateLists) {
   ASSERT_GT(count[victim], 0);
   ASSERT_GT(w.pw.size(), 0u);
   const std::uint32_t floor_victim = w.elems.body[w.pw.a[0]];
+  const Threads one(1);
   w.kill_body(victim);
   w.kill_body(floor_victim);
   sim.broad_phase().invalidate();
@@ -277,7 +295,7 @@ TEST(BroadPhase, NeedsRebuildOnceAnElementMovedHalfTheSkin) {
 
 /// Positions and orientations after 200 steps of the cloud falling on the panel under gravity.
 std::vector<double> falling_cloud_state(int threads) {
-  omp_set_num_threads(threads);
+  const Threads t(threads);
   ss::World w;
   random_cloud(w, 21);
   w.dt = 2e-6;
@@ -303,10 +321,8 @@ std::vector<double> falling_cloud_state(int threads) {
 // Determinism: every reduction is in a fixed order (per-body gather lists, candidate lists
 // concatenated by thread ranges in element order), so 1 and 2 threads give bit-identical results.
 TEST(BroadPhase, RunIsBitIdenticalWithOneAndTwoThreads) {
-  const int saved = omp_get_max_threads();
   const std::vector<double> one = falling_cloud_state(1);
   const std::vector<double> two = falling_cloud_state(2);
-  omp_set_num_threads(saved);
   ASSERT_EQ(one.size(), two.size());
   EXPECT_EQ(std::memcmp(one.data(), two.data(), one.size() * sizeof(double)), 0);
   std::size_t differ = 0;

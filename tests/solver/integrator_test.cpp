@@ -12,15 +12,29 @@
 
 #include <gtest/gtest.h>
 
+#include <omp.h>
+
 #include <algorithm>
 #include <cmath>
-#include <cstdio> // DBG
 
 namespace {
 
 using ss::Mat3;
 using ss::Quat;
 using ss::Vec3;
+
+/// These worlds have one or two bodies: run them on one OpenMP thread (a fork/join per stage
+/// and step costs more than the work, and much more on a loaded machine). Restored on exit.
+class OneThread {
+ public:
+  OneThread() : saved_(omp_get_max_threads()) { omp_set_num_threads(1); }
+  ~OneThread() { omp_set_num_threads(saved_); }
+  OneThread(const OneThread&) = delete;
+  OneThread& operator=(const OneThread&) = delete;
+
+ private:
+  int saved_;
+};
 
 /// A template with one sphere element and given principal moments, anisotropic path.
 ss::ShapeTemplate rigid_template(const Vec3& inertia) {
@@ -51,6 +65,7 @@ const Quat kQ0 = Quat(Eigen::AngleAxisd(0.9, Vec3(1, -2, 3).normalized()));
 // Torque-free asymmetric body spun about a general axis: |w| dt = 1e-3, 1e5 steps (16 turns).
 // L (world) and the kinetic energy must stay at their initial values within 1e-6 relative.
 TEST(Integrator, AsymmetricFreeBodyConservesAngularMomentumAndEnergy) {
+  const OneThread one;
   const Vec3 I = Vec3(1, 2, 3) * 1e-9;
   ss::World w;
   const auto tm = w.add_template(rigid_template(I));
@@ -71,7 +86,6 @@ TEST(Integrator, AsymmetricFreeBodyConservesAngularMomentumAndEnergy) {
     min_w1 = std::min(min_w1, w1);
     max_w1 = std::max(max_w1, w1);
   }
-  std::printf("DBG asym dl %g de %g\n", max_dl, max_de); // DBG
   EXPECT_LT(max_dl, 1e-6);
   EXPECT_LT(max_de, 1e-6);
   // The motion is not trivial: the body-frame angular velocity wanders a lot.
@@ -82,6 +96,7 @@ TEST(Integrator, AsymmetricFreeBodyConservesAngularMomentumAndEnergy) {
 /// Largest and smallest body-frame angular velocity component k over n steps, starting from a
 /// spin w0 about body axis k with a perturbation eps w0 on the two other axes.
 std::pair<double, double> spin_about_axis(int k, int n) {
+  const OneThread one;
   const Vec3 I = Vec3(1, 2, 3) * 1e-9;
   ss::World w;
   const auto tm = w.add_template(rigid_template(I));
@@ -106,9 +121,9 @@ std::pair<double, double> spin_about_axis(int k, int n) {
 // within w0 t = 30 the body flips and the body-frame component about that axis changes sign.
 // About the smallest and the largest axes the motion is stable: the component stays ~ w0.
 TEST(Integrator, IntermediateAxisInstability) {
+  const OneThread one;
   const int n = 30000;  // w0 t = 30
   const auto mid = spin_about_axis(1, n);
-  std::printf("DBG dzh %g %g %g\n", mid.first, spin_about_axis(0, n).first, spin_about_axis(2, n).first); // DBG
   EXPECT_LT(mid.first, -0.5 * 10.0);  // flipped
   const auto small = spin_about_axis(0, n);
   EXPECT_GT(small.first, 0.999 * 10.0);
@@ -120,6 +135,7 @@ TEST(Integrator, IntermediateAxisInstability) {
 // (w1 + i w2)(t) = (w1 + i w2)(0) exp(i Omega t), Omega = (I3 - I1)/I1 w3. The unwrapped phase
 // after t must be Omega t within 1e-3 of the total angle.
 TEST(Integrator, AxisymmetricBodyPrecessesAtTheEulerRate) {
+  const OneThread one;
   const Vec3 I = Vec3(2, 2, 3) * 1e-9;
   ss::World w;
   const auto tm = w.add_template(rigid_template(I));
@@ -139,7 +155,6 @@ TEST(Integrator, AxisymmetricBodyPrecessesAtTheEulerRate) {
     prev = cur;
   }
   const double expected = omega * n * w.dt;
-  std::printf("DBG prec %g %g\n", phase/expected-1, prev.z()/wb.z()-1); // DBG
   EXPECT_NEAR(phase, expected, 1e-3 * expected);
   EXPECT_NEAR(prev.z(), wb.z(), 1e-3 * wb.z());
   EXPECT_NEAR(std::hypot(prev.x(), prev.y()), wb.x(), 1e-3 * wb.x());
@@ -151,6 +166,7 @@ TEST(Integrator, AxisymmetricBodyPrecessesAtTheEulerRate) {
 // isotropic body is O((w dt)^2) per radian turned: with |w| dt = 1e-4 and 1e4 steps (1 rad),
 // ~1e-8, so 1e-6 is a real bound.
 TEST(Integrator, IsotropicFastPathAgreesWithTheGeneralPath) {
+  const OneThread one;
   ss::Config cfg = ss::test::tc105_case();
   ss::ShapeTemplate t = ss::build_clump(cfg);
   ASSERT_TRUE(t.isotropic);
@@ -167,7 +183,6 @@ TEST(Integrator, IsotropicFastPathAgreesWithTheGeneralPath) {
   w.dt = 1e-4 / w0.norm();
   for (int k = 0; k < 10000; ++k) ss::integrate_bodies(w);
   const Quat qa = w.bodies.q[a], qb = w.bodies.q[b];
-  std::printf("DBG iso %g %g %g\n", qa.angularDistance(qb), qa.angularDistance(Quat(Eigen::AngleAxisd(w0.norm() * 10000 * w.dt, w0.normalized())) * kQ0), (w.bodies.w[b] - w0).norm()/w0.norm()); // DBG
   EXPECT_LT(qa.angularDistance(qb), 1e-6);
   // Both are the exact rotation of an isotropic body: about the fixed axis w0 by |w0| t.
   const Quat exact = Quat(Eigen::AngleAxisd(w0.norm() * 10000 * w.dt, w0.normalized())) * kQ0;
@@ -181,6 +196,7 @@ TEST(Integrator, IsotropicFastPathAgreesWithTheGeneralPath) {
 // steps (t = N dt) x_N = x0 + v0 t + a dt^2 N (N + 1) / 2 = x0 + v0 t + a t^2 / 2 + a t dt / 2:
 // the continuous result plus the half-step offset a t dt / 2. Compared to 1e-12.
 TEST(Integrator, ConstantForceGivesTheExactDiscreteLeapfrogTrajectory) {
+  const OneThread one;
   ss::World w;
   const auto tm = w.add_template(ss::test::sphere_template(1e-3, 2500));
   const Vec3 x0(0.01, -0.02, 0.03), v0(0.3, 0.1, -0.2), f(2e-5, -1e-5, 5e-5);
@@ -204,6 +220,7 @@ TEST(Integrator, ConstantForceGivesTheExactDiscreteLeapfrogTrajectory) {
 
 // The same through a whole Simulation step with gravity: a = g.
 TEST(Integrator, GravityInASimulationGivesTheDiscreteLeapfrogTrajectory) {
+  const OneThread one;
   ss::World w;
   const auto tm = w.add_template(ss::test::sphere_template(1e-3, 2500));
   const Vec3 x0(0.0, 0.0, 1.0), v0(0.5, 0.0, 0.0), g(0, 0, -9.81);
@@ -227,6 +244,7 @@ TEST(Integrator, GravityInASimulationGivesTheDiscreteLeapfrogTrajectory) {
 // time-reversible: Phi_h(q, -Lb') = (q0, -Lb0) where (q, Lb') = Phi_h(q0, Lb0). Large step
 // (|w| h = 0.3) so the test is not trivially near the identity.
 TEST(Integrator, DlmSplittingIsTimeReversible) {
+  const OneThread one;
   const Vec3 inv_I = Vec3(1.0, 0.5, 1.0 / 3.0) * 1e9;
   const Quat q0 = kQ0;
   const Vec3 Lb0 = Vec3(0.7, -1.1, 0.4) * 1e-9;

@@ -47,7 +47,7 @@ void run_law(const LawInput& in, const PairParams& p, ContactSet& s, bool wall_s
   const auto n_c = static_cast<std::ptrdiff_t>(s.size());
   const int stride = s.stride;
   constexpr int kRollOffset = T::history;  // history layout: tangential, then rolling
-#pragma omp parallel for schedule(static)
+#pragma omp parallel for schedule(static) if (n_c > kOmpMinItems)
   for (std::ptrdiff_t i = 0; i < n_c; ++i) {
     double* h = stride ? &s.hist[static_cast<std::size_t>(i) * stride] : nullptr;
     if (!s.touching[i]) {

@@ -20,7 +20,7 @@ inline bool from_closest(const Vec3& c, double r, const Vec3& p, const Vec3& fal
   const double dist = std::sqrt(d2);
   g.normal = dist > 1e-14 * r ? Vec3(d / dist) : fallback_normal;
   g.overlap = r - dist;
-  g.point = p + g.normal * (0.5 * g.overlap);  // middle of the overlap, as for two spheres
+  g.point = p - g.normal * (0.5 * g.overlap);  // middle of the overlap, as for two spheres
   g.r_eff = r;
   return true;
 }
