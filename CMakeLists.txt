@@ -12,6 +12,7 @@ endif()
 option(SS_BUILD_TESTS "Build the GoogleTest suite" ON)
 option(SS_BUILD_BENCH "Build the Google Benchmark kernels and whole-run benchmarks" ON)
 option(SS_NATIVE "Compile for this machine's CPU (-march=native)" OFF)
+option(SS_ROLLING "Compile the rolling-resistance sub-models (OFF: only rolling = none, for the cost benchmark)" ON)
 
 find_program(CCACHE_PROGRAM ccache)
 if(CCACHE_PROGRAM)

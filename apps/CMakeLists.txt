@@ -1,3 +1,7 @@
 add_executable(shapestudy shapestudy.cpp)
 target_compile_options(shapestudy PRIVATE ${SS_WARNINGS})
 target_link_libraries(shapestudy PRIVATE ss_scene CLI11::CLI11)
+if(MPI_CXX_FOUND)
+  target_link_libraries(shapestudy PRIVATE MPI::MPI_CXX)
+  target_compile_definitions(shapestudy PRIVATE SS_HAVE_MPI)
+endif()

@@ -14,8 +14,13 @@
 
 #include <CLI/CLI.hpp>
 #include <omp.h>
+#ifdef SS_HAVE_MPI
+#include <mpi.h>
+#endif
 
+#include <cmath>
 #include <cstdio>
+#include <cstdlib>
 #include <filesystem>
 #include <fstream>
 #include <iostream>
@@ -113,6 +118,19 @@ std::string default_out(const ss::CaseSetup& c) {
   return s.str();
 }
 
+// Under mpirun, trials are spread over the ranks (trial k on rank k mod size); each rank writes its
+// trials to its own file and rank 0 merges them into the one result file.
+struct Ranks {
+  int rank = 0, size = 1;
+  bool mpi = false;
+  void barrier() const {
+#ifdef SS_HAVE_MPI
+    if (mpi) MPI_Barrier(MPI_COMM_WORLD);
+#endif
+  }
+};
+Ranks g_ranks;
+
 int cmd_run(Options& o) {
   if (o.threads > 0) omp_set_num_threads(o.threads);
   const int threads = omp_get_max_threads();
@@ -135,65 +153,94 @@ int cmd_run(Options& o) {
   if (o.out.empty()) o.out = default_out(c);
   const std::filesystem::path outp(o.out);
   if (outp.has_parent_path()) std::filesystem::create_directories(outp.parent_path());
-  if (!o.quiet) {
+  if (!o.quiet && g_ranks.rank == 0) {
     print_setup(c, std::cout);
     std::cout << "threads     " << threads << "\n" << std::flush;
   }
-  ss::io::H5Writer h5(o.out);
-  std::vector<double> thetas;
-  for (std::int64_t k = 0; k < o.trials; ++k) {
-    ss::CaseSetup ck = c;
-    if (k > 0) {
-      ss::CaseOverrides co = o.co;
-      co.seed = static_cast<std::int64_t>(c.seed) + k;
-      ck = ss::resolve_case(co);
+  const Ranks& R = g_ranks;
+  const bool many = o.trials > 1 || R.size > 1;
+  const std::string my_out = R.size > 1 ? o.out + ".rank" + std::to_string(R.rank) : o.out;
+  auto group_of = [](std::int64_t k) {
+    char g[32];
+    std::snprintf(g, sizeof g, "/trials/%03lld", static_cast<long long>(k));
+    return std::string(g);
+  };
+  {
+    ss::io::H5Writer h5(my_out);
+    for (std::int64_t k = 0; k < o.trials; ++k) {
+      if (k % R.size != R.rank) continue;
+      ss::CaseSetup ck = c;
+      if (k > 0) {
+        ss::CaseOverrides co = o.co;
+        co.seed = static_cast<std::int64_t>(c.seed) + k;
+        ck = ss::resolve_case(co);
+      }
+      ss::Trial trial(ck);
+      ss::RunControl rc;
+      rc.threads = threads;
+      rc.progress = !o.quiet && R.size == 1;
+      rc.checkpoint_path =
+          o.checkpoint.empty() && ck.checkpoint_interval > 0 ? my_out + ".ckpt" : o.checkpoint;
+      rc.resume_path = k == 0 ? o.resume : "";
+      rc.stop_after_steps = o.stop_after;
+      const bool complete = trial.run(rc);
+      if (!complete) {
+        std::cout << "stopped at step " << trial.world().step << "; checkpoint "
+                  << rc.checkpoint_path << " (resume with --resume " << rc.checkpoint_path << ")\n";
+        return 3;
+      }
+      const ss::io::TrialRecord r = trial.record();
+      ss::io::write_trial(h5, many ? group_of(k) : "/", r);
+      if (!o.quiet || many) {
+        std::ostringstream line;
+        line << "trial " << k << " seed " << ck.seed;
+        if (R.size > 1) line << " (rank " << R.rank << ")";
+        line << ": ";
+        if (r.has_aor)
+          line << "AOR " << r.aor.theta_deg << " deg (from body centres " << r.aor_body.theta_deg
+               << " deg)";
+        else
+          line << "no AOR";
+        line << "; " << r.n_left << " left, " << r.n_sunk << " sunk of " << r.n_generated << "; "
+             << r.steps << " steps, " << r.sim_time << " s simulated in " << r.wall_time_s << " s ("
+             << static_cast<double>(r.steps) * static_cast<double>(ck.tmpl.elements.size()) *
+                    static_cast<double>(r.n_generated) / r.wall_time_s
+             << " sphere-steps/s)\n";
+        if (!r.warnings.empty()) line << "warnings:\n" << r.warnings;
+        std::cout << line.str() << std::flush;
+      }
+      if (!o.checkpoint.empty() || ck.checkpoint_interval > 0) {
+        std::error_code ec;
+        std::filesystem::remove(rc.checkpoint_path, ec);
+      }
     }
-    ss::Trial trial(ck);
-    ss::RunControl rc;
-    rc.threads = threads;
-    rc.progress = !o.quiet;
-    rc.checkpoint_path = o.checkpoint.empty() && ck.checkpoint_interval > 0 ? o.out + ".ckpt" : o.checkpoint;
-    rc.resume_path = k == 0 ? o.resume : "";
-    rc.stop_after_steps = o.stop_after;
-    const bool complete = trial.run(rc);
-    if (!complete) {
-      std::cout << "stopped at step " << trial.world().step << "; checkpoint " << rc.checkpoint_path
-                << " (resume with --resume " << rc.checkpoint_path << ")\n";
-      return 3;
-    }
-    const ss::io::TrialRecord r = trial.record();
-    char group[32];
-    std::snprintf(group, sizeof group, "/trials/%03lld", static_cast<long long>(k));
-    ss::io::write_trial(h5, o.trials == 1 ? "/" : group, r);
-    if (!o.quiet || o.trials > 1) {
-      std::cout << "trial " << k << " seed " << ck.seed << ": ";
-      if (r.has_aor)
-        std::cout << "AOR " << r.aor.theta_deg << " deg (from body centres " << r.aor_body.theta_deg
-                  << " deg)";
-      else
-        std::cout << "no AOR";
-      std::cout << "; " << r.n_left << " left, " << r.n_sunk << " sunk of " << r.n_generated
-                << "; " << r.steps << " steps, " << r.sim_time << " s simulated in " << r.wall_time_s
-                << " s (" << static_cast<double>(r.steps) * static_cast<double>(ck.tmpl.elements.size()) *
-                                 static_cast<double>(r.n_generated) / r.wall_time_s
-                << " sphere-steps/s)\n";
-      if (!r.warnings.empty()) std::cout << "warnings:\n" << r.warnings;
-    }
-    if (r.has_aor) thetas.push_back(r.aor.theta_deg);
+    if (many && R.size == 1) h5.attr("/trials", "count", o.trials);
+    h5.commit();
   }
-  if (o.trials > 1) {
-    h5.attr("/trials", "count", static_cast<std::int64_t>(o.trials));
+  R.barrier();
+  if (R.rank != 0) return 0;
+  if (R.size > 1) {
+    // Merge the ranks' files in trial order.
+    ss::io::H5Writer merged(o.out);
+    for (std::int64_t k = 0; k < o.trials; ++k)
+      merged.copy_from(o.out + ".rank" + std::to_string(k % R.size), group_of(k), group_of(k));
+    merged.attr("/trials", "count", o.trials);
+    merged.attr("/trials", "mpi_ranks", static_cast<std::int64_t>(R.size));
+    merged.commit();
+    for (int r = 0; r < R.size; ++r) std::filesystem::remove(o.out + ".rank" + std::to_string(r));
+  }
+  if (many) {
+    ss::io::H5Reader in(o.out);
+    std::vector<double> thetas;
+    for (const auto& g : in.children("/trials"))
+      if (in.exists("/trials/" + g + "/measure/aor"))
+        thetas.push_back(in.attr_double("/trials/" + g + "/measure/aor", "theta_deg"));
     double m = 0, s2 = 0;
     for (double t : thetas) m += t;
     m /= static_cast<double>(std::max<std::size_t>(1, thetas.size()));
     for (double t : thetas) s2 += (t - m) * (t - m);
     const double sd = thetas.size() > 1 ? std::sqrt(s2 / static_cast<double>(thetas.size() - 1)) : 0.0;
     std::cout << "AOR over " << thetas.size() << " trials: mean " << m << " deg, sd " << sd << " deg\n";
-  }
-  h5.commit();
-  if (!o.checkpoint.empty() || c.checkpoint_interval > 0) {
-    std::error_code ec;
-    std::filesystem::remove(o.checkpoint.empty() ? o.out + ".ckpt" : o.checkpoint, ec);
   }
   std::cout << "result      " << o.out << "\n";
   return 0;
@@ -202,6 +249,20 @@ int cmd_run(Options& o) {
 }  // namespace
 
 int main(int argc, char** argv) {
+#ifdef SS_HAVE_MPI
+  // Initialise MPI only when started by mpirun (a plain start stays a plain process).
+  if (std::getenv("OMPI_COMM_WORLD_SIZE") || std::getenv("PMI_SIZE")) {
+    MPI_Init(&argc, &argv);
+    g_ranks.mpi = true;
+    MPI_Comm_rank(MPI_COMM_WORLD, &g_ranks.rank);
+    MPI_Comm_size(MPI_COMM_WORLD, &g_ranks.size);
+  }
+  struct Finalize {
+    ~Finalize() {
+      if (g_ranks.mpi) MPI_Finalize();
+    }
+  } finalize;
+#endif
   CLI::App app{"shapestudy: angle of repose of the TC105 round robin with four particle "
                "representations on one DEM solver.\nWithout a subcommand it runs a case."};
   app.set_version_flag("--version", std::string(ss::code_version()));
@@ -255,9 +316,15 @@ int main(int argc, char** argv) {
     return cmd_run(o);
   } catch (const ss::ConfigError& e) {
     std::cerr << "shapestudy: error: " << e.what() << "\n";
+#ifdef SS_HAVE_MPI
+    if (g_ranks.mpi) MPI_Abort(MPI_COMM_WORLD, 2);
+#endif
     return 2;
   } catch (const std::exception& e) {
     std::cerr << "shapestudy: error: " << e.what() << "\n";
+#ifdef SS_HAVE_MPI
+    if (g_ranks.mpi) MPI_Abort(MPI_COMM_WORLD, 1);
+#endif
     return 1;
   }
 }

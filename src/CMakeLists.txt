@@ -33,6 +33,9 @@ ss_library(ss_shapes SOURCES ${SS_SHAPES_SRC} PUBLIC ss_core)
 
 file(GLOB_RECURSE SS_CONTACT_SRC CONFIGURE_DEPENDS contact/*.cpp)
 ss_library(ss_contact SOURCES ${SS_CONTACT_SRC} PUBLIC ss_shapes)
+if(NOT SS_ROLLING)
+  target_compile_definitions(ss_contact PRIVATE SS_NO_ROLLING)
+endif()
 
 file(GLOB SS_SOLVER_SRC CONFIGURE_DEPENDS solver/*.cpp)
 ss_library(ss_solver SOURCES ${SS_SOLVER_SRC} PUBLIC ss_contact)

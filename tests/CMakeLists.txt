@@ -14,3 +14,10 @@ gtest_discover_tests(ss_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600)
 
 add_test(NAME scripts_compare
          COMMAND /usr/bin/python3 ${CMAKE_SOURCE_DIR}/tests/scripts/test_compare.py)
+
+find_program(SS_MPIRUN mpirun)
+if(MPI_CXX_FOUND AND SS_MPIRUN)
+  add_test(NAME mpi_trials
+           COMMAND /usr/bin/python3 ${CMAKE_SOURCE_DIR}/tests/scripts/test_mpi_trials.py
+                   $<TARGET_FILE:shapestudy> ${SS_MPIRUN})
+endif()

@@ -486,6 +486,19 @@ void H5Writer::dataset(const std::string& path, const std::vector<std::size_t>& 
   write_dataset(file_, tmp_, path, dims, i32(), data);
 }
 
+void H5Writer::copy_from(const std::string& src_file, const std::string& src_path,
+                         const std::string& dst_path) {
+  if (file_ < 0) fail(tmp_, obj_desc("object", normalize(dst_path)), "writer already committed");
+  const auto comps = split_path(dst_path);
+  if (comps.size() > 1) ensure_groups(file_, tmp_, comps, comps.size() - 1);
+  const hid_t src = H5Fopen(src_file.c_str(), H5F_ACC_RDONLY, H5P_DEFAULT);
+  if (src < 0) fail_h5(src_file, "", "cannot open file for copying");
+  const herr_t rc = H5Ocopy(src, normalize(src_path).c_str(), file_,
+                            join_path(comps, comps.size()).c_str(), H5P_DEFAULT, H5P_DEFAULT);
+  H5Fclose(src);
+  check(rc, tmp_, obj_desc("object", normalize(dst_path)), "cannot copy from another file");
+}
+
 void H5Writer::commit() {
   if (file_ < 0) fail(tmp_, "", "writer already committed");
   check(H5Fflush(file_, H5F_SCOPE_LOCAL), tmp_, "", "cannot flush");

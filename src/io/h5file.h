@@ -59,6 +59,9 @@ class H5Writer {
   /// Flushes and closes the temporary file and renames it to path(). After commit() no other
   /// member except path() may be called. Throws on failure (the temporary file is then removed
   /// by the destructor).
+  /// Copies an object (group with everything below it, or dataset) from another HDF5 file.
+  void copy_from(const std::string& src_file, const std::string& src_path,
+                 const std::string& dst_path);
   void commit();
 
   /// The final file name (without ".tmp").
