@@ -24,6 +24,11 @@ struct ContactSet {
   std::vector<Vec3> couple;          ///< extra couple on A (-couple on B); only with rolling
   std::vector<double> hist;          ///< history, `stride` doubles per candidate
   int stride = 0;
+  /// State kept by narrow-phase kernels between steps (e.g. a warm start for an iterative
+  /// contact solve), `kernel_stride` doubles per candidate; carried across rebuilds like `hist`.
+  /// 0 when no kernel of the scene needs any.
+  std::vector<double> kernel_state;
+  int kernel_stride = 0;
   bool has_couple = false;
   std::vector<Batch> batches;
   /// Per-body gather lists (CSR): entries of body i in [offset[i], offset[i+1]); an entry
@@ -46,6 +51,7 @@ struct ContactSet {
     force.assign(n, Vec3::Zero());
     if (has_couple) couple.assign(n, Vec3::Zero());
     hist.assign(n * static_cast<std::size_t>(stride), 0.0);
+    kernel_state.assign(n * static_cast<std::size_t>(kernel_stride), 0.0);
   }
 };
 

@@ -34,6 +34,9 @@ struct PairTable {
   const char* pp_name[kMaxElemKinds][kMaxElemKinds] = {};
   const char* pw_name[kMaxElemKinds][kNumWallKinds] = {};
   const char* elem_name[kMaxElemKinds] = {};
+  /// Doubles of kernel state per candidate a cell needs between steps (ContactSet::kernel_state).
+  int pp_state[kMaxElemKinds][kMaxElemKinds] = {};
+  int pw_state[kMaxElemKinds][kNumWallKinds] = {};
 };
 
 /// The filled table (built once, thread-safe).

@@ -11,6 +11,8 @@ void write_set(BinWriter& out, const ContactSet& s) {
   out.vec(s.hist);
   out.vec(s.couple);
   out.pod(s.stride);
+  out.vec(s.kernel_state);
+  out.pod(s.kernel_stride);
 }
 void read_set(BinReader& in, ContactSet& s, const World& w, bool wall_set) {
   auto a = in.vec<std::uint32_t>();
@@ -19,6 +21,11 @@ void read_set(BinReader& in, ContactSet& s, const World& w, bool wall_set) {
   auto couple = in.vec<Vec3>();
   const int stride = in.pod<int>();
   if (stride != s.stride) throw RuntimeError("checkpoint history layout differs from this case's law");
+  auto kstate = in.vec<double>();
+  const int kstride = in.pod<int>();
+  if (kstride != s.kernel_stride)
+    throw RuntimeError("checkpoint kernel state layout differs from this case's pair kernels");
+  s.kernel_state = std::move(kstate);
   s.a = a;
   s.b = b;
   s.hist = std::move(hist);

@@ -52,6 +52,9 @@ struct ShapeTemplate {
   double lever_arm = 0;        ///< largest distance from the centre of mass to a contact point
   double mass_rel_tolerance = 0;  ///< stated relative error of the mass properties
   std::string mass_method;     ///< how mass properties were obtained
+  /// Representation-specific geometry read by the kernels of its element kind (e.g. the planes
+  /// of a potential particle, the grid of a level set); shared by all bodies of the template.
+  std::shared_ptr<const void> geometry;
   /// Effective mass at the largest lever arm, 1 / (1/m + L^2 / I_min) (time-step estimate).
   double effective_mass() const {
     const double imin = inertia.minCoeff();

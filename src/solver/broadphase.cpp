@@ -77,17 +77,20 @@ void merge_candidates(ContactSet& s, std::vector<std::uint32_t>&& na,
   };
   std::vector<std::uint32_t> oa = std::move(s.a), ob = std::move(s.b);
   std::vector<double> oh = std::move(s.hist);
+  std::vector<double> ok = std::move(s.kernel_state);
   std::vector<Vec3> oc = std::move(s.couple);
   const std::size_t n = na.size();
   s.a = std::move(na);
   s.b = std::move(nb);
   s.resize(n);
   const auto st = static_cast<std::size_t>(s.stride);
-  if (st > 0 || s.has_couple) {
+  const auto kst = static_cast<std::size_t>(s.kernel_stride);
+  if (st > 0 || kst > 0 || s.has_couple) {
     std::size_t i = 0, j = 0;
     while (i < oa.size() && j < n) {
       if (oa[i] == s.a[j] && ob[i] == s.b[j]) {
         for (std::size_t k = 0; k < st; ++k) s.hist[j * st + k] = oh[i * st + k];
+        for (std::size_t k = 0; k < kst; ++k) s.kernel_state[j * kst + k] = ok[i * kst + k];
         if (s.has_couple && i < oc.size()) s.couple[j] = oc[i];
         ++i;
         ++j;

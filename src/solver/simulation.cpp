@@ -4,6 +4,7 @@
 #include "core/error.h"
 #include "solver/integrator.h"
 
+#include <algorithm>
 #include <cmath>
 #include <set>
 #include <sstream>
@@ -35,6 +36,7 @@ Simulation::Simulation(World& w, const PhysicsOptions& opt) : w_(w), opt_(opt), 
                            (tab.elem_name[a] ? tab.elem_name[a] : "?") + "-" +
                            (tab.elem_name[b] ? tab.elem_name[b] : "?"));
       narrow += std::string(narrow.empty() ? "" : ", ") + tab.pp_name[a][b];
+      w_.pp.kernel_stride = std::max(w_.pp.kernel_stride, tab.pp_state[a][b]);
     }
   for (int a : ek)
     for (int b : wk) {
@@ -43,6 +45,7 @@ Simulation::Simulation(World& w, const PhysicsOptions& opt) : w_(w), opt_(opt), 
                            (tab.elem_name[a] ? tab.elem_name[a] : "?") + " against a " +
                            wall_kind_name(static_cast<WallKind>(b)) + " wall");
       narrow += std::string(narrow.empty() ? "" : ", ") + tab.pw_name[a][b];
+      w_.pw.kernel_stride = std::max(w_.pw.kernel_stride, tab.pw_state[a][b]);
     }
 
   if (opt_.moving_walls) {
