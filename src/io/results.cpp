@@ -29,14 +29,11 @@ BodySnapshot BodySnapshot::of(const World& w) {
 
 void reference_spheres(const World& w, std::vector<double>& xyz, std::vector<std::int32_t>& body) {
   std::vector<Vec3> pts;
-  for (std::uint32_t b = 0; b < w.bodies.size(); ++b) {
-    if (!w.bodies.alive[b]) continue;
-    pts.clear();
-    w.reference_points(b, pts);
-    for (const Vec3& p : pts) {
-      xyz.insert(xyz.end(), {p.x(), p.y(), p.z()});
-      body.push_back(static_cast<std::int32_t>(b));
-    }
+  std::vector<int> of;
+  w.live_reference_points(pts, of);
+  for (std::size_t i = 0; i < pts.size(); ++i) {
+    xyz.insert(xyz.end(), {pts[i].x(), pts[i].y(), pts[i].z()});
+    body.push_back(static_cast<std::int32_t>(of[i]));
   }
 }
 

@@ -70,15 +70,9 @@ template <class F>
 AorMeasure measure_with(const World& w, F f) {
   std::vector<Vec3> ref, bodies;
   std::vector<int> ref_of, body_of;
-  std::vector<Vec3> pts;
+  w.live_reference_points(ref, ref_of);
   for (std::uint32_t b = 0; b < w.bodies.size(); ++b) {
     if (!w.bodies.alive[b]) continue;
-    pts.clear();
-    w.reference_points(b, pts);
-    for (const Vec3& p : pts) {
-      ref.push_back(p);
-      ref_of.push_back(static_cast<int>(b));
-    }
     bodies.push_back(w.bodies.x[b]);
     body_of.push_back(static_cast<int>(b));
   }

@@ -41,6 +41,37 @@ void order_by_category(std::vector<std::uint32_t>& na, std::vector<std::uint32_t
   nb.swap(ob);
 }
 
+// Runs emit(i, la, lb) for every element index i in [0, n), each thread on a contiguous range,
+// and concatenates the per-thread lists in thread order: the result is ordered by i whatever the
+// thread count (determinism).
+template <class Emit>
+void collect_by_element(std::size_t n, Emit&& emit, std::vector<std::uint32_t>& na,
+                        std::vector<std::uint32_t>& nb) {
+  std::vector<std::vector<std::uint32_t>> bufa, bufb;
+#pragma omp parallel if (n > static_cast<std::size_t>(kOmpMinItems))
+  {
+    const int nt = omp_get_num_threads(), tid = omp_get_thread_num();
+#pragma omp single
+    {
+      bufa.resize(static_cast<std::size_t>(nt));
+      bufb.resize(static_cast<std::size_t>(nt));
+    }
+    auto& la = bufa[static_cast<std::size_t>(tid)];
+    auto& lb = bufb[static_cast<std::size_t>(tid)];
+    const std::size_t i0 = n * static_cast<std::size_t>(tid) / static_cast<std::size_t>(nt);
+    const std::size_t i1 = n * static_cast<std::size_t>(tid + 1) / static_cast<std::size_t>(nt);
+    for (std::size_t i = i0; i < i1; ++i) emit(i, la, lb);
+  }
+  std::size_t total = 0;
+  for (auto& v : bufa) total += v.size();
+  na.reserve(total);
+  nb.reserve(total);
+  for (std::size_t t = 0; t < bufa.size(); ++t) {
+    na.insert(na.end(), bufa[t].begin(), bufa[t].end());
+    nb.insert(nb.end(), bufb[t].begin(), bufb[t].end());
+  }
+}
+
 }  // namespace
 
 void merge_candidates(ContactSet& s, std::vector<std::uint32_t>&& na,
@@ -206,71 +237,49 @@ void BroadPhase::build_pairs(World& w, std::vector<std::uint32_t>& na,
       if (E.alive[i]) cell_elems_[fill[elem_cell_[i]]++] = static_cast<std::uint32_t>(i);
   }
 
-  // Each thread takes a contiguous range of elements; concatenating the ranges in order gives a
-  // list sorted by (a, b) whatever the thread count.
+  // Per element, its partners j > i in the 27 neighbouring cells, in increasing j.
   const double skin = skin_;
-  std::vector<std::vector<std::uint32_t>> bufa, bufb;
-#pragma omp parallel if (n > static_cast<std::size_t>(kOmpMinItems))
-  {
-    const int nt = omp_get_num_threads(), tid = omp_get_thread_num();
-#pragma omp single
-    {
-      bufa.resize(static_cast<std::size_t>(nt));
-      bufb.resize(static_cast<std::size_t>(nt));
-    }
-    auto& la = bufa[static_cast<std::size_t>(tid)];
-    auto& lb = bufb[static_cast<std::size_t>(tid)];
-    const std::size_t i0 = n * static_cast<std::size_t>(tid) / static_cast<std::size_t>(nt);
-    const std::size_t i1 = n * static_cast<std::size_t>(tid + 1) / static_cast<std::size_t>(nt);
-    std::vector<std::uint32_t> tmp;
-    for (std::size_t i = i0; i < i1; ++i) {
-      if (!E.alive[i]) continue;
-      tmp.clear();
-      const std::uint32_t c = elem_cell_[i];
-      const long ix = c % nx, iy = (c / nx) % ny, iz = c / (nx * ny);
-      const Vec3 pi = E.pos[i];
-      const double ri = E.radius[i] + skin;
-      const std::uint32_t bi = E.body[i];
-      for (long dz = -1; dz <= 1; ++dz) {
-        const long z = iz + dz;
-        if (z < 0 || z >= nz) continue;
-        for (long dy = -1; dy <= 1; ++dy) {
-          const long y = iy + dy;
-          if (y < 0 || y >= ny) continue;
-          for (long dx = -1; dx <= 1; ++dx) {
-            const long x = ix + dx;
-            if (x < 0 || x >= nx) continue;
-            const auto cc = static_cast<std::size_t>(x + nx * (y + ny * z));
-            for (std::uint32_t k = cell_start_[cc]; k < cell_start_[cc + 1]; ++k) {
-              const std::uint32_t j = cell_elems_[k];
-              if (j <= i || E.body[j] == bi) continue;
-              const double rs = ri + E.radius[j];
-              if ((E.pos[j] - pi).squaredNorm() < rs * rs) tmp.push_back(j);
-            }
+  collect_by_element(n, [&](std::size_t i, std::vector<std::uint32_t>& la,
+                            std::vector<std::uint32_t>& lb) {
+    if (!E.alive[i]) return;
+    thread_local std::vector<std::uint32_t> tmp;
+    tmp.clear();
+    const std::uint32_t c = elem_cell_[i];
+    const long ix = c % nx, iy = (c / nx) % ny, iz = c / (nx * ny);
+    const Vec3 pi = E.pos[i];
+    const double ri = E.radius[i] + skin;
+    const std::uint32_t bi = E.body[i];
+    for (long dz = -1; dz <= 1; ++dz) {
+      const long z = iz + dz;
+      if (z < 0 || z >= nz) continue;
+      for (long dy = -1; dy <= 1; ++dy) {
+        const long y = iy + dy;
+        if (y < 0 || y >= ny) continue;
+        for (long dx = -1; dx <= 1; ++dx) {
+          const long x = ix + dx;
+          if (x < 0 || x >= nx) continue;
+          const auto cc = static_cast<std::size_t>(x + nx * (y + ny * z));
+          for (std::uint32_t k = cell_start_[cc]; k < cell_start_[cc + 1]; ++k) {
+            const std::uint32_t j = cell_elems_[k];
+            if (j <= i || E.body[j] == bi) continue;
+            const double rs = ri + E.radius[j];
+            if ((E.pos[j] - pi).squaredNorm() < rs * rs) tmp.push_back(j);
           }
         }
       }
-      std::sort(tmp.begin(), tmp.end());
-      for (std::uint32_t j : tmp) {
-        const auto ii = static_cast<std::uint32_t>(i);
-        if (E.kind[ii] <= E.kind[j]) {
-          la.push_back(ii);
-          lb.push_back(j);
-        } else {  // canonical order: lower kind first
-          la.push_back(j);
-          lb.push_back(ii);
-        }
+    }
+    std::sort(tmp.begin(), tmp.end());
+    const auto ii = static_cast<std::uint32_t>(i);
+    for (std::uint32_t j : tmp) {
+      if (E.kind[ii] <= E.kind[j]) {
+        la.push_back(ii);
+        lb.push_back(j);
+      } else {  // canonical order: lower kind first
+        la.push_back(j);
+        lb.push_back(ii);
       }
     }
-  }
-  std::size_t total = 0;
-  for (auto& v : bufa) total += v.size();
-  na.reserve(total);
-  nb.reserve(total);
-  for (std::size_t t = 0; t < bufa.size(); ++t) {
-    na.insert(na.end(), bufa[t].begin(), bufa[t].end());
-    nb.insert(nb.end(), bufb[t].begin(), bufb[t].end());
-  }
+  }, na, nb);
 }
 
 void BroadPhase::build_walls(World& w, std::vector<std::uint32_t>& na,
@@ -281,33 +290,16 @@ void BroadPhase::build_walls(World& w, std::vector<std::uint32_t>& na,
   nb.clear();
   if (w.walls.empty()) return;
   const double skin = skin_;
-  std::vector<std::vector<std::uint32_t>> bufa, bufb;
-#pragma omp parallel if (n > static_cast<std::size_t>(kOmpMinItems))
-  {
-    const int nt = omp_get_num_threads(), tid = omp_get_thread_num();
-#pragma omp single
-    {
-      bufa.resize(static_cast<std::size_t>(nt));
-      bufb.resize(static_cast<std::size_t>(nt));
-    }
-    auto& la = bufa[static_cast<std::size_t>(tid)];
-    auto& lb = bufb[static_cast<std::size_t>(tid)];
-    const std::size_t i0 = n * static_cast<std::size_t>(tid) / static_cast<std::size_t>(nt);
-    const std::size_t i1 = n * static_cast<std::size_t>(tid + 1) / static_cast<std::size_t>(nt);
-    for (std::size_t i = i0; i < i1; ++i) {
-      if (!E.alive[i]) continue;
-      for (std::size_t k = 0; k < w.walls.size(); ++k) {
-        if (wall_distance(w.walls[k], E.pos[i]) < E.radius[i] + skin) {
-          la.push_back(static_cast<std::uint32_t>(i));
-          lb.push_back(static_cast<std::uint32_t>(k));
-        }
+  collect_by_element(n, [&](std::size_t i, std::vector<std::uint32_t>& la,
+                            std::vector<std::uint32_t>& lb) {
+    if (!E.alive[i]) return;
+    for (std::size_t k = 0; k < w.walls.size(); ++k) {
+      if (wall_distance(w.walls[k], E.pos[i]) < E.radius[i] + skin) {
+        la.push_back(static_cast<std::uint32_t>(i));
+        lb.push_back(static_cast<std::uint32_t>(k));
       }
     }
-  }
-  for (std::size_t t = 0; t < bufa.size(); ++t) {
-    na.insert(na.end(), bufa[t].begin(), bufa[t].end());
-    nb.insert(nb.end(), bufb[t].begin(), bufb[t].end());
-  }
+  }, na, nb);
 }
 
 void BroadPhase::rebuild(World& w) {

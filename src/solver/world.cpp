@@ -77,6 +77,15 @@ void World::reference_points(std::uint32_t b, std::vector<Vec3>& out) const {
   for (const Vec3& p : templates[bodies.tmpl[b]].reference_points) out.push_back(bodies.x[b] + R * p);
 }
 
+void World::live_reference_points(std::vector<Vec3>& pts, std::vector<int>& body) const {
+  for (std::uint32_t b = 0; b < bodies.size(); ++b) {
+    if (!bodies.alive[b]) continue;
+    const std::size_t before = pts.size();
+    reference_points(b, pts);
+    body.insert(body.end(), pts.size() - before, static_cast<int>(b));
+  }
+}
+
 double World::kinetic_energy() const {
   double e = 0;
   for (std::size_t i = 0; i < bodies.size(); ++i) {

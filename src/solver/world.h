@@ -66,8 +66,10 @@ struct World {
   void update_elements(std::uint32_t b);
   /// Number of live bodies.
   std::size_t alive_count() const;
-  /// World positions of a body's reference points.
+  /// World positions of a body's reference points (appended to out).
   void reference_points(std::uint32_t b, std::vector<Vec3>& out) const;
+  /// Reference points of every live body (appended), with the body each belongs to.
+  void live_reference_points(std::vector<Vec3>& pts, std::vector<int>& body) const;
   /// Translational + rotational kinetic energy of live bodies.
   double kinetic_energy() const;
   /// Sets the angular momentum from a world angular velocity (and updates w).

@@ -15,17 +15,6 @@ namespace {
 
 constexpr double kR = 4.2995e-3, kRho = 1111.0, kKn = 6.0e4, kG = 9.81;
 
-Wall floor_panel() {
-  Wall w;
-  w.name = "floor";
-  w.kind = kWallPanel;
-  w.normal = Vec3::UnitZ();
-  w.u = Vec3::UnitX();
-  w.v = Vec3::UnitY();
-  w.half_u = w.half_v = 0.1;
-  return w;
-}
-
 struct OnePlate {
   World w;
   std::unique_ptr<Simulation> sim;
@@ -35,7 +24,7 @@ struct OnePlate {
     const auto t = w.add_template(test::sphere_template(kR, kRho));
     m = w.templates[t].mass;
     I = w.templates[t].inertia.x();
-    w.walls.push_back(floor_panel());
+    w.walls.push_back(test::floor_panel(0.1));
     // At the static overlap m g / k_n, so the sphere starts at rest on the plate.
     w.add_body(t, Vec3(0, 0, kR - m * kG / kKn), Quat::Identity());
     w.dt = 1e-5;

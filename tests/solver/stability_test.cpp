@@ -20,18 +20,6 @@ ShapeTemplate tc105_clump() {
   return build_clump(cfg);
 }
 
-Wall floor_panel(double half = 0.2) {
-  Wall w;
-  w.name = "floor";
-  w.kind = kWallPanel;
-  w.origin = Vec3::Zero();
-  w.normal = Vec3::UnitZ();
-  w.u = Vec3::UnitX();
-  w.v = Vec3::UnitY();
-  w.half_u = w.half_v = half;
-  return w;
-}
-
 PhysicsOptions tc105_physics(double rmax, bool damping = true) {
   PhysicsOptions p;
   p.law.damping = damping ? "viscous" : "none";
@@ -96,7 +84,7 @@ TEST(Stability, FastImpactOnPlate) {
   const ShapeTemplate t = tc105_clump();
   World w;
   const auto id = w.add_template(t);
-  w.walls.push_back(floor_panel());
+  w.walls.push_back(test::floor_panel());
   w.add_body(id, Vec3(0, 0, 0.0052), Quat(Eigen::AngleAxisd(0.3, Vec3::UnitX())), Vec3(0, 0, -10.0));
   w.dt = 1.57e-5;
   Simulation sim(w, tc105_physics(3.101e-3));
@@ -122,7 +110,7 @@ TEST(Stability, LongRestOnPlate) {
   const ShapeTemplate t = tc105_clump();
   World w;
   const auto id = w.add_template(t);
-  w.walls.push_back(floor_panel());
+  w.walls.push_back(test::floor_panel());
   const auto& e = t.elements;
   Vec3 n = (e[1].local - e[0].local).cross(e[2].local - e[0].local).normalized();
   if (n.dot(e[3].local - e[0].local) > 0) n = -n;  // outward from the face: toward the floor
@@ -157,7 +145,7 @@ TEST(Stability, TimeStepNearLimit) {
   const ShapeTemplate t = tc105_clump();
   World w;
   const auto id = w.add_template(t);
-  w.walls.push_back(floor_panel());
+  w.walls.push_back(test::floor_panel());
   Rng rng(3);
   for (int i = 0; i < 4; ++i)
     for (int j = 0; j < 4; ++j)

@@ -42,6 +42,18 @@ ShapeTemplate clump_template(const std::vector<Vec3>& centres, const std::vector
   return t;
 }
 
+Wall floor_panel(double half) {
+  Wall w;
+  w.name = "floor";
+  w.kind = kWallPanel;
+  w.origin = Vec3::Zero();
+  w.normal = Vec3::UnitZ();
+  w.u = Vec3::UnitX();
+  w.v = Vec3::UnitY();
+  w.half_u = w.half_v = half;
+  return w;
+}
+
 Config tc105_case(const std::string& device) {
   return Config::from_string(builtin_case_text(device == "I" ? "device1" : "device2"), "test case");
 }

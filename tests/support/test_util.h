@@ -4,6 +4,7 @@
 #include "core/config.h"
 #include "shapes/shape.h"
 #include "solver/simulation.h"
+#include "contact/wall.h"
 #include "solver/world.h"
 
 #include <string>
@@ -15,6 +16,8 @@ ShapeTemplate sphere_template(double r, double rho);
 /// A clump template from centres/radii (union mass properties), density rho.
 ShapeTemplate clump_template(const std::vector<Vec3>& centres, const std::vector<double>& radii,
                              double rho);
+/// A horizontal square panel of half width `half` at z = 0.
+Wall floor_panel(double half = 0.2);
 /// The built-in case of a device with overrides, as a Config.
 Config tc105_case(const std::string& device = "II");
 /// Pair parameters with given k_n, friction coefficient, restitution (e = 1: no damping).
