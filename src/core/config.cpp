@@ -51,6 +51,7 @@ toml::table* ensure_table(toml::table& root, const std::string& path) {
   if (path.empty()) return &root;
   if (auto* t = root.at_path(path).as_table()) return t;
   auto [parent, last] = split_last(path);
+  if (last.find('[') != std::string::npos) return nullptr;  // array elements are never created
   toml::table* pt = ensure_table(root, parent);
   if (!pt) return nullptr;
   auto [it, ok] = pt->insert_or_assign(last, toml::table{});
@@ -142,9 +143,11 @@ void Config::set_override(const std::string& assignment) {
   std::string key = assignment.substr(0, eq);
   std::string value = assignment.substr(eq + 1);
   for (char ch : key)
-    if (!(std::isalnum(static_cast<unsigned char>(ch)) || ch == '_' || ch == '.' || ch == '-'))
+    if (!(std::isalnum(static_cast<unsigned char>(ch)) || ch == '_' || ch == '.' || ch == '-' ||
+          ch == '[' || ch == ']'))
       throw ConfigError("--set " + assignment, key, "",
-                        "a key is made of letters, digits, '_', '-' and '.'");
+                        "a key is made of letters, digits, '_', '-', '.' and [index] for arrays of "
+                        "tables, e.g. scene.walls[0].radius");
   toml::table parsed;
   bool ok = true;
   try {
@@ -154,7 +157,10 @@ void Config::set_override(const std::string& assignment) {
   }
   auto [parent, last] = split_last(key);
   toml::table* t = ensure_table(impl_->root, parent);
-  if (!t) throw ConfigError("--set " + assignment, key, "", "its parent is not a table");
+  if (!t)
+    throw ConfigError("--set " + assignment, key, "",
+                      "its parent '" + parent + "' is not a table of the case (an array element "
+                      "that does not exist?)");
   if (ok && parsed.contains("v")) {
     t->insert_or_assign(last, *parsed.get("v"));
   } else {

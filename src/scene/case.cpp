@@ -66,21 +66,28 @@ CaseSetup resolve_case(const CaseOverrides& o) {
   Config& cfg = c.cfg;
   c.case_source = cfg.source();
 
-  c.device = cfg.choice("run.device", "II", {"I", "II"});
+  c.device = cfg.choice("run.device", "II", {"I", "II", "custom"});
+  const bool custom = c.device == "custom";
   c.shape = cfg.choice("run.shape", "clump", representation_names());
   c.seed = static_cast<std::uint64_t>(cfg.integer("run.seed", 1, 0, (1LL << 62)));
   c.label = cfg.text("run.label", "");
   if (c.label.empty()) c.label = c.shape;
-  {
+  if (custom) {
+    // A custom scene defines its own bodies; nothing is scaled.
+    for (const char* k : {"run.particles", "run.scale_geometry"})
+      if (cfg.has(k))
+        cfg.fail(k, "", "not used with run.device = \"custom\" (the [scene] table defines the bodies)");
+    c.scale = 1.0;
+  } else {
     Config facts = Config::tc105();
     c.particles_full = facts.integer(c.device == "I" ? "device_I.particles" : "device_II.particles",
                                      0, 1, 1LL << 40);
+    c.particles = cfg.integer("run.particles", c.particles_full, 1, 10000000);
+    const bool scale = cfg.boolean("run.scale_geometry", true);
+    c.scale = (scale && c.particles < c.particles_full)
+                  ? std::cbrt(static_cast<double>(c.particles) / static_cast<double>(c.particles_full))
+                  : 1.0;
   }
-  c.particles = cfg.integer("run.particles", c.particles_full, 1, 10000000);
-  const bool scale = cfg.boolean("run.scale_geometry", true);
-  c.scale = (scale && c.particles < c.particles_full)
-                ? std::cbrt(static_cast<double>(c.particles) / static_cast<double>(c.particles_full))
-                : 1.0;
 
   // Every representation's section is read (so typos in any of them are caught); the chosen one
   // builds the template.
@@ -150,6 +157,7 @@ CaseSetup resolve_case(const CaseOverrides& o) {
   // Device keys are read (and checked) here too, so `info` and the run fail alike.
   auto dev = make_device(c.device);
   dev->configure(cfg, c.scale, c.tmpl);
+  if (custom) c.particles = dev->particle_count();
 
   cfg.check_unknown_keys();
   return c;

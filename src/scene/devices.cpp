@@ -264,9 +264,12 @@ class DeviceII final : public DeviceScene {
 
 }  // namespace
 
+std::unique_ptr<DeviceScene> make_custom_scene();  // custom_scene.cpp
+
 std::unique_ptr<DeviceScene> make_device(const std::string& name) {
   if (name == "I") return std::make_unique<DeviceI>();
   if (name == "II") return std::make_unique<DeviceII>();
+  if (name == "custom") return make_custom_scene();
   return nullptr;
 }
 

@@ -28,6 +28,7 @@ struct StageMotion {
 struct StageDef {
   std::string name;
   std::vector<StageMotion> motions;
+  double duration = -1;  ///< >= 0: the stage ends after this time, at rest or not
 };
 
 /// Both AOR values of a run.
@@ -54,9 +55,13 @@ class DeviceScene {
   virtual AorMeasure measure(const World& w) const = 0;
   /// Lines for `info`: dimensions after scaling.
   virtual std::vector<std::string> describe() const = 0;
+  /// Whether measure() gives an AOR (a custom scene may have none).
+  virtual bool has_measure() const { return true; }
+  /// Number of particles the scene itself defines (custom scenes), or -1: the case's count.
+  virtual std::int64_t particle_count() const { return -1; }
 };
 
-/// "I" or "II"; nullptr otherwise.
+/// "I", "II" or "custom" (walls, bodies, generation and stages from [scene]); nullptr otherwise.
 std::unique_ptr<DeviceScene> make_device(const std::string& name);
 
 /// Lattice sites for n non-overlapping bodies of bounding radius rb: layers of a square lattice of

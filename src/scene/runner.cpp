@@ -133,6 +133,12 @@ bool Trial::run(const RunControl& rc) {
 
   while (st_.stage < static_cast<int>(stages_.size())) {
     const StageDef& s = stages_[static_cast<std::size_t>(st_.stage)];
+    auto end_stage = [&] {
+      for (const auto& m : s.motions) world_.walls[m.wall].velocity.setZero();
+      st_.stage_end_time[static_cast<std::size_t>(st_.stage)] = world_.time;
+      ++st_.stage;
+      st_.stage_begun = false;
+    };
     if (!st_.stage_begun) begin_stage(s);
     sim_->step();
     // Motions by distance stop exactly at their target.
@@ -146,6 +152,8 @@ bool Trial::run(const RunControl& rc) {
         st_.motion_active[k] = 0;
       }
     }
+    // A stage with a duration ends on time, whatever moves.
+    if (s.duration >= 0 && world_.time - st_.stage_start >= s.duration - 0.5 * world_.dt) end_stage();
     if (world_.time + 0.5 * world_.dt >= st_.next_series) {
       st_.series.sample(world_.time, world_.kinetic_energy(),
                         static_cast<double>(world_.pp.touching_count() + world_.pw.touching_count()),
@@ -165,12 +173,11 @@ bool Trial::run(const RunControl& rc) {
       if (!std::isfinite(world_.kinetic_energy()))
         throw RuntimeError("the kinetic energy is not finite at t = " + std::to_string(world_.time) +
                            " s: the run is unstable (time step, overlap or stiffness)");
-      if (!moving) {
+      if (!moving && s.duration < 0) {
         const double since = world_.time - st_.motions_end;
         const double in_stage = world_.time - st_.stage_start;
         const bool rest = in_stage >= c_.settle_min_time && since >= 0.5 * c_.settle_min_time && at_rest();
-        const bool timeout = since >= c_.settle_max_time;
-        if (rest || timeout) {
+        if (rest || since >= c_.settle_max_time) {
           if (!rest) {
             std::ostringstream w;
             w << "stage '" << s.name << "' ended after settle_max_time = " << c_.settle_max_time
@@ -179,9 +186,7 @@ bool Trial::run(const RunControl& rc) {
               << " J)\n";
             st_.warnings += w.str();
           }
-          st_.stage_end_time[static_cast<std::size_t>(st_.stage)] = world_.time;
-          ++st_.stage;
-          st_.stage_begun = false;
+          end_stage();
         }
       }
       const auto now = clock::now();
@@ -257,7 +262,7 @@ io::TrialRecord Trial::record() const {
   r.initial = initial_;
   r.final_state = io::BodySnapshot::of(world_);
   io::reference_spheres(world_, r.spheres, r.sphere_body);
-  if (done_) {
+  if (done_ && device_->has_measure()) {
     try {
       const AorMeasure m = device_->measure(world_);
       r.aor = m.ref;
