@@ -38,14 +38,6 @@ if(SS_NATIVE)
   add_compile_options(-march=native)
 endif()
 
-# Version string recorded in every result file.
-execute_process(COMMAND git describe --always --dirty --tags
-  WORKING_DIRECTORY ${CMAKE_SOURCE_DIR} OUTPUT_VARIABLE SS_GIT OUTPUT_STRIP_TRAILING_WHITESPACE
-  ERROR_QUIET)
-if(NOT SS_GIT)
-  set(SS_GIT "unknown")
-endif()
-
 add_subdirectory(src)
 add_subdirectory(apps)
 

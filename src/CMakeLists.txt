@@ -12,8 +12,12 @@ file(READ ${CMAKE_SOURCE_DIR}/cases/device1.toml SS_CASE_DEVICE1)
 file(READ ${CMAKE_SOURCE_DIR}/cases/device2.toml SS_CASE_DEVICE2)
 configure_file(${CMAKE_CURRENT_SOURCE_DIR}/core/embedded_data.cpp.in
                ${CMAKE_CURRENT_BINARY_DIR}/embedded_data.cpp @ONLY)
-configure_file(${CMAKE_CURRENT_SOURCE_DIR}/core/version.cpp.in
-               ${CMAKE_CURRENT_BINARY_DIR}/version.cpp @ONLY)
+# The version is regenerated at every build (git describe), not only at configure time.
+add_custom_target(ss_version
+  COMMAND ${CMAKE_COMMAND} -DSRC=${CMAKE_SOURCE_DIR} -DVERSION=${PROJECT_VERSION}
+          -DOUT=${CMAKE_CURRENT_BINARY_DIR}/version.cpp -P ${CMAKE_SOURCE_DIR}/cmake/gen_version.cmake
+  BYPRODUCTS ${CMAKE_CURRENT_BINARY_DIR}/version.cpp
+  COMMENT "code version")
 
 function(ss_library name)
   cmake_parse_arguments(A "" "" "SOURCES;PUBLIC;PRIVATE" ${ARGN})
@@ -27,6 +31,7 @@ file(GLOB SS_CORE_SRC CONFIGURE_DEPENDS core/*.cpp)
 ss_library(ss_core SOURCES ${SS_CORE_SRC} ${CMAKE_CURRENT_BINARY_DIR}/embedded_data.cpp
            ${CMAKE_CURRENT_BINARY_DIR}/version.cpp
            PUBLIC Eigen3::Eigen OpenMP::OpenMP_CXX PRIVATE tomlplusplus::tomlplusplus)
+add_dependencies(ss_core ss_version)
 
 file(GLOB_RECURSE SS_SHAPES_SRC CONFIGURE_DEPENDS shapes/*.cpp)
 ss_library(ss_shapes SOURCES ${SS_SHAPES_SRC} PUBLIC ss_core)
