@@ -146,6 +146,21 @@ class DeviceI final : public DeviceScene {
     return x.x() > L_ + ext_ + rb_ || x.z() < -2.0 * rb_;
   }
 
+  // DESIGN section 6: the fill must exceed 0.9 L for the final slope to run from the back wall
+  // to the toe.
+  std::string check_after_stage(int k, const World& w) const override {
+    if (k != 1) return "";
+    double top = 0;
+    for (std::size_t e = 0; e < w.elems.size(); ++e)
+      if (w.elems.alive[e] && w.elems.pos[e].x() <= L_)
+        top = std::max(top, w.elems.pos[e].z() + w.elems.radius[e]);
+    if (top >= 0.9 * L_) return "";
+    std::ostringstream s;
+    s << "fill height " << top * 1e3 << " mm is below 0.9 x the box length (" << 0.9e3 * L_
+      << " mm): the final slope may not reach the back wall\n";
+    return s.str();
+  }
+
   AorMeasure measure(const World& w) const override {
     measure::DeviceIGeometry g{0.0, L_, 0.0, D_, 0.0};
     return measure_with(w, [&](const std::vector<Vec3>& c, const std::vector<int>& b) {

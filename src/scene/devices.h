@@ -55,6 +55,8 @@ class DeviceScene {
   virtual AorMeasure measure(const World& w) const = 0;
   /// Lines for `info`: dimensions after scaling.
   virtual std::vector<std::string> describe() const = 0;
+  /// Checks after stage k has ended; returns a warning for the result file, or "".
+  virtual std::string check_after_stage(int /*k*/, const World& /*w*/) const { return ""; }
   /// Whether measure() gives an AOR (a custom scene may have none).
   virtual bool has_measure() const { return true; }
   /// Number of particles the scene itself defines (custom scenes), or -1: the case's count.

@@ -135,6 +135,7 @@ bool Trial::run(const RunControl& rc) {
     const StageDef& s = stages_[static_cast<std::size_t>(st_.stage)];
     auto end_stage = [&] {
       for (const auto& m : s.motions) world_.walls[m.wall].velocity.setZero();
+      st_.warnings += device_->check_after_stage(st_.stage, world_);
       st_.stage_end_time[static_cast<std::size_t>(st_.stage)] = world_.time;
       ++st_.stage;
       st_.stage_begun = false;

@@ -31,6 +31,8 @@ void run_device(const std::string& dev, int particles) {
   EXPECT_GT(theta, 10.0);
   EXPECT_LT(theta, 70.0);
   EXPECT_EQ(r.attr_string("/run", "device"), dev);
+  // The reduced device still fills above 0.9 L (Device I), and every stage ended at rest.
+  EXPECT_EQ(r.attr_string("/run", "warnings"), "");
   EXPECT_EQ(r.attr_string("/run", "shape"), "clump");
   EXPECT_NE(r.attr_string("/run", "case_toml").find("[contact]"), std::string::npos);
   std::vector<std::size_t> dims;
