@@ -2,6 +2,7 @@
 //   shapestudy [run] [--case F] --shape clump --device II --seed 3 --out runs/x.h5
 //   shapestudy info  [same options]      resolved case, pipeline, mass properties, time step
 //   shapestudy report FILE.h5 --csv F    export the reference sphere centres (round-robin format)
+#include "contact/pairs/potential_contact.h"
 #include "core/config.h"
 #include "core/error.h"
 #include "core/version.h"
@@ -10,6 +11,7 @@
 #include "io/results.h"
 #include "scene/case.h"
 #include "scene/runner.h"
+#include "shapes/potential/potential_geometry.h"
 #include "shapes/registry.h"
 
 #include <CLI/CLI.hpp>
@@ -72,6 +74,12 @@ void print_setup(const ss::CaseSetup& c, std::ostream& os) {
      << t.inertia.x() << ", " << t.inertia.y() << ", " << t.inertia.z() << ") kg m^2"
      << (t.isotropic ? " [isotropic]" : "") << "; " << t.elements.size() << " element(s); "
      << t.mass_method << "\n";
+  if (t.reference_volume > 0) {
+    const double dv = t.volume - t.reference_volume;
+    os << "vs clump    volume " << (dv >= 0 ? "+" : "") << dv * 1e9 << " mm^3 ("
+       << (dv >= 0 ? "+" : "") << 100.0 * dv / t.reference_volume << " %) against the clump's "
+       << t.reference_volume * 1e9 << " mm^3 (shape.potential.match_clump_mass scales the density)\n";
+  }
   os << "time step   dt = " << c.dt << " s = " << c.dt / c.ts.dt_cr << " dt_cr (dt_cr = sqrt(M/K_n) = "
      << c.ts.dt_cr << " s); stable limit " << c.ts.dt_stable << " s (m_eff = " << c.ts.m_eff
      << " kg = " << c.ts.m_eff / c.ts.mass << " M, " << c.ts.how << ")\n";
@@ -108,6 +116,16 @@ int cmd_info(Options& o) {
   std::cout << "\npipeline (one step):\n";
   int k = 1;
   for (const auto& s : trial.simulation().stages()) std::cout << "  " << k++ << ". " << s << "\n";
+  if (c.tmpl.representation == "potential") {
+    const auto& g = *static_cast<const ss::PotentialGeometry*>(c.tmpl.geometry.get());
+    std::cout << "potential   " << g.normals.size() << " planes, r = " << g.r * 1e3 << " mm, k = "
+              << g.k << ", R = " << g.R * 1e3 << " mm, contact curvature radius "
+              << g.curvature_radius * 1e3 << " mm\n";
+    trial.simulation().refresh_forces();
+    const auto ps = ss::potential_counters();
+    std::cout << "  contact solver on the initial state: " << ps.solves << " solves, "
+              << ps.fallbacks << " fallbacks, " << ps.nonconverged << " non-converged\n";
+  }
   std::cout << "\nresolved case:\n" << c.cfg.resolved_toml() << "\n";
   return 0;
 }

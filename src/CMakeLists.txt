@@ -29,7 +29,10 @@ ss_library(ss_core SOURCES ${SS_CORE_SRC} ${CMAKE_CURRENT_BINARY_DIR}/embedded_d
            PUBLIC Eigen3::Eigen OpenMP::OpenMP_CXX PRIVATE tomlplusplus::tomlplusplus)
 
 file(GLOB_RECURSE SS_SHAPES_SRC CONFIGURE_DEPENDS shapes/*.cpp)
-ss_library(ss_shapes SOURCES ${SS_SHAPES_SRC} PUBLIC ss_core)
+list(FILTER SS_SHAPES_SRC EXCLUDE REGEX "cgal_hull\\.cpp$")
+# CGAL's convex hull (potential particles) in its own small library: -frounding-math stays there.
+ss_library(ss_cgal_hull SOURCES shapes/potential/cgal_hull.cpp PUBLIC ss_core PRIVATE CGAL::CGAL)
+ss_library(ss_shapes SOURCES ${SS_SHAPES_SRC} PUBLIC ss_core PRIVATE ss_cgal_hull)
 
 file(GLOB_RECURSE SS_CONTACT_SRC CONFIGURE_DEPENDS contact/*.cpp)
 ss_library(ss_contact SOURCES ${SS_CONTACT_SRC} PUBLIC ss_shapes)

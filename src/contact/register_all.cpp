@@ -8,6 +8,7 @@ const PairTable& pair_table() {
   static const PairTable table = [] {
     PairTable t;
     register_sphere_pairs(t);
+    register_potential_pairs(t);
     return t;
   }();
   return table;

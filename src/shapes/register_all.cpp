@@ -1,6 +1,7 @@
 // One line per representation. Adding one: a folder in src/shapes/, its builder, a line here,
 // its pair kernels registered in src/contact/register_all.cpp, and tests.
 #include "shapes/clump/clump_shape.h"
+#include "shapes/potential/potential_shape.h"
 #include "shapes/registry.h"
 #include "shapes/sphere/sphere_shape.h"
 
@@ -11,6 +12,8 @@ const std::vector<Representation>& representations() {
       {"clump", "rigid union of spheres (TC105: the four given spheres)", &build_clump},
       {"sphere", "one sphere per particle, equal volume by default (pair with rolling resistance)",
        &build_sphere},
+      {"potential", "rounded convex potential particle (Houlsby 2009): rounded hull of the spheres",
+       &build_potential},
   };
   return reps;
 }

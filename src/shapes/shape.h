@@ -19,6 +19,7 @@ namespace ss {
 /// Kinds of collision element. The pair table is indexed by these.
 enum ElemKind : std::uint8_t {
   kElemSphere = 0,
+  kElemPotential = 1,  ///< rounded convex potential particle (geometry: PotentialGeometry)
   kMaxElemKinds = 8,  ///< table size; later representations take the next values
 };
 
@@ -52,6 +53,9 @@ struct ShapeTemplate {
   double lever_arm = 0;        ///< largest distance from the centre of mass to a contact point
   double mass_rel_tolerance = 0;  ///< stated relative error of the mass properties
   std::string mass_method;     ///< how mass properties were obtained
+  /// Volume of the study's reference particle (TC105: the union of the four spheres, i.e. the
+  /// clump), when the representation differs from it; 0 when not recorded.
+  double reference_volume = 0;
   /// Representation-specific geometry read by the kernels of its element kind (e.g. the planes
   /// of a potential particle, the grid of a level set); shared by all bodies of the template.
   std::shared_ptr<const void> geometry;

@@ -1,0 +1,85 @@
+// Narrow phase of rounded convex potential particles (and of spheres against them).
+//
+// Contact point: the most interior common point x* = argmin_x max(f_A(x), f_B(x)). It is found
+// through the dual problem: for a weight w in [0, 1], x_w minimises the strictly convex
+// (1 - w) f_A + w f_B (Newton with backtracking; the Hessian is piecewise constant); the dual
+// derivative D(w) = f_B(x_w) - f_A(x_w) decreases in w and vanishes at the optimum; w is found by
+// Newton on D (dD/dw = -(g_B - g_A)^T H_w^-1 (g_B - g_A)) inside a bisection bracket. A positive
+// dual value (1 - w) f_A + w f_B at any x_w proves the bodies apart (weak duality), so separated
+// candidates exit early. Warm start: x* and w of the last step. A solve that has not converged
+// after 40 outer iterations is restarted cold by pure bisection (a counted fallback); if that
+// fails too it is counted as non-converged and its last interior point is used.
+//
+// Normal: n = (g_B/|g_B| - g_A/|g_A|) normalised at x* (from B to A; at the optimum the two
+// gradients are antiparallel). Overlap: along the line x* + s n, B's surface at s_B > 0 and A's
+// at -s_A (Newton from outside on the convex restriction): delta = s_A + s_B, contact point in the
+// middle of the overlap x* + n (s_B - s_A) / 2.
+//
+// Walls are zero-thickness surfaces: q* = argmin f_A over the wall (projected Newton on the
+// wall's parameters: panel rectangle, disk and its rim, cylinder shell with its end circles),
+// n = -grad f_A(q*) / |grad f_A(q*)| (from the wall to the particle), delta = the distance from q*
+// to A's surface along -n, point q* - n delta / 2. For a sphere these reduce exactly to the
+// sphere kernels.
+#pragma once
+
+#include "contact/geom.h"
+#include "contact/wall.h"
+#include "shapes/potential/potential_geometry.h"
+
+#include <cstdint>
+
+namespace ss::pairs {
+
+/// A convex potential posed in the world frame (a potential particle, or a sphere).
+struct WorldPotential {
+  int n = 0;
+  Vec3 nrm[kMaxPotentialPlanes];
+  double d[kMaxPotentialPlanes];
+  double r = 0, k = 1, R = 0;
+  Vec3 o = Vec3::Zero();       ///< blend sphere centre, world
+  Vec3 centre = Vec3::Zero();  ///< centre of the bounding sphere
+  double bound = 0;            ///< bounding radius
+  double curv = 0;             ///< curvature radius for R*
+  double eval(const Vec3& x, Vec3* g = nullptr, Mat3* H = nullptr) const {
+    return potential_eval(nrm, d, n, r, k, R, o, x, g, H);
+  }
+};
+
+/// Geometry `g` (body frame) at pose (x, Rm).
+WorldPotential posed_potential(const PotentialGeometry& g, const Vec3& x, const Mat3& Rm);
+/// A sphere (centre c, radius r) as a potential: f = |x - c|^2 - r^2.
+WorldPotential sphere_potential(const Vec3& c, double r);
+
+struct PotentialStats {
+  std::uint64_t solves = 0;        ///< calls that reached the iterative solve
+  std::uint64_t fallbacks = 0;     ///< warm/Newton solve failed, cold bisection used
+  std::uint64_t nonconverged = 0;  ///< the fallback did not converge either
+  std::uint64_t iterations = 0;    ///< inner Newton iterations
+};
+
+/// Warm start of a pair solve (world point and weight); valid when w > 0.
+struct PairWarm {
+  Vec3 x = Vec3::Zero();
+  double w = 0;
+};
+
+/// A-B contact: true and g filled when they overlap. `warm` is read and updated.
+bool potential_pair(const WorldPotential& A, const WorldPotential& B, ContactGeom& g,
+                    PairWarm& warm, PotentialStats& st);
+
+/// A against a wall: true and g filled when they overlap. `warm_q` (world) is used when
+/// `warm_valid`, and both are updated.
+bool potential_wall(const WorldPotential& A, const Wall& w, ContactGeom& g, Vec3& warm_q,
+                    bool& warm_valid, PotentialStats& st);
+
+/// Distance s > 0 from x0 (inside P) to P's surface along the unit direction u.
+double potential_line_root(const WorldPotential& P, const Vec3& x0, const Vec3& u);
+
+}  // namespace ss::pairs
+
+namespace ss {
+/// Process-wide totals of the potential kernels (reset by reset_potential_counters; read by the
+/// runner into the result file and by the tests).
+pairs::PotentialStats potential_counters();
+void reset_potential_counters();
+}  // namespace ss

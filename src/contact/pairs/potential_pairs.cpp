@@ -1,0 +1,155 @@
+// Batch kernels of the potential element: potential-potential, sphere-potential (canonical order:
+// a = the sphere element, b = the potential element) and potential against each wall kind. Each
+// candidate keeps a warm start in ContactSet::kernel_state (4 doubles): pairs store x* in the
+// body frame of b's body and the dual weight w (0: none); walls store q* in the particle's body
+// frame and a validity flag.
+#include "contact/pair_table.h"
+#include "contact/pairs/potential_contact.h"
+
+#include <atomic>
+
+namespace ss {
+
+namespace {
+
+std::atomic<std::uint64_t> g_solves{0}, g_fallbacks{0}, g_nonconverged{0}, g_iterations{0};
+
+void add_counters(std::uint64_t s, std::uint64_t f, std::uint64_t n, std::uint64_t it) {
+  g_solves.fetch_add(s, std::memory_order_relaxed);
+  g_fallbacks.fetch_add(f, std::memory_order_relaxed);
+  g_nonconverged.fetch_add(n, std::memory_order_relaxed);
+  g_iterations.fetch_add(it, std::memory_order_relaxed);
+}
+
+const PotentialGeometry& geometry_of(const NarrowInput& in, std::uint32_t elem) {
+  const std::uint32_t body = in.elem_body[elem];
+  return *static_cast<const PotentialGeometry*>(in.templates[in.body_tmpl[body]].geometry.get());
+}
+
+pairs::WorldPotential posed(const NarrowInput& in, std::uint32_t elem) {
+  const std::uint32_t body = in.elem_body[elem];
+  return pairs::posed_potential(geometry_of(in, elem), in.body_x[body],
+                                in.body_q[body].toRotationMatrix());
+}
+
+template <bool kSphereA>
+void batch_pair(const NarrowInput& in, ContactSet& s, std::size_t begin, std::size_t end) {
+  const auto b0 = static_cast<std::ptrdiff_t>(begin), b1 = static_cast<std::ptrdiff_t>(end);
+  const auto ks = static_cast<std::size_t>(s.kernel_stride);
+  std::uint64_t ns = 0, nf = 0, nn = 0, ni = 0;
+#pragma omp parallel for schedule(dynamic, 64) if (b1 - b0 > 256) reduction(+ : ns, nf, nn, ni)
+  for (std::ptrdiff_t i = b0; i < b1; ++i) {
+    const std::uint32_t a = s.a[i], b = s.b[i];
+    const std::uint32_t body_b = in.elem_body[b];
+    // Cheap bounding-sphere rejection before any pose is built.
+    const double rs = in.elem_radius[a] + in.elem_radius[b];
+    if ((in.elem_pos[a] - in.elem_pos[b]).squaredNorm() >= rs * rs) {
+      s.touching[i] = 0;
+      if (ks >= 4) s.kernel_state[static_cast<std::size_t>(i) * ks + 3] = 0;
+      continue;
+    }
+    const pairs::WorldPotential A =
+        kSphereA ? pairs::sphere_potential(in.elem_pos[a], in.elem_radius[a]) : posed(in, a);
+    const pairs::WorldPotential B = posed(in, b);
+    const Mat3 Rb = in.body_q[body_b].toRotationMatrix();
+    const Vec3 xb = in.body_x[body_b];
+    pairs::PairWarm warm;
+    double* st = ks >= 4 ? &s.kernel_state[static_cast<std::size_t>(i) * ks] : nullptr;
+    if (st && st[3] > 0) {
+      warm.x = xb + Rb * Vec3(st[0], st[1], st[2]);
+      warm.w = st[3];
+    }
+    pairs::PotentialStats ps;
+    s.touching[i] = pairs::potential_pair(A, B, s.geom[i], warm, ps);
+    if (st) {
+      const Vec3 loc = Rb.transpose() * (warm.x - xb);
+      st[0] = loc.x();
+      st[1] = loc.y();
+      st[2] = loc.z();
+      st[3] = warm.w;
+    }
+    ns += ps.solves;
+    nf += ps.fallbacks;
+    nn += ps.nonconverged;
+    ni += ps.iterations;
+  }
+  add_counters(ns, nf, nn, ni);
+}
+
+void batch_wall(const NarrowInput& in, ContactSet& s, std::size_t begin, std::size_t end) {
+  const auto b0 = static_cast<std::ptrdiff_t>(begin), b1 = static_cast<std::ptrdiff_t>(end);
+  const auto ks = static_cast<std::size_t>(s.kernel_stride);
+  std::uint64_t ns = 0, nf = 0, nn = 0, ni = 0;
+#pragma omp parallel for schedule(dynamic, 64) if (b1 - b0 > 256) reduction(+ : ns, nf, nn, ni)
+  for (std::ptrdiff_t i = b0; i < b1; ++i) {
+    const std::uint32_t a = s.a[i];
+    const Wall& w = in.walls[s.b[i]];
+    if (wall_distance(w, in.elem_pos[a]) >= in.elem_radius[a]) {
+      s.touching[i] = 0;
+      if (ks >= 4) s.kernel_state[static_cast<std::size_t>(i) * ks + 3] = 0;
+      continue;
+    }
+    const std::uint32_t body = in.elem_body[a];
+    const Mat3 R = in.body_q[body].toRotationMatrix();
+    const Vec3 x = in.body_x[body];
+    const pairs::WorldPotential A = pairs::posed_potential(geometry_of(in, a), x, R);
+    double* st = ks >= 4 ? &s.kernel_state[static_cast<std::size_t>(i) * ks] : nullptr;
+    Vec3 q = Vec3::Zero();
+    bool valid = false;
+    if (st && st[3] > 0) {
+      q = x + R * Vec3(st[0], st[1], st[2]);
+      valid = true;
+    }
+    pairs::PotentialStats ps;
+    s.touching[i] = pairs::potential_wall(A, w, s.geom[i], q, valid, ps);
+    if (st) {
+      const Vec3 loc = R.transpose() * (q - x);
+      st[0] = loc.x();
+      st[1] = loc.y();
+      st[2] = loc.z();
+      st[3] = valid ? 1.0 : 0.0;
+    }
+    ns += ps.solves;
+    nf += ps.fallbacks;
+    nn += ps.nonconverged;
+    ni += ps.iterations;
+  }
+  add_counters(ns, nf, nn, ni);
+}
+
+}  // namespace
+
+pairs::PotentialStats potential_counters() {
+  pairs::PotentialStats s;
+  s.solves = g_solves.load();
+  s.fallbacks = g_fallbacks.load();
+  s.nonconverged = g_nonconverged.load();
+  s.iterations = g_iterations.load();
+  return s;
+}
+
+void reset_potential_counters() {
+  g_solves = 0;
+  g_fallbacks = 0;
+  g_nonconverged = 0;
+  g_iterations = 0;
+}
+
+void register_potential_pairs(PairTable& t) {
+  t.elem_name[kElemPotential] = "potential";
+  t.pp[kElemPotential][kElemPotential] = &batch_pair<false>;
+  t.pp_name[kElemPotential][kElemPotential] = "potential-potential";
+  t.pp_state[kElemPotential][kElemPotential] = 4;
+  t.pp[kElemSphere][kElemPotential] = &batch_pair<true>;
+  t.pp_name[kElemSphere][kElemPotential] = "sphere-potential";
+  t.pp_state[kElemSphere][kElemPotential] = 4;
+  for (int wk = 0; wk < kNumWallKinds; ++wk) {
+    t.pw[kElemPotential][wk] = &batch_wall;
+    t.pw_state[kElemPotential][wk] = 4;
+  }
+  t.pw_name[kElemPotential][kWallPanel] = "potential-panel";
+  t.pw_name[kElemPotential][kWallDisk] = "potential-disk";
+  t.pw_name[kElemPotential][kWallCylinder] = "potential-cylinder";
+}
+
+}  // namespace ss

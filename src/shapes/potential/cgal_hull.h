@@ -1,0 +1,21 @@
+// Face planes of the convex hull of a point cloud (CGAL's convex_hull_3). This is the only file
+// that includes CGAL; it is compiled into its own small library (ss_cgal_hull) so that CGAL's
+// -frounding-math never reaches the hot loops.
+#pragma once
+
+#include "core/types.h"
+
+#include <vector>
+
+namespace ss {
+
+struct HullPlane {
+  Vec3 normal;    ///< unit, outward
+  double offset;  ///< normal . x = offset on the face
+};
+
+/// Distinct face planes of the hull of `points` (coplanar triangles merged). Throws
+/// ss::RuntimeError when the points do not span a solid (fewer than 4, or coplanar).
+std::vector<HullPlane> convex_hull_planes(const std::vector<Vec3>& points);
+
+}  // namespace ss
