@@ -311,6 +311,49 @@ Vec3 wall_min(const WorldPotential& A, const WallMap& m, double* p, double L, st
   return m.x(p);
 }
 
+/// Deepest point of A along -n: argmin n . x over f <= 0. x_mu = argmin f + mu n . x (Newton with
+/// backtracking); g(mu) = f(x_mu) increases with mu, dg/dmu = mu n^T H^-1 n; Newton on mu inside
+/// a bisection bracket. Returns false when it did not converge.
+bool support_point(const WorldPotential& A, const Vec3& n, double L, Vec3& x, std::uint64_t& iters) {
+  double lo = 0, hi = 1e300, mu = 2 * L;
+  Vec3 g;
+  Mat3 H;
+  for (int outer = 0; outer < 60; ++outer) {
+    double phi = A.eval(x, &g, &H) + mu * n.dot(x);
+    for (int it = 0; it < 60; ++it) {
+      ++iters;
+      const Vec3 gr = g + mu * n;
+      if (gr.norm() <= 1e-13 * L) break;
+      const Vec3 p = newton_step(H, gr);
+      double t = 1;
+      Vec3 xn = x + p, gn;
+      Mat3 Hn;
+      double pn = A.eval(xn, &gn, &Hn) + mu * n.dot(xn);
+      while (!(pn <= phi + 1e-4 * t * gr.dot(p)) && t > 1e-12) {
+        t *= 0.5;
+        xn = x + t * p;
+        pn = A.eval(xn, &gn, &Hn) + mu * n.dot(xn);
+      }
+      if (!(pn <= phi + 1e-4 * t * gr.dot(p))) break;
+      x = xn;
+      g = gn;
+      H = Hn;
+      phi = pn;
+      if (t * p.norm() <= 1e-14 * L) break;
+    }
+    const double f = A.eval(x, &g, &H);
+    if (std::abs(f) <= 1e-13 * L * L) return true;
+    if (f < 0) lo = mu; else hi = mu;
+    Eigen::LDLT<Mat3> ldlt(H);
+    const double dg = mu * n.dot(ldlt.solve(n));
+    double mn = dg > 0 && std::isfinite(dg) ? mu - f / dg : -1;
+    if (!(mn > lo && mn < hi)) mn = hi < 1e299 ? 0.5 * (lo + hi) : 2 * mu;
+    if (hi - lo <= 1e-15 * hi) return true;
+    mu = mn;
+  }
+  return false;
+}
+
 Vec3 any_perpendicular(const Vec3& n) {
   const Vec3 a = std::abs(n.x()) < 0.9 ? Vec3::UnitX() : Vec3::UnitY();
   return (a - n * n.dot(a)).normalized();
@@ -330,6 +373,7 @@ bool potential_wall(const WorldPotential& A, const Wall& w, ContactGeom& g, Vec3
   const Vec3 rel = start - w.origin;
   Vec3 q;
   Vec3 fallback_n = w.normal;
+  bool interior = false;  // q* inside the wall's face (not on an edge or rim): plane contact
   if (w.kind == kWallPanel || w.kind == kWallDisk) {
     WallMap m;
     m.o = w.origin;
@@ -346,6 +390,8 @@ bool potential_wall(const WorldPotential& A, const Wall& w, ContactGeom& g, Vec3
     }
     double p[2] = {rel.dot(m.e1), rel.dot(m.e2)};
     q = wall_min(A, m, p, L, st.iterations);
+    interior = w.kind == kWallDisk ? p[0] * p[0] + p[1] * p[1] <= w.radius * w.radius
+                                   : std::abs(p[0]) < w.half_u && std::abs(p[1]) < w.half_v;
     if (w.kind == kWallDisk && p[0] * p[0] + p[1] * p[1] > w.radius * w.radius) {
       WallMap rim;
       rim.kind = WallMap::kCylinder;
@@ -371,6 +417,7 @@ bool potential_wall(const WorldPotential& A, const Wall& w, ContactGeom& g, Vec3
     m.hi[1] = w.axial_max;
     double p[2] = {std::atan2(rel.dot(m.e2), rel.dot(m.e1)), rel.dot(w.normal)};
     q = wall_min(A, m, p, L, st.iterations);
+    interior = p[1] > w.axial_min && p[1] < w.axial_max;
     const Vec3 radial = (A.centre - w.origin) - w.normal * (A.centre - w.origin).dot(w.normal);
     const Vec3 dir = radial.norm() > 1e-14 * w.radius ? Vec3(radial.normalized()) : m.e1;
     fallback_n = radial.norm() < w.radius ? Vec3(-dir) : dir;
@@ -382,6 +429,21 @@ bool potential_wall(const WorldPotential& A, const Wall& w, ContactGeom& g, Vec3
   if (!(fq < 0)) return false;
   const double gn = grad.norm();
   const Vec3 n = gn > 1e-12 * L ? Vec3(-grad / gn) : fallback_n;
+  if (interior) {
+    // On the face the wall is locally the plane through q* with normal n: the overlap is the
+    // depth of A's deepest point p below it (a conservative force: d delta / dx = n).
+    Vec3 p = q;
+    if (support_point(A, n, L, p, st.iterations)) {
+      const double delta = n.dot(q - p);
+      if (!(delta > 0)) return false;
+      g.normal = n;
+      g.overlap = delta;
+      g.point = p + n * (0.5 * delta);
+      g.r_eff = A.curv;
+      return true;
+    }
+    ++st.fallbacks;  // the line root below is the fallback
+  }
   const double delta = potential_line_root(A, q, -n);
   if (!(delta > 0)) return false;
   g.normal = n;

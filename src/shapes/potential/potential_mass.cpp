@@ -93,8 +93,8 @@ struct Integrator {
     double ds = 0;
     for (int k = 4; k < 10; ++k) ds = std::max(ds, std::abs(sum[k] - whole[k]));
     const double area = (a1 - a0) * (b1 - b0) / 24.0;
-    if ((dv <= tolv * area && ds <= tols * area) || depth >= 9) {
-      if (depth >= 9 && !(dv <= tolv * area && ds <= tols * area)) failed = true;
+    if ((dv <= tolv * area && ds <= tols * area) || depth >= 11) {
+      if (depth >= 11 && !(dv <= tolv * area && ds <= tols * area)) failed = true;
       errv += dv;
       errs += ds;
       return sum;
@@ -165,7 +165,7 @@ PotentialMass potential_mass(const PotentialGeometry& p, const Vec3& c0, double 
 
 double potential_bound_radius(const PotentialGeometry& p, const Vec3& c0, const Vec3& c) {
   constexpr int kN = 48;
-  double guess = p.r;
+  double guess = std::max(p.r, p.R);
   for (double d : p.offsets) guess = std::max(guess, d + p.r);
   double best = 0;
   for (int f = 0; f < 6; ++f)

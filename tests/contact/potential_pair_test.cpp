@@ -1,0 +1,246 @@
+// Potential-potential and sphere-potential contacts against hand-computed geometry. Rounded cubes
+// with k = 0 are exactly Minkowski sums of a cube (half side d) and a sphere (radius r): faces at
+// d + r, edges cylinders of radius r about the inner edges, corners spheres of radius r about the
+// inner corners, so every overlap below is elementary geometry.
+#include "contact/law/law.h"
+#include "contact/pairs/potential_contact.h"
+#include "contact/pairs/sphere_sphere.h"
+#include "support/potential_util.h"
+#include "support/test_util.h"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+
+namespace ss {
+namespace {
+
+using pairs::PairWarm;
+using pairs::PotentialStats;
+using pairs::WorldPotential;
+
+void expect_vec_near(const Vec3& a, const Vec3& b, double tol) {
+  EXPECT_NEAR(a.x(), b.x(), tol);
+  EXPECT_NEAR(a.y(), b.y(), tol);
+  EXPECT_NEAR(a.z(), b.z(), tol);
+}
+
+bool contact(const WorldPotential& A, const WorldPotential& B, ContactGeom& g,
+             PotentialStats* out = nullptr) {
+  PairWarm w;
+  PotentialStats st;
+  const bool t = pairs::potential_pair(A, B, g, w, st);
+  EXPECT_EQ(st.nonconverged, 0u);
+  if (out) *out = st;
+  return t;
+}
+
+constexpr double d = 0.5, r = 0.1;  // cube: faces at 0.6
+
+Mat3 rot(double angle, const Vec3& axis) { return Eigen::AngleAxisd(angle, axis.normalized()).toRotationMatrix(); }
+
+// k = 1 potentials are spheres: overlap, normal, point and R* of the sphere kernel; a plane set
+// that is never active (offsets beyond the sphere) with k = 0.5 is a sphere of radius
+// sqrt(R^2 + (1 - k) r^2 / k).
+TEST(PotentialPair, SpheresReproduceTheSphereKernel) {
+  const Vec3 ca(0.3e-3, 0.1e-3, -0.2e-3), cb(1.9e-3, -0.4e-3, 0.5e-3);
+  const double ra = 1.2e-3, rb = 0.7e-3;
+  ContactGeom gs, gp;
+  ASSERT_TRUE(pairs::sphere_sphere(ca, ra, cb, rb, gs));
+  ASSERT_TRUE(contact(pairs::sphere_potential(ca, ra), pairs::sphere_potential(cb, rb), gp));
+  EXPECT_NEAR(gp.overlap, gs.overlap, 1e-15);
+  expect_vec_near(gp.normal, gs.normal, 1e-12);
+  expect_vec_near(gp.point, gs.point, 1e-15);
+  EXPECT_NEAR(gp.r_eff, gs.r_eff, 1e-18);
+  // Degenerate plane set.
+  PotentialSpec s = test::cube_spec(10.0, 1.0, 0.5, 0.8);  // planes far outside
+  const double Rs = std::sqrt(0.64 + 0.5 * 1.0 / 0.5);
+  PotentialGeometry geo = test::geometry(s, 1.01 * Rs);
+  geo.curvature_radius = Rs;
+  const WorldPotential A = pairs::posed_potential(geo, Vec3(0, 0, 2 * Rs - 0.05), rot(0.3, Vec3(1, 2, 3)));
+  const WorldPotential B = pairs::posed_potential(geo, Vec3::Zero(), Mat3::Identity());
+  ASSERT_TRUE(contact(A, B, gp));
+  EXPECT_NEAR(gp.overlap, 0.05, 1e-12);
+  expect_vec_near(gp.normal, Vec3::UnitZ(), 1e-12);
+  expect_vec_near(gp.point, Vec3(0, 0, Rs - 0.025), 1e-12);
+  EXPECT_FALSE(contact(pairs::posed_potential(geo, Vec3(0, 0, 2 * Rs + 1e-9), Mat3::Identity()), B, gp));
+}
+
+// The force of the law through a potential contact of two spheres: F = k_n delta along n.
+TEST(PotentialPair, SphereForceThroughTheLaw) {
+  ContactGeom g;
+  ASSERT_TRUE(contact(pairs::sphere_potential(Vec3(0, 0, 1.9e-3), 1e-3),
+                      pairs::sphere_potential(Vec3::Zero(), 1e-3), g));
+  LawChoice c;
+  c.normal = "linear";
+  c.damping = "none";
+  c.tangential = "none";
+  c.rolling = "none";
+  ContactSet s;
+  s.stride = c.history_size();
+  s.a = {0};
+  s.b = {1};
+  s.resize(1);
+  s.geom[0] = g;
+  s.touching[0] = 1;
+  std::vector<Vec3> x{Vec3(0, 0, 1.9e-3), Vec3::Zero()}, v(2, Vec3::Zero()), w(2, Vec3::Zero());
+  std::vector<double> m{1e-3, 1e-3};
+  std::vector<std::uint32_t> eb{0, 1};
+  LawInput in{x.data(), v.data(), w.data(), m.data(), nullptr, eb.data(), nullptr, 1e-6};
+  select_law(c)(in, test::params(6e4, 0.5, 1.0), s, false);
+  expect_vec_near(s.force[0], Vec3(0, 0, 6e4 * 0.1e-3), 1e-9);
+}
+
+// Face to face: A above B by 1.15: delta = 1.2 - 1.15 = 0.05, n = +z, also offset sideways.
+TEST(PotentialPair, CubesFaceToFace) {
+  ContactGeom g;
+  ASSERT_TRUE(contact(test::cube(d, r, 0, Vec3(0.3, -0.2, 1.15)), test::cube(d, r, 0, Vec3::Zero()), g));
+  EXPECT_NEAR(g.overlap, 0.05, 1e-12);
+  expect_vec_near(g.normal, Vec3::UnitZ(), 1e-12);
+  EXPECT_NEAR(g.point.z(), 0.575, 1e-12);
+  EXPECT_NEAR(g.r_eff, 0.05, 1e-15);
+}
+
+// Edge to face: A turned 45 degrees about x, its lowest point d sqrt 2 + r below its centre.
+TEST(PotentialPair, CubesEdgeToFace) {
+  const double low = d * std::sqrt(2.0) + r;
+  const Vec3 xa(0.1, 0.05, 0.6 + low - 0.03);
+  ContactGeom g;
+  ASSERT_TRUE(contact(test::cube(d, r, 0, xa, rot(kPi / 4, Vec3::UnitX())), test::cube(d, r, 0, Vec3::Zero()), g));
+  EXPECT_NEAR(g.overlap, 0.03, 1e-10);
+  expect_vec_near(g.normal, Vec3::UnitZ(), 1e-9);
+  EXPECT_NEAR(g.point.z(), 0.585, 1e-10);
+  EXPECT_NEAR(g.point.y(), 0.05, 1e-9);  // under the edge
+}
+
+// Vertex to face: the diagonal (1,1,1) turned to -z; lowest point d sqrt 3 + r below the centre.
+TEST(PotentialPair, CubesVertexToFace) {
+  const Mat3 R = Eigen::Quaterniond::FromTwoVectors(Vec3(1, 1, 1).normalized(), -Vec3::UnitZ()).toRotationMatrix();
+  const double low = d * std::sqrt(3.0) + r;
+  const Vec3 xa(-0.2, 0.1, 0.6 + low - 0.02);
+  ContactGeom g;
+  ASSERT_TRUE(contact(test::cube(d, r, 0, xa, R), test::cube(d, r, 0, Vec3::Zero()), g));
+  EXPECT_NEAR(g.overlap, 0.02, 1e-10);
+  expect_vec_near(g.normal, Vec3::UnitZ(), 1e-9);
+  expect_vec_near(g.point, Vec3(-0.2, 0.1, 0.59), 1e-9);
+}
+
+// Edge to edge, crossed: A's lowest edge along x, B's highest edge along y, inner edges 0.17
+// apart: delta = 2 r - 0.17 = 0.03, n = +z, point midway.
+TEST(PotentialPair, CubesEdgeToEdge) {
+  const double e = d * std::sqrt(2.0);
+  const Vec3 xa(0, 0, 2 * e + 0.17);
+  const WorldPotential A = test::cube(d, r, 0, xa, rot(kPi / 4, Vec3::UnitX()));
+  const WorldPotential B = test::cube(d, r, 0, Vec3::Zero(), rot(kPi / 4, Vec3::UnitY()));
+  ContactGeom g;
+  ASSERT_TRUE(contact(A, B, g));
+  EXPECT_NEAR(g.overlap, 0.03, 1e-10);
+  expect_vec_near(g.normal, Vec3::UnitZ(), 1e-9);
+  expect_vec_near(g.point, Vec3(0, 0, e + 0.085), 1e-9);
+  // Swapping A and B: the normal flips, overlap and point stay.
+  ContactGeom h;
+  ASSERT_TRUE(contact(B, A, h));
+  EXPECT_NEAR(h.overlap, g.overlap, 1e-12);
+  expect_vec_near(h.normal, -g.normal, 1e-12);
+  expect_vec_near(h.point, g.point, 1e-10);
+}
+
+// Swapping A and B in a general configuration (k > 0, unique solution): exactly opposite normal,
+// the same overlap and point, so the force on A is minus the force on B.
+TEST(PotentialPair, SwappingFlipsTheNormal) {
+  const WorldPotential A = test::cube(d, r, 0.05, Vec3(0.4, 0.3, 1.25), rot(0.7, Vec3(1, -2, 0.5)));
+  const WorldPotential B = test::cube(d, r, 0.05, Vec3::Zero(), rot(-0.4, Vec3(0.3, 1, 2)));
+  ContactGeom g, h;
+  ASSERT_TRUE(contact(A, B, g));
+  ASSERT_TRUE(contact(B, A, h));
+  EXPECT_NEAR(h.overlap, g.overlap, 1e-12);
+  expect_vec_near(h.normal, -g.normal, 1e-10);
+  expect_vec_near(h.point, g.point, 1e-10);
+  EXPECT_GT(g.overlap, 0.0);
+}
+
+// Sphere (element A, kind 0) on a cube face and on a cube edge (B): n from the cube to the sphere.
+TEST(PotentialPair, SphereOnCubeFaceAndEdge) {
+  const WorldPotential B = test::cube(d, r, 0, Vec3::Zero());
+  ContactGeom g;
+  ASSERT_TRUE(contact(pairs::sphere_potential(Vec3(0.2, 0.1, 0.6 + 0.25 - 0.04), 0.25), B, g));
+  EXPECT_NEAR(g.overlap, 0.04, 1e-12);
+  expect_vec_near(g.normal, Vec3::UnitZ(), 1e-12);
+  // Beside the edge (x = d, z = d): the edge cylinder of radius r; centre at distance 0.3 from
+  // the inner edge along (0.6, 0, 0.8): delta = 0.25 + 0.1 - 0.3 = 0.05.
+  const Vec3 c = Vec3(d, 0.1, d) + 0.3 * Vec3(0.6, 0, 0.8);
+  ASSERT_TRUE(contact(pairs::sphere_potential(c, 0.25), B, g));
+  EXPECT_NEAR(g.overlap, 0.05, 1e-10);
+  expect_vec_near(g.normal, Vec3(0.6, 0, 0.8), 1e-9);
+  expect_vec_near(g.point, Vec3(d, 0.1, d) + 0.075 * Vec3(0.6, 0, 0.8), 1e-9);
+}
+
+// Continuity: an edge-down cube slides diagonally over a cube at a fixed height, across its face,
+// edge and corner, and off. Between samples the overlap changes by at most the displacement and
+// the normal turns by at most displacement / r (plus round-off): no jump in the normal force.
+TEST(PotentialPair, SlidingAcrossFaceEdgeVertexIsContinuous) {
+  // B with k = 0 (exact rounded cube: flat face, cylindrical edges, spherical corner), A with
+  // k = 0.02 (slightly curved).
+  const WorldPotential B = test::cube(d, r, 0.0, Vec3::Zero());
+  const Mat3 R = rot(kPi / 4, Vec3::UnitX());
+  const double z = 0.6 + d * std::sqrt(2.0) + r - 0.06;  // A's k shrinks its edge by ~0.025
+  const int n = 400;
+  const Vec3 p0(-0.3, -0.2, z), p1(1.2, 1.3, z);
+  const double step = (p1 - p0).norm() / n;
+  PairWarm warm;
+  ContactGeom prev;
+  bool was = false;
+  int contacts = 0;
+  for (int i = 0; i <= n; ++i) {
+    const Vec3 xa = p0 + (p1 - p0) * (static_cast<double>(i) / n);
+    ContactGeom g;
+    PotentialStats st;
+    const bool t = pairs::potential_pair(test::cube(d, r, 0.02, xa, R), B, g, warm, st);
+    EXPECT_EQ(st.nonconverged, 0u);
+    if (t) {
+      ++contacts;
+      ASSERT_TRUE(g.normal.allFinite() && std::isfinite(g.overlap));
+      if (was) {
+        EXPECT_LE(std::abs(g.overlap - prev.overlap), 1.001 * step + 1e-12) << i;
+        EXPECT_LE((g.normal - prev.normal).norm(), 1.5 * step / r + 1e-9) << i;
+      } else if (i > 0) {
+        EXPECT_LT(g.overlap, 1.001 * step) << "contact began with a jump at " << i;
+      }
+      prev = g;
+    } else if (was) {
+      EXPECT_LT(prev.overlap, 1.001 * step) << "contact ended with a jump at " << i;
+    }
+    was = t;
+  }
+  EXPECT_GT(contacts, 150);
+  EXPECT_FALSE(was);  // and it ended
+}
+
+// Hard cases: flat face exactly on flat face (unique point on the common axis with k > 0), deep
+// overlap (30 % of r), nearly touching (1e-9 either side), a very small rounding radius.
+TEST(PotentialPair, HardCases) {
+  ContactGeom g;
+  PotentialStats st;
+  ASSERT_TRUE(contact(test::cube(d, r, 0.01, Vec3(0, 0, 1.2 - 0.01)), test::cube(d, r, 0.01, Vec3::Zero()), g, &st));
+  expect_vec_near(g.normal, Vec3::UnitZ(), 1e-12);
+  EXPECT_NEAR(g.overlap, 0.01, 1e-12);
+  expect_vec_near(g.point, Vec3(0, 0, 0.595), 1e-12);
+  // Deep: 30 % of r.
+  ASSERT_TRUE(contact(test::cube(d, r, 0, Vec3(0.1, 0, 1.2 - 0.3 * r)), test::cube(d, r, 0, Vec3::Zero()), g));
+  EXPECT_NEAR(g.overlap, 0.3 * r, 1e-12);
+  // Nearly touching.
+  ASSERT_TRUE(contact(test::cube(d, r, 0, Vec3(0, 0.2, 1.2 - 1e-9)), test::cube(d, r, 0, Vec3::Zero()), g));
+  EXPECT_NEAR(g.overlap, 1e-9, 1e-13);
+  EXPECT_FALSE(contact(test::cube(d, r, 0, Vec3(0, 0.2, 1.2 + 1e-9)), test::cube(d, r, 0, Vec3::Zero()), g));
+  // Very small rounding radius: r = 1e-4 d; vertex to face, overlap half of r (an overlap above
+  // 2 r would make the inner polytopes intersect, where the potential has no unique normal).
+  const double rs = 1e-4 * d;
+  const Mat3 R = Eigen::Quaterniond::FromTwoVectors(Vec3(1, 1, 1).normalized(), -Vec3::UnitZ()).toRotationMatrix();
+  const Vec3 xa(0.05, 0, d + rs + d * std::sqrt(3.0) + rs - 0.5 * rs);
+  ASSERT_TRUE(contact(test::cube(d, rs, 0, xa, R), test::cube(d, rs, 0, Vec3::Zero()), g));
+  EXPECT_NEAR(g.overlap, 0.5 * rs, 1e-11);
+  expect_vec_near(g.normal, Vec3::UnitZ(), 1e-6);
+}
+
+}  // namespace
+}  // namespace ss
