@@ -20,8 +20,10 @@ namespace {
 struct Packing {
   ss::World w;
   std::unique_ptr<ss::Simulation> sim;
-  explicit Packing(int n, const std::string& tangential = "spring") {
+  explicit Packing(int n, const std::string& tangential = "spring",
+                   const std::string& shape = "clump") {
     ss::CaseOverrides o;
+    o.shape = shape;
     o.sets.push_back("contact.tangential=\"" + tangential + "\"");
     ss::CaseSetup c = ss::resolve_case(o);
     const auto t = w.add_template(c.tmpl);
@@ -105,6 +107,29 @@ void BM_Integrate(benchmark::State& st) {
   st.SetItemsProcessed(st.iterations() * static_cast<std::int64_t>(p.w.bodies.size()));
 }
 
+// Potential-potential narrow phase on the same lattice of TC105 potential particles (one element
+// per body, the iterative solve with warm starts from the previous call).
+void BM_NarrowPotential(benchmark::State& st) {
+  set_threads(st);
+  Packing p(static_cast<int>(st.range(0)), "spring", "potential");
+  const ss::PairTable& tab = ss::pair_table();
+  ss::NarrowInput in;
+  in.elem_pos = p.w.elems.pos.data();
+  in.elem_radius = p.w.elems.radius.data();
+  in.elem_body = p.w.elems.body.data();
+  in.body_x = p.w.bodies.x.data();
+  in.body_q = p.w.bodies.q.data();
+  in.body_tmpl = p.w.bodies.tmpl.data();
+  in.templates = p.w.templates.data();
+  for (auto _ : st) {
+    tab.pp[ss::kElemPotential][ss::kElemPotential](in, p.w.pp, 0, p.w.pp.size());
+    benchmark::ClobberMemory();
+  }
+  st.counters["candidates"] = static_cast<double>(p.w.pp.size());
+  st.counters["touching"] = static_cast<double>(p.w.pp.touching_count());
+  st.SetItemsProcessed(st.iterations() * static_cast<std::int64_t>(p.w.pp.size()));
+}
+
 // A whole step of the packed scene (no rebuild is due: the packing is static at dt ~ 0).
 void BM_FullStep(benchmark::State& st) {
   set_threads(st);
@@ -122,6 +147,7 @@ void BM_FullStep(benchmark::State& st) {
 // 14^3 = 2744 clumps, about the Device II count; 1 and 2 threads.
 #define SS_ARGS ->Args({14, 1})->Args({14, 2})->Unit(benchmark::kMicrosecond)
 BENCHMARK(BM_NarrowSphereSphere) SS_ARGS;
+BENCHMARK(BM_NarrowPotential) SS_ARGS;
 BENCHMARK(BM_LawLinearSpring) SS_ARGS;
 BENCHMARK(BM_BroadPhaseRebuild) SS_ARGS;
 BENCHMARK(BM_GatherForces) SS_ARGS;

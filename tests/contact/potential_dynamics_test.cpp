@@ -123,7 +123,7 @@ void run_device(const std::string& dev, int particles) {
   std::filesystem::remove_all(dir);
 }
 
-TEST(PotentialDevices, DeviceIISmallRun) { run_device("II", 30); }
+TEST(PotentialDevices, DeviceIISmallRun) { run_device("II", 40); }  // fewer: no room to generate
 TEST(PotentialDevices, DeviceISmallRun) { run_device("I", 30); }
 
 }  // namespace
