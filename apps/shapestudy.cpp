@@ -2,7 +2,7 @@
 //   shapestudy [run] [--case F] --shape clump --device II --seed 3 --out runs/x.h5
 //   shapestudy info  [same options]      resolved case, pipeline, mass properties, time step
 //   shapestudy report FILE.h5 --csv F    export the reference sphere centres (round-robin format)
-#include "contact/pairs/potential_contact.h"
+#include "contact/pair_table.h"
 #include "core/config.h"
 #include "core/error.h"
 #include "core/version.h"
@@ -11,7 +11,6 @@
 #include "io/results.h"
 #include "scene/case.h"
 #include "scene/runner.h"
-#include "shapes/potential/potential_geometry.h"
 #include "shapes/registry.h"
 
 #include <CLI/CLI.hpp>
@@ -116,15 +115,14 @@ int cmd_info(Options& o) {
   std::cout << "\npipeline (one step):\n";
   int k = 1;
   for (const auto& s : trial.simulation().stages()) std::cout << "  " << k++ << ". " << s << "\n";
-  if (c.tmpl.representation == "potential") {
-    const auto& g = *static_cast<const ss::PotentialGeometry*>(c.tmpl.geometry.get());
-    std::cout << "potential   " << g.normals.size() << " planes, r = " << g.r * 1e3 << " mm, k = "
-              << g.k << ", R = " << g.R * 1e3 << " mm, contact curvature radius "
-              << g.curvature_radius * 1e3 << " mm\n";
-    trial.simulation().refresh_forces();
-    const auto ps = ss::potential_counters();
-    std::cout << "  contact solver on the initial state: " << ps.solves << " solves, "
-              << ps.fallbacks << " fallbacks, " << ps.nonconverged << " non-converged\n";
+  if (!c.tmpl.details.empty()) std::cout << c.tmpl.representation << "   " << c.tmpl.details << "\n";
+  ss::reset_kernel_counters();
+  trial.simulation().refresh_forces();
+  const auto counters = ss::read_kernel_counters();
+  if (!counters.empty()) {
+    std::cout << "kernel counters on the initial state:";
+    for (const auto& [name, value] : counters) std::cout << " " << name << " " << value << ";";
+    std::cout << "\n";
   }
   std::cout << "\nresolved case:\n" << c.cfg.resolved_toml() << "\n";
   return 0;

@@ -9,6 +9,9 @@
 #include "shapes/shape.h"
 
 #include <cstddef>
+#include <string>
+#include <utility>
+#include <vector>
 
 namespace ss {
 
@@ -28,6 +31,16 @@ struct NarrowInput {
 using BatchKernel = void (*)(const NarrowInput& in, ContactSet& s, std::size_t begin,
                              std::size_t end);
 
+/// Process-wide counters a kernel family keeps (e.g. an iterative solver's fallbacks), read into
+/// every result file as `<family>_<name>` and reported as a warning when a flagged one is not 0.
+struct KernelCounters {
+  const char* family = "";
+  std::vector<std::string> names;
+  std::vector<bool> warn_if_nonzero;
+  std::vector<std::uint64_t> (*read)() = nullptr;
+  void (*reset)() = nullptr;
+};
+
 struct PairTable {
   BatchKernel pp[kMaxElemKinds][kMaxElemKinds] = {};
   BatchKernel pw[kMaxElemKinds][kNumWallKinds] = {};
@@ -37,7 +50,15 @@ struct PairTable {
   /// Doubles of kernel state per candidate a cell needs between steps (ContactSet::kernel_state).
   int pp_state[kMaxElemKinds][kMaxElemKinds] = {};
   int pw_state[kMaxElemKinds][kNumWallKinds] = {};
+  /// Counter families registered by element kinds.
+  std::vector<KernelCounters> counters;
 };
+
+/// Resets every registered kernel counter.
+void reset_kernel_counters();
+/// (name, value) of every registered kernel counter, names as `<family>_<name>`; `warnings` gets a
+/// line for each flagged counter that is not zero.
+std::vector<std::pair<std::string, std::int64_t>> read_kernel_counters(std::string* warnings = nullptr);
 
 /// The filled table (built once, thread-safe).
 const PairTable& pair_table();

@@ -14,6 +14,25 @@ const PairTable& pair_table() {
   return table;
 }
 
+void reset_kernel_counters() {
+  for (const auto& c : pair_table().counters)
+    if (c.reset) c.reset();
+}
+
+std::vector<std::pair<std::string, std::int64_t>> read_kernel_counters(std::string* warnings) {
+  std::vector<std::pair<std::string, std::int64_t>> out;
+  for (const auto& c : pair_table().counters) {
+    if (!c.read) continue;
+    const auto v = c.read();
+    for (std::size_t i = 0; i < c.names.size() && i < v.size(); ++i) {
+      out.emplace_back(std::string(c.family) + "_" + c.names[i], static_cast<std::int64_t>(v[i]));
+      if (warnings && c.warn_if_nonzero[i] && v[i] > 0)
+        *warnings += std::string(c.family) + " kernels: " + std::to_string(v[i]) + " " + c.names[i] + "\n";
+    }
+  }
+  return out;
+}
+
 const char* wall_kind_name(WallKind k) {
   switch (k) {
     case kWallPanel: return "panel";

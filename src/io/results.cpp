@@ -68,9 +68,7 @@ void write_trial(H5Writer& w, const std::string& root, const TrialRecord& r) {
   w.attr(run, "sim_time_s", r.sim_time);
   w.attr(run, "steps", r.steps);
   w.attr(run, "neighbour_rebuilds", r.rebuilds);
-  w.attr(run, "potential_solves", r.potential_solves);
-  w.attr(run, "potential_fallbacks", r.potential_fallbacks);
-  w.attr(run, "potential_nonconverged", r.potential_nonconverged);
+  for (const auto& [name, value] : r.kernel_counters) w.attr(run, name, value);
   w.attr(run, "dt", r.dt);
   w.attr(run, "dt_cr", r.dt_cr);
   w.attr(run, "dt_stable", r.dt_stable);

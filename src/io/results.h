@@ -13,6 +13,7 @@
 
 #include <cstdint>
 #include <string>
+#include <utility>
 #include <vector>
 
 namespace ss::io {
@@ -40,9 +41,8 @@ struct TrialRecord {
   std::string start_time, end_time, pipeline, warnings;
   std::int64_t seed = 0, threads = 0, steps = 0, n_generated = 0, n_left = 0, n_sunk = 0;
   std::int64_t rebuilds = 0;
-  /// Iterative contact solves of potential particles (0 for other shapes), their cold-restart
-  /// fallbacks and the solves that did not converge even then.
-  std::int64_t potential_solves = 0, potential_fallbacks = 0, potential_nonconverged = 0;
+  /// Counters of the kernel families in the scene (e.g. potential_solves, potential_fallbacks).
+  std::vector<std::pair<std::string, std::int64_t>> kernel_counters;
   double wall_time_s = 0, dt = 0, dt_cr = 0, dt_stable = 0, scale = 1, sim_time = 0;
   double mass = 0, volume = 0;
   std::vector<double> inertia;

@@ -1,7 +1,6 @@
 #include "scene/runner.h"
 
-#include "contact/pairs/potential_contact.h"
-
+#include "contact/pair_table.h"
 #include "core/error.h"
 #include "core/version.h"
 #include "io/checkpoint.h"
@@ -51,7 +50,7 @@ Trial::Trial(const CaseSetup& c) : c_(c) {
     if (any) sim_->broad_phase().invalidate();
   });
   initial_ = io::BodySnapshot::of(world_);
-  reset_potential_counters();
+  reset_kernel_counters();
   st_.stage_end_time.assign(stages_.size(), -1.0);
 }
 
@@ -261,16 +260,7 @@ io::TrialRecord Trial::record() const {
   r.inertia = {c_.tmpl.inertia.x(), c_.tmpl.inertia.y(), c_.tmpl.inertia.z()};
   for (const auto& s : sim_->stages()) r.pipeline += s + "\n";
   r.warnings = st_.warnings;
-  {
-    const pairs::PotentialStats ps = potential_counters();
-    r.potential_solves = static_cast<std::int64_t>(ps.solves);
-    r.potential_fallbacks = static_cast<std::int64_t>(ps.fallbacks);
-    r.potential_nonconverged = static_cast<std::int64_t>(ps.nonconverged);
-    if (ps.fallbacks > 0 || ps.nonconverged > 0)
-      r.warnings += "potential contact solver: " + std::to_string(ps.fallbacks) +
-                    " cold-restart fallbacks and " + std::to_string(ps.nonconverged) +
-                    " non-converged solves of " + std::to_string(ps.solves) + "\n";
-  }
+  r.kernel_counters = read_kernel_counters(&r.warnings);
   for (const auto& s : stages_) r.stage_names.push_back(s.name);
   r.stage_end_time = st_.stage_end_time;
   r.initial = initial_;

@@ -59,6 +59,8 @@ struct ShapeTemplate {
   /// Representation-specific geometry read by the kernels of its element kind (e.g. the planes
   /// of a potential particle, the grid of a level set); shared by all bodies of the template.
   std::shared_ptr<const void> geometry;
+  /// One line on the representation's own parameters, for `info` (optional).
+  std::string details;
   /// Effective mass at the largest lever arm, 1 / (1/m + L^2 / I_min) (time-step estimate).
   double effective_mass() const {
     const double imin = inertia.minCoeff();

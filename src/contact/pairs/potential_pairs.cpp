@@ -150,6 +150,16 @@ void register_potential_pairs(PairTable& t) {
   t.pw_name[kElemPotential][kWallPanel] = "potential-panel";
   t.pw_name[kElemPotential][kWallDisk] = "potential-disk";
   t.pw_name[kElemPotential][kWallCylinder] = "potential-cylinder";
+  KernelCounters c;
+  c.family = "potential";
+  c.names = {"solves", "fallbacks", "nonconverged", "iterations"};
+  c.warn_if_nonzero = {false, true, true, false};
+  c.read = [] {
+    const pairs::PotentialStats s = potential_counters();
+    return std::vector<std::uint64_t>{s.solves, s.fallbacks, s.nonconverged, s.iterations};
+  };
+  c.reset = &reset_potential_counters;
+  t.counters.push_back(c);
 }
 
 }  // namespace ss

@@ -88,6 +88,12 @@ ShapeTemplate potential_template(const PotentialSpec& spec, double rho, double i
   t.bound_radius = g->bound_radius;
   t.lever_arm = g->bound_radius;
   for (const Vec3& p : ref_input) t.reference_points.push_back(Rm.transpose() * (p - cm));
+  {
+    std::ostringstream d;
+    d << g->normals.size() << " planes, r = " << g->r * 1e3 << " mm, k = " << g->k << ", R = "
+      << g->R * 1e3 << " mm, contact curvature radius " << g->curvature_radius * 1e3 << " mm";
+    t.details = d.str();
+  }
   t.geometry = std::move(g);
   return t;
 }
