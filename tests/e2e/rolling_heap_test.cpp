@@ -23,6 +23,9 @@ double sphere_heap_aor(double mu_r, const std::string& dir) {
   EXPECT_EQ(test::run_command(cmd, &log), 0) << log;
   io::H5Reader r(out);
   EXPECT_EQ(r.attr_int("/run", "n_generated"), r.attr_int("/run", "n_left") + r.attr_int("/run", "n_sunk"));
+  // Without rolling resistance almost every sphere rolls off the plate; if none is left there is
+  // no heap at all (angle 0).
+  if (!r.exists("/measure/aor")) return 0.0;
   return r.attr_double("/measure/aor", "theta_body_deg");
 }
 
