@@ -101,20 +101,27 @@ def calibrate(runner, device, target, lo, hi, iters, tol):
               f"(AOR - target: {f_lo:+.2f}, {f_hi:+.2f})", flush=True)
         return (lo if abs(f_lo) < abs(f_hi) else hi), False
     best = (lo, f_lo) if abs(f_lo) < abs(f_hi) else (hi, f_hi)
+    side = 0  # which end was kept last time (-1 lo, +1 hi): the Illinois rule halves a stale end
     for _ in range(iters):
-        # secant step inside the bracket, bisection when it lands too close to an end
-        mid = lo - f_lo * (hi - lo) / (f_hi - f_lo)
-        if not (lo + 0.1 * (hi - lo) < mid < hi - 0.1 * (hi - lo)):
+        mid = lo - f_lo * (hi - lo) / (f_hi - f_lo)  # regula falsi inside the bracket
+        if not (lo + 0.05 * (hi - lo) < mid < hi - 0.05 * (hi - lo)):
             mid = 0.5 * (lo + hi)
-        f_mid = runner.run(device, "sphere", round(mid, 4)) - target
+        mid = round(mid, 4)
+        f_mid = runner.run(device, "sphere", mid) - target
         if abs(f_mid) < abs(best[1]):
-            best = (round(mid, 4), f_mid)
+            best = (mid, f_mid)
         if abs(f_mid) <= tol:
             break
         if f_mid < 0:
             lo, f_lo = mid, f_mid
+            if side == -1:
+                f_hi *= 0.5
+            side = -1
         else:
             hi, f_hi = mid, f_mid
+            if side == +1:
+                f_lo *= 0.5
+            side = +1
     return best[0], True
 
 

@@ -10,7 +10,9 @@ target_link_libraries(ss_tests PRIVATE ss_scene GTest::gtest GTest::gtest_main)
 target_compile_definitions(ss_tests PRIVATE
   SS_SOURCE_DIR="${CMAKE_SOURCE_DIR}" SS_APP="$<TARGET_FILE:shapestudy>")
 add_dependencies(ss_tests shapestudy)
-gtest_discover_tests(ss_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600)
+# ctest runs two tests at a time on two cores: each test one OpenMP thread (tests that need more
+# threads, e.g. the determinism test, ask for them explicitly).
+gtest_discover_tests(ss_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600 ENVIRONMENT OMP_NUM_THREADS=1)
 
 add_test(NAME scripts_compare
          COMMAND /usr/bin/python3 ${CMAKE_SOURCE_DIR}/tests/scripts/test_compare.py)
