@@ -11,6 +11,7 @@
 #include "io/results.h"
 #include "scene/case.h"
 #include "scene/runner.h"
+#include "shapes/levelset/levelset_shape.h"
 #include "shapes/potential/potential_geometry.h"
 #include "shapes/registry.h"
 
@@ -78,7 +79,9 @@ void print_setup(const ss::CaseSetup& c, std::ostream& os) {
     const double dv = t.volume - t.reference_volume;
     os << "vs clump    volume " << (dv >= 0 ? "+" : "") << dv * 1e9 << " mm^3 ("
        << (dv >= 0 ? "+" : "") << 100.0 * dv / t.reference_volume << " %) against the clump's "
-       << t.reference_volume * 1e9 << " mm^3 (shape.potential.match_clump_mass scales the density)\n";
+       << t.reference_volume * 1e9 << " mm^3"
+       << (t.representation == "potential" ? " (shape.potential.match_clump_mass scales the density)" : "")
+       << "\n";
   }
   os << "time step   dt = " << c.dt << " s = " << c.dt / c.ts.dt_cr << " dt_cr (dt_cr = sqrt(M/K_n) = "
      << c.ts.dt_cr << " s); stable limit " << c.ts.dt_stable << " s (m_eff = " << c.ts.m_eff
@@ -126,6 +129,7 @@ int cmd_info(Options& o) {
     std::cout << "  contact solver on the initial state: " << ps.solves << " solves, "
               << ps.fallbacks << " fallbacks, " << ps.nonconverged << " non-converged\n";
   }
+  if (c.tmpl.representation == "levelset") std::cout << ss::describe_levelset(c.tmpl);
   std::cout << "\nresolved case:\n" << c.cfg.resolved_toml() << "\n";
   return 0;
 }

@@ -34,10 +34,13 @@ ss_library(ss_core SOURCES ${SS_CORE_SRC} ${CMAKE_CURRENT_BINARY_DIR}/embedded_d
 add_dependencies(ss_core ss_version)
 
 file(GLOB_RECURSE SS_SHAPES_SRC CONFIGURE_DEPENDS shapes/*.cpp)
-list(FILTER SS_SHAPES_SRC EXCLUDE REGEX "cgal_hull\\.cpp$")
+list(FILTER SS_SHAPES_SRC EXCLUDE REGEX "(cgal_hull|levelset_vdb)\\.cpp$")
 # CGAL's convex hull (potential particles) in its own small library: -frounding-math stays there.
 ss_library(ss_cgal_hull SOURCES shapes/potential/cgal_hull.cpp PUBLIC ss_core PRIVATE CGAL::CGAL)
-ss_library(ss_shapes SOURCES ${SS_SHAPES_SRC} PUBLIC ss_core PRIVATE ss_cgal_hull)
+# OpenVDB (level-set grids) likewise in its own library; the kernels sample a dense copy.
+ss_library(ss_levelset_vdb SOURCES shapes/levelset/levelset_vdb.cpp PUBLIC ss_core
+           PRIVATE OpenVDB::openvdb)
+ss_library(ss_shapes SOURCES ${SS_SHAPES_SRC} PUBLIC ss_core PRIVATE ss_cgal_hull ss_levelset_vdb)
 
 file(GLOB_RECURSE SS_CONTACT_SRC CONFIGURE_DEPENDS contact/*.cpp)
 ss_library(ss_contact SOURCES ${SS_CONTACT_SRC} PUBLIC ss_shapes)

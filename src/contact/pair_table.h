@@ -45,6 +45,7 @@ const PairTable& pair_table();
 /// Registration hooks, one per element kind (called from register_all.cpp).
 void register_sphere_pairs(PairTable& t);
 void register_potential_pairs(PairTable& t);
+void register_levelset_pairs(PairTable& t);
 
 /// Name of a wall kind.
 const char* wall_kind_name(WallKind k);

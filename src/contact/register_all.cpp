@@ -9,6 +9,7 @@ const PairTable& pair_table() {
     PairTable t;
     register_sphere_pairs(t);
     register_potential_pairs(t);
+    register_levelset_pairs(t);
     return t;
   }();
   return table;

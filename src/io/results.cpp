@@ -71,6 +71,9 @@ void write_trial(H5Writer& w, const std::string& root, const TrialRecord& r) {
   w.attr(run, "potential_solves", r.potential_solves);
   w.attr(run, "potential_fallbacks", r.potential_fallbacks);
   w.attr(run, "potential_nonconverged", r.potential_nonconverged);
+  w.attr(run, "levelset_node_samples", r.levelset_node_samples);
+  w.attr(run, "levelset_band_limited", r.levelset_band_limited);
+  w.attr(run, "levelset_sphere_fallbacks", r.levelset_sphere_fallbacks);
   w.attr(run, "dt", r.dt);
   w.attr(run, "dt_cr", r.dt_cr);
   w.attr(run, "dt_stable", r.dt_stable);

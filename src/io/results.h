@@ -43,6 +43,9 @@ struct TrialRecord {
   /// Iterative contact solves of potential particles (0 for other shapes), their cold-restart
   /// fallbacks and the solves that did not converge even then.
   std::int64_t potential_solves = 0, potential_fallbacks = 0, potential_nonconverged = 0;
+  /// Level-set kernels: grid samples at nodes, samples whose cell left the stored band (a
+  /// warning when non-zero) and sphere-levelset contacts that fell back to the nodes.
+  std::int64_t levelset_node_samples = 0, levelset_band_limited = 0, levelset_sphere_fallbacks = 0;
   double wall_time_s = 0, dt = 0, dt_cr = 0, dt_stable = 0, scale = 1, sim_time = 0;
   double mass = 0, volume = 0;
   std::vector<double> inertia;

@@ -1,5 +1,6 @@
 #include "scene/runner.h"
 
+#include "contact/pairs/levelset_contact.h"
 #include "contact/pairs/potential_contact.h"
 
 #include "core/error.h"
@@ -52,6 +53,7 @@ Trial::Trial(const CaseSetup& c) : c_(c) {
   });
   initial_ = io::BodySnapshot::of(world_);
   reset_potential_counters();
+  reset_levelset_counters();
   st_.stage_end_time.assign(stages_.size(), -1.0);
 }
 
@@ -270,6 +272,16 @@ io::TrialRecord Trial::record() const {
       r.warnings += "potential contact solver: " + std::to_string(ps.fallbacks) +
                     " cold-restart fallbacks and " + std::to_string(ps.nonconverged) +
                     " non-converged solves of " + std::to_string(ps.solves) + "\n";
+  }
+  {
+    const pairs::LevelSetStats ls = levelset_counters();
+    r.levelset_node_samples = static_cast<std::int64_t>(ls.node_samples);
+    r.levelset_band_limited = static_cast<std::int64_t>(ls.band_limited);
+    r.levelset_sphere_fallbacks = static_cast<std::int64_t>(ls.sphere_fallbacks);
+    if (ls.band_limited > 0)
+      r.warnings += "level set: " + std::to_string(ls.band_limited) +
+                    " node samples left the stored narrow band (overlap deeper than the band; "
+                    "depth clamped to the band): increase shape.levelset.band_width\n";
   }
   for (const auto& s : stages_) r.stage_names.push_back(s.name);
   r.stage_end_time = st_.stage_end_time;

@@ -1,6 +1,7 @@
 // One line per representation. Adding one: a folder in src/shapes/, its builder, a line here,
 // its pair kernels registered in src/contact/register_all.cpp, and tests.
 #include "shapes/clump/clump_shape.h"
+#include "shapes/levelset/levelset_shape.h"
 #include "shapes/potential/potential_shape.h"
 #include "shapes/registry.h"
 #include "shapes/sphere/sphere_shape.h"
@@ -14,6 +15,9 @@ const std::vector<Representation>& representations() {
        &build_sphere},
       {"potential", "rounded convex potential particle (Houlsby 2009): rounded hull of the spheres",
        &build_potential},
+      {"levelset",
+       "level set on an OpenVDB grid with surface nodes (Kawamoto 2016): the union of the spheres",
+       &build_levelset},
   };
   return reps;
 }

@@ -20,6 +20,7 @@ namespace ss {
 enum ElemKind : std::uint8_t {
   kElemSphere = 0,
   kElemPotential = 1,  ///< rounded convex potential particle (geometry: PotentialGeometry)
+  kElemLevelSet = 2,   ///< level set on a grid with surface nodes (geometry: LevelSetGeometry)
   kMaxElemKinds = 8,  ///< table size; later representations take the next values
 };
 

@@ -1,0 +1,78 @@
+// Narrow phase of level-set particles (and of spheres and walls against them).
+//
+// Non-convex bodies touch at several places; every surface node of one body found inside the
+// other (phi < 0 at the node) is a contact point with depth d_i = -phi and normal n_i (from B to
+// A: grad phi_B at A's nodes, -grad phi_A at B's nodes, normalised). LIMIT of this version: a
+// ContactSet candidate carries one contact (one ContactGeom, one law history), so all the
+// penetrating nodes of a candidate, both ways (A's nodes in B's grid and B's in A's), are
+// aggregated into one contact:
+//   n = normalize(sum d_i n_i),  overlap = max_i d_i,  point = sum d_i m_i / sum d_i,
+// with m_i the middle of node i's local overlap (m_i = x_i + n_i d_i / 2 for A's nodes,
+// x_i - n_i d_i / 2 for B's). docs/architecture.md describes the sub-contact extension that
+// would give each node its own contact and tangential history.
+//
+// Nodes are tested by clusters: a cluster is skipped when its bounding sphere misses the other
+// body's bounding sphere or when phi at its centre exceeds its radius (phi is a distance).
+// A sample whose trilinear cell touches a voxel outside the stored band is "band-limited": its
+// depth is taken as min(-phi, band depth) (never a silent zero) and counted
+// (levelset_counters().band_limited); the runner warns when any occurred.
+//
+// Sphere element against a level set: the sphere centre c sampled in the grid, overlap
+// r - phi_B(c), n = grad phi_B(c) normalised, point c - n (r - overlap / 2). When c lies outside
+// the stored exterior band (the band is thinner than the sphere radius), B's nodes are tested
+// against the analytic sphere instead (counted as sphere_fallbacks).
+//
+// Walls: A's nodes against the analytic wall. The particle's centre fixes the side of the
+// (two-sided, zero-thickness) wall; a node beyond the wall plane (cylinder: beyond its radius)
+// and within the wall's extent penetrates by its distance to the wall surface, normal = the wall
+// normal towards the centre's side.
+#pragma once
+
+#include "contact/geom.h"
+#include "contact/wall.h"
+#include "shapes/levelset/levelset_geometry.h"
+
+#include <cstdint>
+
+namespace ss::pairs {
+
+/// A level-set body in the world: pose and the world -> grid map x_grid = G x + t.
+struct PosedLevelSet {
+  const LevelSetGeometry* g = nullptr;
+  Vec3 x = Vec3::Zero();        ///< centre of mass (body origin), world
+  Mat3 R = Mat3::Identity();    ///< body -> world
+  Mat3 G = Mat3::Identity();    ///< world -> grid rotation (rot R^T)
+  Vec3 t = Vec3::Zero();        ///< world -> grid offset
+  /// phi at a world point; gradient returned in the world frame.
+  LevelSetSample sample(const Vec3& p) const {
+    LevelSetSample s = g->grid.sample(G * p + t);
+    s.grad = G.transpose() * s.grad;
+    return s;
+  }
+};
+
+PosedLevelSet posed_levelset(const LevelSetGeometry& g, const Vec3& x, const Mat3& R);
+
+struct LevelSetStats {
+  std::uint64_t contacts = 0;         ///< candidates evaluated past the bounding-sphere test
+  std::uint64_t node_samples = 0;     ///< grid samples at nodes
+  std::uint64_t band_limited = 0;     ///< samples whose cell left the stored band
+  std::uint64_t sphere_fallbacks = 0; ///< sphere centre outside the band: nodes used instead
+};
+
+/// Level set A against level set B (n from B to A). True and g filled when any node penetrates.
+bool levelset_levelset(const PosedLevelSet& A, const PosedLevelSet& B, ContactGeom& g,
+                       LevelSetStats& st);
+/// Sphere (c, r) as A against level set B.
+bool sphere_levelset(const Vec3& c, double r, const PosedLevelSet& B, ContactGeom& g,
+                     LevelSetStats& st);
+/// Level set A against a wall (n from the wall to A).
+bool levelset_wall(const PosedLevelSet& A, const Wall& w, ContactGeom& g, LevelSetStats& st);
+
+}  // namespace ss::pairs
+
+namespace ss {
+/// Process-wide totals of the level-set kernels (reset by reset_levelset_counters).
+pairs::LevelSetStats levelset_counters();
+void reset_levelset_counters();
+}  // namespace ss

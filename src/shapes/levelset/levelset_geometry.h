@@ -1,0 +1,117 @@
+// Geometry of a level-set particle as the contact kernels see it: no OpenVDB header here.
+//
+// The signed distance phi (< 0 inside) lives in an openvdb::FloatGrid built once per template
+// (levelset_vdb.h). For sampling, its narrow band is copied into a flat dense float array over the
+// grid's bounding box (voxel centres x = origin + h (i, j, k)); voxels outside the band keep the
+// grid's saturated value +-background. Trilinear interpolation of that array gives phi and the
+// exact gradient of the interpolant. We measured both (tests/shapes/levelset_shape_test.cpp,
+// LevelSetShape.DenseSamplingMatchesOpenVdbAndIsFaster): the dense copy gives the same values as
+// openvdb::tools::BoxSampler and is several times faster, and it keeps OpenVDB's headers out of
+// the hot kernels; for one template per scene its memory (a few MB) does not matter.
+//
+// Frames: the grid is in its own "grid frame" (the input frame of the geometry); the body frame
+// is the principal frame, x_grid = rot x_body + off. Surface nodes are stored in the body frame,
+// grouped in clusters (a bounding sphere each) so that a pair tests whole clusters first.
+#pragma once
+
+#include "core/types.h"
+
+#include <algorithm>
+#include <cmath>
+#include <cstdint>
+#include <memory>
+#include <vector>
+
+namespace ss {
+
+struct LevelSetSample {
+  double phi = 0;           ///< interpolated signed distance
+  Vec3 grad = Vec3::Zero(); ///< gradient of the interpolant (grid frame)
+  bool saturated = false;   ///< a corner of the cell lies outside the stored band
+};
+
+struct DenseLevelSet {
+  Vec3 origin = Vec3::Zero();  ///< centre of voxel (0, 0, 0), grid frame
+  double h = 0;                ///< voxel size
+  int nx = 0, ny = 0, nz = 0;
+  float background = 0;        ///< saturated |phi| outside the band (= band half width)
+  std::vector<float> phi;      ///< x fastest: index i + nx (j + ny k)
+
+  float at(int i, int j, int k) const {
+    return phi[static_cast<std::size_t>(i) +
+               static_cast<std::size_t>(nx) * (static_cast<std::size_t>(j) +
+                                                static_cast<std::size_t>(ny) * static_cast<std::size_t>(k))];
+  }
+
+  /// Trilinear phi and its gradient at x (grid frame). Outside the box: +background (saturated).
+  LevelSetSample sample(const Vec3& x) const {
+    LevelSetSample s;
+    const double u = (x.x() - origin.x()) / h, v = (x.y() - origin.y()) / h,
+                 w = (x.z() - origin.z()) / h;
+    const double fu = std::floor(u), fv = std::floor(v), fw = std::floor(w);
+    const int i = static_cast<int>(fu), j = static_cast<int>(fv), k = static_cast<int>(fw);
+    if (i < 0 || j < 0 || k < 0 || i + 1 >= nx || j + 1 >= ny || k + 1 >= nz) {
+      s.phi = background;
+      s.saturated = true;
+      return s;
+    }
+    const double tx = u - fu, ty = v - fv, tz = w - fw;
+    const std::size_t sx = 1, sy = static_cast<std::size_t>(nx),
+                      sz = static_cast<std::size_t>(nx) * static_cast<std::size_t>(ny);
+    const std::size_t b = static_cast<std::size_t>(i) + sy * static_cast<std::size_t>(j) +
+                          sz * static_cast<std::size_t>(k);
+    const float* p = phi.data();
+    const double c000 = p[b], c100 = p[b + sx], c010 = p[b + sy], c110 = p[b + sx + sy];
+    const double c001 = p[b + sz], c101 = p[b + sx + sz], c011 = p[b + sy + sz],
+                 c111 = p[b + sx + sy + sz];
+    const double lim = 0.9999 * background;
+    s.saturated = std::abs(c000) >= lim || std::abs(c100) >= lim || std::abs(c010) >= lim ||
+                  std::abs(c110) >= lim || std::abs(c001) >= lim || std::abs(c101) >= lim ||
+                  std::abs(c011) >= lim || std::abs(c111) >= lim;
+    // Along x first, then y, then z.
+    const double c00 = c000 + tx * (c100 - c000), c10 = c010 + tx * (c110 - c010);
+    const double c01 = c001 + tx * (c101 - c001), c11 = c011 + tx * (c111 - c011);
+    const double c0 = c00 + ty * (c10 - c00), c1 = c01 + ty * (c11 - c01);
+    s.phi = c0 + tz * (c1 - c0);
+    const double dx00 = c100 - c000, dx10 = c110 - c010, dx01 = c101 - c001, dx11 = c111 - c011;
+    const double dx0 = dx00 + ty * (dx10 - dx00), dx1 = dx01 + ty * (dx11 - dx01);
+    const double gx = dx0 + tz * (dx1 - dx0);
+    const double gy = (c10 - c00) + tz * ((c11 - c01) - (c10 - c00));
+    const double gz = c1 - c0;
+    s.grad = Vec3(gx, gy, gz) / h;
+    return s;
+  }
+  std::size_t bytes() const { return phi.size() * sizeof(float); }
+};
+
+/// A group of surface nodes [begin, end) with a bounding sphere (body frame).
+struct NodeCluster {
+  Vec3 centre = Vec3::Zero();
+  double radius = 0;
+  std::uint32_t begin = 0, end = 0;
+};
+
+struct LevelSetGeometry {
+  DenseLevelSet grid;
+  Mat3 rot = Mat3::Identity();  ///< x_grid = rot x_body + off
+  Vec3 off = Vec3::Zero();
+  std::vector<Vec3> nodes;       ///< surface nodes, body frame, ordered by cluster
+  std::vector<NodeCluster> clusters;
+  double bound_radius = 0;       ///< encloses the body and its nodes about the centre of mass
+  double curvature_radius = 0;   ///< R* used by the contact law for this particle
+  double band_inside = 0;        ///< depth below the surface up to which phi is stored, m
+  double band_outside = 0;       ///< distance above the surface up to which phi is stored, m
+  // Bookkeeping for `shapestudy info`.
+  std::size_t vdb_active_voxels = 0;
+  std::size_t vdb_bytes = 0;     ///< memory of the openvdb::FloatGrid (memUsage)
+  std::shared_ptr<const void> vdb_grid;  ///< the openvdb::FloatGrid (opaque here)
+
+  /// phi and gradient at a body-frame point; the gradient is returned in the body frame.
+  LevelSetSample sample_body(const Vec3& xb) const {
+    LevelSetSample s = grid.sample(rot * xb + off);
+    s.grad = rot.transpose() * s.grad;
+    return s;
+  }
+};
+
+}  // namespace ss

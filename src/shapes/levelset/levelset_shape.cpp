@@ -1,0 +1,305 @@
+#include "shapes/levelset/levelset_shape.h"
+
+#include "core/error.h"
+#include "shapes/levelset/levelset_vdb.h"
+#include "shapes/reference_particle.h"
+
+#include <algorithm>
+#include <cmath>
+#include <map>
+#include <sstream>
+#include <tuple>
+
+namespace ss {
+
+namespace {
+
+/// Raw moments int H, int x H, int x x^T H about the box centre `mid`.
+struct Moments {
+  double V = 0;
+  Vec3 S1 = Vec3::Zero();
+  Mat3 S2 = Mat3::Zero();
+};
+
+Moments moments(const DenseLevelSet& g, int stride, const Vec3& mid) {
+  const double h = g.h * stride, eps = 1.5 * h, w = h * h * h;
+  Moments m;
+  for (int k = 0; k < g.nz; k += stride)
+    for (int j = 0; j < g.ny; j += stride)
+      for (int i = 0; i < g.nx; i += stride) {
+        const double s = -static_cast<double>(g.at(i, j, k));  // > 0 inside
+        if (s <= -eps) continue;
+        const double H = s >= eps ? 1.0 : 0.5 * (1 + s / eps + std::sin(kPi * s / eps) / kPi);
+        const Vec3 x = g.origin + g.h * Vec3(i, j, k) - mid;
+        m.V += H * w;
+        m.S1 += H * w * x;
+        m.S2 += H * w * (x * x.transpose());
+      }
+  return m;
+}
+
+SolidProperties solid_of(const Moments& m, const Vec3& mid) {
+  SolidProperties p;
+  p.volume = m.V;
+  const Vec3 c = m.S1 / m.V;
+  const Mat3 Sc = m.S2 - m.V * c * c.transpose();
+  p.inertia = Sc.trace() * Mat3::Identity() - Sc;
+  p.centroid = c + mid;
+  return p;
+}
+
+Vec3 box_mid(const DenseLevelSet& g) {
+  return g.origin + 0.5 * g.h * Vec3(g.nx - 1, g.ny - 1, g.nz - 1);
+}
+
+}  // namespace
+
+SolidProperties levelset_solid(const DenseLevelSet& g, int stride) {
+  const Vec3 mid = box_mid(g);
+  return solid_of(moments(g, stride, mid), mid);
+}
+
+LevelSetMass levelset_mass(const DenseLevelSet& g) {
+  // The smoothed-Heaviside sum has a second-order bias (measured: the error falls by 4.0 to 4.3
+  // per halving of h), so the moments are Richardson-extrapolated from spacings h and 2 h:
+  // Q = (4 Q(h) - Q(2 h)) / 3. The stated error is the size of that correction,
+  // |Q(h) - Q(2 h)| / 3 (about the error of Q(h), a conservative bound for the extrapolation).
+  const Vec3 mid = box_mid(g);
+  const Moments f = moments(g, 1, mid), c = moments(g, 2, mid);
+  Moments x;
+  x.V = (4 * f.V - c.V) / 3;
+  x.S1 = (4 * f.S1 - c.S1) / 3;
+  x.S2 = (4 * f.S2 - c.S2) / 3;
+  LevelSetMass m;
+  m.solid = solid_of(x, mid);
+  const SolidProperties sf = solid_of(f, mid), sc = solid_of(c, mid);
+  const double dv = std::abs(sc.volume - sf.volume) / sf.volume;
+  const double di = (sc.inertia - sf.inertia).cwiseAbs().maxCoeff() / (sf.inertia.trace() / 3.0);
+  m.rel_error = std::max(dv, di) / 3.0;
+  return m;
+}
+
+std::vector<Vec3> levelset_surface_nodes(const DenseLevelSet& g, const Vec3& c, int n) {
+  std::vector<Vec3> out;
+  out.reserve(static_cast<std::size_t>(n));
+  const double diag = g.h * Vec3(g.nx, g.ny, g.nz).norm();
+  const double golden = kPi * (3.0 - std::sqrt(5.0));
+  for (int k = 0; k < n; ++k) {
+    const double z = 1.0 - 2.0 * (k + 0.5) / n, rho = std::sqrt(std::max(0.0, 1 - z * z));
+    const Vec3 u(rho * std::cos(golden * k), rho * std::sin(golden * k), z);
+    // March inward from outside the box; the outermost sign change, then bisection.
+    const double step = 0.5 * g.h;
+    double t1 = diag, t0 = t1;
+    bool found = false;
+    while (t1 > 0) {
+      t0 = t1;
+      t1 -= step;
+      if (g.sample(c + std::max(t1, 0.0) * u).phi <= 0) {
+        found = true;
+        break;
+      }
+    }
+    if (!found) throw RuntimeError("level set: a ray from the centroid found no surface");
+    t1 = std::max(t1, 0.0);
+    for (int it = 0; it < 50; ++it) {
+      const double tm = 0.5 * (t0 + t1);
+      (g.sample(c + tm * u).phi > 0 ? t0 : t1) = tm;
+    }
+    out.push_back(c + 0.5 * (t0 + t1) * u);
+  }
+  return out;
+}
+
+namespace {
+
+/// Nodes grouped by the cells of a coarse grid over their bounding box, one cluster per cell.
+void make_clusters(LevelSetGeometry& g, double extent, int n) {
+  const int m = std::clamp(static_cast<int>(std::lround(std::sqrt(n / 16.0) / 1.5)), 1, 16);
+  const double cell = 2 * extent / m;
+  std::map<std::tuple<int, int, int>, std::vector<Vec3>> bins;
+  for (const Vec3& p : g.nodes) {
+    auto idx = [&](double v) { return std::clamp(static_cast<int>(std::floor((v + extent) / cell)), 0, m - 1); };
+    bins[{idx(p.x()), idx(p.y()), idx(p.z())}].push_back(p);
+  }
+  g.nodes.clear();
+  g.clusters.clear();
+  for (auto& [key, pts] : bins) {
+    NodeCluster cl;
+    cl.begin = static_cast<std::uint32_t>(g.nodes.size());
+    for (const Vec3& p : pts) cl.centre += p;
+    cl.centre /= static_cast<double>(pts.size());
+    for (const Vec3& p : pts) {
+      cl.radius = std::max(cl.radius, (p - cl.centre).norm());
+      g.nodes.push_back(p);
+    }
+    cl.end = static_cast<std::uint32_t>(g.nodes.size());
+    g.clusters.push_back(cl);
+  }
+}
+
+}  // namespace
+
+ShapeTemplate levelset_template(const LevelSetSpec& sp, double rho, double iso_tol,
+                                const std::vector<Vec3>& ref_input) {
+  const double h = sp.h;
+  if (!(h > 0)) throw RuntimeError("level set: the voxel size must be positive");
+  if (sp.band_in < 3 * h * (1 - 1e-9) || sp.band_out < 3 * h * (1 - 1e-9))
+    throw RuntimeError("level set: the narrow band must be at least 3 voxels on each side "
+                       "(the mass integration's error estimate samples 3 h)");
+  if (sp.band_in < sp.max_overlap + std::sqrt(3.0) * h) {
+    std::ostringstream s;
+    s << "level set: the band (" << sp.band_in * 1e3 << " mm inside) is not deep enough for the "
+      << "largest expected overlap " << sp.max_overlap * 1e3 << " mm plus one cell diagonal ("
+      << std::sqrt(3.0) * h * 1e3 << " mm): increase shape.levelset.band_width";
+    throw RuntimeError(s.str());
+  }
+  if (sp.nodes < 4) throw RuntimeError("level set: at least 4 surface nodes");
+  VdbLevelSet v;
+  double curv = sp.curvature_radius;
+  std::string source;
+  if (sp.mesh_path.empty()) {
+    if (sp.centres.empty() || sp.centres.size() != sp.radii.size())
+      throw RuntimeError("level set: give one radius per sphere centre");
+    Vec3 lo = Vec3::Constant(1e300), hi = Vec3::Constant(-1e300);
+    for (std::size_t i = 0; i < sp.centres.size(); ++i) {
+      lo = lo.cwiseMin(sp.centres[i] - Vec3::Constant(sp.radii[i]));
+      hi = hi.cwiseMax(sp.centres[i] + Vec3::Constant(sp.radii[i]));
+    }
+    const auto C = sp.centres;
+    const auto Rr = sp.radii;
+    v = vdb_from_function(
+        [&C, &Rr](const Vec3& x) {
+          double d = 1e300;
+          for (std::size_t i = 0; i < C.size(); ++i) d = std::min(d, (x - C[i]).norm() - Rr[i]);
+          return d;
+        },
+        lo, hi, h, sp.band_in, sp.band_out);
+    if (!(curv > 0)) curv = *std::min_element(sp.radii.begin(), sp.radii.end());
+    source = "union of " + std::to_string(sp.centres.size()) + " spheres";
+  } else {
+    std::vector<Vec3> V;
+    std::vector<std::array<int, 3>> T;
+    read_mesh(sp.mesh_path, V, T);
+    for (Vec3& p : V) p *= sp.mesh_scale;
+    v = vdb_from_mesh(V, T, h, sp.band_in, sp.band_out);
+    source = "mesh " + sp.mesh_path + " (" + std::to_string(T.size()) + " triangles)";
+  }
+  auto g = std::make_shared<LevelSetGeometry>();
+  g->grid = std::move(v.dense);
+  g->vdb_grid = v.grid;
+  g->vdb_active_voxels = v.active_voxels;
+  g->vdb_bytes = v.bytes;
+  g->band_inside = sp.band_in;
+  g->band_outside = sp.band_out;
+  const LevelSetMass m = levelset_mass(g->grid);
+  if (!(m.solid.volume > 0)) throw RuntimeError("level set: the grid encloses no volume");
+  ShapeTemplate t;
+  t.representation = "levelset";
+  const Mat3 R = set_principal_frame(t, m.solid, rho, iso_tol);
+  const Vec3 cm = m.solid.centroid;
+  g->rot = R;
+  g->off = cm;
+  if (!(curv > 0)) curv = std::cbrt(3 * m.solid.volume / (4 * kPi));
+  g->curvature_radius = curv;
+  // Nodes in the body frame.
+  for (const Vec3& p : levelset_surface_nodes(g->grid, cm, sp.nodes))
+    g->nodes.push_back(R.transpose() * (p - cm));
+  // Bounding radius: the nodes and every voxel corner inside the body.
+  double br = 0;
+  for (const Vec3& p : g->nodes) br = std::max(br, p.norm());
+  const DenseLevelSet& d = g->grid;
+  for (int k = 0; k < d.nz; ++k)
+    for (int j = 0; j < d.ny; ++j)
+      for (int i = 0; i < d.nx; ++i)
+        if (d.at(i, j, k) <= 0)
+          br = std::max(br, (d.origin + h * Vec3(i, j, k) - cm).norm() + std::sqrt(3.0) * 0.5 * h);
+  g->bound_radius = br * 1.001;
+  make_clusters(*g, g->bound_radius, sp.nodes);
+  t.mass_rel_tolerance = std::max(m.rel_error, 1e-12);
+  std::ostringstream how;
+  how << "grid integration of {phi <= 0} (" << source << ", smoothed Heaviside at h and 2 h, Richardson, voxel "
+      << h * 1e3 << " mm; estimated error |Q(h) - Q(2h)|/3 = " << m.rel_error << ")";
+  t.mass_method = how.str();
+  t.elements.push_back(ElementDef{kElemLevelSet, Vec3::Zero(), g->bound_radius});
+  t.bound_radius = g->bound_radius;
+  t.lever_arm = g->bound_radius;
+  for (const Vec3& p : ref_input) t.reference_points.push_back(R.transpose() * (p - cm));
+  t.geometry = std::move(g);
+  return t;
+}
+
+ShapeTemplate build_levelset(Config& cfg) {
+  const ReferenceParticle ref = read_reference_particle(cfg);
+  const std::string P = "shape.levelset.";
+  const std::string src = cfg.choice(P + "source", "reference", {"reference", "mesh"});
+  const double frac = cfg.number(P + "voxel_fraction", 0.02, Bounds::open_closed(0, 0.5),
+                                 "(voxel size / volume-equivalent diameter)");
+  const double band = cfg.number(P + "band_width", 4.0, Bounds::closed(3, 1000), "voxels");
+  const double band_ext = cfg.number(P + "exterior_band_width", 0.0, Bounds::nonneg(),
+                                     "voxels (0: band_width)");
+  const auto nodes = cfg.integer(P + "node_count", 2000, 4, 10000000);
+  const double max_ov = cfg.number(P + "max_overlap_fraction", 0.02, Bounds::closed(0, 1),
+                                   "(of the volume-equivalent diameter)");
+  const double iso_tol = cfg.number(P + "isotropic_tolerance", 1e-3, Bounds::closed(0, 1));
+  const double curv = cfg.number(P + "curvature_radius", 0.0, Bounds::nonneg(),
+                                 "m (0: the smallest sphere radius / equivalent radius)");
+  LevelSetSpec sp;
+  double d_eq = std::cbrt(6 * ref.solid.volume / kPi);
+  std::vector<Vec3> ref_input;
+  if (src == "mesh") {
+    sp.mesh_path = cfg.text(P + "mesh_file", "");
+    sp.mesh_scale = cfg.number(P + "mesh_scale", 1.0, Bounds::positive(), "m per mesh unit");
+    if (sp.mesh_path.empty()) cfg.fail(P + "mesh_file", "\"\"", "a mesh file (OBJ, OFF or ASCII STL)");
+    // Particle size of the mesh: volume by the divergence theorem.
+    std::vector<Vec3> V;
+    std::vector<std::array<int, 3>> T;
+    try {
+      read_mesh(sp.mesh_path, V, T);
+    } catch (const RuntimeError& e) {
+      cfg.fail(P + "mesh_file", "\"" + sp.mesh_path + "\"", e.what());
+    }
+    double vol = 0;
+    for (const auto& f : T)
+      vol += V[f[0]].dot(V[f[1]].cross(V[f[2]])) / 6.0;
+    vol = std::abs(vol) * std::pow(sp.mesh_scale, 3);
+    if (!(vol > 0)) cfg.fail(P + "mesh_file", "\"" + sp.mesh_path + "\"", "a closed mesh with volume");
+    d_eq = std::cbrt(6 * vol / kPi);
+    for (const Vec3& c : ref.centres) ref_input.push_back(c - ref.solid.centroid);
+  } else {
+    cfg.mark_known(P + "mesh_file");
+    cfg.mark_known(P + "mesh_scale");
+    sp.centres = ref.centres;
+    sp.radii = ref.radii;
+    ref_input = ref.centres;
+  }
+  sp.h = frac * d_eq;
+  sp.band_in = band * sp.h;
+  sp.band_out = (band_ext > 0 ? band_ext : band) * sp.h;
+  sp.nodes = static_cast<int>(nodes);
+  sp.max_overlap = max_ov * d_eq;
+  sp.curvature_radius = curv;
+  ShapeTemplate t;
+  try {
+    t = levelset_template(sp, ref.density, iso_tol, ref_input);
+  } catch (const RuntimeError& e) {
+    cfg.fail(P + (src == "mesh" ? "mesh_file" : "band_width"), "", e.what());
+  }
+  t.reference_volume = ref.solid.volume;
+  return t;
+}
+
+std::string describe_levelset(const ShapeTemplate& t) {
+  const auto& g = *static_cast<const LevelSetGeometry*>(t.geometry.get());
+  const DenseLevelSet& d = g.grid;
+  std::ostringstream s;
+  s << "levelset    grid " << d.nx << " x " << d.ny << " x " << d.nz << " voxels of " << d.h * 1e3
+    << " mm, band " << g.band_inside * 1e3 << " mm inside / " << g.band_outside * 1e3
+    << " mm outside; OpenVDB FloatGrid " << g.vdb_active_voxels << " active voxels, "
+    << static_cast<double>(g.vdb_bytes) / 1024.0 << " KiB; dense sampling copy " << static_cast<double>(d.bytes()) / 1024.0 << " KiB; "
+    << g.nodes.size() << " surface nodes in " << g.clusters.size()
+    << " clusters; contact curvature radius " << g.curvature_radius * 1e3
+    << " mm (per template, shared by all particles)\n";
+  return s.str();
+}
+
+}  // namespace ss
