@@ -47,7 +47,7 @@ void nodes_inside(const PosedLevelSet& A, const PosedLevelSet& B, double sign, A
   for (const NodeCluster& cl : ga.clusters) {
     const Vec3 qc = M * cl.centre + u;
     if ((qc - ob).norm() > RB + cl.radius) continue;
-    const LevelSetSample sc = gb.grid.sample(qc);
+    const LevelSetSample sc = gb.grid.sample(qc, false);
     ++st.node_samples;
     // A lower bound of the distance from the cluster centre to B (phi is a distance).
     const double lower =
@@ -56,9 +56,10 @@ void nodes_inside(const PosedLevelSet& A, const PosedLevelSet& B, double sign, A
     for (std::uint32_t i = cl.begin; i < cl.end; ++i) {
       const Vec3 q = M * ga.nodes[i] + u;
       if ((q - ob).squaredNorm() > RB2) continue;
-      const LevelSetSample s = gb.grid.sample(q);
+      LevelSetSample s = gb.grid.sample(q, false);
       ++st.node_samples;
       if (!(s.phi < 0)) continue;
+      s = gb.grid.sample(q, true);
       double d = -s.phi;
       if (s.saturated) {
         ++st.band_limited;
@@ -166,6 +167,28 @@ bool levelset_wall(const PosedLevelSet& A, const Wall& w, ContactGeom& g, LevelS
       }
     }
   };
+  bool centre_within = false;
+  height(A.x, nullptr, &centre_within);
+  if (!centre_within) {
+    // The centre is beyond an edge or rim (e.g. pouring over the top of a cylinder wall): the
+    // side is not defined by the centre, and the wall meets the body at its edge. The edge point
+    // nearest the centre, q, sampled in A's grid: overlap -phi_A(q), normal -grad phi_A (like a
+    // sphere at a plate edge).
+    const Vec3 q = wall_closest_point(w, A.x);
+    const LevelSetSample s = A.sample(q);
+    ++st.node_samples;
+    if (!(s.phi < 0)) return false;
+    double d = -s.phi;
+    if (s.saturated) {
+      ++st.band_limited;
+      d = std::min(d, ga.band_inside);
+    }
+    g.normal = -unit_or(s.grad, unit_or(q - A.x, Vec3::UnitZ()));
+    g.overlap = d;
+    g.point = q - g.normal * (0.5 * d);
+    g.r_eff = ga.curvature_radius;
+    return true;
+  }
   Accum acc;
   for (const NodeCluster& cl : ga.clusters) {
     if (height(A.x + A.R * cl.centre, nullptr, nullptr) > cl.radius) continue;

@@ -25,7 +25,9 @@
 // Walls: A's nodes against the analytic wall. The particle's centre fixes the side of the
 // (two-sided, zero-thickness) wall; a node beyond the wall plane (cylinder: beyond its radius)
 // and within the wall's extent penetrates by its distance to the wall surface, normal = the wall
-// normal towards the centre's side.
+// normal towards the centre's side. When the centre itself is beyond the wall's extent (past a
+// panel edge, a disk rim or a cylinder's end), the wall meets the body at its edge: the edge
+// point q nearest the centre is sampled in A's grid (overlap -phi_A(q), n = -grad phi_A(q)).
 #pragma once
 
 #include "contact/geom.h"

@@ -33,6 +33,7 @@ struct LevelSetSample {
 struct DenseLevelSet {
   Vec3 origin = Vec3::Zero();  ///< centre of voxel (0, 0, 0), grid frame
   double h = 0;                ///< voxel size
+  double inv_h = 0;            ///< 1 / h
   int nx = 0, ny = 0, nz = 0;
   float background = 0;        ///< saturated |phi| outside the band (= band half width)
   std::vector<float> phi;      ///< x fastest: index i + nx (j + ny k)
@@ -43,42 +44,42 @@ struct DenseLevelSet {
                                                 static_cast<std::size_t>(ny) * static_cast<std::size_t>(k))];
   }
 
-  /// Trilinear phi and its gradient at x (grid frame). Outside the box: +background (saturated).
-  LevelSetSample sample(const Vec3& x) const {
+  /// Trilinear phi (and, when `want_grad`, the gradient of the interpolant) at x, grid frame.
+  /// Outside the box: +background, saturated.
+  LevelSetSample sample(const Vec3& x, bool want_grad = true) const {
     LevelSetSample s;
-    const double u = (x.x() - origin.x()) / h, v = (x.y() - origin.y()) / h,
-                 w = (x.z() - origin.z()) / h;
-    const double fu = std::floor(u), fv = std::floor(v), fw = std::floor(w);
-    const int i = static_cast<int>(fu), j = static_cast<int>(fv), k = static_cast<int>(fw);
-    if (i < 0 || j < 0 || k < 0 || i + 1 >= nx || j + 1 >= ny || k + 1 >= nz) {
+    const double u = (x.x() - origin.x()) * inv_h, v = (x.y() - origin.y()) * inv_h,
+                 w = (x.z() - origin.z()) * inv_h;
+    if (!(u >= 0 && v >= 0 && w >= 0 && u < nx - 1 && v < ny - 1 && w < nz - 1)) {
       s.phi = background;
       s.saturated = true;
       return s;
     }
-    const double tx = u - fu, ty = v - fv, tz = w - fw;
-    const std::size_t sx = 1, sy = static_cast<std::size_t>(nx),
+    const int i = static_cast<int>(u), j = static_cast<int>(v), k = static_cast<int>(w);
+    const double tx = u - i, ty = v - j, tz = w - k;
+    const std::size_t sy = static_cast<std::size_t>(nx),
                       sz = static_cast<std::size_t>(nx) * static_cast<std::size_t>(ny);
-    const std::size_t b = static_cast<std::size_t>(i) + sy * static_cast<std::size_t>(j) +
-                          sz * static_cast<std::size_t>(k);
-    const float* p = phi.data();
-    const double c000 = p[b], c100 = p[b + sx], c010 = p[b + sy], c110 = p[b + sx + sy];
-    const double c001 = p[b + sz], c101 = p[b + sx + sz], c011 = p[b + sy + sz],
-                 c111 = p[b + sx + sy + sz];
+    const float* p = phi.data() + static_cast<std::size_t>(i) + sy * static_cast<std::size_t>(j) +
+                     sz * static_cast<std::size_t>(k);
+    const double c000 = p[0], c100 = p[1], c010 = p[sy], c110 = p[sy + 1];
+    const double c001 = p[sz], c101 = p[sz + 1], c011 = p[sz + sy], c111 = p[sz + sy + 1];
     const double lim = 0.9999 * background;
-    s.saturated = std::abs(c000) >= lim || std::abs(c100) >= lim || std::abs(c010) >= lim ||
-                  std::abs(c110) >= lim || std::abs(c001) >= lim || std::abs(c101) >= lim ||
-                  std::abs(c011) >= lim || std::abs(c111) >= lim;
+    const double m = std::max({std::abs(c000), std::abs(c100), std::abs(c010), std::abs(c110),
+                               std::abs(c001), std::abs(c101), std::abs(c011), std::abs(c111)});
+    s.saturated = m >= lim;
     // Along x first, then y, then z.
     const double c00 = c000 + tx * (c100 - c000), c10 = c010 + tx * (c110 - c010);
     const double c01 = c001 + tx * (c101 - c001), c11 = c011 + tx * (c111 - c011);
     const double c0 = c00 + ty * (c10 - c00), c1 = c01 + ty * (c11 - c01);
     s.phi = c0 + tz * (c1 - c0);
-    const double dx00 = c100 - c000, dx10 = c110 - c010, dx01 = c101 - c001, dx11 = c111 - c011;
-    const double dx0 = dx00 + ty * (dx10 - dx00), dx1 = dx01 + ty * (dx11 - dx01);
-    const double gx = dx0 + tz * (dx1 - dx0);
-    const double gy = (c10 - c00) + tz * ((c11 - c01) - (c10 - c00));
-    const double gz = c1 - c0;
-    s.grad = Vec3(gx, gy, gz) / h;
+    if (want_grad) {
+      const double dx00 = c100 - c000, dx10 = c110 - c010, dx01 = c101 - c001, dx11 = c111 - c011;
+      const double dx0 = dx00 + ty * (dx10 - dx00), dx1 = dx01 + ty * (dx11 - dx01);
+      const double gx = dx0 + tz * (dx1 - dx0);
+      const double gy = (c10 - c00) + tz * ((c11 - c01) - (c10 - c00));
+      const double gz = c1 - c0;
+      s.grad = Vec3(gx, gy, gz) * inv_h;
+    }
     return s;
   }
   std::size_t bytes() const { return phi.size() * sizeof(float); }

@@ -114,7 +114,8 @@ namespace {
 
 /// Nodes grouped by the cells of a coarse grid over their bounding box, one cluster per cell.
 void make_clusters(LevelSetGeometry& g, double extent, int n) {
-  const int m = std::clamp(static_cast<int>(std::lround(std::sqrt(n / 16.0) / 1.5)), 1, 16);
+  // About 8 nodes per cluster (a surface crosses about 3 m^2 of the m^3 cells).
+  const int m = std::clamp(static_cast<int>(std::lround(std::sqrt(n / 25.0))), 1, 32);
   const double cell = 2 * extent / m;
   std::map<std::tuple<int, int, int>, std::vector<Vec3>> bins;
   for (const Vec3& p : g.nodes) {

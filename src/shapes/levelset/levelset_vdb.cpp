@@ -29,6 +29,7 @@ VdbLevelSet finish(openvdb::FloatGrid::Ptr grid, const openvdb::Coord& lo,
   VdbLevelSet out;
   DenseLevelSet& d = out.dense;
   d.h = h;
+  d.inv_h = 1.0 / h;
   d.origin = Vec3(lo.x() * h, lo.y() * h, lo.z() * h);
   d.nx = hi.x() - lo.x() + 1;
   d.ny = hi.y() - lo.y() + 1;
