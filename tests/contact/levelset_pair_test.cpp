@@ -1,0 +1,329 @@
+// Level-set contact kernels against independent answers: a sphere held as a level set against an
+// analytic sphere (the sphere element kernel, centre sampled in the grid) and against a plane
+// (nodes), whose errors must fall with the voxel size at the measured order; the TC105 level set
+// against the TC105 clump (sphere-sphere kernels of its members) in random relative poses; and
+// the hard cases: a node at the edge of the narrow band, an overlap deeper than the band (counted,
+// never a silent zero), a sphere centre outside the stored band (node fallback), a particle past
+// a wall's edge.
+#include "contact/pairs/levelset_contact.h"
+#include "contact/pairs/sphere_sphere.h"
+#include "contact/pairs/sphere_wall.h"
+#include "core/error.h"
+#include "support/levelset_util.h"
+#include "support/test_util.h"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <iostream>
+#include <random>
+
+namespace ss {
+namespace {
+
+Vec3 random_unit(std::mt19937_64& rng) {
+  std::normal_distribution<double> N(0, 1);
+  Vec3 v(N(rng), N(rng), N(rng));
+  return v.normalized();
+}
+
+Quat random_quat(std::mt19937_64& rng) {
+  std::normal_distribution<double> N(0, 1);
+  Quat q(N(rng), N(rng), N(rng), N(rng));
+  return q.normalized();
+}
+
+constexpr double kR = 2e-3;  // sphere radius of the convergence tests
+
+// RMS errors of the sphere-element kernel (analytic sphere of radius r at distance R + r - delta
+// from the level-set sphere's centre, random directions and orientations) for voxel h.
+struct Errors {
+  double overlap = 0, normal = 0, force = 0;
+};
+
+Errors sphere_vs_sphere(double h) {
+  // Exterior band wider than the sphere radius so that the centre is sampled in the grid.
+  const ShapeTemplate t = test::levelset_sphere(kR, h, 50, 4, 1.6e-3 / h + 3);
+  std::mt19937_64 rng(5);
+  const double r = 1.5e-3, delta = 5e-5, kn = 1e5;
+  Errors e;
+  const int n = 200;
+  for (int k = 0; k < n; ++k) {
+    const Vec3 u = random_unit(rng);
+    const Quat q = random_quat(rng);
+    const Vec3 xb(1e-4, -2e-4, 3e-4);
+    const pairs::PosedLevelSet B = pairs::posed_levelset(test::lsg(t), xb, q.toRotationMatrix());
+    const Vec3 c = xb + u * (kR + r - delta);
+    ContactGeom g, ref;
+    pairs::LevelSetStats st;
+    EXPECT_TRUE(pairs::sphere_levelset(c, r, B, g, st));
+    EXPECT_EQ(st.sphere_fallbacks, 0u);
+    EXPECT_TRUE(pairs::sphere_sphere(c, r, xb, kR, ref));
+    e.overlap += std::pow((g.overlap - ref.overlap) / delta, 2);
+    e.normal += (g.normal - ref.normal).squaredNorm();
+    e.force += (kn * g.overlap * g.normal - kn * ref.overlap * ref.normal).squaredNorm() /
+               std::pow(kn * delta, 2);
+  }
+  e.overlap = std::sqrt(e.overlap / n);
+  e.normal = std::sqrt(e.normal / n);
+  e.force = std::sqrt(e.force / n);
+  return e;
+}
+
+// The same sphere level set (node spacing about h) on a plane: overlap delta of the lowest point.
+Errors sphere_vs_plane(double h) {
+  const ShapeTemplate t = test::levelset_sphere(kR, h);
+  std::mt19937_64 rng(7);
+  const Wall w = test::floor_panel(0.1);
+  const double delta = 5e-5, kn = 1e5;
+  Errors e;
+  const int n = 100;
+  for (int k = 0; k < n; ++k) {
+    const Quat q = random_quat(rng);
+    const Vec3 x(1e-3, 2e-3, kR - delta);
+    const pairs::PosedLevelSet A = pairs::posed_levelset(test::lsg(t), x, q.toRotationMatrix());
+    ContactGeom g, ref;
+    pairs::LevelSetStats st;
+    EXPECT_TRUE(pairs::levelset_wall(A, w, g, st));
+    EXPECT_TRUE(pairs::sphere_panel(x, kR, w, ref));
+    e.overlap += std::pow((g.overlap - ref.overlap) / delta, 2);
+    e.normal += (g.normal - ref.normal).squaredNorm();
+    e.force += (kn * g.overlap * g.normal - kn * ref.overlap * ref.normal).squaredNorm() /
+               std::pow(kn * delta, 2);
+  }
+  e.overlap = std::sqrt(e.overlap / n);
+  e.normal = std::sqrt(e.normal / n);
+  e.force = std::sqrt(e.force / n);
+  return e;
+}
+
+// Measured (voxel R/5, R/10, R/20): trilinear sampling is second order in phi, so the overlap and
+// the force fall by about 4 per halving; the normal (gradient of the interpolant) by about 2.
+TEST(LevelSetPair, SphereElementConvergesSecondOrder) {
+  const Errors e1 = sphere_vs_sphere(kR / 5), e2 = sphere_vs_sphere(kR / 10),
+               e3 = sphere_vs_sphere(kR / 20);
+  std::cout << "sphere-levelset RMS errors (overlap/delta, normal, force/F) at h = R/5, R/10, R/20:\n"
+            << "  " << e1.overlap << " " << e2.overlap << " " << e3.overlap << "\n  " << e1.normal
+            << " " << e2.normal << " " << e3.normal << "\n  " << e1.force << " " << e2.force << " "
+            << e3.force << "\n";
+  EXPECT_GT(e1.overlap / e2.overlap, 3.0);
+  EXPECT_GT(e2.overlap / e3.overlap, 3.0);
+  EXPECT_GT(e1.normal / e2.normal, 1.7);
+  EXPECT_GT(e2.normal / e3.normal, 1.7);
+  EXPECT_GT(e1.force / e2.force, 2.5);
+  EXPECT_GT(e2.force / e3.force, 2.5);
+  EXPECT_LT(e3.overlap, 0.05);
+}
+
+TEST(LevelSetPair, SphereOnPlaneConvergesWithVoxelAndNodes) {
+  const Errors e1 = sphere_vs_plane(kR / 5), e2 = sphere_vs_plane(kR / 10),
+               e3 = sphere_vs_plane(kR / 20);
+  std::cout << "levelset-plane RMS errors (overlap/delta, normal, force/F) at h = R/5, R/10, R/20 "
+               "(node spacing ~ h):\n"
+            << "  " << e1.overlap << " " << e2.overlap << " " << e3.overlap << "\n  " << e1.normal
+            << " " << e2.normal << " " << e3.normal << "\n  " << e1.force << " " << e2.force << " "
+            << e3.force << "\n";
+  EXPECT_GT(e1.overlap / e2.overlap, 3.0);
+  EXPECT_GT(e2.overlap / e3.overlap, 3.0);
+  EXPECT_LT(e3.normal, 1e-12);  // the wall's normal
+  EXPECT_GT(e2.force / e3.force, 3.0);
+}
+
+
+// The clump's answer: the sum of the sphere-sphere contacts of the members (reference points of
+// the level-set template, i.e. the same four spheres in the same body frame).
+struct ClumpAnswer {
+  Vec3 f = Vec3::Zero(), torque = Vec3::Zero();
+  int contacts = 0;
+  double max_overlap = 0;
+};
+ClumpAnswer clump_answer(const ShapeTemplate& t, const Vec3& xa, const Mat3& Ra, const Vec3& xb,
+                         const Mat3& Rb, double r, double kn) {
+  ClumpAnswer c;
+  for (const Vec3& pa : t.reference_points)
+    for (const Vec3& pb : t.reference_points) {
+      ContactGeom g;
+      if (!pairs::sphere_sphere(xa + Ra * pa, r, xb + Rb * pb, r, g)) continue;
+      ++c.contacts;
+      c.max_overlap = std::max(c.max_overlap, g.overlap);
+      const Vec3 f = kn * g.overlap * g.normal;
+      c.f += f;
+      c.torque += (g.point - xa).cross(f);
+    }
+  return c;
+}
+
+// TC105 level set against the TC105 clump in the same poses: random orientations and directions,
+// B moved along the direction until the clump's overlap is 50 um (poses where the clump touches at
+// more than one member pair are skipped: there the one-contact aggregation differs by design).
+// The force and torque differences (linear spring) fall with the voxel (node spacing ~ h).
+TEST(LevelSetPair, Tc105LevelSetConvergesToTheClump) {
+  Config cfg = Config::tc105();
+  const double r = cfg.number("particle.sphere_radius", Bounds::positive());
+  const double kn = 6e4, delta = 5e-5;
+  const double fracs[3] = {0.08, 0.04, 0.02};
+  ShapeTemplate ts[3];
+  for (int i = 0; i < 3; ++i) ts[i] = test::levelset_tc105(fracs[i]);
+  std::mt19937_64 rng(11);
+  double ef[3] = {0, 0, 0}, et[3] = {0, 0, 0};
+  int used = 0;
+  for (int trial = 0; trial < 40 && used < 12; ++trial) {
+    const Mat3 Ra = random_quat(rng).toRotationMatrix(), Rb = random_quat(rng).toRotationMatrix();
+    const Vec3 u = random_unit(rng);
+    // March B in from 12 mm, then bisect on the clump's largest member overlap.
+    double s_hi = 0.012, s_lo = s_hi;
+    const ShapeTemplate& t0 = ts[2];
+    while (clump_answer(t0, Vec3::Zero(), Ra, -s_lo * u, Rb, r, kn).max_overlap < delta) {
+      s_hi = s_lo;
+      s_lo -= 2e-5;
+    }
+    for (int it = 0; it < 60; ++it) {
+      const double sm = 0.5 * (s_lo + s_hi);
+      (clump_answer(t0, Vec3::Zero(), Ra, -sm * u, Rb, r, kn).max_overlap < delta ? s_hi : s_lo) = sm;
+    }
+    const Vec3 xb = -0.5 * (s_lo + s_hi) * u;
+    const ClumpAnswer ref = clump_answer(t0, Vec3::Zero(), Ra, xb, Rb, r, kn);
+    if (ref.contacts != 1) continue;
+    ++used;
+    for (int i = 0; i < 3; ++i) {
+      // The same physical pose for template i: its body frame differs from t0's (principal
+      // axes of a nearly isotropic body are arbitrary); map through the common input frame.
+      const LevelSetGeometry &gi = test::lsg(ts[i]), &g0 = test::lsg(t0);
+      const Mat3 M = g0.rot.transpose() * gi.rot;
+      const Vec3 o = g0.rot.transpose() * (gi.off - g0.off);
+      const auto A = pairs::posed_levelset(gi, Ra * o, Ra * M);
+      const auto B = pairs::posed_levelset(gi, xb + Rb * o, Rb * M);
+      ContactGeom g;
+      pairs::LevelSetStats st;
+      // On a coarse grid no node may reach 50 um into the other body: then the force is zero
+      // and the difference is the whole force.
+      const bool touch = pairs::levelset_levelset(A, B, g, st);
+      if (i == 2) {
+        EXPECT_TRUE(touch);
+      }
+      EXPECT_EQ(st.band_limited, 0u);
+      const Vec3 f = touch ? Vec3(kn * g.overlap * g.normal) : Vec3::Zero();
+      const Vec3 tq = touch ? Vec3(g.point.cross(f)) : Vec3::Zero();  // about A's clump centre (origin)
+      ef[i] += (f - ref.f).squaredNorm() / ref.f.squaredNorm();
+      et[i] += (tq - ref.torque).squaredNorm() / std::pow(ref.f.norm() * 4.3e-3, 2);
+    }
+  }
+  ASSERT_GE(used, 8);
+  for (int i = 0; i < 3; ++i) {
+    ef[i] = std::sqrt(ef[i] / used);
+    et[i] = std::sqrt(et[i] / used);
+  }
+  std::cout << "TC105 levelset vs clump, " << used << " poses, RMS relative force / torque "
+            << "differences at voxel 0.08, 0.04, 0.02 d_eq: " << ef[0] << " " << ef[1] << " "
+            << ef[2] << " / " << et[0] << " " << et[1] << " " << et[2] << "\n";
+  // Measured: 0.99, 0.32, 0.088 (force) and 0.31, 0.10, 0.028 (torque): about second order.
+  EXPECT_GT(ef[0] / ef[1], 2.5);
+  EXPECT_GT(ef[1] / ef[2], 2.5);
+  EXPECT_GT(et[0] / et[2], 6.0);
+  EXPECT_LT(ef[2], 0.1);
+}
+
+// Two level-set spheres (R = 2 mm, h = R/10, band 4 h = 0.8 mm): at an overlap of 0.4 mm every
+// sampled cell lies in the band and the overlap is right; at 1.2 mm (deeper than the band) the
+// deepest nodes are counted as band-limited and the overlap is clamped near the band depth: the
+// contact is still reported, never a silent zero.
+TEST(LevelSetPair, NodesAtTheEdgeOfAndBeyondTheBand) {
+  const double h = kR / 10;
+  const ShapeTemplate t = test::levelset_sphere(kR, h);
+  const auto A = pairs::posed_levelset(test::lsg(t), Vec3::Zero(), Mat3::Identity());
+  for (double delta : {0.4e-3, 1.2e-3}) {
+    const auto B = pairs::posed_levelset(test::lsg(t), Vec3(0, 0, -(2 * kR - delta)), Mat3::Identity());
+    ContactGeom g;
+    pairs::LevelSetStats st;
+    ASSERT_TRUE(pairs::levelset_levelset(A, B, g, st));
+    EXPECT_NEAR(g.normal.z(), 1.0, 1e-3);
+    if (delta < 0.5e-3) {
+      EXPECT_EQ(st.band_limited, 0u);
+      EXPECT_NEAR(g.overlap, delta, 0.02 * delta);
+    } else {
+      EXPECT_GT(st.band_limited, 0u);
+      EXPECT_GE(g.overlap, 4 * h - std::sqrt(3.0) * h);
+      EXPECT_LE(g.overlap, 4 * h + 1e-12);
+    }
+  }
+}
+
+// The template refuses a band thinner than the largest expected overlap plus a cell diagonal.
+TEST(LevelSetPair, BandTooThinForTheExpectedOverlapIsRefused) {
+  LevelSetSpec s;
+  s.centres = {Vec3::Zero()};
+  s.radii = {kR};
+  s.h = kR / 10;
+  s.band_in = s.band_out = 4 * s.h;
+  s.max_overlap = 0.7e-3;  // 0.7 mm + 0.35 mm > 0.8 mm
+  EXPECT_THROW(levelset_template(s, 1000, 1e-3, {}), RuntimeError);
+  s.max_overlap = 0.4e-3;
+  EXPECT_NO_THROW(levelset_template(s, 1000, 1e-3, {}));
+  s.band_in = 2 * s.h;  // below 3 voxels
+  s.max_overlap = 0;
+  EXPECT_THROW(levelset_template(s, 1000, 1e-3, {}), RuntimeError);
+}
+
+// A sphere element whose centre lies outside the stored exterior band: the level set's nodes
+// are tested against the analytic sphere instead (counted), with the node-spacing accuracy.
+TEST(LevelSetPair, SphereCentreOutsideTheBandFallsBackToNodes) {
+  const double h = kR / 20;
+  const ShapeTemplate t = test::levelset_sphere(kR, h);  // exterior band 4 h = 0.4 mm < r
+  const auto B = pairs::posed_levelset(test::lsg(t), Vec3::Zero(), Mat3::Identity());
+  const double r = 1e-3, delta = 1e-4;
+  const Vec3 c = Vec3(1, 2, -0.5).normalized() * (kR + r - delta);
+  ContactGeom g, ref;
+  pairs::LevelSetStats st;
+  ASSERT_TRUE(pairs::sphere_levelset(c, r, B, g, st));
+  EXPECT_EQ(st.sphere_fallbacks, 1u);
+  ASSERT_TRUE(pairs::sphere_sphere(c, r, Vec3::Zero(), kR, ref));
+  EXPECT_NEAR(g.overlap, delta, 0.1 * delta);
+  EXPECT_LT((g.normal - ref.normal).norm(), 0.02);
+  // Far away (beyond the band and beyond r): no contact and no fallback needed only when the band
+  // exceeds r; here it does not, so the nodes decide: none inside.
+  ContactGeom g2;
+  EXPECT_FALSE(pairs::sphere_levelset(c * 2, r, B, g2, st));
+}
+
+// Walls: a level-set sphere inside a cylinder and beyond a panel edge against the sphere kernels
+// (the analytic answer for a sphere).
+TEST(LevelSetPair, WallsMatchTheSphereKernels) {
+  const double h = kR / 20;
+  const ShapeTemplate t = test::levelset_sphere(kR, h);
+  Wall cyl;
+  cyl.kind = kWallCylinder;
+  cyl.radius = 0.01;
+  cyl.axial_min = -0.01;
+  cyl.axial_max = 0.01;
+  Wall disk;
+  disk.kind = kWallDisk;
+  disk.radius = 0.01;
+  const Wall panel = test::floor_panel(0.01);
+  const double delta = 1e-4;
+  struct Case {
+    const Wall* w;
+    Vec3 x;
+    bool (*k)(const Vec3&, double, const Wall&, ContactGeom&);
+  };
+  const Case cases[] = {
+      {&cyl, Vec3(0.01 - kR + delta, 0, 0), &pairs::sphere_cylinder},     // inside, on the shell
+      {&cyl, Vec3(0, -(0.01 + kR - delta), 0.002), &pairs::sphere_cylinder},  // outside
+      {&disk, Vec3(0.003, 0, -(kR - delta)), &pairs::sphere_disk},        // below the disk
+      // Past the panel's edge: centre beyond x = 0.01, touching the edge line.
+      {&panel, Vec3(0.01 + 0.6 * kR, 0, 0.8 * kR - delta), &pairs::sphere_panel},
+  };
+  std::mt19937_64 rng(3);
+  for (const Case& c : cases) {
+    const auto A = pairs::posed_levelset(test::lsg(t), c.x, random_quat(rng).toRotationMatrix());
+    ContactGeom g, ref;
+    pairs::LevelSetStats st;
+    ASSERT_TRUE(c.k(c.x, kR, *c.w, ref));
+    ASSERT_TRUE(pairs::levelset_wall(A, *c.w, g, st)) << c.x.transpose();
+    EXPECT_NEAR(g.overlap, ref.overlap, 0.05 * ref.overlap) << c.x.transpose();
+    EXPECT_LT((g.normal - ref.normal).norm(), 0.02) << c.x.transpose();
+    EXPECT_LT((g.point - ref.point).norm(), 0.05 * kR) << c.x.transpose();
+  }
+}
+
+}  // namespace
+}  // namespace ss
