@@ -1,0 +1,138 @@
+// Level-set particles in the solver: a fast undamped impact on a panel keeps its energy and stays
+// inside the band; a TC105 level-set particle resting on a panel for 1e5 steps neither drifts nor
+// gains energy; a coarse grid still gives a sane contact; small runs of both devices end with a
+// finite AOR and generated = left + sunk.
+#include "contact/pairs/levelset_contact.h"
+#include "io/h5file.h"
+#include "solver/simulation.h"
+#include "solver/world.h"
+#include "support/levelset_util.h"
+#include "support/test_util.h"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <filesystem>
+#include <iostream>
+
+namespace ss {
+namespace {
+
+PhysicsOptions options(double kn, double mu, double e) {
+  PhysicsOptions o;
+  o.law.normal = "linear";
+  o.law.damping = e < 1 ? "viscous" : "none";
+  o.law.tangential = mu > 0 ? "spring" : "none";
+  o.law.rolling = "none";
+  o.particle_particle = test::params(kn, mu, e);
+  o.particle_wall = test::params(kn, mu, e);
+  return o;
+}
+
+// A 2 mm level-set sphere at 5 m/s onto a panel, undamped and frictionless: it rebounds at
+// 5 m/s within 1 %, the largest overlap v sqrt(m/k) is inside the band (no band-limited sample).
+TEST(LevelSetDynamics, FastImpactRebounds) {
+  reset_levelset_counters();
+  World w;
+  const double R = 2e-3, kn = 6e4;
+  const ShapeTemplate t = test::levelset_sphere(R, R / 10, 1500, 6, 4);
+  const auto ti = w.add_template(t);
+  w.add_body(ti, Vec3(0, 0, R + 2e-4), Quat::Identity(), Vec3(0, 0, -5.0), Vec3::Zero());
+  w.walls.push_back(test::floor_panel(0.05));
+  PhysicsOptions o = options(kn, 0, 1);
+  o.skin = 0.25 * t.bound_radius;
+  w.dt = 0.02 * std::sqrt(t.mass / kn);
+  Simulation sim(w, o);
+  sim.refresh_forces();
+  double zmin = 1;
+  for (int i = 0; i < 800 && !(w.bodies.v[0].z() > 0 && w.pw.touching_count() == 0); ++i) {
+    sim.step();
+    zmin = std::min(zmin, w.bodies.x[0].z());
+  }
+  const double dmax = 5.0 * std::sqrt(t.mass / kn);  // 0.18 mm
+  EXPECT_NEAR(R - zmin, dmax, 0.1 * dmax);
+  EXPECT_NEAR(w.bodies.v[0].z(), 5.0, 0.05);
+  EXPECT_EQ(levelset_counters().band_limited, 0u);
+}
+
+// The TC105 level set at rest on a panel under gravity with the TC105 law (damped, friction),
+// 1e5 steps after 0.9 s of settling. MEASURED LIMIT of the one-contact aggregation: the particle
+// stands on a few nodes whose forces are merged into one contact at their centre of pressure,
+// so the rocking about that point is only weakly damped and the point jumps as nodes enter and
+// leave: the kinetic energy stays at 1e-11 to 1e-10 J (about 0.5 mm/s) and the centre creeps by
+// about 5 um/s (8.3 um over the 1e5 steps, 0.1 % of the size). The test asserts what holds: no
+// energy growth (second half no larger than three times the first), a bounded creep, finite state.
+// The sub-contact extension (docs/architecture.md) would give each node its own damped contact.
+TEST(LevelSetDynamics, RestingParticleHasNoEnergyGrowth) {
+  World w;
+  const ShapeTemplate t = test::levelset_tc105(0.05, 400);
+  const auto ti = w.add_template(t);
+  w.add_body(ti, Vec3(0, 0, t.bound_radius), Quat(Eigen::AngleAxisd(0.4, Vec3(1, 2, 3).normalized())),
+             Vec3::Zero(), Vec3::Zero());
+  w.walls.push_back(test::floor_panel(0.05));
+  PhysicsOptions o = options(6e4, 0.3, 0.5);
+  o.gravity = Vec3(0, 0, -9.81);
+  o.skin = 0.25 * t.bound_radius;
+  w.dt = 1.5e-5;
+  Simulation sim(w, o);
+  sim.refresh_forces();
+  for (int i = 0; i < 60000; ++i) sim.step();  // settle (0.9 s)
+  ASSERT_GT(w.pw.touching_count(), 0u);
+  const Vec3 x0 = w.bodies.x[0];
+  double ke1 = 0, ke2 = 0;
+  for (int i = 0; i < 100000; ++i) {
+    sim.step();
+    (i < 50000 ? ke1 : ke2) = std::max(i < 50000 ? ke1 : ke2, w.kinetic_energy());
+  }
+  std::cout << "resting TC105 level set: creep " << (w.bodies.x[0] - x0).norm() << " m over 1e5 steps, "
+            << "max KE " << ke1 << " / " << ke2 << " J (first / second half)\n";
+  EXPECT_LT((w.bodies.x[0] - x0).norm(), 3e-5);
+  EXPECT_LT(ke2, 3 * ke1 + 1e-13);
+  EXPECT_LT(ke2, 1e-9);
+  EXPECT_LT(std::abs(w.bodies.x[0].z() - x0.z()), 1e-6);  // no sinking or lifting
+  EXPECT_TRUE(w.bodies.x[0].allFinite());
+}
+
+// A coarse grid (voxel 0.2 d_eq: five voxels across): the template builds, its stated mass error
+// covers the actual one (checked in the shape test), and two particles pressed together give a
+// contact along the line of centres direction's hemisphere with a positive overlap.
+TEST(LevelSetDynamics, CoarseGridStillGivesAContact) {
+  const ShapeTemplate t = test::levelset_tc105(0.2, 300);
+  const auto& g = test::lsg(t);
+  const auto A = pairs::posed_levelset(g, Vec3::Zero(), Mat3::Identity());
+  const auto B = pairs::posed_levelset(g, Vec3(0, 0, -0.9 * 2 * t.bound_radius * 0.6), Mat3::Identity());
+  ContactGeom c;
+  pairs::LevelSetStats st;
+  ASSERT_TRUE(pairs::levelset_levelset(A, B, c, st));
+  EXPECT_GT(c.overlap, 0);
+  EXPECT_GT(c.normal.z(), 0.5);
+}
+
+void run_device(const std::string& dev, int particles) {
+  reset_levelset_counters();
+  const std::string dir = test::temp_dir("ls" + dev);
+  const std::string out = dir + "/r.h5";
+  std::string log;
+  const std::string cmd = std::string(SS_APP) + " --shape levelset --device " + dev +
+                          " --particles " + std::to_string(particles) +
+                          " --seed 2 --quiet --threads 1 --set stages.settle_max_time=0.3"
+                          " --set rest.speed=0.03 --set shape.levelset.voxel_fraction=0.06"
+                          " --set shape.levelset.node_count=250 --out " + out;
+  ASSERT_EQ(test::run_command(cmd, &log), 0) << log;
+  io::H5Reader r(out);
+  const std::int64_t gen = r.attr_int("/run", "n_generated");
+  EXPECT_EQ(gen, particles);
+  EXPECT_EQ(gen, r.attr_int("/run", "n_left") + r.attr_int("/run", "n_sunk"));
+  EXPECT_GT(r.attr_int("/run", "n_left"), 0);
+  EXPECT_EQ(r.attr_string("/run", "shape"), "levelset");
+  EXPECT_TRUE(std::isfinite(r.attr_double("/measure/aor", "theta_deg")));
+  EXPECT_GT(r.attr_int("/run", "levelset_node_samples"), 0);
+  EXPECT_EQ(r.attr_int("/run", "levelset_band_limited"), 0);
+  std::filesystem::remove_all(dir);
+}
+
+TEST(LevelSetDevices, DeviceIISmallRun) { run_device("II", 40); }  // 30 leave no room
+TEST(LevelSetDevices, DeviceISmallRun) { run_device("I", 24); }
+
+}  // namespace
+}  // namespace ss
