@@ -77,7 +77,9 @@ void print_setup(const ss::CaseSetup& c, std::ostream& os) {
     const double dv = t.volume - t.reference_volume;
     os << "vs clump    volume " << (dv >= 0 ? "+" : "") << dv * 1e9 << " mm^3 ("
        << (dv >= 0 ? "+" : "") << 100.0 * dv / t.reference_volume << " %) against the clump's "
-       << t.reference_volume * 1e9 << " mm^3 (shape.potential.match_clump_mass scales the density)\n";
+       << t.reference_volume * 1e9 << " mm^3"
+       << (t.representation == "potential" ? " (shape.potential.match_clump_mass scales the density)" : "")
+       << "\n";
   }
   os << "time step   dt = " << c.dt << " s = " << c.dt / c.ts.dt_cr << " dt_cr (dt_cr = sqrt(M/K_n) = "
      << c.ts.dt_cr << " s); stable limit " << c.ts.dt_stable << " s (m_eff = " << c.ts.m_eff
