@@ -132,7 +132,7 @@ TEST(LevelSetShape, ClosedMeshCube) {
 
 // The dense copy gives openvdb::tools::BoxSampler's values; measured cost of both per sample
 // (printed; the dense copy was chosen for the kernels on this measurement).
-TEST(LevelSetShape, DenseSamplingMatchesOpenVdbAndIsFaster) {
+TEST(LevelSetShape, DenseSamplingMatchesOpenVdb) {
   const ShapeTemplate t = test::levelset_tc105(0.02, 200);
   const LevelSetGeometry& g = test::lsg(t);
   std::mt19937_64 rng(4);
