@@ -51,21 +51,26 @@ void integrate_bodies(World& w) {
     B.v[i] += B.f[i] * (B.inv_mass[i] * dt);
     B.x[i] += B.v[i] * dt;
     B.L[i] += B.t[i] * dt;
-    Mat3 R;
+    const std::uint32_t e0 = B.elem_begin[i], ne = B.elem_count[i];
     if (B.isotropic[i]) {
       B.w[i] = B.L[i] * B.inv_inertia[i][0];
       B.q[i] = exp_map(B.w[i] * dt) * B.q[i];
       B.q[i].normalize();
-      R = B.q[i].toRotationMatrix();
+      // A single element at the centre of mass (a sphere) needs no rotation matrix.
+      if (ne == 1 && E.local[e0].isZero(0.0)) {
+        E.pos[e0] = B.x[i];
+        continue;
+      }
+      const Mat3 R = B.q[i].toRotationMatrix();
+      for (std::uint32_t k = 0; k < ne; ++k) E.pos[e0 + k] = B.x[i] + R * E.local[e0 + k];
     } else {
       const Mat3 R0 = B.q[i].toRotationMatrix();
       Vec3 Lb = R0.transpose() * B.L[i];
       dlm_free_rotation(B.q[i], Lb, B.inv_inertia[i], dt);
-      R = B.q[i].toRotationMatrix();
+      const Mat3 R = B.q[i].toRotationMatrix();
       B.w[i] = R * B.inv_inertia[i].cwiseProduct(Lb);
+      for (std::uint32_t k = 0; k < ne; ++k) E.pos[e0 + k] = B.x[i] + R * E.local[e0 + k];
     }
-    const std::uint32_t e0 = B.elem_begin[i], ne = B.elem_count[i];
-    for (std::uint32_t k = 0; k < ne; ++k) E.pos[e0 + k] = B.x[i] + R * E.local[e0 + k];
   }
 }
 

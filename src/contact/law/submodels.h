@@ -11,6 +11,13 @@
 
 #include <cmath>
 
+/// Sub-model functions are small and called once per contact: always inline them into the law.
+#if defined(__GNUC__)
+#define SS_INLINE inline __attribute__((always_inline))
+#else
+#define SS_INLINE inline
+#endif
+
 namespace ss::law {
 
 // ---------------------------------------------------------------- normal
@@ -20,12 +27,12 @@ struct NormalLinear {
   static constexpr int history = 0;
   static constexpr double damping_scale = 1.0;
   /// Elastic force and tangent stiffness.
-  static void elastic(const PairParams& p, double delta, double /*r_eff*/, double& fe,
+  SS_INLINE static void elastic(const PairParams& p, double delta, double /*r_eff*/, double& fe,
                       double& k) {
     k = p.kn;
     fe = p.kn * delta;
   }
-  static double tangential_stiffness(const PairParams& p, double k, double /*delta*/,
+  SS_INLINE static double tangential_stiffness(const PairParams& p, double k, double /*delta*/,
                                      double /*r_eff*/) {
     return p.kt_over_kn * k;
   }
@@ -37,12 +44,12 @@ struct NormalHertz {
   static constexpr const char* name = "hertz";
   static constexpr int history = 0;
   static constexpr double damping_scale = 0.9128709291752769;  // sqrt(5/6), Tsuji et al. 1992
-  static void elastic(const PairParams& p, double delta, double r_eff, double& fe, double& k) {
+  SS_INLINE static void elastic(const PairParams& p, double delta, double r_eff, double& fe, double& k) {
     const double a = std::sqrt(r_eff * delta);
     k = 2.0 * p.e_star * a;
     fe = (2.0 / 3.0) * k * delta;
   }
-  static double tangential_stiffness(const PairParams& p, double /*k*/, double delta,
+  SS_INLINE static double tangential_stiffness(const PairParams& p, double /*k*/, double delta,
                                      double r_eff) {
     return 8.0 * p.g_star * std::sqrt(r_eff * delta);
   }
@@ -52,12 +59,12 @@ struct NormalHertz {
 /// No damping: elastic contacts (energy-conservation tests).
 struct DampingNone {
   static constexpr const char* name = "none";
-  static double coefficient(const PairParams&, double, double, double) { return 0.0; }
+  SS_INLINE static double coefficient(const PairParams&, double, double, double) { return 0.0; }
 };
 /// Viscous dashpot from restitution: c = 2 scale zeta sqrt(m* S_n).
 struct DampingViscous {
   static constexpr const char* name = "viscous";
-  static double coefficient(const PairParams& p, double k, double m_eff, double scale) {
+  SS_INLINE static double coefficient(const PairParams& p, double k, double m_eff, double scale) {
     return 2.0 * scale * p.zeta * std::sqrt(m_eff * k);
   }
 };
@@ -67,7 +74,7 @@ struct DampingViscous {
 struct TangentialNone {
   static constexpr const char* name = "none";
   static constexpr int history = 0;
-  static Vec3 force(const PairParams&, const Vec3&, const Vec3&, double, double, double,
+  SS_INLINE static Vec3 force(const PairParams&, const Vec3&, const Vec3&, double, double, double,
                     double*) {
     return Vec3::Zero();
   }
@@ -79,7 +86,7 @@ struct TangentialNone {
 struct TangentialSpring {
   static constexpr const char* name = "spring";
   static constexpr int history = 3;
-  static Vec3 force(const PairParams& p, const Vec3& n, const Vec3& vt, double fn, double kt,
+  SS_INLINE static Vec3 force(const PairParams& p, const Vec3& n, const Vec3& vt, double fn, double kt,
                     double dt, double* h) {
     Vec3 xi(h[0], h[1], h[2]);
     const double len2 = xi.squaredNorm();
@@ -112,7 +119,7 @@ struct TangentialSpring {
 struct RollingNone {
   static constexpr const char* name = "none";
   static constexpr int history = 0;
-  static Vec3 couple(const PairParams&, const Vec3&, const Vec3&, double, double, double, double,
+  SS_INLINE static Vec3 couple(const PairParams&, const Vec3&, const Vec3&, double, double, double, double,
                      double, double*) {
     return Vec3::Zero();
   }
@@ -124,7 +131,7 @@ struct RollingNone {
 struct RollingConstantTorque {
   static constexpr const char* name = "constant_torque";
   static constexpr int history = 0;
-  static Vec3 couple(const PairParams& p, const Vec3& /*n*/, const Vec3& wr, double fn,
+  SS_INLINE static Vec3 couple(const PairParams& p, const Vec3& /*n*/, const Vec3& wr, double fn,
                      double r_eff, double /*kn*/, double i_r, double dt, double*) {
     const double w = wr.norm();
     if (w <= 0) return Vec3::Zero();
@@ -140,7 +147,7 @@ struct RollingConstantTorque {
 struct RollingEpsd {
   static constexpr const char* name = "epsd";
   static constexpr int history = 3;
-  static Vec3 couple(const PairParams& p, const Vec3& n, const Vec3& wr, double fn, double r_eff,
+  SS_INLINE static Vec3 couple(const PairParams& p, const Vec3& n, const Vec3& wr, double fn, double r_eff,
                      double kn, double i_r, double dt, double* h) {
     Vec3 mk(h[0], h[1], h[2]);
     const double len2 = mk.squaredNorm();
