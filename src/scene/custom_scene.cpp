@@ -198,16 +198,10 @@ class CustomScene final : public DeviceScene {
   bool has_measure() const override { return aor_ != "none"; }
 
   AorMeasure measure(const World& w) const override {
-    std::vector<Vec3> ref, bodies;
-    std::vector<int> ref_of, body_of;
-    w.live_reference_points(ref, ref_of);
-    for (std::uint32_t b = 0; b < w.bodies.size(); ++b) {
-      if (!w.bodies.alive[b]) continue;
-      bodies.push_back(w.bodies.x[b]);
-      body_of.push_back(static_cast<int>(b));
-    }
-    if (aor_ == "I") return {measure::aor_device_I(ref, ref_of, g1_), measure::aor_device_I(bodies, body_of, g1_)};
-    if (aor_ == "II") return {measure::aor_device_II(ref, ref_of, g2_), measure::aor_device_II(bodies, body_of, g2_)};
+    using P = const std::vector<Vec3>&;
+    using B = const std::vector<int>&;
+    if (aor_ == "I") return measure_world(w, [&](P c, B b) { return measure::aor_device_I(c, b, g1_); });
+    if (aor_ == "II") return measure_world(w, [&](P c, B b) { return measure::aor_device_II(c, b, g2_); });
     throw RuntimeError("this scene has no AOR measure (scene.measure = \"none\")");
   }
 

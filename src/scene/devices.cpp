@@ -66,18 +66,6 @@ void place(World& w, std::uint16_t tmpl, const std::vector<Vec3>& sites, double 
   }
 }
 
-template <class F>
-AorMeasure measure_with(const World& w, F f) {
-  std::vector<Vec3> ref, bodies;
-  std::vector<int> ref_of, body_of;
-  w.live_reference_points(ref, ref_of);
-  for (std::uint32_t b = 0; b < w.bodies.size(); ++b) {
-    if (!w.bodies.alive[b]) continue;
-    bodies.push_back(w.bodies.x[b]);
-    body_of.push_back(static_cast<int>(b));
-  }
-  return {f(ref, ref_of), f(bodies, body_of)};
-}
 
 constexpr double kGap = 0.05;  // lattice slack: 5 % of the bounding diameter
 
@@ -163,7 +151,7 @@ class DeviceI final : public DeviceScene {
 
   AorMeasure measure(const World& w) const override {
     measure::DeviceIGeometry g{0.0, L_, 0.0, D_, 0.0};
-    return measure_with(w, [&](const std::vector<Vec3>& c, const std::vector<int>& b) {
+    return measure_world(w, [&](const std::vector<Vec3>& c, const std::vector<int>& b) {
       return measure::aor_device_I(c, b, g);
     });
   }
@@ -256,7 +244,7 @@ class DeviceII final : public DeviceScene {
 
   AorMeasure measure(const World& w) const override {
     measure::DeviceIIGeometry g{0.0, 0.0, Rp_, 0.0};
-    return measure_with(w, [&](const std::vector<Vec3>& c, const std::vector<int>& b) {
+    return measure_world(w, [&](const std::vector<Vec3>& c, const std::vector<int>& b) {
       return measure::aor_device_II(c, b, g);
     });
   }

@@ -63,6 +63,21 @@ class DeviceScene {
   virtual std::int64_t particle_count() const { return -1; }
 };
 
+/// Applies an AOR measure `f(points, body_of)` to the reference points and to the body centres of
+/// the live bodies of w.
+template <class F>
+AorMeasure measure_world(const World& w, F f) {
+  std::vector<Vec3> ref, bodies;
+  std::vector<int> ref_of, body_of;
+  w.live_reference_points(ref, ref_of);
+  for (std::uint32_t b = 0; b < w.bodies.size(); ++b) {
+    if (!w.bodies.alive[b]) continue;
+    bodies.push_back(w.bodies.x[b]);
+    body_of.push_back(static_cast<int>(b));
+  }
+  return {f(ref, ref_of), f(bodies, body_of)};
+}
+
 /// "I", "II" or "custom" (walls, bodies, generation and stages from [scene]); nullptr otherwise.
 std::unique_ptr<DeviceScene> make_device(const std::string& name);
 

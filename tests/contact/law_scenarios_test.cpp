@@ -22,18 +22,7 @@ using ss::kPi;
 using ss::Quat;
 using ss::Vec3;
 
-/// These worlds have one to three bodies: run them on one OpenMP thread (a fork/join per stage
-/// and step costs more than the work, and much more on a loaded machine). Restored on exit.
-class OneThread {
- public:
-  OneThread() : saved_(omp_get_max_threads()) { omp_set_num_threads(1); }
-  ~OneThread() { omp_set_num_threads(saved_); }
-  OneThread(const OneThread&) = delete;
-  OneThread& operator=(const OneThread&) = delete;
-
- private:
-  int saved_;
-};
+using ss::test::OneThread;
 
 ss::LawChoice law(const char* normal, const char* damping, const char* tangential) {
   ss::LawChoice c;

@@ -23,18 +23,7 @@ using ss::Mat3;
 using ss::Quat;
 using ss::Vec3;
 
-/// These worlds have one or two bodies: run them on one OpenMP thread (a fork/join per stage
-/// and step costs more than the work, and much more on a loaded machine). Restored on exit.
-class OneThread {
- public:
-  OneThread() : saved_(omp_get_max_threads()) { omp_set_num_threads(1); }
-  ~OneThread() { omp_set_num_threads(saved_); }
-  OneThread(const OneThread&) = delete;
-  OneThread& operator=(const OneThread&) = delete;
-
- private:
-  int saved_;
-};
+using ss::test::OneThread;
 
 /// A template with one sphere element and given principal moments, anisotropic path.
 ss::ShapeTemplate rigid_template(const Vec3& inertia) {

@@ -7,9 +7,24 @@
 #include "contact/wall.h"
 #include "solver/world.h"
 
+#include <omp.h>
+
 #include <string>
 
 namespace ss::test {
+
+/// Runs the enclosing scope on one OpenMP thread (tiny worlds: a fork/join per stage costs more
+/// than the work); the thread count is restored on exit.
+class OneThread {
+ public:
+  OneThread() : saved_(omp_get_max_threads()) { omp_set_num_threads(1); }
+  ~OneThread() { omp_set_num_threads(saved_); }
+  OneThread(const OneThread&) = delete;
+  OneThread& operator=(const OneThread&) = delete;
+
+ private:
+  int saved_;
+};
 
 /// A sphere template of radius r and density rho.
 ShapeTemplate sphere_template(double r, double rho);
