@@ -81,6 +81,24 @@ def run(cmd):
         fail(f"{' '.join(cmd)} failed:\n{r.stdout}{r.stderr}")
 
 
+def plot(rows, a, out):
+    fig, ax = plt.subplots(1, 2, figsize=(10, 4))
+    for r in rows:
+        ax[0].scatter(r["wall_per_trial_s"], max(r["restitution_rel_error"], 1e-12), label=f"{r['value']}")
+        sd = 0.0 if math.isnan(r["aor_sd"]) else r["aor_sd"]
+        ax[1].errorbar(r["wall_per_trial_s"], r["aor_mean"], yerr=sd, fmt="o", label=f"{r['value']}")
+    ax[0].set_yscale("log")
+    ax[0].set_xlabel("wall time per device trial (s)")
+    ax[0].set_ylabel("single contact: relative restitution error")
+    ax[1].set_xlabel("wall time per device trial (s)")
+    ax[1].set_ylabel("AOR (deg), mean +- sd")
+    for x in ax:
+        x.legend(title=a.knob, fontsize=8)
+    fig.suptitle(f"What accuracy costs: {a.shape}, {a.knob}")
+    fig.tight_layout()
+    fig.savefig(out / "accuracy_cost.png", dpi=120)
+
+
 def main():
     p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("--shape", default="clump")
@@ -95,7 +113,13 @@ def main():
     p.add_argument("--force", action="store_true", help="pass --force (time steps above the stable one)")
     p.add_argument("--out", default="runs/accuracy_cost")
     p.add_argument("--app", default=str(ROOT / "build" / "release" / "apps" / "shapestudy"))
+    p.add_argument("--replot", action="store_true", help="only redraw from <out>/accuracy_cost.csv")
     a = p.parse_args()
+    if a.replot:
+        with open(Path(a.out) / "accuracy_cost.csv") as f:
+            rows = [{k: (v if k == "value" else float(v)) for k, v in r.items()} for r in csv.DictReader(f)]
+        plot(rows, a, Path(a.out))
+        return
     if not Path(a.app).exists():
         fail(f"{a.app} not found: build first")
     out = Path(a.out)
@@ -149,19 +173,7 @@ def main():
     for r in rows:
         md.append("| " + " | ".join(f"{r[k]:.4g}" if isinstance(r[k], float) else str(r[k]) for k in keys) + " |")
     (out / "accuracy_cost.md").write_text("\n".join(md) + "\n")
-    fig, ax = plt.subplots(1, 2, figsize=(10, 4))
-    for r in rows:
-        ax[0].scatter(r["wall_per_step_ms"], max(r["restitution_rel_error"], 1e-12), label=f"{r['value']}")
-        sd = 0.0 if math.isnan(r["aor_sd"]) else r["aor_sd"]
-        ax[1].errorbar(r["wall_per_trial_s"], r["aor_mean"], yerr=sd, fmt="o", label=f"{r['value']}")
-    ax[0].set_xscale("log"); ax[0].set_yscale("log")
-    ax[0].set_xlabel("wall time per step (ms, impact scene)"); ax[0].set_ylabel("relative restitution error")
-    ax[1].set_xlabel("wall time per trial (s)"); ax[1].set_ylabel("AOR (deg), mean +- sd")
-    for x in ax:
-        x.legend(title=a.knob, fontsize=8)
-    fig.suptitle(f"What accuracy costs: {a.shape}, {a.knob}")
-    fig.tight_layout()
-    fig.savefig(out / "accuracy_cost.png", dpi=120)
+    plot(rows, a, out)
     print("\n".join(md))
     print(f"wrote {out / 'accuracy_cost.csv'}, {out / 'accuracy_cost.png'}")
 
