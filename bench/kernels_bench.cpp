@@ -6,6 +6,7 @@
 #include "core/config.h"
 #include "core/rng.h"
 #include "scene/case.h"
+#include "shapes/levelset/levelset_geometry.h"
 #include "solver/integrator.h"
 #include "solver/simulation.h"
 
@@ -21,9 +22,10 @@ struct Packing {
   ss::World w;
   std::unique_ptr<ss::Simulation> sim;
   explicit Packing(int n, const std::string& tangential = "spring",
-                   const std::string& shape = "clump") {
+                   const std::string& shape = "clump", const std::vector<std::string>& sets = {}) {
     ss::CaseOverrides o;
     o.shape = shape;
+    o.sets = sets;
     o.sets.push_back("contact.tangential=\"" + tangential + "\"");
     ss::CaseSetup c = ss::resolve_case(o);
     const auto t = w.add_template(c.tmpl);
@@ -130,6 +132,36 @@ void BM_NarrowPotential(benchmark::State& st) {
   st.SetItemsProcessed(st.iterations() * static_cast<std::int64_t>(p.w.pp.size()));
 }
 
+// Level-set narrow phase on a lattice of 8^3 TC105 level sets, for voxel sizes d/10, d/20, d/50
+// (d: the volume-equivalent diameter) and 100 to 2000 surface nodes, one thread. Reports the
+// cost per candidate and the memory of one template (dense sampling copy and OpenVDB grid).
+void BM_NarrowLevelSet(benchmark::State& st) {
+  omp_set_num_threads(1);
+  const double voxel = 1.0 / static_cast<double>(st.range(0));
+  const std::vector<std::string> sets = {"shape.levelset.voxel_fraction=" + std::to_string(voxel),
+                                         "shape.levelset.node_count=" + std::to_string(st.range(1))};
+  Packing p(8, "spring", "levelset", sets);
+  const ss::PairTable& tab = ss::pair_table();
+  ss::NarrowInput in;
+  in.elem_pos = p.w.elems.pos.data();
+  in.elem_radius = p.w.elems.radius.data();
+  in.elem_body = p.w.elems.body.data();
+  in.body_x = p.w.bodies.x.data();
+  in.body_q = p.w.bodies.q.data();
+  in.body_tmpl = p.w.bodies.tmpl.data();
+  in.templates = p.w.templates.data();
+  for (auto _ : st) {
+    tab.pp[ss::kElemLevelSet][ss::kElemLevelSet](in, p.w.pp, 0, p.w.pp.size());
+    benchmark::ClobberMemory();
+  }
+  const auto& g = *static_cast<const ss::LevelSetGeometry*>(p.w.templates[0].geometry.get());
+  st.counters["candidates"] = static_cast<double>(p.w.pp.size());
+  st.counters["touching"] = static_cast<double>(p.w.pp.touching_count());
+  st.counters["dense_MB"] = static_cast<double>(g.grid.bytes()) / 1e6;
+  st.counters["vdb_MB"] = static_cast<double>(g.vdb_bytes) / 1e6;
+  st.SetItemsProcessed(st.iterations() * static_cast<std::int64_t>(p.w.pp.size()));
+}
+
 // A whole step of the packed scene (no rebuild is due: the packing is static at dt ~ 0).
 void BM_FullStep(benchmark::State& st) {
   set_threads(st);
@@ -153,5 +185,9 @@ BENCHMARK(BM_BroadPhaseRebuild) SS_ARGS;
 BENCHMARK(BM_GatherForces) SS_ARGS;
 BENCHMARK(BM_Integrate) SS_ARGS;
 BENCHMARK(BM_FullStep) SS_ARGS;
+BENCHMARK(BM_NarrowLevelSet)
+    ->ArgNames({"d_over_voxel", "nodes"})
+    ->Args({10, 100})->Args({10, 500})->Args({20, 500})->Args({20, 2000})->Args({50, 2000})
+    ->Unit(benchmark::kMicrosecond);
 
 }  // namespace
