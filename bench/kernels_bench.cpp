@@ -48,9 +48,7 @@ void BM_NarrowSphereSphere(benchmark::State& st) {
   set_threads(st);
   Packing p(static_cast<int>(st.range(0)));
   const ss::PairTable& tab = ss::pair_table();
-  ss::NarrowInput in;
-  in.elem_pos = p.w.elems.pos.data();
-  in.elem_radius = p.w.elems.radius.data();
+  const ss::NarrowInput in = ss::narrow_input(p.w);
   for (auto _ : st) {
     tab.pp[ss::kElemSphere][ss::kElemSphere](in, p.w.pp, 0, p.w.pp.size());
     benchmark::ClobberMemory();
@@ -65,9 +63,7 @@ void BM_LawLinearSpring(benchmark::State& st) {
   Packing p(static_cast<int>(st.range(0)));
   ss::LawChoice lc;
   const ss::LawFn law = ss::select_law(lc);
-  ss::LawInput in{p.w.bodies.x.data(), p.w.bodies.v.data(), p.w.bodies.w.data(),
-                  p.w.bodies.mass.data(), p.w.bodies.inv_inertia.data(),
-                  p.w.elems.body.data(), nullptr, p.w.dt};
+  const ss::LawInput in = ss::law_input(p.w);
   const ss::PairParams pp = p.sim->options().particle_particle;
   for (auto _ : st) {
     law(in, pp, p.w.pp, false);
@@ -115,14 +111,7 @@ void BM_NarrowPotential(benchmark::State& st) {
   set_threads(st);
   Packing p(static_cast<int>(st.range(0)), "spring", "potential");
   const ss::PairTable& tab = ss::pair_table();
-  ss::NarrowInput in;
-  in.elem_pos = p.w.elems.pos.data();
-  in.elem_radius = p.w.elems.radius.data();
-  in.elem_body = p.w.elems.body.data();
-  in.body_x = p.w.bodies.x.data();
-  in.body_q = p.w.bodies.q.data();
-  in.body_tmpl = p.w.bodies.tmpl.data();
-  in.templates = p.w.templates.data();
+  const ss::NarrowInput in = ss::narrow_input(p.w);
   for (auto _ : st) {
     tab.pp[ss::kElemPotential][ss::kElemPotential](in, p.w.pp, 0, p.w.pp.size());
     benchmark::ClobberMemory();
@@ -142,14 +131,7 @@ void BM_NarrowLevelSet(benchmark::State& st) {
                                          "shape.levelset.node_count=" + std::to_string(st.range(1))};
   Packing p(8, "spring", "levelset", sets);
   const ss::PairTable& tab = ss::pair_table();
-  ss::NarrowInput in;
-  in.elem_pos = p.w.elems.pos.data();
-  in.elem_radius = p.w.elems.radius.data();
-  in.elem_body = p.w.elems.body.data();
-  in.body_x = p.w.bodies.x.data();
-  in.body_q = p.w.bodies.q.data();
-  in.body_tmpl = p.w.bodies.tmpl.data();
-  in.templates = p.w.templates.data();
+  const ss::NarrowInput in = ss::narrow_input(p.w);
   for (auto _ : st) {
     tab.pp[ss::kElemLevelSet][ss::kElemLevelSet](in, p.w.pp, 0, p.w.pp.size());
     benchmark::ClobberMemory();

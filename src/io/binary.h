@@ -33,6 +33,13 @@ class BinWriter {
     pod<std::uint64_t>(s.size());
     out_.write(s.data(), static_cast<std::streamsize>(s.size()));
   }
+  /// Symmetric names for transfer functions written once for writing and reading.
+  template <class T>
+  void io(const T& v) { pod(v); }
+  template <class T>
+  void io(const std::vector<T>& v) { vec(v); }
+  void io(const std::string& s) { str(s); }
+
   /// Flushes and renames the temporary file to the final name.
   void commit() {
     out_.flush();
@@ -68,6 +75,12 @@ class BinReader {
     if (!in_) throw RuntimeError("checkpoint " + path_ + " is truncated or corrupt");
     return v;
   }
+  template <class T>
+  void io(T& v) { v = pod<T>(); }
+  template <class T>
+  void io(std::vector<T>& v) { v = vec<T>(); }
+  void io(std::string& s) { s = str(); }
+
   std::string str() {
     const auto n = pod<std::uint64_t>();
     if (n > (1ULL << 30)) throw RuntimeError("checkpoint " + path_ + " is corrupt");

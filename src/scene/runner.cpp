@@ -74,27 +74,36 @@ void Trial::begin_stage(const StageDef& s) {
   }
 }
 
+namespace {
+// The run state in checkpoint order, written once for both directions (BinWriter and BinReader
+// share the io() names), so writing and reading cannot drift apart.
+template <class IO, class State, class Wall, class Start>
+void transfer(IO& io, State& st, Wall& wall_time, Start& start_time) {
+  io.io(st.stage);
+  io.io(st.stage_begun);
+  io.io(st.stage_start);
+  io.io(st.motions_end);
+  io.io(st.motion_start);
+  io.io(st.motion_active);
+  io.io(st.next_check);
+  io.io(st.next_series);
+  io.io(st.stage_end_time);
+  io.io(st.series.time);
+  io.io(st.series.kinetic_energy);
+  io.io(st.series.contacts);
+  io.io(st.series.bodies);
+  io.io(st.series.stage);
+  io.io(st.warnings);
+  io.io(wall_time);
+  io.io(start_time);
+}
+}  // namespace
+
 void Trial::checkpoint(const std::string& path) const {
   io::BinWriter out(path);
   out.str(c_.cfg.resolved_toml());
   io::write_world_state(out, world_, sim_->broad_phase());
-  out.pod(st_.stage);
-  out.pod(st_.stage_begun);
-  out.pod(st_.stage_start);
-  out.pod(st_.motions_end);
-  out.vec(st_.motion_start);
-  out.vec(st_.motion_active);
-  out.pod(st_.next_check);
-  out.pod(st_.next_series);
-  out.vec(st_.stage_end_time);
-  out.vec(st_.series.time);
-  out.vec(st_.series.kinetic_energy);
-  out.vec(st_.series.contacts);
-  out.vec(st_.series.bodies);
-  out.vec(st_.series.stage);
-  out.str(st_.warnings);
-  out.pod(wall_time_);
-  out.str(start_time_);
+  transfer(out, st_, wall_time_, start_time_);
   out.commit();
 }
 
@@ -102,23 +111,7 @@ void Trial::resume(const std::string& path) {
   io::BinReader in(path);
   (void)in.str();  // the case, read by the caller to build this trial
   io::read_world_state(in, world_, sim_->broad_phase());
-  st_.stage = in.pod<int>();
-  st_.stage_begun = in.pod<bool>();
-  st_.stage_start = in.pod<double>();
-  st_.motions_end = in.pod<double>();
-  st_.motion_start = in.vec<Vec3>();
-  st_.motion_active = in.vec<std::uint8_t>();
-  st_.next_check = in.pod<double>();
-  st_.next_series = in.pod<double>();
-  st_.stage_end_time = in.vec<double>();
-  st_.series.time = in.vec<double>();
-  st_.series.kinetic_energy = in.vec<double>();
-  st_.series.contacts = in.vec<double>();
-  st_.series.bodies = in.vec<double>();
-  st_.series.stage = in.vec<double>();
-  st_.warnings = in.str();
-  wall_time_ = in.pod<double>();
-  start_time_ = in.str();
+  transfer(in, st_, wall_time_, start_time_);
 }
 
 bool Trial::run(const RunControl& rc) {

@@ -45,7 +45,6 @@ class Trial {
   World& world() { return world_; }
   Simulation& simulation() { return *sim_; }
   const DeviceScene& device() const { return *device_; }
-  const CaseSetup& setup() const { return c_; }
   /// Writes a checkpoint now.
   void checkpoint(const std::string& path) const;
 

@@ -15,7 +15,6 @@ class BroadPhase {
  public:
   explicit BroadPhase(double skin = 0) : skin_(skin) {}
   double skin() const { return skin_; }
-  void set_skin(double s) { skin_ = s; }
   /// True when the candidate lists no longer cover every possible contact.
   bool needs_rebuild(const World& w) const;
   /// Rebuilds both candidate lists of w, keeping history of persisting candidates.

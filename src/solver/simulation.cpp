@@ -64,9 +64,7 @@ Simulation::Simulation(World& w, const PhysicsOptions& opt) : w_(w), opt_(opt), 
   stages_.push_back({"contact law: " + opt_.law.describe() + " (history " +
                          std::to_string(stride) + " doubles/contact)",
                      [this] {
-                       LawInput in{w_.bodies.x.data(), w_.bodies.v.data(), w_.bodies.w.data(),
-                                   w_.bodies.mass.data(), w_.bodies.inv_inertia.data(),
-                                   w_.elems.body.data(), w_.walls.data(), w_.dt};
+                       const LawInput in = law_input(w_);
                        law_(in, opt_.particle_particle, w_.pp, false);
                        law_(in, opt_.particle_wall, w_.pw, true);
                      }});
@@ -109,17 +107,28 @@ Simulation::Simulation(World& w, const PhysicsOptions& opt) : w_(w), opt_(opt), 
   }
 }
 
+NarrowInput narrow_input(const World& w) {
+  NarrowInput in;
+  in.elem_pos = w.elems.pos.data();
+  in.elem_radius = w.elems.radius.data();
+  in.elem_body = w.elems.body.data();
+  in.body_x = w.bodies.x.data();
+  in.body_q = w.bodies.q.data();
+  in.body_tmpl = w.bodies.tmpl.data();
+  in.templates = w.templates.data();
+  in.walls = w.walls.data();
+  return in;
+}
+
+LawInput law_input(const World& w) {
+  return LawInput{w.bodies.x.data(), w.bodies.v.data(),         w.bodies.w.data(),
+                  w.bodies.mass.data(), w.bodies.inv_inertia.data(), w.elems.body.data(),
+                  w.walls.data(),       w.dt};
+}
+
 void Simulation::narrow_phase() {
   const PairTable& tab = pair_table();
-  NarrowInput in;
-  in.elem_pos = w_.elems.pos.data();
-  in.elem_radius = w_.elems.radius.data();
-  in.elem_body = w_.elems.body.data();
-  in.body_x = w_.bodies.x.data();
-  in.body_q = w_.bodies.q.data();
-  in.body_tmpl = w_.bodies.tmpl.data();
-  in.templates = w_.templates.data();
-  in.walls = w_.walls.data();
+  const NarrowInput in = narrow_input(w_);
   for (const auto& b : w_.pp.batches) tab.pp[b.kind_a][b.kind_b](in, w_.pp, b.begin, b.end);
   for (const auto& b : w_.pw.batches) tab.pw[b.kind_a][b.kind_b](in, w_.pw, b.begin, b.end);
 }

@@ -5,6 +5,7 @@
 
 #include "contact/law/law.h"
 #include "contact/law/params.h"
+#include "contact/pair_table.h"
 #include "solver/broadphase.h"
 #include "solver/world.h"
 
@@ -24,6 +25,11 @@ struct PhysicsOptions {
   double skin = 0;            ///< Verlet skin, m
   bool moving_walls = false;  ///< some wall has a motion program
 };
+
+/// Read-only views of a world for the narrow-phase kernels and the contact law (the simulation
+/// and the benchmarks build their inputs here).
+NarrowInput narrow_input(const World& w);
+LawInput law_input(const World& w);
 
 class Simulation {
  public:
@@ -53,8 +59,6 @@ class Simulation {
   BroadPhase& broad_phase() { return bp_; }
   const BroadPhase& broad_phase() const { return bp_; }
   const PhysicsOptions& options() const { return opt_; }
-  /// Contact-set history stride (doubles per candidate).
-  int history_stride() const { return w_.pp.stride; }
   /// Recomputes contact forces for the current positions without advancing (for output).
   void refresh_forces();
 
