@@ -20,10 +20,9 @@ void expect_vec_near(const Vec3& a, const Vec3& b, double tol) {
 }
 
 bool wall(const pairs::WorldPotential& A, const Wall& w, ContactGeom& g) {
-  Vec3 q;
-  bool valid = false;
+  pairs::WallWarm warm;
   pairs::PotentialStats st;
-  return pairs::potential_wall(A, w, g, q, valid, st);
+  return pairs::potential_wall(A, w, g, warm, st);
 }
 
 Wall panel() {

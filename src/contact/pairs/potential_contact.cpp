@@ -39,6 +39,12 @@ WorldPotential sphere_potential(const Vec3& c, double r) {
 double potential_line_root(const WorldPotential& P, const Vec3& x0, const Vec3& u) {
   double s = (x0 - P.centre).norm() + P.bound;
   Vec3 g;
+  // Start: the tangent step from x0, -f(x0) / (g(x0) . u), which lands on or outside the surface
+  // because f is convex (f(x0 + s u) >= f(x0) + s g . u = 0); for a shallow contact it is already
+  // within round-off of the root. Otherwise the far side of the bounding sphere.
+  const double f0 = P.eval(x0, &g);
+  const double slope0 = g.dot(u);
+  if (f0 < 0 && slope0 > 0) s = std::min(s, -f0 / slope0);
   double f = P.eval(x0 + s * u, &g);
   for (int i = 0; f < 0 && i < 60; ++i) {  // only if the bound was not enclosing
     s *= 2.0;
@@ -166,6 +172,52 @@ Solve common_point(const WorldPotential& A, const WorldPotential& B, double L, d
   return pure && std::max(in.fA, in.fB) < 0 ? Solve::kOverlap : Solve::kFailed;
 }
 
+
+/// Warm-started Newton on the optimality system of min_x max(f_A, f_B) in (x, w) jointly:
+///   F1 = (1 - w) g_A + w g_B = 0,  F2 = f_B - f_A = 0,
+///   J = [[H_w, u], [u^T, 0]], u = g_B - g_A (one Cholesky of the 3x3 H_w per iteration).
+/// Each iterate also gives a separation certificate: (1 - w) f_A + w f_B is strongly convex with
+/// modulus m = 2 ((1 - w) k_A + w k_B) (H >= 2 k I), so its minimum is at least
+/// h(x) - |grad h(x)|^2 / (2 m); when that is positive the bodies are apart (weak duality).
+/// Returns kFailed (the caller runs the nested solve) when w leaves (0, 1), H_w is not positive
+/// definite (k = 0 with fewer than three active planes), or 12 iterations do not converge.
+Solve kkt_newton(const WorldPotential& A, const WorldPotential& B, double L, Inner& in, double& w,
+                 std::uint64_t& iters) {
+  Mat3 HA, HB;
+  for (int it = 0; it < 12; ++it) {
+    ++iters;
+    in.fA = A.eval(in.x, &in.gA, &HA);
+    in.fB = B.eval(in.x, &in.gB, &HB);
+    in.H = (1 - w) * HA + w * HB;
+    const Vec3 F1 = (1 - w) * in.gA + w * in.gB;
+    const double F2 = in.fB - in.fA;
+    const double m = 2.0 * ((1.0 - w) * A.k + w * B.k);
+    if (m > 0) {
+      const double lower = (1 - w) * in.fA + w * in.fB - F1.squaredNorm() / (2.0 * m);
+      if (lower > 1e-12 * L * L) return Solve::kApart;
+    }
+    const Vec3 u = in.gB - in.gA;
+    Eigen::LLT<Mat3> llt(in.H);
+    if (llt.info() != Eigen::Success) return Solve::kFailed;
+    const Vec3 hF = llt.solve(F1), hu = llt.solve(u);
+    const double s = u.dot(hu);
+    if (!(s > 0) || !std::isfinite(s)) return Solve::kFailed;
+    const double dw = (F2 - u.dot(hF)) / s;
+    const Vec3 p = -(hF + hu * dw);
+    const double wn = w + dw;
+    if (!(wn > 0 && wn < 1) || !p.allFinite()) return Solve::kFailed;
+    in.x += p;
+    w = wn;
+    if (p.norm() <= 1e-11 * L && std::abs(dw) <= 1e-9) {
+      in.fA = A.eval(in.x, &in.gA, &HA);
+      in.fB = B.eval(in.x, &in.gB, &HB);
+      in.H = (1 - w) * HA + w * HB;
+      return std::max(in.fA, in.fB) < 0 ? Solve::kOverlap : Solve::kApart;
+    }
+  }
+  return Solve::kFailed;
+}
+
 }  // namespace
 
 bool potential_pair(const WorldPotential& A, const WorldPotential& B, ContactGeom& g,
@@ -180,12 +232,16 @@ bool potential_pair(const WorldPotential& A, const WorldPotential& B, ContactGeo
   const double L = std::max(A.bound, B.bound);
   const Vec3 cold_x = B.centre + dc * (B.bound / rs);
   Inner in;
-  double w = 0.5;
-  Solve s;
-  if (warm.w > 0)
+  double w = warm.w > 0 ? warm.w : 0.5;
+  in.x = warm.w > 0 ? warm.x : cold_x;
+  Solve s = kkt_newton(A, B, L, in, w, st.iterations);
+  if (s != Solve::kFailed) {
+    ++st.fast;
+  } else if (warm.w > 0) {
     s = common_point(A, B, L, warm.w, warm.x, false, in, w, st);
-  else
+  } else {
     s = common_point(A, B, L, 0.5, cold_x, false, in, w, st);
+  }
   if (s == Solve::kFailed) {
     ++st.fallbacks;
     s = common_point(A, B, L, 0.5, cold_x, true, in, w, st);
@@ -314,7 +370,8 @@ Vec3 wall_min(const WorldPotential& A, const WallMap& m, double* p, double L, st
 /// Deepest point of A along -n: argmin n . x over f <= 0. x_mu = argmin f + mu n . x (Newton with
 /// backtracking); g(mu) = f(x_mu) increases with mu, dg/dmu = mu n^T H^-1 n; Newton on mu inside
 /// a bisection bracket. Returns false when it did not converge.
-bool support_point(const WorldPotential& A, const Vec3& n, double L, Vec3& x, std::uint64_t& iters) {
+bool support_point(const WorldPotential& A, const Vec3& n, double L, Vec3& x, double& mu_out,
+                   std::uint64_t& iters) {
   double lo = 0, hi = 1e300, mu = 2 * L;
   Vec3 g;
   Mat3 H;
@@ -342,6 +399,7 @@ bool support_point(const WorldPotential& A, const Vec3& n, double L, Vec3& x, st
       if (t * p.norm() <= 1e-14 * L) break;
     }
     const double f = A.eval(x, &g, &H);
+    mu_out = mu;
     if (std::abs(f) <= 1e-13 * L * L) return true;
     if (f < 0) lo = mu; else hi = mu;
     Eigen::LDLT<Mat3> ldlt(H);
@@ -354,6 +412,33 @@ bool support_point(const WorldPotential& A, const Vec3& n, double L, Vec3& x, st
   return false;
 }
 
+/// The same support point by Newton on its optimality system g + mu n = 0, f = 0 in (x, mu)
+/// jointly, from a warm (x, mu); false when mu leaves (0, inf), H is not positive definite or 12
+/// iterations do not converge.
+bool support_newton(const WorldPotential& A, const Vec3& n, double L, Vec3& x, double& mu,
+                    std::uint64_t& iters) {
+  Vec3 g;
+  Mat3 H;
+  for (int it = 0; it < 12; ++it) {
+    ++iters;
+    const double f = A.eval(x, &g, &H);
+    const Vec3 r1 = g + mu * n;
+    Eigen::LLT<Mat3> llt(H);
+    if (llt.info() != Eigen::Success) return false;
+    const Vec3 hr = llt.solve(r1), hn = llt.solve(n);
+    const double s = g.dot(hn);
+    if (!(s < 0) || !std::isfinite(s)) return false;
+    const double dmu = (f - g.dot(hr)) / s;
+    const Vec3 p = -(hr + hn * dmu);
+    const double mun = mu + dmu;
+    if (!(mun > 0) || !p.allFinite()) return false;
+    x += p;
+    mu = mun;
+    if (p.norm() <= 1e-11 * L && std::abs(dmu) <= 1e-9 * mu) return true;
+  }
+  return false;
+}
+
 Vec3 any_perpendicular(const Vec3& n) {
   const Vec3 a = std::abs(n.x()) < 0.9 ? Vec3::UnitX() : Vec3::UnitY();
   return (a - n * n.dot(a)).normalized();
@@ -361,15 +446,16 @@ Vec3 any_perpendicular(const Vec3& n) {
 
 }  // namespace
 
-bool potential_wall(const WorldPotential& A, const Wall& w, ContactGeom& g, Vec3& warm_q,
-                    bool& warm_valid, PotentialStats& st) {
+bool potential_wall(const WorldPotential& A, const Wall& w, ContactGeom& g, WallWarm& warm,
+                    PotentialStats& st) {
   if (wall_distance(w, A.centre) >= A.bound) {
-    warm_valid = false;
+    warm.valid = false;
+    warm.mu = 0;
     return false;
   }
   ++st.solves;
   const double L = A.bound;
-  const Vec3 start = warm_valid ? warm_q : A.centre;
+  const Vec3 start = warm.valid ? warm.q : A.centre;
   const Vec3 rel = start - w.origin;
   Vec3 q;
   Vec3 fallback_n = w.normal;
@@ -424,16 +510,29 @@ bool potential_wall(const WorldPotential& A, const Wall& w, ContactGeom& g, Vec3
   }
   Vec3 grad;
   const double fq = A.eval(q, &grad);
-  warm_q = q;
-  warm_valid = true;
-  if (!(fq < 0)) return false;
+  warm.q = q;
+  warm.valid = true;
+  if (!(fq < 0)) {
+    warm.mu = 0;
+    return false;
+  }
   const double gn = grad.norm();
   const Vec3 n = gn > 1e-12 * L ? Vec3(-grad / gn) : fallback_n;
   if (interior) {
     // On the face the wall is locally the plane through q* with normal n: the overlap is the
     // depth of A's deepest point p below it (a conservative force: d delta / dx = n).
-    Vec3 p = q;
-    if (support_point(A, n, L, p, st.iterations)) {
+    Vec3 p = warm.p;
+    double mu = warm.mu;
+    bool found = mu > 0 && support_newton(A, n, L, p, mu, st.iterations);
+    if (found) {
+      ++st.fast;
+    } else {
+      p = q;
+      found = support_point(A, n, L, p, mu, st.iterations);
+    }
+    warm.p = p;
+    warm.mu = found ? mu : 0;
+    if (found) {
       const double delta = n.dot(q - p);
       if (!(delta > 0)) return false;
       g.normal = n;

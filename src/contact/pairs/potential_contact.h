@@ -20,6 +20,12 @@
 // n = -grad f_A(q*) / |grad f_A(q*)| (from the wall to the particle), delta = the distance from q*
 // to A's surface along -n, point q* - n delta / 2. For a sphere these reduce exactly to the
 // sphere kernels.
+//
+// Fast paths (counted as `fast`): both iterative problems are first solved by Newton on their
+// optimality systems in all unknowns at once, warm-started from the last step (pairs: x* and w;
+// walls: the deepest point and its multiplier), which takes one to three iterations while a
+// contact persists. Only when that fails (a weight or multiplier leaving its range, a singular
+// Hessian, no convergence in 12 iterations) do the nested solves above run.
 #pragma once
 
 #include "contact/geom.h"
@@ -55,6 +61,7 @@ struct PotentialStats {
   std::uint64_t fallbacks = 0;     ///< warm/Newton solve failed, cold bisection used
   std::uint64_t nonconverged = 0;  ///< the fallback did not converge either
   std::uint64_t iterations = 0;    ///< inner Newton iterations
+  std::uint64_t fast = 0;          ///< solves settled by the warm-started KKT Newton alone
 };
 
 /// Warm start of a pair solve (world point and weight); valid when w > 0.
@@ -67,10 +74,18 @@ struct PairWarm {
 bool potential_pair(const WorldPotential& A, const WorldPotential& B, ContactGeom& g,
                     PairWarm& warm, PotentialStats& st);
 
-/// A against a wall: true and g filled when they overlap. `warm_q` (world) is used when
-/// `warm_valid`, and both are updated.
-bool potential_wall(const WorldPotential& A, const Wall& w, ContactGeom& g, Vec3& warm_q,
-                    bool& warm_valid, PotentialStats& st);
+/// Warm start of a wall solve (world points): q* on the wall (valid), and the deepest point p of
+/// the particle with its multiplier mu (valid when mu > 0).
+struct WallWarm {
+  Vec3 q = Vec3::Zero();
+  bool valid = false;
+  Vec3 p = Vec3::Zero();
+  double mu = 0;
+};
+
+/// A against a wall: true and g filled when they overlap. `warm` is read and updated.
+bool potential_wall(const WorldPotential& A, const Wall& w, ContactGeom& g, WallWarm& warm,
+                    PotentialStats& st);
 
 /// Distance s > 0 from x0 (inside P) to P's surface along the unit direction u.
 double potential_line_root(const WorldPotential& P, const Vec3& x0, const Vec3& u);

@@ -1,8 +1,9 @@
 // Batch kernels of the potential element: potential-potential, sphere-potential (canonical order:
 // a = the sphere element, b = the potential element) and potential against each wall kind. Each
-// candidate keeps a warm start in ContactSet::kernel_state (4 doubles): pairs store x* in the
-// body frame of b's body and the dual weight w (0: none); walls store q* in the particle's body
-// frame and a validity flag.
+// candidate keeps a warm start in ContactSet::kernel_state: pairs (4 doubles) store x* in the
+// body frame of b's body and the dual weight w (0: none); walls (8 doubles) store q* in the
+// particle's body frame with a validity flag, and the particle's deepest point (body frame) with
+// its multiplier.
 #include "contact/pair_table.h"
 #include "contact/pairs/potential_contact.h"
 
@@ -12,9 +13,15 @@ namespace ss {
 
 namespace {
 
-std::atomic<std::uint64_t> g_solves{0}, g_fallbacks{0}, g_nonconverged{0}, g_iterations{0};
+/// Kernel state of a wall candidate: q* (3, body frame), its flag, the deepest point (3, body
+/// frame) and its multiplier mu (0: none).
+constexpr int kWallState = 8;
 
-void add_counters(std::uint64_t s, std::uint64_t f, std::uint64_t n, std::uint64_t it) {
+std::atomic<std::uint64_t> g_solves{0}, g_fallbacks{0}, g_nonconverged{0}, g_iterations{0}, g_fast{0};
+
+void add_counters(std::uint64_t s, std::uint64_t f, std::uint64_t n, std::uint64_t it,
+                  std::uint64_t fa) {
+  g_fast.fetch_add(fa, std::memory_order_relaxed);
   g_solves.fetch_add(s, std::memory_order_relaxed);
   g_fallbacks.fetch_add(f, std::memory_order_relaxed);
   g_nonconverged.fetch_add(n, std::memory_order_relaxed);
@@ -36,8 +43,8 @@ template <bool kSphereA>
 void batch_pair(const NarrowInput& in, ContactSet& s, std::size_t begin, std::size_t end) {
   const auto b0 = static_cast<std::ptrdiff_t>(begin), b1 = static_cast<std::ptrdiff_t>(end);
   const auto ks = static_cast<std::size_t>(s.kernel_stride);
-  std::uint64_t ns = 0, nf = 0, nn = 0, ni = 0;
-#pragma omp parallel for schedule(dynamic, 64) if (b1 - b0 > 256) reduction(+ : ns, nf, nn, ni)
+  std::uint64_t ns = 0, nf = 0, nn = 0, ni = 0, nfa = 0;
+#pragma omp parallel for schedule(dynamic, 64) if (b1 - b0 > 256) reduction(+ : ns, nf, nn, ni, nfa)
   for (std::ptrdiff_t i = b0; i < b1; ++i) {
     const std::uint32_t a = s.a[i], b = s.b[i];
     const std::uint32_t body_b = in.elem_body[b];
@@ -72,49 +79,61 @@ void batch_pair(const NarrowInput& in, ContactSet& s, std::size_t begin, std::si
     nf += ps.fallbacks;
     nn += ps.nonconverged;
     ni += ps.iterations;
+    nfa += ps.fast;
   }
-  add_counters(ns, nf, nn, ni);
+  add_counters(ns, nf, nn, ni, nfa);
 }
 
 void batch_wall(const NarrowInput& in, ContactSet& s, std::size_t begin, std::size_t end) {
   const auto b0 = static_cast<std::ptrdiff_t>(begin), b1 = static_cast<std::ptrdiff_t>(end);
   const auto ks = static_cast<std::size_t>(s.kernel_stride);
-  std::uint64_t ns = 0, nf = 0, nn = 0, ni = 0;
-#pragma omp parallel for schedule(dynamic, 64) if (b1 - b0 > 256) reduction(+ : ns, nf, nn, ni)
+  std::uint64_t ns = 0, nf = 0, nn = 0, ni = 0, nfa = 0;
+#pragma omp parallel for schedule(dynamic, 64) if (b1 - b0 > 256) reduction(+ : ns, nf, nn, ni, nfa)
   for (std::ptrdiff_t i = b0; i < b1; ++i) {
     const std::uint32_t a = s.a[i];
     const Wall& w = in.walls[s.b[i]];
     if (wall_distance(w, in.elem_pos[a]) >= in.elem_radius[a]) {
       s.touching[i] = 0;
-      if (ks >= 4) s.kernel_state[static_cast<std::size_t>(i) * ks + 3] = 0;
+      if (ks >= kWallState) {
+        s.kernel_state[static_cast<std::size_t>(i) * ks + 3] = 0;
+        s.kernel_state[static_cast<std::size_t>(i) * ks + 7] = 0;
+      }
       continue;
     }
     const std::uint32_t body = in.elem_body[a];
     const Mat3 R = in.body_q[body].toRotationMatrix();
     const Vec3 x = in.body_x[body];
     const pairs::WorldPotential A = pairs::posed_potential(geometry_of(in, a), x, R);
-    double* st = ks >= 4 ? &s.kernel_state[static_cast<std::size_t>(i) * ks] : nullptr;
-    Vec3 q = Vec3::Zero();
-    bool valid = false;
+    double* st = ks >= kWallState ? &s.kernel_state[static_cast<std::size_t>(i) * ks] : nullptr;
+    pairs::WallWarm warm;
     if (st && st[3] > 0) {
-      q = x + R * Vec3(st[0], st[1], st[2]);
-      valid = true;
+      warm.q = x + R * Vec3(st[0], st[1], st[2]);
+      warm.valid = true;
+    }
+    if (st && st[7] > 0) {
+      warm.p = x + R * Vec3(st[4], st[5], st[6]);
+      warm.mu = st[7];
     }
     pairs::PotentialStats ps;
-    s.touching[i] = pairs::potential_wall(A, w, s.geom[i], q, valid, ps);
+    s.touching[i] = pairs::potential_wall(A, w, s.geom[i], warm, ps);
     if (st) {
-      const Vec3 loc = R.transpose() * (q - x);
-      st[0] = loc.x();
-      st[1] = loc.y();
-      st[2] = loc.z();
-      st[3] = valid ? 1.0 : 0.0;
+      const Vec3 lq = R.transpose() * (warm.q - x), lp = R.transpose() * (warm.p - x);
+      st[0] = lq.x();
+      st[1] = lq.y();
+      st[2] = lq.z();
+      st[3] = warm.valid ? 1.0 : 0.0;
+      st[4] = lp.x();
+      st[5] = lp.y();
+      st[6] = lp.z();
+      st[7] = warm.mu;
     }
     ns += ps.solves;
     nf += ps.fallbacks;
     nn += ps.nonconverged;
     ni += ps.iterations;
+    nfa += ps.fast;
   }
-  add_counters(ns, nf, nn, ni);
+  add_counters(ns, nf, nn, ni, nfa);
 }
 
 }  // namespace
@@ -125,6 +144,7 @@ pairs::PotentialStats potential_counters() {
   s.fallbacks = g_fallbacks.load();
   s.nonconverged = g_nonconverged.load();
   s.iterations = g_iterations.load();
+  s.fast = g_fast.load();
   return s;
 }
 
@@ -133,6 +153,7 @@ void reset_potential_counters() {
   g_fallbacks = 0;
   g_nonconverged = 0;
   g_iterations = 0;
+  g_fast = 0;
 }
 
 void register_potential_pairs(PairTable& t) {
@@ -145,18 +166,18 @@ void register_potential_pairs(PairTable& t) {
   t.pp_state[kElemSphere][kElemPotential] = 4;
   for (int wk = 0; wk < kNumWallKinds; ++wk) {
     t.pw[kElemPotential][wk] = &batch_wall;
-    t.pw_state[kElemPotential][wk] = 4;
+    t.pw_state[kElemPotential][wk] = kWallState;
   }
   t.pw_name[kElemPotential][kWallPanel] = "potential-panel";
   t.pw_name[kElemPotential][kWallDisk] = "potential-disk";
   t.pw_name[kElemPotential][kWallCylinder] = "potential-cylinder";
   KernelCounters c;
   c.family = "potential";
-  c.names = {"solves", "fallbacks", "nonconverged", "iterations"};
-  c.warn_if_nonzero = {false, true, true, false};
+  c.names = {"solves", "fast", "fallbacks", "nonconverged", "iterations"};
+  c.warn_if_nonzero = {false, false, true, true, false};
   c.read = [] {
     const pairs::PotentialStats s = potential_counters();
-    return std::vector<std::uint64_t>{s.solves, s.fallbacks, s.nonconverged, s.iterations};
+    return std::vector<std::uint64_t>{s.solves, s.fast, s.fallbacks, s.nonconverged, s.iterations};
   };
   c.reset = &reset_potential_counters;
   t.counters.push_back(c);
