@@ -13,6 +13,7 @@
 #include <benchmark/benchmark.h>
 #include <omp.h>
 
+#include <algorithm>
 #include <memory>
 
 namespace {
@@ -121,6 +122,32 @@ void BM_NarrowPotential(benchmark::State& st) {
   st.SetItemsProcessed(st.iterations() * static_cast<std::int64_t>(p.w.pp.size()));
 }
 
+// The same lattice with every warm start discarded before each pass: the cost of a contact's
+// first step (cold start), against the warm steady state above.
+void BM_NarrowPotentialCold(benchmark::State& st) {
+  set_threads(st);
+  Packing p(static_cast<int>(st.range(0)), "spring", "potential");
+  const ss::PairTable& tab = ss::pair_table();
+  const ss::NarrowInput in = ss::narrow_input(p.w);
+  ss::reset_kernel_counters();
+  for (auto _ : st) {
+    std::fill(p.w.pp.kernel_state.begin(), p.w.pp.kernel_state.end(), 0.0);
+    tab.pp[ss::kElemPotential][ss::kElemPotential](in, p.w.pp, 0, p.w.pp.size());
+    benchmark::ClobberMemory();
+  }
+  // Fallbacks and iterations per solve.
+  const auto counters = ss::read_kernel_counters();
+  double solves = 0;
+  for (const auto& [name, v] : counters)
+    if (name == "potential_solves") solves = static_cast<double>(v);
+  for (const auto& [name, v] : counters)
+    if (name.rfind("potential_", 0) == 0 && name != "potential_solves" && solves > 0)
+      st.counters[name.substr(10) + "/solve"] = static_cast<double>(v) / solves;
+  st.counters["candidates"] = static_cast<double>(p.w.pp.size());
+  st.counters["touching"] = static_cast<double>(p.w.pp.touching_count());
+  st.SetItemsProcessed(st.iterations() * static_cast<std::int64_t>(p.w.pp.size()));
+}
+
 // Level-set narrow phase on a lattice of 8^3 TC105 level sets, for voxel sizes d/10, d/20, d/50
 // (d: the volume-equivalent diameter) and 100 to 2000 surface nodes, one thread. Reports the
 // cost per candidate and the memory of one template (dense sampling copy and OpenVDB grid).
@@ -162,6 +189,7 @@ void BM_FullStep(benchmark::State& st) {
 #define SS_ARGS ->Args({14, 1})->Args({14, 2})->Unit(benchmark::kMicrosecond)
 BENCHMARK(BM_NarrowSphereSphere) SS_ARGS;
 BENCHMARK(BM_NarrowPotential) SS_ARGS;
+BENCHMARK(BM_NarrowPotentialCold) SS_ARGS;
 BENCHMARK(BM_LawLinearSpring) SS_ARGS;
 BENCHMARK(BM_BroadPhaseRebuild) SS_ARGS;
 BENCHMARK(BM_GatherForces) SS_ARGS;

@@ -5,6 +5,7 @@
 //
 //   ss_bench_run [--device II] [--shape clump] [--particles N] [--steps K] [--threads 1,2]
 //                [--no-settle]
+#include "contact/pair_table.h"
 #include "scene/case.h"
 #include "scene/runner.h"
 
@@ -83,9 +84,16 @@ int main(int argc, char** argv) {
       omp_set_num_threads(t);
       trial.simulation().run_steps(50);  // warm caches at this thread count
       const std::int64_t reb0 = trial.simulation().broad_phase().rebuilds();
+      ss::reset_kernel_counters();
       const auto t0 = std::chrono::steady_clock::now();
       trial.simulation().run_steps(steps);
       const double s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+      // The narrow-phase kernels' own counters over the timed steps (e.g. an iterative solver's
+      // solves and fallbacks), only those that are not zero.
+      std::string counters;
+      for (const auto& [name, v] : ss::read_kernel_counters())
+        if (v != 0) counters += " " + name + "=" + std::to_string(v);
+      if (!counters.empty()) std::printf("kernel counters over the timed steps:%s\n", counters.c_str());
       std::printf("threads %d: %lld steps in %.3f s: %.3g sphere-steps/s, %.3g body-steps/s, "
                   "%.3f ms/step, %lld neighbour rebuilds\n",
                   t, static_cast<long long>(steps), s, n_spheres * static_cast<double>(steps) / s,
