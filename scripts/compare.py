@@ -2,7 +2,8 @@
 """Compare the angle of repose (AOR) of shapestudy result files with the TC105 benchmark.
 
 Usage:
-    compare.py [--out DIR] [--by label|shape] [--tc105 data/tc105.toml] FILE_OR_GLOB...
+    compare.py [--out DIR] [--by label|shape] [--tc105 data/tc105.toml] [--rename OLD=NEW]...
+               FILE_OR_GLOB...
 
 Reads every trial of every HDF5 result file (single-trial files with /run and
 /measure/aor at the root, and sweep files with /trials/<nnn>/run and
@@ -259,12 +260,14 @@ class Case:
         }
 
 
-def group_cases(trials: list[Trial], by: str) -> dict[str, list[Case]]:
+def group_cases(trials: list[Trial], by: str,
+                rename: dict[str, str] | None = None) -> dict[str, list[Case]]:
     cases: dict[tuple[str, str], Case] = {}
     for t in trials:
         name = (t.label or t.shape) if by == "label" else t.shape
         if not name:
             name = "(unnamed)"
+        name = (rename or {}).get(name, name)
         case = cases.setdefault((t.device, name), Case(t.device, name))
         case.thetas.append(t.theta)
         case.walls.append(t.wall_time)
@@ -422,7 +425,18 @@ def parse_args(argv: list[str] | None) -> argparse.Namespace:
                         "shape when a run has none) or by shape (default: label)")
     p.add_argument("--tc105", type=Path, default=DEFAULT_TC105, metavar="TOML",
                    help=f"benchmark facts (default: {DEFAULT_TC105})")
-    return p.parse_args(argv)
+    p.add_argument("--rename", action="append", default=[], metavar="OLD=NEW",
+                   help="show case OLD as NEW (repeatable); cases that end up with the same "
+                        "name on one device are pooled, e.g. --rename deviceI-clump=clump "
+                        "--rename deviceII-clump=clump")
+    args = p.parse_args(argv)
+    args.rename_map = {}
+    for item in args.rename:
+        old, sep, new = item.partition("=")
+        if not sep or not old or not new:
+            p.error(f"--rename {item!r}: expected OLD=NEW with both names non-empty")
+        args.rename_map[old] = new
+    return args
 
 
 def run(args: argparse.Namespace) -> None:
@@ -433,7 +447,7 @@ def run(args: argparse.Namespace) -> None:
         trials.extend(read_file(f))
     if not trials:
         raise InputError(f"no usable trial (with /measure/aor) in {len(files)} file(s)")
-    by_dev = group_cases(trials, args.by)
+    by_dev = group_cases(trials, args.by, args.rename_map)
 
     try:
         args.out.mkdir(parents=True, exist_ok=True)

@@ -208,6 +208,30 @@ class CompareTest(unittest.TestCase):
         self.assertAlmostEqual(float(rows[("I", "clump")]["diff_to_exp_deg"]),
                                np.mean(th_i) - 45.0, places=3)
 
+    def test_rename_pools_cases(self):
+        out = self.tmp / "out_rename"
+        res = self.run_compare("--out", str(out), "--by", "shape", "--rename", "potential=convex",
+                               "--rename", "clump=convex", str(self.data / "*.h5"))
+        self.assertEqual(res.returncode, 0, res.stderr)
+        rows = self.read_csv(out / "aor_summary.csv")
+        exp = self.expected("shape")
+        for dev in ("I", "II"):
+            pooled = [th for (d, shape), (ths, _) in exp.items() if d == dev
+                      and shape in ("potential", "clump") for th in ths]
+            if not pooled:
+                continue
+            with self.subTest(device=dev):
+                self.assertNotIn((dev, "clump"), rows)
+                self.assertEqual(int(rows[(dev, "convex")]["n"]), len(pooled))
+                self.assertAlmostEqual(float(rows[(dev, "convex")]["mean_deg"]),
+                                       np.mean(pooled), places=3)
+
+    def test_rename_needs_old_and_new(self):
+        res = self.run_compare("--out", str(self.tmp / "out_bad"), "--rename", "clump",
+                               str(self.data / "*.h5"))
+        self.assertEqual(res.returncode, 2)
+        self.assertIn("OLD=NEW", res.stderr)
+
     def test_only_one_device(self):
         out = self.tmp / "out_dev_I"
         res = self.run_compare("--out", str(out), str(self.data / "single_I_*.h5"))
