@@ -521,8 +521,10 @@ bool potential_wall(const WorldPotential& A, const Wall& w, ContactGeom& g, Wall
   if (interior) {
     // On the face the wall is locally the plane through q* with normal n: the overlap is the
     // depth of A's deepest point p below it (a conservative force: d delta / dx = n).
-    Vec3 p = warm.p;
-    double mu = warm.mu;
+    // Warm: last step's deepest point and multiplier; cold: from q* with mu = |grad f(q*)| (the
+    // multiplier's value if q* were the deepest point).
+    Vec3 p = warm.mu > 0 ? warm.p : q;
+    double mu = warm.mu > 0 ? warm.mu : gn;
     bool found = mu > 0 && support_newton(A, n, L, p, mu, st.iterations);
     if (found) {
       ++st.fast;

@@ -58,10 +58,13 @@ WorldPotential sphere_potential(const Vec3& c, double r);
 
 struct PotentialStats {
   std::uint64_t solves = 0;        ///< calls that reached the iterative solve
-  std::uint64_t fallbacks = 0;     ///< warm/Newton solve failed, cold bisection used
+  std::uint64_t fallbacks = 0;     ///< pair: nested solve failed, cold bisection used; wall:
+                                   ///< support point failed, line root used (the kernels count
+                                   ///< the wall ones as wall_fallbacks)
   std::uint64_t nonconverged = 0;  ///< the fallback did not converge either
   std::uint64_t iterations = 0;    ///< inner Newton iterations
   std::uint64_t fast = 0;          ///< solves settled by the warm-started KKT Newton alone
+  std::uint64_t wall_fallbacks = 0;  ///< totals only: the wall kernels' fallbacks
 };
 
 /// Warm start of a pair solve (world point and weight); valid when w > 0.

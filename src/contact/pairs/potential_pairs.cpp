@@ -17,7 +17,8 @@ namespace {
 /// frame) and its multiplier mu (0: none).
 constexpr int kWallState = 8;
 
-std::atomic<std::uint64_t> g_solves{0}, g_fallbacks{0}, g_nonconverged{0}, g_iterations{0}, g_fast{0};
+std::atomic<std::uint64_t> g_solves{0}, g_fallbacks{0}, g_nonconverged{0}, g_iterations{0}, g_fast{0},
+    g_wall_fallbacks{0};
 
 void add_counters(std::uint64_t s, std::uint64_t f, std::uint64_t n, std::uint64_t it,
                   std::uint64_t fa) {
@@ -87,8 +88,8 @@ void batch_pair(const NarrowInput& in, ContactSet& s, std::size_t begin, std::si
 void batch_wall(const NarrowInput& in, ContactSet& s, std::size_t begin, std::size_t end) {
   const auto b0 = static_cast<std::ptrdiff_t>(begin), b1 = static_cast<std::ptrdiff_t>(end);
   const auto ks = static_cast<std::size_t>(s.kernel_stride);
-  std::uint64_t ns = 0, nf = 0, nn = 0, ni = 0, nfa = 0;
-#pragma omp parallel for schedule(dynamic, 64) if (b1 - b0 > 256) reduction(+ : ns, nf, nn, ni, nfa)
+  std::uint64_t ns = 0, nf = 0, nn = 0, ni = 0, nfa = 0, nwf = 0;
+#pragma omp parallel for schedule(dynamic, 64) if (b1 - b0 > 256) reduction(+ : ns, nf, nn, ni, nfa, nwf)
   for (std::ptrdiff_t i = b0; i < b1; ++i) {
     const std::uint32_t a = s.a[i];
     const Wall& w = in.walls[s.b[i]];
@@ -128,12 +129,13 @@ void batch_wall(const NarrowInput& in, ContactSet& s, std::size_t begin, std::si
       st[7] = warm.mu;
     }
     ns += ps.solves;
-    nf += ps.fallbacks;
+    nwf += ps.fallbacks;  // a wall's support-point fallback (line root)
     nn += ps.nonconverged;
     ni += ps.iterations;
     nfa += ps.fast;
   }
   add_counters(ns, nf, nn, ni, nfa);
+  g_wall_fallbacks.fetch_add(nwf, std::memory_order_relaxed);
 }
 
 }  // namespace
@@ -145,6 +147,7 @@ pairs::PotentialStats potential_counters() {
   s.nonconverged = g_nonconverged.load();
   s.iterations = g_iterations.load();
   s.fast = g_fast.load();
+  s.wall_fallbacks = g_wall_fallbacks.load();
   return s;
 }
 
@@ -154,6 +157,7 @@ void reset_potential_counters() {
   g_nonconverged = 0;
   g_iterations = 0;
   g_fast = 0;
+  g_wall_fallbacks = 0;
 }
 
 void register_potential_pairs(PairTable& t) {
@@ -173,11 +177,12 @@ void register_potential_pairs(PairTable& t) {
   t.pw_name[kElemPotential][kWallCylinder] = "potential-cylinder";
   KernelCounters c;
   c.family = "potential";
-  c.names = {"solves", "fast", "fallbacks", "nonconverged", "iterations"};
-  c.warn_if_nonzero = {false, false, true, true, false};
+  c.names = {"solves", "fast", "fallbacks", "wall_fallbacks", "nonconverged", "iterations"};
+  c.warn_if_nonzero = {false, false, true, true, true, false};
   c.read = [] {
     const pairs::PotentialStats s = potential_counters();
-    return std::vector<std::uint64_t>{s.solves, s.fast, s.fallbacks, s.nonconverged, s.iterations};
+    return std::vector<std::uint64_t>{s.solves,         s.fast,         s.fallbacks,
+                                      s.wall_fallbacks, s.nonconverged, s.iterations};
   };
   c.reset = &reset_potential_counters;
   t.counters.push_back(c);
