@@ -50,6 +50,13 @@ struct PairTable {
   /// Doubles of kernel state per candidate a cell needs between steps (ContactSet::kernel_state).
   int pp_state[kMaxElemKinds][kMaxElemKinds] = {};
   int pw_state[kMaxElemKinds][kNumWallKinds] = {};
+  /// Sub-contact slots per candidate pair (0: 1). A cell with K > 1 gets every candidate pair as
+  /// K consecutive rows with the same (a, b); its kernel fills up to K contacts of the pair, one
+  /// per row, and each row keeps its own law history, force and gather entries.
+  int pp_slots[kMaxElemKinds][kMaxElemKinds] = {};
+  int pw_slots[kMaxElemKinds][kNumWallKinds] = {};
+  int pp_slot_count(int a, int b) const { return pp_slots[a][b] > 0 ? pp_slots[a][b] : 1; }
+  int pw_slot_count(int a, int w) const { return pw_slots[a][w] > 0 ? pw_slots[a][w] : 1; }
   /// Counter families registered by element kinds.
   std::vector<KernelCounters> counters;
 };

@@ -74,6 +74,30 @@ void collect_by_element(std::size_t n, Emit&& emit, std::vector<std::uint32_t>& 
 
 }  // namespace
 
+void expand_slots(std::vector<std::uint32_t>& na, std::vector<std::uint32_t>& nb,
+                  const std::vector<std::uint8_t>& kind_a, const std::vector<std::uint8_t>& kind_b,
+                  bool wall_set) {
+  const PairTable& tab = pair_table();
+  auto slots = [&](std::size_t i) {
+    return wall_set ? tab.pw_slot_count(kind_a[na[i]], kind_b[nb[i]])
+                    : tab.pp_slot_count(kind_a[na[i]], kind_b[nb[i]]);
+  };
+  const std::size_t n = na.size();
+  std::size_t total = 0;
+  for (std::size_t i = 0; i < n; ++i) total += static_cast<std::size_t>(slots(i));
+  if (total == n) return;  // one slot everywhere: nothing to do
+  std::vector<std::uint32_t> oa, ob;
+  oa.reserve(total);
+  ob.reserve(total);
+  for (std::size_t i = 0; i < n; ++i)
+    for (int k = slots(i); k > 0; --k) {
+      oa.push_back(na[i]);
+      ob.push_back(nb[i]);
+    }
+  na.swap(oa);
+  nb.swap(ob);
+}
+
 void merge_candidates(ContactSet& s, std::vector<std::uint32_t>&& na,
                       std::vector<std::uint32_t>&& nb, const std::vector<std::uint8_t>& kind_a,
                       const std::vector<std::uint8_t>& kind_b,
@@ -99,7 +123,9 @@ void merge_candidates(ContactSet& s, std::vector<std::uint32_t>&& na,
     }
   }
 
-  // History merge: both lists are ordered by (kind_a, kind_b, a, b).
+  // History merge: both lists are ordered by (kind_a, kind_b, a, b). A pair of a K-slot category
+  // is a run of K equal keys in both lists (expand_slots; the stable counting sort and the sort
+  // of equal keys keep the run together), so the merge carries its slots row by row, in order.
   auto key_less = [&](std::uint32_t a1, std::uint32_t b1, std::uint32_t a2, std::uint32_t b2) {
     const int c1 = kind_a[a1] * n_kb + kind_b[b1], c2 = kind_a[a2] * n_kb + kind_b[b2];
     if (c1 != c2) return c1 < c2;
@@ -305,12 +331,14 @@ void BroadPhase::build_walls(World& w, std::vector<std::uint32_t>& na,
 void BroadPhase::rebuild(World& w) {
   std::vector<std::uint32_t> na, nb;
   build_pairs(w, na, nb);
+  expand_slots(na, nb, w.elems.kind, w.elems.kind, false);
   merge_candidates(w.pp, std::move(na), std::move(nb), w.elems.kind, w.elems.kind, w.elems.body,
                    w.bodies.size(), false);
   std::vector<std::uint8_t> wall_kinds(w.walls.size());
   for (std::size_t k = 0; k < w.walls.size(); ++k) wall_kinds[k] = w.walls[k].kind;
   std::vector<std::uint32_t> wa, wb;
   build_walls(w, wa, wb);
+  expand_slots(wa, wb, w.elems.kind, wall_kinds, true);
   merge_candidates(w.pw, std::move(wa), std::move(wb), w.elems.kind, wall_kinds, w.elems.body,
                    w.bodies.size(), true);
   elem_ref_ = w.elems.pos;

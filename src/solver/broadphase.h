@@ -37,6 +37,13 @@ class BroadPhase {
   std::vector<std::uint32_t> cell_start_, cell_elems_, elem_cell_;
 };
 
+/// Repeats each candidate pair of a category with K sub-contact slots (PairTable::pp_slots,
+/// pw_slots) as K consecutive rows with the same (a, b). Applied to fresh lists before
+/// merge_candidates (never to a list that is already expanded, e.g. a checkpoint's).
+void expand_slots(std::vector<std::uint32_t>& na, std::vector<std::uint32_t>& nb,
+                  const std::vector<std::uint8_t>& kind_a, const std::vector<std::uint8_t>& kind_b,
+                  bool wall_set);
+
 /// Carries history from the old candidate arrays into a set whose (a, b) were just replaced, then
 /// rebuilds batches and gather lists. `key_kind_b` gives the b-kind of a candidate (element kind
 /// or wall kind). Exposed for tests.
