@@ -101,11 +101,102 @@ TEST(LevelSetDynamics, CoarseGridStillGivesAContact) {
   const auto& g = test::lsg(t);
   const auto A = pairs::posed_levelset(g, Vec3::Zero(), Mat3::Identity());
   const auto B = pairs::posed_levelset(g, Vec3(0, 0, -0.9 * 2 * t.bound_radius * 0.6), Mat3::Identity());
-  ContactGeom c;
+  pairs::LevelSetContacts pc;
   pairs::LevelSetStats st;
-  ASSERT_TRUE(pairs::levelset_levelset(A, B, c, st));
-  EXPECT_GT(c.overlap, 0);
-  EXPECT_GT(c.normal.z(), 0.5);
+  ASSERT_TRUE(pairs::levelset_levelset(A, B, pc, st));
+  for (int k = 0; k < pc.n; ++k) {
+    EXPECT_GT(pc.c[k].overlap, 0);
+    EXPECT_GT(pc.c[k].normal.z(), 0.5);
+  }
+}
+
+// Sub-contact slots in the solver. Two TC105 level sets edge to edge touch at two lobe pairs
+// (B = A turned half a turn about the edge direction e, moved out along u, overlap 0.1 mm each);
+// B is slid along e by 0.2 um per step for 8 steps. Each patch keeps its row (slot) of the pair,
+// the other rows stay open, and each row's tangential spring grows step by step (history carried,
+// not reset).
+TEST(LevelSetDynamics, PatchesKeepTheirSlotsAndSprings) {
+  constexpr int K = pairs::kLevelSetSlots;
+  World w;
+  const ShapeTemplate t = test::levelset_tc105(0.04);
+  const auto ti = w.add_template(t);
+  Config cfg = Config::tc105();
+  const double r = cfg.number("particle.sphere_radius", Bounds::positive()), delta = 1e-4;
+  const Vec3 p0 = t.reference_points[0], p1 = t.reference_points[1];
+  const Vec3 m = 0.5 * (p0 + p1), e = (p1 - p0).normalized(), u = m.normalized();
+  const Quat qb(Eigen::AngleAxisd(kPi, e));
+  const Vec3 xb0 = 2 * m + u * (2 * r - delta);
+  w.add_body(ti, Vec3::Zero(), Quat::Identity(), Vec3::Zero(), Vec3::Zero());
+  w.add_body(ti, xb0, qb, Vec3::Zero(), Vec3::Zero());
+  PhysicsOptions o = options(6e4, 0.5, 0.5);
+  o.skin = 0.25 * t.bound_radius;
+  w.dt = 1e-5;
+  const double dx = 2e-7;
+  Simulation sim(w, o);
+  int slot_of_side[2] = {-1, -1};  // side: sign of (point - m) . e
+  double last_xi[2] = {0, 0};
+  for (int step = 0; step < 8; ++step) {
+    w.bodies.x[0].setZero();
+    w.bodies.v[0].setZero();
+    w.bodies.w[0].setZero();
+    w.bodies.L[0].setZero();
+    w.bodies.q[0] = Quat::Identity();
+    w.bodies.x[1] = xb0 + step * dx * e;
+    w.bodies.v[1] = (dx / w.dt) * e;
+    w.bodies.w[1].setZero();
+    w.bodies.L[1].setZero();
+    w.bodies.q[1] = qb;
+    for (std::uint32_t b = 0; b < 2; ++b) w.update_elements(b);
+    sim.step();
+    ASSERT_EQ(w.pp.size(), static_cast<std::size_t>(K));  // one pair, K rows
+    ASSERT_EQ(w.pp.touching_count(), 2u) << "step " << step;
+    bool seen[2] = {false, false};
+    for (int k = 0; k < K; ++k) {
+      if (!w.pp.touching[k]) {
+        for (int c = 0; c < w.pp.stride; ++c) EXPECT_EQ(w.pp.hist[k * w.pp.stride + c], 0.0);
+        continue;
+      }
+      const int side = (w.pp.geom[k].point - m).dot(e) > 0 ? 1 : 0;
+      EXPECT_FALSE(seen[side]);
+      seen[side] = true;
+      if (slot_of_side[side] < 0) slot_of_side[side] = k;
+      EXPECT_EQ(k, slot_of_side[side]) << "patch changed slot at step " << step;
+      const double xi = Eigen::Map<const Vec3>(&w.pp.hist[k * w.pp.stride]).norm();
+      // The spring is the accumulated tangential displacement: dx per step.
+      EXPECT_NEAR(xi, (step + 1) * dx, 0.2 * dx) << "step " << step << " slot " << k;
+      EXPECT_GT(xi, last_xi[side]);
+      last_xi[side] = xi;
+    }
+  }
+  EXPECT_NE(slot_of_side[0], slot_of_side[1]);
+}
+
+// A TC105 level set with one face down on a panel: three touching wall rows of its one pair,
+// each with its own contact point (three lobes).
+TEST(LevelSetDynamics, ThreeLobesOnAPanelAreThreeWallRows) {
+  World w;
+  const ShapeTemplate t = test::levelset_tc105(0.04);
+  const auto ti = w.add_template(t);
+  Config cfg = Config::tc105();
+  const double r = cfg.number("particle.sphere_radius", Bounds::positive());
+  const auto& P = t.reference_points;
+  const Vec3 f = ((P[0] + P[1] + P[2]) / 3.0).normalized();
+  const Quat q = Quat::FromTwoVectors(f, -Vec3::UnitZ());
+  const Vec3 x(0, 0, r - 5e-5 - (q * P[0]).z());
+  w.add_body(ti, x, q, Vec3::Zero(), Vec3::Zero());
+  w.walls.push_back(test::floor_panel(0.05));
+  PhysicsOptions o = options(6e4, 0.3, 0.5);
+  o.skin = 0.25 * t.bound_radius;
+  w.dt = 1e-5;
+  Simulation sim(w, o);
+  sim.refresh_forces();
+  ASSERT_EQ(w.pw.size(), static_cast<std::size_t>(pairs::kLevelSetSlots));
+  EXPECT_EQ(w.pw.touching_count(), 3u);
+  for (std::size_t i = 0; i < w.pw.size(); ++i)
+    for (std::size_t j = i + 1; j < w.pw.size(); ++j)
+      if (w.pw.touching[i] && w.pw.touching[j]) {
+        EXPECT_GT((w.pw.geom[i].point - w.pw.geom[j].point).norm(), 0.9 * r);
+      }
 }
 
 void run_device(const std::string& dev, int particles) {

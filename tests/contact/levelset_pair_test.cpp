@@ -17,6 +17,7 @@
 #include <cmath>
 #include <iostream>
 #include <random>
+#include <vector>
 
 namespace ss {
 namespace {
@@ -54,9 +55,12 @@ Errors sphere_vs_sphere(double h) {
     const Vec3 xb(1e-4, -2e-4, 3e-4);
     const pairs::PosedLevelSet B = pairs::posed_levelset(test::lsg(t), xb, q.toRotationMatrix());
     const Vec3 c = xb + u * (kR + r - delta);
-    ContactGeom g, ref;
+    ContactGeom ref;
+    pairs::LevelSetContacts pc;
     pairs::LevelSetStats st;
-    EXPECT_TRUE(pairs::sphere_levelset(c, r, B, g, st));
+    EXPECT_TRUE(pairs::sphere_levelset(c, r, B, pc, st));
+    EXPECT_EQ(pc.n, 1);
+    const ContactGeom& g = pc.c[0];
     EXPECT_EQ(st.sphere_fallbacks, 0u);
     EXPECT_TRUE(pairs::sphere_sphere(c, r, xb, kR, ref));
     e.overlap += std::pow((g.overlap - ref.overlap) / delta, 2);
@@ -82,9 +86,12 @@ Errors sphere_vs_plane(double h) {
     const Quat q = random_quat(rng);
     const Vec3 x(1e-3, 2e-3, kR - delta);
     const pairs::PosedLevelSet A = pairs::posed_levelset(test::lsg(t), x, q.toRotationMatrix());
-    ContactGeom g, ref;
+    ContactGeom ref;
+    pairs::LevelSetContacts pc;
     pairs::LevelSetStats st;
-    EXPECT_TRUE(pairs::levelset_wall(A, w, g, st));
+    EXPECT_TRUE(pairs::levelset_wall(A, w, pc, st));
+    EXPECT_EQ(pc.n, 1);  // a sphere has one place of contact
+    const ContactGeom& g = pc.c[0];
     EXPECT_TRUE(pairs::sphere_panel(x, kR, w, ref));
     e.overlap += std::pow((g.overlap - ref.overlap) / delta, 2);
     e.normal += (g.normal - ref.normal).squaredNorm();
@@ -193,17 +200,22 @@ TEST(LevelSetPair, Tc105LevelSetConvergesToTheClump) {
       const Vec3 o = g0.rot.transpose() * (gi.off - g0.off);
       const auto A = pairs::posed_levelset(gi, Ra * o, Ra * M);
       const auto B = pairs::posed_levelset(gi, xb + Rb * o, Rb * M);
-      ContactGeom g;
+      pairs::LevelSetContacts pc;
       pairs::LevelSetStats st;
       // On a coarse grid no node may reach 50 um into the other body: then the force is zero
       // and the difference is the whole force.
-      const bool touch = pairs::levelset_levelset(A, B, g, st);
+      const bool touch = pairs::levelset_levelset(A, B, pc, st);
       if (i == 2) {
         EXPECT_TRUE(touch);
       }
       EXPECT_EQ(st.band_limited, 0u);
-      const Vec3 f = touch ? Vec3(kn * g.overlap * g.normal) : Vec3::Zero();
-      const Vec3 tq = touch ? Vec3(g.point.cross(f)) : Vec3::Zero();  // about A's clump centre (origin)
+      // The sum over the patches (sub-contacts) about A's clump centre (the origin).
+      Vec3 f = Vec3::Zero(), tq = Vec3::Zero();
+      for (int k = 0; k < pc.n; ++k) {
+        const Vec3 fk = kn * pc.c[k].overlap * pc.c[k].normal;
+        f += fk;
+        tq += pc.c[k].point.cross(fk);
+      }
       ef[i] += (f - ref.f).squaredNorm() / ref.f.squaredNorm();
       et[i] += (tq - ref.torque).squaredNorm() / std::pow(ref.f.norm() * 4.3e-3, 2);
     }
@@ -223,6 +235,103 @@ TEST(LevelSetPair, Tc105LevelSetConvergesToTheClump) {
   EXPECT_LT(ef[2], 0.1);
 }
 
+// Two TC105 bodies facing each other edge to edge: A's lobes 0 and 1 touch B's lobes 0 and 1
+// (B = A turned half a turn about the edge direction e, moved out along u, the direction from the
+// centre to the edge's middle), each pair with overlap delta, the other lobes apart. Q turns the
+// whole scene. Returns B's pose; e and u in the world frame.
+struct EdgePose {
+  Vec3 xb, e, u;
+  Mat3 Rb;
+};
+EdgePose edge_to_edge(const ShapeTemplate& t, const Mat3& Q, double r, double delta) {
+  const Vec3 p0 = t.reference_points[0], p1 = t.reference_points[1];
+  const Vec3 m = 0.5 * (p0 + p1), e = (p1 - p0).normalized(), u = m.normalized();
+  const Mat3 Rb = Eigen::AngleAxisd(kPi, e).toRotationMatrix();
+  const Vec3 xb = 2 * m + u * (2 * r - delta);
+  return {Q * xb, Q * e, Q * u, Q * Rb};
+}
+
+// The clump's member contacts in a pose (sphere-sphere kernels of the reference points).
+std::vector<ContactGeom> clump_contacts(const ShapeTemplate& t, const Vec3& xa, const Mat3& Ra,
+                                        const Vec3& xb, const Mat3& Rb, double r) {
+  std::vector<ContactGeom> out;
+  for (const Vec3& pa : t.reference_points)
+    for (const Vec3& pb : t.reference_points) {
+      ContactGeom g;
+      if (pairs::sphere_sphere(xa + Ra * pa, r, xb + Rb * pb, r, g)) out.push_back(g);
+    }
+  return out;
+}
+
+// Two separate lobe contacts of two TC105 level sets are two patches (sub-contacts), each with
+// the overlap, normal and point of the corresponding sphere-sphere contact of the clump in the
+// same pose, within the voxel's accuracy (voxel h = 0.03 d_eq = 0.2 mm, overlap 0.1 mm).
+TEST(LevelSetPair, TwoLobePairsGiveTwoContactsLikeTheClump) {
+  Config cfg = Config::tc105();
+  const double r = cfg.number("particle.sphere_radius", Bounds::positive());
+  const ShapeTemplate t = test::levelset_tc105(0.03);
+  const LevelSetGeometry& g = test::lsg(t);
+  const double h = g.grid.h, delta = 1e-4;
+  std::mt19937_64 rng(17);
+  for (int trial = 0; trial < 4; ++trial) {
+    const Mat3 Q = trial == 0 ? Mat3::Identity() : random_quat(rng).toRotationMatrix();
+    const EdgePose P = edge_to_edge(t, Q, r, delta);
+    const std::vector<ContactGeom> ref = clump_contacts(t, Vec3::Zero(), Q, P.xb, P.Rb, r);
+    ASSERT_EQ(ref.size(), 2u);
+    const auto A = pairs::posed_levelset(g, Vec3::Zero(), Q);
+    const auto B = pairs::posed_levelset(g, P.xb, P.Rb);
+    pairs::LevelSetContacts pc;
+    pairs::LevelSetStats st;
+    ASSERT_TRUE(pairs::levelset_levelset(A, B, pc, st));
+    ASSERT_EQ(pc.n, 2) << "trial " << trial;
+    EXPECT_EQ(st.patch_merges, 0u);
+    for (const ContactGeom& c : ref) {
+      // The patch nearest this member contact.
+      int k = (pc.c[0].point - c.point).norm() < (pc.c[1].point - c.point).norm() ? 0 : 1;
+      const ContactGeom& got = pc.c[k];
+      std::cout << "trial " << trial << ": overlap " << got.overlap << " (clump " << c.overlap
+                << "), normal error " << (got.normal - c.normal).norm() << ", point error "
+                << (got.point - c.point).norm() << " m (voxel " << h << ")\n";
+      EXPECT_NEAR(got.overlap, c.overlap, 0.15 * h);
+      EXPECT_LT((got.normal - c.normal).norm(), 0.05);
+      EXPECT_LT((got.point - c.point).norm(), h);
+      EXPECT_NEAR(got.r_eff, 0.5 * r, 1e-12);
+    }
+    EXPECT_GT((pc.c[0].point - pc.c[1].point).norm(), 0.5 * r);
+  }
+}
+
+// A TC105 level set on a panel with one face of the tetrahedron down stands on three lobes:
+// three patches, each the sphere-panel contact of its lobe.
+TEST(LevelSetPair, ThreeLobesOnAPanelGiveThreeContacts) {
+  Config cfg = Config::tc105();
+  const double r = cfg.number("particle.sphere_radius", Bounds::positive());
+  const ShapeTemplate t = test::levelset_tc105(0.03);
+  const LevelSetGeometry& g = test::lsg(t);
+  const double h = g.grid.h, delta = 5e-5;
+  const Wall w = test::floor_panel(0.1);
+  const auto& P = t.reference_points;
+  const Vec3 f = ((P[0] + P[1] + P[2]) / 3.0).normalized();  // out of the face of lobes 0, 1, 2
+  const Mat3 R = Quat::FromTwoVectors(f, -Vec3::UnitZ()).toRotationMatrix();
+  const Vec3 x(1e-3, -2e-3, r - delta - (R * P[0]).z());
+  const auto A = pairs::posed_levelset(g, x, R);
+  pairs::LevelSetContacts pc;
+  pairs::LevelSetStats st;
+  ASSERT_TRUE(pairs::levelset_wall(A, w, pc, st));
+  ASSERT_EQ(pc.n, 3);
+  for (int i = 0; i < 3; ++i) {
+    ContactGeom ref;
+    ASSERT_TRUE(pairs::sphere_panel(x + R * P[i], r, w, ref));
+    int best = 0;
+    for (int k = 1; k < pc.n; ++k)
+      if ((pc.c[k].point - ref.point).norm() < (pc.c[best].point - ref.point).norm()) best = k;
+    const ContactGeom& c = pc.c[best];
+    EXPECT_NEAR(c.overlap, ref.overlap, 0.15 * h);
+    EXPECT_LT((c.normal - ref.normal).norm(), 1e-12);
+    EXPECT_LT((c.point - ref.point).norm(), h);
+  }
+}
+
 // Two level-set spheres (R = 2 mm, h = R/10, band 4 h = 0.8 mm): at an overlap of 0.4 mm every
 // sampled cell lies in the band and the overlap is right; at 1.2 mm (deeper than the band) the
 // deepest nodes are counted as band-limited and the overlap is clamped near the band depth: the
@@ -233,9 +342,14 @@ TEST(LevelSetPair, NodesAtTheEdgeOfAndBeyondTheBand) {
   const auto A = pairs::posed_levelset(test::lsg(t), Vec3::Zero(), Mat3::Identity());
   for (double delta : {0.4e-3, 1.2e-3}) {
     const auto B = pairs::posed_levelset(test::lsg(t), Vec3(0, 0, -(2 * kR - delta)), Mat3::Identity());
-    ContactGeom g;
+    pairs::LevelSetContacts pc;
     pairs::LevelSetStats st;
-    ASSERT_TRUE(pairs::levelset_levelset(A, B, g, st));
+    ASSERT_TRUE(pairs::levelset_levelset(A, B, pc, st));
+    // Overlaps this deep (a tenth of the diameter and more) spread the contact wider than the
+    // patch radius (half the curvature radius), so it may split into patches: the first,
+    // deepest, patch carries the overlap.
+    ASSERT_GE(pc.n, 1);
+    const ContactGeom& g = pc.c[0];
     EXPECT_NEAR(g.normal.z(), 1.0, 1e-3);
     if (delta < 0.5e-3) {
       EXPECT_EQ(st.band_limited, 0u);
@@ -272,17 +386,21 @@ TEST(LevelSetPair, SphereCentreOutsideTheBandFallsBackToNodes) {
   const auto B = pairs::posed_levelset(test::lsg(t), Vec3::Zero(), Mat3::Identity());
   const double r = 1e-3, delta = 1e-4;
   const Vec3 c = Vec3(1, 2, -0.5).normalized() * (kR + r - delta);
-  ContactGeom g, ref;
+  ContactGeom ref;
+  pairs::LevelSetContacts pc;
   pairs::LevelSetStats st;
-  ASSERT_TRUE(pairs::sphere_levelset(c, r, B, g, st));
+  ASSERT_TRUE(pairs::sphere_levelset(c, r, B, pc, st));
+  ASSERT_EQ(pc.n, 1);
+  const ContactGeom& g = pc.c[0];
   EXPECT_EQ(st.sphere_fallbacks, 1u);
   ASSERT_TRUE(pairs::sphere_sphere(c, r, Vec3::Zero(), kR, ref));
   EXPECT_NEAR(g.overlap, delta, 0.1 * delta);
   EXPECT_LT((g.normal - ref.normal).norm(), 0.02);
   // Far away (beyond the band and beyond r): no contact and no fallback needed only when the band
   // exceeds r; here it does not, so the nodes decide: none inside.
-  ContactGeom g2;
+  pairs::LevelSetContacts g2;
   EXPECT_FALSE(pairs::sphere_levelset(c * 2, r, B, g2, st));
+  EXPECT_EQ(g2.n, 0);
 }
 
 // Walls: a level-set sphere inside a cylinder and beyond a panel edge against the sphere kernels
@@ -315,10 +433,13 @@ TEST(LevelSetPair, WallsMatchTheSphereKernels) {
   std::mt19937_64 rng(3);
   for (const Case& c : cases) {
     const auto A = pairs::posed_levelset(test::lsg(t), c.x, random_quat(rng).toRotationMatrix());
-    ContactGeom g, ref;
+    ContactGeom ref;
+    pairs::LevelSetContacts pc;
     pairs::LevelSetStats st;
     ASSERT_TRUE(c.k(c.x, kR, *c.w, ref));
-    ASSERT_TRUE(pairs::levelset_wall(A, *c.w, g, st)) << c.x.transpose();
+    ASSERT_TRUE(pairs::levelset_wall(A, *c.w, pc, st)) << c.x.transpose();
+    ASSERT_EQ(pc.n, 1) << c.x.transpose();
+    const ContactGeom& g = pc.c[0];
     EXPECT_NEAR(g.overlap, ref.overlap, 0.05 * ref.overlap) << c.x.transpose();
     EXPECT_LT((g.normal - ref.normal).norm(), 0.02) << c.x.transpose();
     EXPECT_LT((g.point - ref.point).norm(), 0.05 * kR) << c.x.transpose();

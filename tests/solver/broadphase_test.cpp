@@ -5,6 +5,7 @@
 #include "solver/broadphase.h"
 #include "solver/simulation.h"
 #include "solver/world.h"
+#include "support/levelset_util.h"
 #include "support/test_util.h"
 
 #include <gtest/gtest.h>
@@ -15,7 +16,9 @@
 #include <cmath>
 #include <cstring>
 #include <random>
+#include <map>
 #include <set>
+#include <tuple>
 #include <utility>
 #include <vector>
 
@@ -202,6 +205,123 @@ TEST(BroadPhase, HistoryOfAPersistingPairSurvivesARebuild) {
       EXPECT_EQ(w.pw.hist[k * st], 7.0 + w.pw.a[k]);
     }
   }
+}
+
+// Sub-contact slots: a level-set pair (levelset-levelset, sphere-levelset, levelset-wall) is
+// kLevelSetSlots consecutive rows with the same (a, b), sphere pairs one row; after a rebuild each
+// persisting pair's rows are again consecutive, and the history and kernel state of each slot row
+// went to the same slot of the same pair (not shuffled between slots); every row is in the gather
+// lists of its bodies.
+TEST(BroadPhase, SlotRowsKeepTheirHistoryAcrossARebuild) {
+  constexpr int K = ss::pairs::kLevelSetSlots;
+  ss::World w;
+  const ss::ShapeTemplate ls = ss::test::levelset_tc105(0.2, 100);
+  const auto tl = w.add_template(ls), ts = w.add_template(ss::test::sphere_template(2e-3, 1000));
+  std::mt19937_64 rng(5);
+  std::uniform_real_distribution<double> U(0.0, 1.0);
+  const double side = 6 * ls.bound_radius;
+  for (int i = 0; i < 40; ++i) {
+    Quat q(U(rng) - 0.5, U(rng) - 0.5, U(rng) - 0.5, U(rng) - 0.5);
+    q.normalize();
+    w.add_body(i % 4 == 3 ? ts : tl, side * Vec3(U(rng), U(rng), U(rng)), q);
+  }
+  ss::Wall floor = ss::test::floor_panel(side);
+  floor.origin = Vec3(0.5 * side, 0.5 * side, 0.3 * ls.bound_radius);
+  w.walls.push_back(floor);
+  ss::PhysicsOptions o = options();
+  o.skin = 0.3 * ls.bound_radius;
+  ss::Simulation sim(w, o);
+  ss::BroadPhase& bp = sim.broad_phase();
+  bp.rebuild(w);
+  const int st = w.pp.stride, ks = w.pp.kernel_stride;
+  ASSERT_EQ(st, 3);
+  ASSERT_GE(ks, ss::pairs::kLevelSetSlotState);
+  ASSERT_GE(w.pw.kernel_stride, ss::pairs::kLevelSetSlotState);
+  // Runs of equal (a, b): K rows unless both are spheres.
+  auto check_runs = [&](const ss::ContactSet& s, bool wall_set, std::size_t* n_multi) {
+    for (std::size_t i = 0; i < s.size();) {
+      std::size_t j = i;
+      while (j < s.size() && s.a[j] == s.a[i] && s.b[j] == s.b[i]) ++j;
+      const bool multi = w.elems.kind[s.a[i]] == ss::kElemLevelSet ||
+                         (!wall_set && w.elems.kind[s.b[i]] == ss::kElemLevelSet);
+      EXPECT_EQ(j - i, multi ? static_cast<std::size_t>(K) : 1u) << i;
+      *n_multi += multi;
+      i = j;
+    }
+  };
+  std::size_t multi_pp = 0, multi_pw = 0;
+  check_runs(w.pp, false, &multi_pp);
+  check_runs(w.pw, true, &multi_pw);
+  ASSERT_GT(multi_pp, 10u);
+  ASSERT_GT(multi_pw, 3u);
+  // Tag each row: (a, b, slot index within its pair) in the history, a unique tag in the state.
+  std::set<Pair> before;
+  auto tag = [&](ss::ContactSet& s, double base, std::set<Pair>* keys) {
+    for (std::size_t k = 0; k < s.size(); ++k) {
+      const std::size_t slot = k > 0 && s.a[k - 1] == s.a[k] && s.b[k - 1] == s.b[k]
+                                   ? static_cast<std::size_t>(s.hist[(k - 1) * st + 2]) + 1
+                                   : 0;
+      s.hist[k * st + 0] = s.a[k];
+      s.hist[k * st + 1] = s.b[k];
+      s.hist[k * st + 2] = static_cast<double>(slot);
+      s.kernel_state[k * static_cast<std::size_t>(s.kernel_stride)] = base + static_cast<double>(k);
+      if (keys) keys->insert({s.a[k], s.b[k]});
+    }
+  };
+  tag(w.pp, 1000.0, &before);
+  tag(w.pw, 5000.0, nullptr);
+  // Old state per (a, b, slot), to compare after the rebuild.
+  std::map<std::tuple<std::uint32_t, std::uint32_t, int>, double> old_pp, old_pw;
+  for (std::size_t k = 0; k < w.pp.size(); ++k)
+    old_pp[{w.pp.a[k], w.pp.b[k], static_cast<int>(w.pp.hist[k * st + 2])}] = w.pp.kernel_state[k * ks];
+  for (std::size_t k = 0; k < w.pw.size(); ++k)
+    old_pw[{w.pw.a[k], w.pw.b[k], static_cast<int>(w.pw.hist[k * st + 2])}] =
+        w.pw.kernel_state[k * static_cast<std::size_t>(w.pw.kernel_stride)];
+  // Move every body a little: some pairs leave, some come.
+  for (std::uint32_t b = 0; b < w.bodies.size(); ++b) {
+    w.bodies.x[b] += 0.4 * o.skin / std::sqrt(3.0) * Vec3(U(rng) - 0.5, U(rng) - 0.5, U(rng) - 0.5);
+    w.update_elements(b);
+  }
+  bp.invalidate();
+  bp.rebuild(w);
+  std::size_t m2 = 0, m3 = 0;
+  check_runs(w.pp, false, &m2);
+  check_runs(w.pw, true, &m3);
+  auto verify = [&](const ss::ContactSet& s, const std::map<std::tuple<std::uint32_t, std::uint32_t, int>, double>& old,
+                    std::size_t* kept) {
+    const auto kst = static_cast<std::size_t>(s.kernel_stride);
+    std::size_t run = 0;  // first row of the current pair
+    for (std::size_t k = 0; k < s.size(); ++k) {
+      if (k == 0 || s.a[k - 1] != s.a[k] || s.b[k - 1] != s.b[k]) run = k;
+      const int slot = static_cast<int>(k - run);
+      const auto it = old.find({s.a[k], s.b[k], slot});
+      if (it == old.end()) {
+        for (int c = 0; c < st; ++c) EXPECT_EQ(s.hist[k * st + c], 0.0) << k;
+        EXPECT_EQ(s.kernel_state[k * kst], 0.0) << k;
+        continue;
+      }
+      ++*kept;
+      EXPECT_EQ(s.hist[k * st + 0], s.a[k]);
+      EXPECT_EQ(s.hist[k * st + 1], s.b[k]);
+      EXPECT_EQ(s.hist[k * st + 2], slot) << "slot history moved to another slot";
+      EXPECT_EQ(s.kernel_state[k * kst], it->second) << "slot state moved to another slot";
+    }
+  };
+  std::size_t kept_pp = 0, kept_pw = 0;
+  verify(w.pp, old_pp, &kept_pp);
+  verify(w.pw, old_pw, &kept_pw);
+  EXPECT_GT(kept_pp, 4u * K);
+  EXPECT_GT(kept_pw, 2u * K);
+  // Gather lists: every row once from A and (pairs) once from B.
+  std::vector<int> seen_a(w.pp.size(), 0), seen_b(w.pp.size(), 0);
+  for (const std::int32_t e : w.pp.gather_entry) (e >= 0 ? seen_a[static_cast<std::size_t>(e)] : seen_b[static_cast<std::size_t>(-e - 1)])++;
+  for (std::size_t k = 0; k < w.pp.size(); ++k) {
+    EXPECT_EQ(seen_a[k], 1);
+    EXPECT_EQ(seen_b[k], 1);
+  }
+  std::vector<int> seen_w(w.pw.size(), 0);
+  for (const std::int32_t e : w.pw.gather_entry) seen_w[static_cast<std::size_t>(e)]++;
+  for (std::size_t k = 0; k < w.pw.size(); ++k) EXPECT_EQ(seen_w[k], 1);
 }
 
 // A killed body's elements appear in no candidate (pairs or walls), and the rest of the list is

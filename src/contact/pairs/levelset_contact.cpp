@@ -2,12 +2,13 @@
 
 #include <algorithm>
 #include <cmath>
+#include <vector>
 
 namespace ss::pairs {
 
 namespace {
 
-/// Sum of the penetrating nodes of one candidate (see levelset_contact.h).
+/// Sum of the penetrating nodes of one patch (see levelset_contact.h).
 struct Accum {
   Vec3 nsum = Vec3::Zero(), psum = Vec3::Zero();
   double wsum = 0, dmax = 0;
@@ -16,6 +17,12 @@ struct Accum {
     psum += d * m;
     wsum += d;
     dmax = std::max(dmax, d);
+  }
+  void add(const Accum& o) {
+    nsum += o.nsum;
+    psum += o.psum;
+    wsum += o.wsum;
+    dmax = std::max(dmax, o.dmax);
   }
   bool finish(ContactGeom& g, double r_eff, const Vec3& fallback) const {
     if (!(wsum > 0)) return false;
@@ -28,6 +35,76 @@ struct Accum {
   }
 };
 
+/// One penetrating node: normal (B to A), middle point, depth.
+struct Hit {
+  Vec3 n, m;
+  double d;
+};
+
+/// The penetrating nodes of one candidate, grouped into patches at the end (make_patches).
+/// A per-thread buffer: the kernels run candidates in parallel, one candidate per call.
+struct Hits {
+  std::vector<Hit> v;
+  void add(const Vec3& n, const Vec3& m, double d) { v.push_back({n, m, d}); }
+};
+
+Hits& thread_hits() {
+  thread_local Hits h;
+  h.v.clear();
+  return h;
+}
+
+/// Groups the hits into patches (levelset_contact.h) and fills out; false when there is none.
+bool make_patches(Hits& hits, double rho, double r_eff, const Vec3& fallback,
+                  LevelSetContacts& out, LevelSetStats& st) {
+  out.n = 0;
+  std::vector<Hit>& v = hits.v;
+  if (v.empty()) return false;
+  // Deepest first; ties keep the node order (deterministic).
+  std::stable_sort(v.begin(), v.end(), [](const Hit& x, const Hit& y) { return x.d > y.d; });
+  struct Patch {
+    Vec3 p0, n0;  // the first (deepest) node's point and normal
+    Accum acc;
+  };
+  thread_local std::vector<Patch> patches;
+  patches.clear();
+  const double rho2 = rho * rho;
+  for (const Hit& h : v) {
+    int best = -1;
+    double bd = rho2;
+    for (std::size_t k = 0; k < patches.size(); ++k) {
+      const double d2 = (h.m - patches[k].p0).squaredNorm();
+      if (d2 < bd && h.n.dot(patches[k].n0) > 0.5) {
+        bd = d2;
+        best = static_cast<int>(k);
+      }
+    }
+    if (best < 0) {
+      patches.push_back({h.m, h.n, Accum{}});
+      best = static_cast<int>(patches.size()) - 1;
+    }
+    patches[static_cast<std::size_t>(best)].acc.add(h.n, h.m, h.d);
+  }
+  // More patches than slots: each extra one joins the nearest kept patch.
+  for (std::size_t k = kLevelSetSlots; k < patches.size(); ++k) {
+    std::size_t best = 0;
+    double bd = 1e300;
+    for (std::size_t j = 0; j < static_cast<std::size_t>(kLevelSetSlots); ++j) {
+      const double d2 = (patches[k].p0 - patches[j].p0).squaredNorm();
+      if (d2 < bd) {
+        bd = d2;
+        best = j;
+      }
+    }
+    patches[best].acc.add(patches[k].acc);
+    ++st.patch_merges;
+  }
+  const std::size_t kept = std::min(patches.size(), static_cast<std::size_t>(kLevelSetSlots));
+  for (std::size_t k = 0; k < kept; ++k)
+    if (patches[k].acc.finish(out.c[out.n], r_eff, fallback)) ++out.n;
+  return out.n > 0;
+}
+
 Vec3 unit_or(const Vec3& v, const Vec3& fallback) {
   const double n = v.norm();
   return n > 0 ? Vec3(v / n) : fallback;
@@ -35,7 +112,7 @@ Vec3 unit_or(const Vec3& v, const Vec3& fallback) {
 
 /// Nodes of A inside B. `sign` +1: the contact normal (B to A) is B's outward normal; -1: the
 /// roles are swapped (A is the candidate's b), so the normal is flipped.
-void nodes_inside(const PosedLevelSet& A, const PosedLevelSet& B, double sign, Accum& acc,
+void nodes_inside(const PosedLevelSet& A, const PosedLevelSet& B, double sign, Hits& acc,
                   LevelSetStats& st) {
   const LevelSetGeometry& ga = *A.g;
   const LevelSetGeometry& gb = *B.g;
@@ -85,19 +162,22 @@ PosedLevelSet posed_levelset(const LevelSetGeometry& g, const Vec3& x, const Mat
   return p;
 }
 
-bool levelset_levelset(const PosedLevelSet& A, const PosedLevelSet& B, ContactGeom& g,
+bool levelset_levelset(const PosedLevelSet& A, const PosedLevelSet& B, LevelSetContacts& out,
                        LevelSetStats& st) {
   ++st.contacts;
-  Accum acc;
+  Hits& acc = thread_hits();
   nodes_inside(A, B, 1.0, acc, st);
   nodes_inside(B, A, -1.0, acc, st);
   const double ra = A.g->curvature_radius, rb = B.g->curvature_radius;
-  return acc.finish(g, ra * rb / (ra + rb), unit_or(A.x - B.x, Vec3::UnitZ()));
+  return make_patches(acc, levelset_patch_radius(ra, rb), ra * rb / (ra + rb),
+                      unit_or(A.x - B.x, Vec3::UnitZ()), out, st);
 }
 
-bool sphere_levelset(const Vec3& c, double r, const PosedLevelSet& B, ContactGeom& g,
+bool sphere_levelset(const Vec3& c, double r, const PosedLevelSet& B, LevelSetContacts& out,
                      LevelSetStats& st) {
   ++st.contacts;
+  out.n = 0;
+  ContactGeom& g = out.c[0];
   const LevelSetGeometry& gb = *B.g;
   const double rb = gb.curvature_radius, reff = r * rb / (r + rb);
   const LevelSetSample s = B.sample(c);
@@ -109,12 +189,13 @@ bool sphere_levelset(const Vec3& c, double r, const PosedLevelSet& B, ContactGeo
     g.overlap = d;
     g.point = c - g.normal * (r - 0.5 * d);
     g.r_eff = reff;
+    out.n = 1;
     return true;
   }
   if (s.phi > 0 && gb.band_outside - 2 * gb.grid.h >= r) return false;  // farther than r
   // The centre is outside the stored band: B's nodes against the analytic sphere.
   ++st.sphere_fallbacks;
-  Accum acc;
+  Hits& acc = thread_hits();
   for (const NodeCluster& cl : gb.clusters) {
     const Vec3 cw = B.x + B.R * cl.centre;
     if ((cw - c).norm() > r + cl.radius) continue;
@@ -127,11 +208,14 @@ bool sphere_levelset(const Vec3& c, double r, const PosedLevelSet& B, ContactGeo
       acc.add(-n, p + n * (0.5 * d), d);
     }
   }
-  return acc.finish(g, reff, unit_or(c - B.x, Vec3::UnitZ()));
+  return make_patches(acc, levelset_patch_radius(r, rb), reff, unit_or(c - B.x, Vec3::UnitZ()),
+                      out, st);
 }
 
-bool levelset_wall(const PosedLevelSet& A, const Wall& w, ContactGeom& g, LevelSetStats& st) {
+bool levelset_wall(const PosedLevelSet& A, const Wall& w, LevelSetContacts& out,
+                   LevelSetStats& st) {
   ++st.contacts;
+  out.n = 0;
   const LevelSetGeometry& ga = *A.g;
   // Signed height of p above the wall on the centre's side, the normal there, and whether p
   // lies within the wall's extent.
@@ -183,13 +267,15 @@ bool levelset_wall(const PosedLevelSet& A, const Wall& w, ContactGeom& g, LevelS
       ++st.band_limited;
       d = std::min(d, ga.band_inside);
     }
+    ContactGeom& g = out.c[0];
     g.normal = -unit_or(s.grad, unit_or(q - A.x, Vec3::UnitZ()));
     g.overlap = d;
     g.point = q - g.normal * (0.5 * d);
     g.r_eff = ga.curvature_radius;
+    out.n = 1;
     return true;
   }
-  Accum acc;
+  Hits& acc = thread_hits();
   for (const NodeCluster& cl : ga.clusters) {
     if (height(A.x + A.R * cl.centre, nullptr, nullptr) > cl.radius) continue;
     for (std::uint32_t i = cl.begin; i < cl.end; ++i) {
@@ -203,7 +289,8 @@ bool levelset_wall(const PosedLevelSet& A, const Wall& w, ContactGeom& g, LevelS
       acc.add(n, p + n * (0.5 * d), d);
     }
   }
-  return acc.finish(g, ga.curvature_radius, side * w.normal);
+  return make_patches(acc, levelset_patch_radius(ga.curvature_radius, ga.curvature_radius),
+                      ga.curvature_radius, side * w.normal, out, st);
 }
 
 }  // namespace ss::pairs

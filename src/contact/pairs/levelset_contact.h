@@ -2,14 +2,25 @@
 //
 // Non-convex bodies touch at several places; every surface node of one body found inside the
 // other (phi < 0 at the node) is a contact point with depth d_i = -phi and normal n_i (from B to
-// A: grad phi_B at A's nodes, -grad phi_A at B's nodes, normalised). LIMIT of this version: a
-// ContactSet candidate carries one contact (one ContactGeom, one law history), so all the
-// penetrating nodes of a candidate, both ways (A's nodes in B's grid and B's in A's), are
-// aggregated into one contact:
+// A: grad phi_B at A's nodes, -grad phi_A at B's nodes, normalised) and the middle of its local
+// overlap m_i (m_i = x_i + n_i d_i / 2 for A's nodes, x_i - n_i d_i / 2 for B's).
+//
+// PATCHES. The penetrating nodes of a candidate, both ways, are grouped into patches, one per
+// separate place of contact (e.g. one per touching lobe pair of two TC105 particles): greedily,
+// deepest node first, a node joins the nearest patch whose first (deepest) node's point lies
+// within rho of m_i and whose first normal agrees (n_i . n_patch > 0.5); otherwise it starts a
+// new patch. rho is half the smaller curvature radius of the two bodies (for TC105 half the lobe
+// radius, 1.55 mm): the nodes of one lobe contact lie within its contact disk (radius
+// sqrt(2 R* overlap), 0.56 mm at an overlap of 50 um on a plate), while separate lobe contacts
+// lie about a lobe radius apart (three lobes on a plate: exactly the tetrahedron edge, which
+// equals the lobe radius, so rho = the lobe radius itself would sit on the boundary). Each patch is one contact,
+// aggregated as one sphere-sphere contact of the clump would be:
 //   n = normalize(sum d_i n_i),  overlap = max_i d_i,  point = sum d_i m_i / sum d_i,
-// with m_i the middle of node i's local overlap (m_i = x_i + n_i d_i / 2 for A's nodes,
-// x_i - n_i d_i / 2 for B's). docs/architecture.md describes the sub-contact extension that
-// would give each node its own contact and tangential history.
+// so each patch converges to the corresponding member contact of the clump as the grid is refined.
+// A candidate holds kLevelSetSlots contacts (sub-contact slots: PairTable::pp_slots, the batch
+// kernels in levelset_pairs.cpp keep each patch in its slot from step to step so that its
+// tangential spring follows it); patches beyond that are merged into the nearest kept patch
+// (counted as levelset_counters().patch_merges).
 //
 // Nodes are tested by clusters: a cluster is skipped when its bounding sphere misses the other
 // body's bounding sphere or when phi at its centre exceeds its radius (phi is a distance).
@@ -34,9 +45,25 @@
 #include "contact/wall.h"
 #include "shapes/levelset/levelset_geometry.h"
 
+#include <algorithm>
 #include <cstdint>
 
 namespace ss::pairs {
+
+/// Sub-contact slots of a level-set candidate: the most separate contacts one pair can have at
+/// once. Four covers a TC105 particle on a plate (three lobes down) and two TC105 particles
+/// touching at two or three lobe pairs, with one to spare; each slot costs a row of the
+/// candidate list (law history, force, gather entries) and kLevelSetSlotState doubles of state.
+constexpr int kLevelSetSlots = 4;
+/// Kernel state per slot row: the previous contact point in the body frame of the candidate's
+/// body a (3 doubles) and a flag, 1 when the slot held a contact at the previous step.
+constexpr int kLevelSetSlotState = 4;
+
+/// The contacts of one candidate: n patches, deepest first.
+struct LevelSetContacts {
+  int n = 0;
+  ContactGeom c[kLevelSetSlots];
+};
 
 /// A level-set body in the world: pose and the world -> grid map x_grid = G x + t.
 struct PosedLevelSet {
@@ -60,16 +87,22 @@ struct LevelSetStats {
   std::uint64_t node_samples = 0;     ///< grid samples at nodes
   std::uint64_t band_limited = 0;     ///< samples whose cell left the stored band
   std::uint64_t sphere_fallbacks = 0; ///< sphere centre outside the band: nodes used instead
+  std::uint64_t patch_merges = 0;     ///< patches beyond kLevelSetSlots merged into a kept one
 };
 
-/// Level set A against level set B (n from B to A). True and g filled when any node penetrates.
-bool levelset_levelset(const PosedLevelSet& A, const PosedLevelSet& B, ContactGeom& g,
+/// The patch radius rho of two bodies with curvature radii ra, rb.
+inline double levelset_patch_radius(double ra, double rb) { return 0.5 * std::min(ra, rb); }
+
+/// Level set A against level set B (n from B to A). True and out filled (out.n >= 1 patches)
+/// when any node penetrates.
+bool levelset_levelset(const PosedLevelSet& A, const PosedLevelSet& B, LevelSetContacts& out,
                        LevelSetStats& st);
-/// Sphere (c, r) as A against level set B.
-bool sphere_levelset(const Vec3& c, double r, const PosedLevelSet& B, ContactGeom& g,
+/// Sphere (c, r) as A against level set B (one patch from the centre; the node fallback groups).
+bool sphere_levelset(const Vec3& c, double r, const PosedLevelSet& B, LevelSetContacts& out,
                      LevelSetStats& st);
 /// Level set A against a wall (n from the wall to A).
-bool levelset_wall(const PosedLevelSet& A, const Wall& w, ContactGeom& g, LevelSetStats& st);
+bool levelset_wall(const PosedLevelSet& A, const Wall& w, LevelSetContacts& out,
+                   LevelSetStats& st);
 
 }  // namespace ss::pairs
 
