@@ -1,6 +1,6 @@
 // Level-set particles in the solver: a fast undamped impact on a panel keeps its energy and stays
-// inside the band; a TC105 level-set particle resting on a panel for 1e5 steps neither drifts nor
-// gains energy; a coarse grid still gives a sane contact; small runs of both devices end with a
+// inside the band; a TC105 level-set particle resting on a panel for 1e5 steps stands still on
+// three contacts; patches keep their slots and springs; a coarse grid still gives a sane contact; small runs of both devices end with a
 // finite AOR and generated = left + sunk.
 #include "contact/pairs/levelset_contact.h"
 #include "io/h5file.h"
@@ -11,7 +11,10 @@
 
 #include <gtest/gtest.h>
 
+#include <omp.h>
+
 #include <cmath>
+#include <cstring>
 #include <filesystem>
 #include <iostream>
 
@@ -56,13 +59,12 @@ TEST(LevelSetDynamics, FastImpactRebounds) {
 }
 
 // The TC105 level set at rest on a panel under gravity with the TC105 law (damped, friction),
-// 1e5 steps after 0.9 s of settling. MEASURED LIMIT of the one-contact aggregation: the particle
-// stands on a few nodes whose forces are merged into one contact at their centre of pressure,
-// so the rocking about that point is only weakly damped and the point jumps as nodes enter and
-// leave: the kinetic energy stays at 1e-11 to 1e-10 J (about 0.5 mm/s) and the centre creeps by
-// about 5 um/s (8.3 um over the 1e5 steps, 0.1 % of the size). The test asserts what holds: no
-// energy growth (second half no larger than three times the first), a bounded creep, finite state.
-// The sub-contact extension (docs/architecture.md) would give each node its own damped contact.
+// 1e5 steps after 0.9 s of settling. It stands on three lobes, each lobe its own contact (patch)
+// with its own damped spring, like the clump. Measured: creep 2.2e-12 m over the 1e5 steps, largest
+// KE 2.6e-15 J in the first half and 1.2e-16 J in the second. Before the sub-contact slots (one
+// contact per candidate at the nodes' centre of pressure) the particle rocked and crept: 8.3e-6 m
+// over the same 1e5 steps with a largest KE of 2.9e-10 J in both halves, and this test could only
+// assert < 3e-5 m.
 TEST(LevelSetDynamics, RestingParticleHasNoEnergyGrowth) {
   World w;
   const ShapeTemplate t = test::levelset_tc105(0.05, 400);
@@ -86,10 +88,11 @@ TEST(LevelSetDynamics, RestingParticleHasNoEnergyGrowth) {
   }
   std::cout << "resting TC105 level set: creep " << (w.bodies.x[0] - x0).norm() << " m over 1e5 steps, "
             << "max KE " << ke1 << " / " << ke2 << " J (first / second half)\n";
-  EXPECT_LT((w.bodies.x[0] - x0).norm(), 3e-5);
-  EXPECT_LT(ke2, 3 * ke1 + 1e-13);
-  EXPECT_LT(ke2, 1e-9);
-  EXPECT_LT(std::abs(w.bodies.x[0].z() - x0.z()), 1e-6);  // no sinking or lifting
+  EXPECT_EQ(w.pw.touching_count(), 3u);  // three lobes, three contacts
+  EXPECT_LT((w.bodies.x[0] - x0).norm(), 1e-9);
+  EXPECT_LE(ke2, ke1);
+  EXPECT_LT(ke2, 1e-14);
+  EXPECT_LT(std::abs(w.bodies.x[0].z() - x0.z()), 1e-9);  // no sinking or lifting
   EXPECT_TRUE(w.bodies.x[0].allFinite());
 }
 
@@ -197,6 +200,60 @@ TEST(LevelSetDynamics, ThreeLobesOnAPanelAreThreeWallRows) {
       if (w.pw.touching[i] && w.pw.touching[j]) {
         EXPECT_GT((w.pw.geom[i].point - w.pw.geom[j].point).norm(), 0.9 * r);
       }
+}
+
+// Slot assignment and patches are per pair in a fixed order: a packed block of 80 level-set
+// particles falling onto a panel (more pairs than the kernels' threading threshold) gives
+// bit-identical positions, velocities, history and slot state with 1 and 2 threads.
+std::vector<double> levelset_block_state(int threads) {
+  const int saved = omp_get_max_threads();
+  omp_set_num_threads(threads);
+  World w;
+  const ShapeTemplate t = test::levelset_tc105(0.1, 200);
+  const auto ti = w.add_template(t);
+  const double a = 1.45 * t.bound_radius;  // lobes of neighbours overlap at the start
+  int k = 0;
+  for (int i = 0; i < 5; ++i)
+    for (int j = 0; j < 4; ++j)
+      for (int l = 0; l < 4; ++l, ++k)
+        w.add_body(ti, Vec3(i * a, j * a, 0.9 * t.bound_radius + l * a),
+                   Quat(Eigen::AngleAxisd(0.3 * k, Vec3(1, 2 + k % 3, 3).normalized())),
+                   Vec3(0.01 * (k % 5), 0, 0), Vec3::Zero());
+  Wall floor = test::floor_panel(0.1);
+  w.walls.push_back(floor);
+  PhysicsOptions o = options(6e4, 0.5, 0.5);
+  o.gravity = Vec3(0, 0, -9.81);
+  o.skin = 0.25 * t.bound_radius;
+  w.dt = 1e-5;
+  Simulation sim(w, o);
+  double touching = 0;
+  for (int s = 0; s < 300; ++s) {
+    sim.step();
+    touching += static_cast<double>(w.pp.touching_count() + w.pw.touching_count());
+  }
+  std::vector<double> out;
+  for (std::size_t i = 0; i < w.bodies.size(); ++i)
+    for (int c = 0; c < 3; ++c) {
+      out.push_back(w.bodies.x[i][c]);
+      out.push_back(w.bodies.v[i][c]);
+    }
+  out.insert(out.end(), w.pp.hist.begin(), w.pp.hist.end());
+  out.insert(out.end(), w.pp.kernel_state.begin(), w.pp.kernel_state.end());
+  out.insert(out.end(), w.pw.kernel_state.begin(), w.pw.kernel_state.end());
+  out.push_back(touching);
+  out.push_back(static_cast<double>(w.pp.size()));
+  omp_set_num_threads(saved);
+  return out;
+}
+
+TEST(LevelSetDynamics, SlotsAreBitIdenticalWithOneAndTwoThreads) {
+  const std::vector<double> one = levelset_block_state(1), two = levelset_block_state(2);
+  ASSERT_EQ(one.size(), two.size());
+  ASSERT_GT(one[one.size() - 1], 4.0 * 32);  // enough pairs for the kernels to run threaded
+  EXPECT_GT(one[one.size() - 2], 300.0);     // contacts (summed over the steps)
+  std::size_t differ = 0;
+  for (std::size_t i = 0; i < one.size(); ++i) differ += std::memcmp(&one[i], &two[i], sizeof(double)) != 0;
+  EXPECT_EQ(differ, 0u);
 }
 
 void run_device(const std::string& dev, int particles) {

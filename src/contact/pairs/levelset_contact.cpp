@@ -39,13 +39,16 @@ struct Accum {
 struct Hit {
   Vec3 n, m;
   double d;
+  std::uint32_t order;  // position in the node walk (ties of d keep it: deterministic)
 };
 
 /// The penetrating nodes of one candidate, grouped into patches at the end (make_patches).
 /// A per-thread buffer: the kernels run candidates in parallel, one candidate per call.
 struct Hits {
   std::vector<Hit> v;
-  void add(const Vec3& n, const Vec3& m, double d) { v.push_back({n, m, d}); }
+  void add(const Vec3& n, const Vec3& m, double d) {
+    v.push_back({n, m, d, static_cast<std::uint32_t>(v.size())});
+  }
 };
 
 Hits& thread_hits() {
@@ -60,8 +63,11 @@ bool make_patches(Hits& hits, double rho, double r_eff, const Vec3& fallback,
   out.n = 0;
   std::vector<Hit>& v = hits.v;
   if (v.empty()) return false;
-  // Deepest first; ties keep the node order (deterministic).
-  std::stable_sort(v.begin(), v.end(), [](const Hit& x, const Hit& y) { return x.d > y.d; });
+  // Deepest first; ties keep the node order (deterministic; std::sort with the order as the
+  // second key, no allocation as stable_sort would make).
+  std::sort(v.begin(), v.end(), [](const Hit& x, const Hit& y) {
+    return x.d != y.d ? x.d > y.d : x.order < y.order;
+  });
   struct Patch {
     Vec3 p0, n0;  // the first (deepest) node's point and normal
     Accum acc;
