@@ -13,8 +13,8 @@
 // radius, 1.55 mm): the nodes of one lobe contact lie within its contact disk (radius
 // sqrt(2 R* overlap), 0.56 mm at an overlap of 50 um on a plate), while separate lobe contacts
 // lie about a lobe radius apart (three lobes on a plate: exactly the tetrahedron edge, which
-// equals the lobe radius, so rho = the lobe radius itself would sit on the boundary). Each patch is one contact,
-// aggregated as one sphere-sphere contact of the clump would be:
+// equals the lobe radius, so rho = the lobe radius itself would sit on the boundary). Each patch
+// is one contact, aggregated as one sphere-sphere contact of the clump would be:
 //   n = normalize(sum d_i n_i),  overlap = max_i d_i,  point = sum d_i m_i / sum d_i,
 // so each patch converges to the corresponding member contact of the clump as the grid is refined.
 // A candidate holds kLevelSetSlots contacts (sub-contact slots: PairTable::pp_slots, the batch
