@@ -1,7 +1,9 @@
 // Google Benchmark kernels: the hot loops one at a time, on a dense random packing of TC105
-// clumps (members overlapping their neighbours as in a settled pile).
+// clumps (members overlapping their neighbours as in a settled pile); whole steps of the level
+// set against the clump in that pile.
 #include "contact/law/law.h"
 #include "contact/pair_table.h"
+#include "contact/pairs/levelset_contact.h"
 #include "contact/pairs/sphere_sphere.h"
 #include "core/config.h"
 #include "core/rng.h"
@@ -137,11 +139,13 @@ void BM_NarrowLevelSet(benchmark::State& st) {
     benchmark::ClobberMemory();
   }
   const auto& g = *static_cast<const ss::LevelSetGeometry*>(p.w.templates[0].geometry.get());
-  st.counters["candidates"] = static_cast<double>(p.w.pp.size());
+  // Candidate pairs (each is kLevelSetSlots rows of the list) and touching patches.
+  const auto pairs = static_cast<std::int64_t>(p.w.pp.size()) / ss::pairs::kLevelSetSlots;
+  st.counters["candidates"] = static_cast<double>(pairs);
   st.counters["touching"] = static_cast<double>(p.w.pp.touching_count());
   st.counters["dense_MB"] = static_cast<double>(g.grid.bytes()) / 1e6;
   st.counters["vdb_MB"] = static_cast<double>(g.vdb_bytes) / 1e6;
-  st.SetItemsProcessed(st.iterations() * static_cast<std::int64_t>(p.w.pp.size()));
+  st.SetItemsProcessed(st.iterations() * pairs);
 }
 
 // A whole step of the packed scene (no rebuild is due: the packing is static at dt ~ 0).
@@ -158,6 +162,32 @@ void BM_FullStep(benchmark::State& st) {
       benchmark::Counter::kIsRate);
 }
 
+// A whole step per body for the level set against the clump in the same pile (8^3 bodies of the
+// lattice above, one thread, no rebuild due: dt ~ 0): voxel d/v (range 0; 0: the clump) and
+// node count (range 1). Reports body-steps/s, the touching contacts (level set: patches, up to
+// four per pair) and the memory of one template.
+void BM_StepLevelSetVsClump(benchmark::State& st) {
+  omp_set_num_threads(1);
+  const bool clump = st.range(0) == 0;
+  std::vector<std::string> sets;
+  if (!clump) {
+    sets = {"shape.levelset.voxel_fraction=" + std::to_string(1.0 / static_cast<double>(st.range(0))),
+            "shape.levelset.node_count=" + std::to_string(st.range(1))};
+  }
+  Packing p(8, "spring", clump ? "clump" : "levelset", sets);
+  p.w.dt = 1e-9;
+  for (auto _ : st) p.sim->step();
+  st.counters["body-steps/s"] = benchmark::Counter(
+      static_cast<double>(p.w.bodies.size()) * static_cast<double>(st.iterations()),
+      benchmark::Counter::kIsRate);
+  st.counters["touching"] = static_cast<double>(p.w.pp.touching_count());
+  if (!clump) {
+    const auto& g = *static_cast<const ss::LevelSetGeometry*>(p.w.templates[0].geometry.get());
+    st.counters["dense_MB"] = static_cast<double>(g.grid.bytes()) / 1e6;
+    st.counters["vdb_MB"] = static_cast<double>(g.vdb_bytes) / 1e6;
+  }
+}
+
 // 14^3 = 2744 clumps, about the Device II count; 1 and 2 threads.
 #define SS_ARGS ->Args({14, 1})->Args({14, 2})->Unit(benchmark::kMicrosecond)
 BENCHMARK(BM_NarrowSphereSphere) SS_ARGS;
@@ -171,5 +201,9 @@ BENCHMARK(BM_NarrowLevelSet)
     ->ArgNames({"d_over_voxel", "nodes"})
     ->Args({10, 100})->Args({10, 500})->Args({20, 500})->Args({20, 2000})->Args({50, 2000})
     ->Unit(benchmark::kMicrosecond);
+BENCHMARK(BM_StepLevelSetVsClump)
+    ->ArgNames({"d_over_voxel", "nodes"})
+    ->Args({0, 0})->Args({10, 100})->Args({20, 500})->Args({30, 1000})->Args({50, 2000})
+    ->Unit(benchmark::kMillisecond);
 
 }  // namespace
