@@ -39,16 +39,13 @@ struct Accum {
 struct Hit {
   Vec3 n, m;
   double d;
-  std::uint32_t order;  // position in the node walk (ties of d keep it: deterministic)
 };
 
 /// The penetrating nodes of one candidate, grouped into patches at the end (make_patches).
 /// A per-thread buffer: the kernels run candidates in parallel, one candidate per call.
 struct Hits {
   std::vector<Hit> v;
-  void add(const Vec3& n, const Vec3& m, double d) {
-    v.push_back({n, m, d, static_cast<std::uint32_t>(v.size())});
-  }
+  void add(const Vec3& n, const Vec3& m, double d) { v.push_back({n, m, d}); }
 };
 
 Hits& thread_hits() {
@@ -58,56 +55,78 @@ Hits& thread_hits() {
 }
 
 /// Groups the hits into patches (levelset_contact.h) and fills out; false when there is none.
+///
+/// The greedy rule (deepest node first, each node joins the nearest patch whose first node is
+/// within rho with an agreeing normal, else starts one) without sorting the hits: the patches'
+/// first nodes ("seeds") are found deepest first, a seed being the deepest node that no deeper
+/// seed covers; every other node then joins the nearest covering seed deeper than itself, which
+/// is the patch the sorted greedy walk would give it. Depth ties go to the earlier node. Cost
+/// O(hits x patches) instead of a sort of the hits (which was a tenth of a step at d/50).
 bool make_patches(Hits& hits, double rho, double r_eff, const Vec3& fallback,
                   LevelSetContacts& out, LevelSetStats& st) {
   out.n = 0;
-  std::vector<Hit>& v = hits.v;
-  if (v.empty()) return false;
-  // Deepest first; ties keep the node order (deterministic; std::sort with the order as the
-  // second key, no allocation as stable_sort would make).
-  std::sort(v.begin(), v.end(), [](const Hit& x, const Hit& y) {
-    return x.d != y.d ? x.d > y.d : x.order < y.order;
-  });
-  struct Patch {
-    Vec3 p0, n0;  // the first (deepest) node's point and normal
-    Accum acc;
-  };
-  thread_local std::vector<Patch> patches;
-  patches.clear();
+  const std::vector<Hit>& v = hits.v;
+  const std::size_t nh = v.size();
+  if (nh == 0) return false;
   const double rho2 = rho * rho;
-  for (const Hit& h : v) {
-    int best = -1;
-    double bd = rho2;
-    for (std::size_t k = 0; k < patches.size(); ++k) {
-      const double d2 = (h.m - patches[k].p0).squaredNorm();
-      if (d2 < bd && h.n.dot(patches[k].n0) > 0.5) {
+  auto covers = [&](std::size_t seed, std::size_t i) {
+    return (v[i].m - v[seed].m).squaredNorm() < rho2 && v[i].n.dot(v[seed].n) > 0.5;
+  };
+  // i deeper than j in the walk order (ties: the earlier node).
+  auto deeper = [&](std::size_t i, std::size_t j) {
+    return v[i].d > v[j].d || (v[i].d == v[j].d && i < j);
+  };
+  thread_local std::vector<std::uint8_t> covered;
+  thread_local std::vector<std::size_t> seeds;
+  covered.assign(nh, 0);
+  seeds.clear();
+  for (;;) {
+    std::size_t best = nh;
+    for (std::size_t i = 0; i < nh; ++i)
+      if (!covered[i] && (best == nh || deeper(i, best))) best = i;
+    if (best == nh) break;
+    seeds.push_back(best);
+    covered[best] = 1;
+    for (std::size_t i = 0; i < nh; ++i)
+      if (!covered[i] && covers(best, i)) covered[i] = 1;
+  }
+  thread_local std::vector<Accum> acc;
+  acc.assign(seeds.size(), Accum{});
+  for (std::size_t i = 0; i < nh; ++i) {
+    std::size_t best = 0;
+    double bd = 1e300;
+    for (std::size_t k = 0; k < seeds.size(); ++k) {
+      const std::size_t sk = seeds[k];
+      if (sk == i) {  // a seed is its own patch
+        best = k;
+        break;
+      }
+      if (!deeper(sk, i) || !covers(sk, i)) continue;
+      const double d2 = (v[i].m - v[sk].m).squaredNorm();
+      if (d2 < bd) {
         bd = d2;
-        best = static_cast<int>(k);
+        best = k;
       }
     }
-    if (best < 0) {
-      patches.push_back({h.m, h.n, Accum{}});
-      best = static_cast<int>(patches.size()) - 1;
-    }
-    patches[static_cast<std::size_t>(best)].acc.add(h.n, h.m, h.d);
+    acc[best].add(v[i].n, v[i].m, v[i].d);
   }
-  // More patches than slots: each extra one joins the nearest kept patch.
-  for (std::size_t k = kLevelSetSlots; k < patches.size(); ++k) {
+  // More patches than slots: each extra one joins the kept patch with the nearest seed.
+  for (std::size_t k = kLevelSetSlots; k < seeds.size(); ++k) {
     std::size_t best = 0;
     double bd = 1e300;
     for (std::size_t j = 0; j < static_cast<std::size_t>(kLevelSetSlots); ++j) {
-      const double d2 = (patches[k].p0 - patches[j].p0).squaredNorm();
+      const double d2 = (v[seeds[k]].m - v[seeds[j]].m).squaredNorm();
       if (d2 < bd) {
         bd = d2;
         best = j;
       }
     }
-    patches[best].acc.add(patches[k].acc);
+    acc[best].add(acc[k]);
     ++st.patch_merges;
   }
-  const std::size_t kept = std::min(patches.size(), static_cast<std::size_t>(kLevelSetSlots));
+  const std::size_t kept = std::min(seeds.size(), static_cast<std::size_t>(kLevelSetSlots));
   for (std::size_t k = 0; k < kept; ++k)
-    if (patches[k].acc.finish(out.c[out.n], r_eff, fallback)) ++out.n;
+    if (acc[k].finish(out.c[out.n], r_eff, fallback)) ++out.n;
   return out.n > 0;
 }
 
@@ -139,10 +158,10 @@ void nodes_inside(const PosedLevelSet& A, const PosedLevelSet& B, double sign, H
     for (std::uint32_t i = cl.begin; i < cl.end; ++i) {
       const Vec3 q = M * ga.nodes[i] + u;
       if ((q - ob).squaredNorm() > RB2) continue;
-      LevelSetSample s = gb.grid.sample(q, false);
+      // One sample: the gradient only for a node inside (the same values as a second sample).
+      const LevelSetSample s = gb.grid.sample(q, false, true);
       ++st.node_samples;
       if (!(s.phi < 0)) continue;
-      s = gb.grid.sample(q, true);
       double d = -s.phi;
       if (s.saturated) {
         ++st.band_limited;

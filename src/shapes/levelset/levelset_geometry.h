@@ -44,9 +44,9 @@ struct DenseLevelSet {
                                                 static_cast<std::size_t>(ny) * static_cast<std::size_t>(k))];
   }
 
-  /// Trilinear phi (and, when `want_grad`, the gradient of the interpolant) at x, grid frame.
-  /// Outside the box: +background, saturated.
-  LevelSetSample sample(const Vec3& x, bool want_grad = true) const {
+  /// Trilinear phi (and, when `want_grad`, or when `grad_if_inside` and phi < 0, the gradient of
+  /// the interpolant) at x, grid frame. Outside the box: +background, saturated.
+  LevelSetSample sample(const Vec3& x, bool want_grad = true, bool grad_if_inside = false) const {
     LevelSetSample s;
     const double u = (x.x() - origin.x()) * inv_h, v = (x.y() - origin.y()) * inv_h,
                  w = (x.z() - origin.z()) * inv_h;
@@ -72,7 +72,7 @@ struct DenseLevelSet {
     const double c01 = c001 + tx * (c101 - c001), c11 = c011 + tx * (c111 - c011);
     const double c0 = c00 + ty * (c10 - c00), c1 = c01 + ty * (c11 - c01);
     s.phi = c0 + tz * (c1 - c0);
-    if (want_grad) {
+    if (want_grad || (grad_if_inside && s.phi < 0)) {
       const double dx00 = c100 - c000, dx10 = c110 - c010, dx01 = c101 - c001, dx11 = c111 - c011;
       const double dx0 = dx00 + ty * (dx10 - dx00), dx1 = dx01 + ty * (dx11 - dx01);
       const double gx = dx0 + tz * (dx1 - dx0);
