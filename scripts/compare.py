@@ -16,6 +16,8 @@ into DIR (default runs/compare):
                                                     the round-robin DEM mean (cf. Fig. 15)
     aor_box.png                                     box plot of theta per case, one panel
                                                     per device (cf. Fig. 16)
+    aor_cost.png                                    case mean +- sd against the mean wall
+                                                    time per trial (log): what accuracy costs
     aor_summary.csv                                 the table printed on stdout
 
 A device's figure is drawn only if it has trials.  sd is the sample standard
@@ -50,6 +52,7 @@ DEFAULT_TC105 = Path(__file__).resolve().parent.parent / "data" / "tc105.toml"
 DEFAULT_OUT = Path("runs/compare")
 CSV_NAME = "aor_summary.csv"
 BOX_NAME = "aor_box.png"
+COST_NAME = "aor_cost.png"
 CSV_COLUMNS = ["device", "case", "n", "mean_deg", "sd_deg", "min_deg", "max_deg",
                "wall_time_mean_s", "diff_to_exp_deg"]
 
@@ -409,6 +412,42 @@ def plot_box(path: Path, by_dev: dict[str, list[Case]], ref: Reference) -> None:
     plt.close(fig)
 
 
+def plot_cost(path: Path, by_dev: dict[str, list[Case]], ref: Reference) -> bool:
+    """AOR (case mean +- sd) against the mean wall time per trial: what accuracy costs.
+
+    Returns False (and writes nothing) when no case has a wall time."""
+    import matplotlib.pyplot as plt
+
+    devs = [d for d in DEVICES if d in by_dev
+            and any(np.isfinite(c.walls).any() for c in by_dev[d] if c.walls)]
+    if not devs:
+        return False
+    fig, axes = plt.subplots(1, len(devs), figsize=(6.0 * len(devs), 4.8), squeeze=False,
+                             layout="constrained")
+    for ax, dev in zip(axes[0], devs):
+        _reference_artists(ax, ref, dev, vertical=False)
+        for i, c in enumerate(by_dev[dev]):
+            w = np.asarray(c.walls, dtype=float)
+            w = w[np.isfinite(w)]
+            if w.size == 0:
+                continue
+            th = np.asarray(c.thetas, dtype=float)
+            sd = float(np.std(th, ddof=1)) if th.size > 1 else 0.0
+            ax.errorbar(float(np.mean(w)), float(np.mean(th)), yerr=sd, fmt="o", ms=6, capsize=4,
+                        color=f"C{i % 10}", zorder=5, label=f"{c.name} (n={c.n})")
+        ax.set_xscale("log")
+        ax.margins(x=0.25)
+        ax.set_xlabel("wall time per trial [s] (log scale)")
+        ax.set_ylabel("angle of repose $\\theta$ [deg] (mean $\\pm$ sd)")
+        kind = "plane-strain box" if dev == "I" else "cylinder"
+        ax.set_title(f"device {dev} ({kind})")
+        ax.legend(fontsize="x-small", loc="best", framealpha=0.9)
+    fig.suptitle("TC105 angle of repose against its cost")
+    fig.savefig(path, dpi=120)
+    plt.close(fig)
+    return True
+
+
 # --------------------------------------------------------------------------- main
 
 def parse_args(argv: list[str] | None) -> argparse.Namespace:
@@ -470,6 +509,8 @@ def run(args: argparse.Namespace) -> None:
             warn(f"device {dev} has no trials: removed the stale {target}")
     plot_box(args.out / BOX_NAME, by_dev, ref)
     written.append(args.out / BOX_NAME)
+    if plot_cost(args.out / COST_NAME, by_dev, ref):
+        written.append(args.out / COST_NAME)
 
     print_table(rows, ref)
     print(f"{len(trials)} trial(s) from {len(files)} file(s); wrote "

@@ -165,7 +165,8 @@ class CompareTest(unittest.TestCase):
         self.assertNotIn("Traceback", self.res.stderr)
 
     def test_pngs_written(self):
-        for name in ("aor_hist_device_I.png", "aor_hist_device_II.png", "aor_box.png"):
+        for name in ("aor_hist_device_I.png", "aor_hist_device_II.png", "aor_box.png",
+                     "aor_cost.png"):
             p = self.out / name
             with self.subTest(png=name):
                 self.assertTrue(p.is_file(), f"{p} missing")
