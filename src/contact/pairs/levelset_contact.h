@@ -88,6 +88,14 @@ struct LevelSetStats {
   std::uint64_t band_limited = 0;     ///< samples whose cell left the stored band
   std::uint64_t sphere_fallbacks = 0; ///< sphere centre outside the band: nodes used instead
   std::uint64_t patch_merges = 0;     ///< patches beyond kLevelSetSlots merged into a kept one
+  LevelSetStats& operator+=(const LevelSetStats& o) {
+    contacts += o.contacts;
+    node_samples += o.node_samples;
+    band_limited += o.band_limited;
+    sphere_fallbacks += o.sphere_fallbacks;
+    patch_merges += o.patch_merges;
+    return *this;
+  }
 };
 
 /// The patch radius rho of two bodies with curvature radii ra, rb.

@@ -35,6 +35,8 @@ void add(const pairs::LevelSetStats& s) {
   g_merges.fetch_add(s.patch_merges, std::memory_order_relaxed);
 }
 
+#pragma omp declare reduction(+ : pairs::LevelSetStats : omp_out += omp_in)
+
 pairs::PosedLevelSet posed(const NarrowInput& in, std::uint32_t elem) {
   const std::uint32_t body = in.elem_body[elem];
   const auto* g =
@@ -141,8 +143,8 @@ template <bool kSphereA>
 void batch_pair(const NarrowInput& in, ContactSet& s, std::size_t begin, std::size_t end) {
   check_batch(s, begin, end);
   const auto n_pairs = static_cast<std::ptrdiff_t>((end - begin) / K);
-  std::uint64_t nc = 0, ns = 0, nb = 0, nf = 0, nm = 0;
-#pragma omp parallel for schedule(dynamic, 8) if (n_pairs > 32) reduction(+ : nc, ns, nb, nf, nm)
+  pairs::LevelSetStats total;
+#pragma omp parallel for schedule(dynamic, 8) if (n_pairs > 32) reduction(+ : total)
   for (std::ptrdiff_t ip = 0; ip < n_pairs; ++ip) {
     const std::size_t i = begin + static_cast<std::size_t>(ip) * K;
     const std::uint32_t a = s.a[i], b = s.b[i];
@@ -165,20 +167,16 @@ void batch_pair(const NarrowInput& in, ContactSet& s, std::size_t begin, std::si
     }
     const std::uint32_t ba = in.elem_body[a];
     assign_slots(pc, s, i, in.body_x[ba], in.body_q[ba].toRotationMatrix(), rho);
-    nc += st.contacts;
-    ns += st.node_samples;
-    nb += st.band_limited;
-    nf += st.sphere_fallbacks;
-    nm += st.patch_merges;
+    total += st;
   }
-  add({nc, ns, nb, nf, nm});
+  add(total);
 }
 
 void batch_wall(const NarrowInput& in, ContactSet& s, std::size_t begin, std::size_t end) {
   check_batch(s, begin, end);
   const auto n_pairs = static_cast<std::ptrdiff_t>((end - begin) / K);
-  std::uint64_t nc = 0, ns = 0, nb = 0, nf = 0, nm = 0;
-#pragma omp parallel for schedule(dynamic, 8) if (n_pairs > 32) reduction(+ : nc, ns, nb, nf, nm)
+  pairs::LevelSetStats total;
+#pragma omp parallel for schedule(dynamic, 8) if (n_pairs > 32) reduction(+ : total)
   for (std::ptrdiff_t ip = 0; ip < n_pairs; ++ip) {
     const std::size_t i = begin + static_cast<std::size_t>(ip) * K;
     const std::uint32_t a = s.a[i];
@@ -193,13 +191,9 @@ void batch_wall(const NarrowInput& in, ContactSet& s, std::size_t begin, std::si
     pairs::levelset_wall(A, w, pc, st);
     const double rc = A.g->curvature_radius;
     assign_slots(pc, s, i, A.x, A.R, pairs::levelset_patch_radius(rc, rc));
-    nc += st.contacts;
-    ns += st.node_samples;
-    nb += st.band_limited;
-    nf += st.sphere_fallbacks;
-    nm += st.patch_merges;
+    total += st;
   }
-  add({nc, ns, nb, nf, nm});
+  add(total);
 }
 
 }  // namespace

@@ -37,13 +37,19 @@ WorldPotential sphere_potential(const Vec3& c, double r) {
 }
 
 double potential_line_root(const WorldPotential& P, const Vec3& x0, const Vec3& u) {
+  Vec3 g0;
+  const double f0 = P.eval(x0, &g0);
+  return potential_line_root(P, x0, u, f0, g0);
+}
+
+double potential_line_root(const WorldPotential& P, const Vec3& x0, const Vec3& u, double f0,
+                           const Vec3& g0) {
   double s = (x0 - P.centre).norm() + P.bound;
   Vec3 g;
   // Start: the tangent step from x0, -f(x0) / (g(x0) . u), which lands on or outside the surface
   // because f is convex (f(x0 + s u) >= f(x0) + s g . u = 0); for a shallow contact it is already
   // within round-off of the root. Otherwise the far side of the bounding sphere.
-  const double f0 = P.eval(x0, &g);
-  const double slope0 = g.dot(u);
+  const double slope0 = g0.dot(u);
   if (f0 < 0 && slope0 > 0) s = std::min(s, -f0 / slope0);
   double f = P.eval(x0 + s * u, &g);
   for (int i = 0; f < 0 && i < 60; ++i) {  // only if the bound was not enclosing
@@ -209,9 +215,9 @@ Solve kkt_newton(const WorldPotential& A, const WorldPotential& B, double L, Inn
     in.x += p;
     w = wn;
     if (p.norm() <= 1e-11 * L && std::abs(dw) <= 1e-9) {
-      in.fA = A.eval(in.x, &in.gA, &HA);
-      in.fB = B.eval(in.x, &in.gB, &HB);
-      in.H = (1 - w) * HA + w * HB;
+      // Values and gradients at the final point (the caller needs no Hessian).
+      in.fA = A.eval(in.x, &in.gA);
+      in.fB = B.eval(in.x, &in.gB);
       return std::max(in.fA, in.fB) < 0 ? Solve::kOverlap : Solve::kApart;
     }
   }
@@ -267,8 +273,8 @@ bool potential_pair(const WorldPotential& A, const WorldPotential& B, ContactGeo
     n = dc;
   if (!(n.norm() > 0)) n = Vec3::UnitZ();
   n.normalize();
-  const double sB = potential_line_root(B, x, n);
-  const double sA = potential_line_root(A, x, -n);
+  const double sB = potential_line_root(B, x, n, in.fB, in.gB);
+  const double sA = potential_line_root(A, x, -n, in.fA, in.gA);
   g.normal = n;
   g.overlap = sA + sB;
   g.point = x + n * (0.5 * (sB - sA));

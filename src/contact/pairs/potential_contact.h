@@ -65,6 +65,15 @@ struct PotentialStats {
   std::uint64_t iterations = 0;    ///< inner Newton iterations
   std::uint64_t fast = 0;          ///< solves settled by the warm-started KKT Newton alone
   std::uint64_t wall_fallbacks = 0;  ///< totals only: the wall kernels' fallbacks
+  PotentialStats& operator+=(const PotentialStats& o) {
+    solves += o.solves;
+    fallbacks += o.fallbacks;
+    nonconverged += o.nonconverged;
+    iterations += o.iterations;
+    fast += o.fast;
+    wall_fallbacks += o.wall_fallbacks;
+    return *this;
+  }
 };
 
 /// Warm start of a pair solve (world point and weight); valid when w > 0.
@@ -92,6 +101,9 @@ bool potential_wall(const WorldPotential& A, const Wall& w, ContactGeom& g, Wall
 
 /// Distance s > 0 from x0 (inside P) to P's surface along the unit direction u.
 double potential_line_root(const WorldPotential& P, const Vec3& x0, const Vec3& u);
+/// The same with f(x0) and grad f(x0) already known (a contact solve has them at x*).
+double potential_line_root(const WorldPotential& P, const Vec3& x0, const Vec3& u, double f0,
+                           const Vec3& g0);
 
 }  // namespace ss::pairs
 

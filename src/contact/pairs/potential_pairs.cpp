@@ -17,17 +17,20 @@ namespace {
 /// frame) and its multiplier mu (0: none).
 constexpr int kWallState = 8;
 
-std::atomic<std::uint64_t> g_solves{0}, g_fallbacks{0}, g_nonconverged{0}, g_iterations{0}, g_fast{0},
-    g_wall_fallbacks{0};
+/// Process-wide totals; each batch adds its own sum once (an OpenMP reduction over the batch).
+std::atomic<std::uint64_t> g_solves{0}, g_fallbacks{0}, g_nonconverged{0}, g_iterations{0},
+    g_fast{0}, g_wall_fallbacks{0};
 
-void add_counters(std::uint64_t s, std::uint64_t f, std::uint64_t n, std::uint64_t it,
-                  std::uint64_t fa) {
-  g_fast.fetch_add(fa, std::memory_order_relaxed);
-  g_solves.fetch_add(s, std::memory_order_relaxed);
-  g_fallbacks.fetch_add(f, std::memory_order_relaxed);
-  g_nonconverged.fetch_add(n, std::memory_order_relaxed);
-  g_iterations.fetch_add(it, std::memory_order_relaxed);
+void add(const pairs::PotentialStats& s) {
+  g_solves.fetch_add(s.solves, std::memory_order_relaxed);
+  g_fallbacks.fetch_add(s.fallbacks, std::memory_order_relaxed);
+  g_nonconverged.fetch_add(s.nonconverged, std::memory_order_relaxed);
+  g_iterations.fetch_add(s.iterations, std::memory_order_relaxed);
+  g_fast.fetch_add(s.fast, std::memory_order_relaxed);
+  g_wall_fallbacks.fetch_add(s.wall_fallbacks, std::memory_order_relaxed);
 }
+
+#pragma omp declare reduction(+ : pairs::PotentialStats : omp_out += omp_in)
 
 const PotentialGeometry& geometry_of(const NarrowInput& in, std::uint32_t elem) {
   const std::uint32_t body = in.elem_body[elem];
@@ -44,8 +47,8 @@ template <bool kSphereA>
 void batch_pair(const NarrowInput& in, ContactSet& s, std::size_t begin, std::size_t end) {
   const auto b0 = static_cast<std::ptrdiff_t>(begin), b1 = static_cast<std::ptrdiff_t>(end);
   const auto ks = static_cast<std::size_t>(s.kernel_stride);
-  std::uint64_t ns = 0, nf = 0, nn = 0, ni = 0, nfa = 0;
-#pragma omp parallel for schedule(dynamic, 64) if (b1 - b0 > 256) reduction(+ : ns, nf, nn, ni, nfa)
+  pairs::PotentialStats total;
+#pragma omp parallel for schedule(dynamic, 64) if (b1 - b0 > 256) reduction(+ : total)
   for (std::ptrdiff_t i = b0; i < b1; ++i) {
     const std::uint32_t a = s.a[i], b = s.b[i];
     const std::uint32_t body_b = in.elem_body[b];
@@ -76,20 +79,16 @@ void batch_pair(const NarrowInput& in, ContactSet& s, std::size_t begin, std::si
       st[2] = loc.z();
       st[3] = warm.w;
     }
-    ns += ps.solves;
-    nf += ps.fallbacks;
-    nn += ps.nonconverged;
-    ni += ps.iterations;
-    nfa += ps.fast;
+    total += ps;
   }
-  add_counters(ns, nf, nn, ni, nfa);
+  add(total);
 }
 
 void batch_wall(const NarrowInput& in, ContactSet& s, std::size_t begin, std::size_t end) {
   const auto b0 = static_cast<std::ptrdiff_t>(begin), b1 = static_cast<std::ptrdiff_t>(end);
   const auto ks = static_cast<std::size_t>(s.kernel_stride);
-  std::uint64_t ns = 0, nf = 0, nn = 0, ni = 0, nfa = 0, nwf = 0;
-#pragma omp parallel for schedule(dynamic, 64) if (b1 - b0 > 256) reduction(+ : ns, nf, nn, ni, nfa, nwf)
+  pairs::PotentialStats total;
+#pragma omp parallel for schedule(dynamic, 64) if (b1 - b0 > 256) reduction(+ : total)
   for (std::ptrdiff_t i = b0; i < b1; ++i) {
     const std::uint32_t a = s.a[i];
     const Wall& w = in.walls[s.b[i]];
@@ -128,14 +127,11 @@ void batch_wall(const NarrowInput& in, ContactSet& s, std::size_t begin, std::si
       st[6] = lp.z();
       st[7] = warm.mu;
     }
-    ns += ps.solves;
-    nwf += ps.fallbacks;  // a wall's support-point fallback (line root)
-    nn += ps.nonconverged;
-    ni += ps.iterations;
-    nfa += ps.fast;
+    ps.wall_fallbacks = ps.fallbacks;  // a wall's support-point fallback (line root)
+    ps.fallbacks = 0;
+    total += ps;
   }
-  add_counters(ns, nf, nn, ni, nfa);
-  g_wall_fallbacks.fetch_add(nwf, std::memory_order_relaxed);
+  add(total);
 }
 
 }  // namespace
