@@ -12,6 +12,7 @@
 #include "scene/case.h"
 #include "scene/runner.h"
 #include "shapes/registry.h"
+#include "solver/threads.h"
 
 #include <CLI/CLI.hpp>
 #include <omp.h>
@@ -150,8 +151,10 @@ struct Ranks {
 Ranks g_ranks;
 
 int cmd_run(Options& o) {
-  if (o.threads > 0) omp_set_num_threads(o.threads);
-  const int threads = omp_get_max_threads();
+  // --threads N (or OMP_NUM_THREADS) fixes the count; by default the governor chooses between
+  // one thread and every CPU this process may use, by measurement (src/solver/threads.h).
+  const bool adaptive = o.threads == 0 && !std::getenv("OMP_NUM_THREADS");
+  const int threads = o.threads > 0 ? o.threads : adaptive ? ss::usable_cpus() : omp_get_max_threads();
   ss::CaseSetup c;
   if (!o.resume.empty()) {
     ss::io::BinReader in(o.resume);
@@ -173,7 +176,9 @@ int cmd_run(Options& o) {
   if (outp.has_parent_path()) std::filesystem::create_directories(outp.parent_path());
   if (!o.quiet && g_ranks.rank == 0) {
     print_setup(c, std::cout);
-    std::cout << "threads     " << threads << "\n" << std::flush;
+    std::cout << "threads     " << (adaptive ? "1 to " : "") << threads
+              << (adaptive ? " (chosen by measurement as the run goes; --threads N fixes it)" : "")
+              << "\n" << std::flush;
   }
   const Ranks& R = g_ranks;
   const bool many = o.trials > 1 || R.size > 1;
@@ -196,6 +201,7 @@ int cmd_run(Options& o) {
       ss::Trial trial(ck);
       ss::RunControl rc;
       rc.threads = threads;
+      rc.adaptive_threads = adaptive;
       rc.progress = !o.quiet && R.size == 1;
       rc.checkpoint_path =
           o.checkpoint.empty() && ck.checkpoint_interval > 0 ? my_out + ".ckpt" : o.checkpoint;
@@ -267,6 +273,8 @@ int cmd_run(Options& o) {
 }  // namespace
 
 int main(int argc, char** argv) {
+  // First of all: the OpenMP waiting policy is read when libgomp loads (may re-execute).
+  ss::apply_wait_policy(argv);
 #ifdef SS_HAVE_MPI
   // Initialise MPI only when started by mpirun (a plain start stays a plain process).
   if (std::getenv("OMPI_COMM_WORLD_SIZE") || std::getenv("PMI_SIZE")) {
@@ -289,7 +297,11 @@ int main(int argc, char** argv) {
   app.add_option("--out", o.out, "Result file (HDF5). Default runs/device<D>-<shape>-n<N>-s<seed>.h5");
   app.add_option("--trials", o.trials, "Run K trials with seeds seed, seed+1, ... into one file.")
       ->check(CLI::Range(1, 100000));
-  app.add_option("--threads", o.threads, "OpenMP threads (default: all cores).")->check(CLI::Range(0, 1024));
+  const char* threads_help =
+      "OpenMP threads. Default (0): chosen by measurement during the run, between one thread and "
+      "every CPU the process may use, so that other work on the machine never makes the run "
+      "slower than one thread would be. A number fixes the count.";
+  app.add_option("--threads", o.threads, threads_help)->check(CLI::Range(0, 1024));
   app.add_flag("--quiet", o.quiet, "Print only the result line.");
   app.add_option("--checkpoint", o.checkpoint,
                  "Checkpoint file (written every output.checkpoint_interval s of wall time).");
@@ -306,7 +318,7 @@ int main(int argc, char** argv) {
   add_case_options(*run, ro);
   run->add_option("--out", ro.out, "Result file (HDF5).");
   run->add_option("--trials", ro.trials, "Number of trials.")->check(CLI::Range(1, 100000));
-  run->add_option("--threads", ro.threads, "OpenMP threads.");
+  run->add_option("--threads", ro.threads, threads_help)->check(CLI::Range(0, 1024));
   run->add_flag("--quiet", ro.quiet, "Print only the result line.");
   run->add_option("--checkpoint", ro.checkpoint, "Checkpoint file.");
   run->add_option("--resume", ro.resume, "Resume from a checkpoint.");

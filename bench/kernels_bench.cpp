@@ -69,7 +69,7 @@ void BM_LawLinearSpring(benchmark::State& st) {
   const ss::LawInput in = ss::law_input(p.w);
   const ss::PairParams pp = p.sim->options().particle_particle;
   for (auto _ : st) {
-    law(in, pp, p.w.pp, false);
+    law(in, pp, p.w.pp, false, 0, p.w.pp.size());
     benchmark::ClobberMemory();
   }
   st.counters["touching"] = static_cast<double>(p.w.pp.touching_count());

@@ -3,14 +3,26 @@
 // stage's end condition), then a fixed number of steps is timed at each thread count. Prints
 // member-sphere-steps per second, body-steps per second and the peak resident memory.
 //
-//   ss_bench_run [--device II] [--shape clump] [--particles N] [--steps K] [--threads 1,2]
-//                [--no-settle]
+//   ss_bench_run [--device II] [--shape clump] [--particles N] [--steps K] [--threads 1,2,auto]
+//                [--no-settle] [--state FILE] [--load] [--repeat R]
+//
+// --threads: the thread counts to time, in turn; "auto" is the program's default (the governor
+//   choosing between one thread and all, src/solver/threads.h).
+// --state FILE: resume the settled scene from FILE if it exists, else settle and write it there
+//   (a checkpoint), so repeated timings skip the settling.
+// --load: time every thread setting twice, on an idle machine and with one busy process (a spin
+//   loop at normal priority) beside it, and print both figures.
+// --repeat R: time the list R times over, alternating (A B A B ...), for ratios.
 #include "contact/pair_table.h"
 #include "scene/case.h"
 #include "scene/runner.h"
+#include "solver/threads.h"
 
 #include <omp.h>
+#include <signal.h>
 #include <sys/resource.h>
+#include <sys/wait.h>
+#include <unistd.h>
 
 #include <chrono>
 #include <cstdio>
@@ -19,13 +31,41 @@
 #include <string>
 #include <vector>
 
+namespace {
+
+// A busy process beside the benchmark: a spin loop at normal priority, killed on stop().
+struct BusyCore {
+  pid_t pid = -1;
+  void start() {
+    pid = fork();
+    if (pid == 0) {
+      volatile unsigned long x = 0;
+      for (;;) x = x + 1;
+    }
+    usleep(200000);  // let the scheduler see it
+  }
+  void stop() {
+    if (pid > 0) {
+      kill(pid, SIGKILL);
+      waitpid(pid, nullptr, 0);
+    }
+    pid = -1;
+  }
+  ~BusyCore() { stop(); }
+};
+
+}  // namespace
+
 int main(int argc, char** argv) {
+  ss::apply_wait_policy(argv);
   ss::CaseOverrides o;
   o.device = "II";
   o.shape = "clump";
   std::int64_t steps = 2000;
-  std::vector<int> threads = {1, 2};
-  bool settle = true;
+  std::vector<int> threads = {1, 2};  // 0: auto
+  bool settle = true, load = false;
+  std::string state;
+  int repeat = 1;
   for (int i = 1; i < argc; ++i) {
     const std::string a = argv[i];
     auto next = [&]() -> std::string {
@@ -40,15 +80,19 @@ int main(int argc, char** argv) {
     else if (a == "--particles") o.particles = std::stoll(next());
     else if (a == "--steps") steps = std::stoll(next());
     else if (a == "--no-settle") settle = false;
+    else if (a == "--load") load = true;
+    else if (a == "--state") state = next();
+    else if (a == "--repeat") repeat = std::stoi(next());
     else if (a == "--set") o.sets.push_back(next());
     else if (a == "--threads") {
       threads.clear();
       std::stringstream s(next());
       std::string t;
-      while (std::getline(s, t, ',')) threads.push_back(std::stoi(t));
+      while (std::getline(s, t, ',')) threads.push_back(t == "auto" ? 0 : std::stoi(t));
     } else {
       std::fprintf(stderr, "usage: %s [--device I|II] [--shape S] [--particles N] [--steps K] "
-                           "[--threads 1,2] [--no-settle] [--set key=value]\n", argv[0]);
+                           "[--threads 1,2,auto] [--no-settle] [--state FILE] [--load] [--repeat R] "
+                           "[--set key=value]\n", argv[0]);
       return 2;
     }
   }
@@ -57,7 +101,10 @@ int main(int argc, char** argv) {
     ss::Trial trial(c);
     auto& w = trial.world();
     const auto t_set0 = std::chrono::steady_clock::now();
-    if (settle) {
+    const bool have_state = !state.empty() && access(state.c_str(), R_OK) == 0;
+    if (have_state) {
+      trial.resume(state);
+    } else if (settle) {
       // Run the first stage (settling in the hopper / upper box) to its end condition.
       ss::RunControl rc;
       rc.threads = omp_get_max_threads();
@@ -71,6 +118,7 @@ int main(int argc, char** argv) {
       }
     }
     const double settle_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t_set0).count();
+    if (!state.empty() && !have_state) trial.checkpoint(state);
     const double n_bodies = static_cast<double>(w.alive_count());
     double n_spheres = 0;
     for (std::size_t e = 0; e < w.elems.size(); ++e) n_spheres += w.elems.alive[e];
@@ -80,26 +128,42 @@ int main(int argc, char** argv) {
                 static_cast<long long>(w.step), w.dt);
     std::printf("contacts: %zu touching of %zu candidates (particle-particle), %zu of %zu (wall)\n",
                 w.pp.touching_count(), w.pp.size(), w.pw.touching_count(), w.pw.size());
-    for (int t : threads) {
-      omp_set_num_threads(t);
-      trial.simulation().run_steps(50);  // warm caches at this thread count
-      const std::int64_t reb0 = trial.simulation().broad_phase().rebuilds();
-      ss::reset_kernel_counters();
-      const auto t0 = std::chrono::steady_clock::now();
-      trial.simulation().run_steps(steps);
-      const double s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-      // The narrow-phase kernels' own counters over the timed steps (e.g. an iterative solver's
-      // solves and fallbacks), only those that are not zero.
-      std::string counters;
-      for (const auto& [name, v] : ss::read_kernel_counters())
-        if (v != 0) counters += " " + name + "=" + std::to_string(v);
-      if (!counters.empty()) std::printf("kernel counters over the timed steps:%s\n", counters.c_str());
-      std::printf("threads %d: %lld steps in %.3f s: %.3g sphere-steps/s, %.3g body-steps/s, "
-                  "%.3f ms/step, %lld neighbour rebuilds\n",
-                  t, static_cast<long long>(steps), s, n_spheres * static_cast<double>(steps) / s,
-                  n_bodies * static_cast<double>(steps) / s, 1e3 * s / static_cast<double>(steps),
-                  static_cast<long long>(trial.simulation().broad_phase().rebuilds() - reb0));
-    }
+    std::printf("cpus: %d usable; wait policy %s\n", ss::usable_cpus(),
+                ss::wait_policy_description().c_str());
+    BusyCore busy;
+    for (int round = 0; round < repeat; ++round)
+      for (int loaded = 0; loaded <= (load ? 1 : 0); ++loaded) {
+        if (loaded) busy.start();
+        for (int t : threads) {
+          // Every setting times the same steps: from the stored state when there is one.
+          if (!state.empty()) trial.resume(state);
+          ss::ThreadGovernor gov(t > 0 ? t : ss::usable_cpus(), t == 0);
+          trial.simulation().set_governor(&gov);
+          trial.simulation().run_steps(50);  // warm caches at this thread count
+          const std::int64_t reb0 = trial.simulation().broad_phase().rebuilds();
+          ss::reset_kernel_counters();
+          const auto t0 = std::chrono::steady_clock::now();
+          trial.simulation().run_steps(steps);
+          const double s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+          trial.simulation().set_governor(nullptr);
+          // The narrow-phase kernels' own counters over the timed steps (e.g. an iterative
+          // solver's solves and fallbacks), only those that are not zero.
+          std::string counters;
+          for (const auto& [name, v] : ss::read_kernel_counters())
+            if (v != 0) counters += " " + name + "=" + std::to_string(v);
+          if (!counters.empty()) std::printf("kernel counters over the timed steps:%s\n", counters.c_str());
+          const std::string label = t > 0 ? std::to_string(t) : "auto";
+          std::printf("threads %s%s: %lld steps in %.3f s: %.3g sphere-steps/s, %.3g body-steps/s, "
+                      "%.3f ms/step, %lld neighbour rebuilds%s%s\n",
+                      label.c_str(), loaded ? " (one busy core beside)" : "",
+                      static_cast<long long>(steps), s, n_spheres * static_cast<double>(steps) / s,
+                      n_bodies * static_cast<double>(steps) / s, 1e3 * s / static_cast<double>(steps),
+                      static_cast<long long>(trial.simulation().broad_phase().rebuilds() - reb0),
+                      t == 0 ? "; " : "", t == 0 ? gov.summary().c_str() : "");
+          std::fflush(stdout);
+        }
+        if (loaded) busy.stop();
+      }
     rusage ru{};
     getrusage(RUSAGE_SELF, &ru);
     std::printf("peak memory: %.1f MB (max resident set)\n", static_cast<double>(ru.ru_maxrss) / 1024.0);

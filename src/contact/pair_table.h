@@ -27,7 +27,8 @@ struct NarrowInput {
   const Wall* walls = nullptr;
 };
 
-/// Computes geom/touching for candidates [begin, end) of a set.
+/// Computes geom/touching for candidates [begin, end) of a set. Serial: the solver runs ranges of
+/// a batch on its threads (a range of a K-slot cell is made of whole K-row pairs).
 using BatchKernel = void (*)(const NarrowInput& in, ContactSet& s, std::size_t begin,
                              std::size_t end);
 
@@ -57,6 +58,14 @@ struct PairTable {
   int pw_slots[kMaxElemKinds][kNumWallKinds] = {};
   int pp_slot_count(int a, int b) const { return pp_slots[a][b] > 0 ? pp_slots[a][b] : 1; }
   int pw_slot_count(int a, int w) const { return pw_slots[a][w] > 0 ? pw_slots[a][w] : 1; }
+  /// Rows per unit of parallel work (0: kDefaultChunkRows), a multiple of the cell's slot count:
+  /// the solver hands a batch to its threads in chunks of this many rows, each chunk through the
+  /// kernel and then the law, so a chunk should cost some tens of microseconds.
+  int pp_chunk[kMaxElemKinds][kMaxElemKinds] = {};
+  int pw_chunk[kMaxElemKinds][kNumWallKinds] = {};
+  static constexpr int kDefaultChunkRows = 512;
+  int pp_chunk_rows(int a, int b) const { return pp_chunk[a][b] > 0 ? pp_chunk[a][b] : kDefaultChunkRows; }
+  int pw_chunk_rows(int a, int w) const { return pw_chunk[a][w] > 0 ? pw_chunk[a][w] : kDefaultChunkRows; }
   /// Counter families registered by element kinds.
   std::vector<KernelCounters> counters;
 };

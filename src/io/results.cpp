@@ -62,6 +62,7 @@ void write_trial(H5Writer& w, const std::string& root, const TrialRecord& r) {
   w.attr(run, "label", r.label);
   w.attr(run, "seed", r.seed);
   w.attr(run, "threads", r.threads);
+  w.attr(run, "thread_policy", r.thread_policy);
   w.attr(run, "start_time", r.start_time);
   w.attr(run, "end_time", r.end_time);
   w.attr(run, "wall_time_s", r.wall_time_s);

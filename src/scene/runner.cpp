@@ -116,6 +116,12 @@ void Trial::resume(const std::string& path) {
 
 bool Trial::run(const RunControl& rc) {
   threads_ = rc.threads;
+  gov_ = std::make_unique<ThreadGovernor>(rc.threads, rc.adaptive_threads);
+  sim_->set_governor(gov_.get());
+  struct Detach {
+    Simulation& s;
+    ~Detach() { s.set_governor(nullptr); }
+  } detach{*sim_};
   if (!rc.resume_path.empty()) resume(rc.resume_path);
   if (start_time_.empty()) start_time_ = now_iso8601();
   using clock = std::chrono::steady_clock;
@@ -235,6 +241,7 @@ io::TrialRecord Trial::record() const {
   r.label = c_.label;
   r.seed = static_cast<std::int64_t>(c_.seed);
   r.threads = threads_;
+  r.thread_policy = gov_ ? gov_->summary() : "not run";
   r.start_time = start_time_;
   r.end_time = end_time_;
   r.wall_time_s = wall_time_;

@@ -14,7 +14,8 @@
 namespace ss {
 
 struct RunControl {
-  int threads = 1;
+  int threads = 1;                  ///< the most OpenMP threads
+  bool adaptive_threads = false;    ///< choose 1..threads by measurement (ThreadGovernor)
   bool progress = false;            ///< progress line on stderr (only on a terminal)
   std::string checkpoint_path;      ///< where checkpoints go (empty: none)
   std::string resume_path;          ///< resume from this checkpoint
@@ -47,9 +48,10 @@ class Trial {
   const DeviceScene& device() const { return *device_; }
   /// Writes a checkpoint now.
   void checkpoint(const std::string& path) const;
+  /// Restores the state of a checkpoint written by a trial of the same case.
+  void resume(const std::string& path);
 
  private:
-  void resume(const std::string& path);
   bool at_rest() const;
   void begin_stage(const StageDef& s);
   CaseSetup c_;
@@ -63,6 +65,7 @@ class Trial {
   double wall_time_ = 0;
   std::string start_time_, end_time_;
   int threads_ = 1;
+  std::unique_ptr<ThreadGovernor> gov_;
   bool done_ = false;
 };
 

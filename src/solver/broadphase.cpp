@@ -188,11 +188,15 @@ bool BroadPhase::needs_rebuild(const World& w) const {
   if (!valid_ || elem_ref_.size() != w.elems.size() || wall_ref_.size() != w.walls.size())
     return true;
   double emax2 = 0;
-  const auto n = static_cast<std::ptrdiff_t>(w.elems.size());
+  if (disp_valid_ && disp_epoch_ == w.pose_epoch) {
+    emax2 = disp2_;
+  } else {
+    const auto n = static_cast<std::ptrdiff_t>(w.elems.size());
 #pragma omp parallel for reduction(max : emax2) schedule(static) if (n > kOmpMinItems)
-  for (std::ptrdiff_t i = 0; i < n; ++i) {
-    if (!w.elems.alive[i]) continue;
-    emax2 = std::max(emax2, (w.elems.pos[i] - elem_ref_[i]).squaredNorm());
+    for (std::ptrdiff_t i = 0; i < n; ++i) {
+      if (!w.elems.alive[i]) continue;
+      emax2 = std::max(emax2, (w.elems.pos[i] - elem_ref_[i]).squaredNorm());
+    }
   }
   double wmax = 0;
   for (std::size_t k = 0; k < w.walls.size(); ++k)
@@ -207,6 +211,7 @@ void BroadPhase::restore(std::vector<Vec3> elem_ref, std::vector<Vec3> wall_ref,
   wall_ref_ = std::move(wall_ref);
   rebuilds_ = rebuilds;
   valid_ = true;
+  disp_valid_ = false;
 }
 
 void BroadPhase::build_pairs(World& w, std::vector<std::uint32_t>& na,
@@ -345,6 +350,7 @@ void BroadPhase::rebuild(World& w) {
   wall_ref_.resize(w.walls.size());
   for (std::size_t k = 0; k < w.walls.size(); ++k) wall_ref_[k] = w.walls[k].origin;
   valid_ = true;
+  disp_valid_ = false;
   ++rebuilds_;
 }
 

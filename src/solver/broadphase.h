@@ -15,13 +15,24 @@ class BroadPhase {
  public:
   explicit BroadPhase(double skin = 0) : skin_(skin) {}
   double skin() const { return skin_; }
-  /// True when the candidate lists no longer cover every possible contact.
+  /// True when the candidate lists no longer cover every possible contact. Uses the element
+  /// displacement noted by the integrator (note_displacement) when it is current, else measures.
   bool needs_rebuild(const World& w) const;
+  /// The largest squared displacement of a live element from its reference position, measured by
+  /// the integrator's pass over the bodies, valid while w.pose_epoch stays `epoch`.
+  void note_displacement(double max_disp2, std::uint64_t epoch) {
+    disp2_ = max_disp2;
+    disp_epoch_ = epoch;
+    disp_valid_ = max_disp2 >= 0;
+  }
   /// Rebuilds both candidate lists of w, keeping history of persisting candidates.
   void rebuild(World& w);
   std::int64_t rebuilds() const { return rebuilds_; }
   /// Forces a rebuild at the next check (bodies added or removed).
-  void invalidate() { valid_ = false; }
+  void invalidate() {
+    valid_ = false;
+    disp_valid_ = false;
+  }
   /// Reference positions (checkpointing keeps them so a resumed run rebuilds at the same steps).
   const std::vector<Vec3>& elem_ref() const { return elem_ref_; }
   const std::vector<Vec3>& wall_ref() const { return wall_ref_; }
@@ -32,6 +43,9 @@ class BroadPhase {
   void build_walls(World& w, std::vector<std::uint32_t>& na, std::vector<std::uint32_t>& nb);
   double skin_;
   bool valid_ = false;
+  bool disp_valid_ = false;
+  double disp2_ = 0;
+  std::uint64_t disp_epoch_ = 0;
   std::int64_t rebuilds_ = 0;
   std::vector<Vec3> elem_ref_, wall_ref_;
   std::vector<std::uint32_t> cell_start_, cell_elems_, elem_cell_;

@@ -1,5 +1,6 @@
 #include "solver/integrator.h"
 
+#include <algorithm>
 #include <cmath>
 
 namespace ss {
@@ -40,84 +41,141 @@ void dlm_free_rotation(Quat& q, Vec3& Lb, const Vec3& inv_I, double h) {
   q.normalize();
 }
 
+namespace {
+
+// One body's leapfrog step (translation, rotation, element positions).
+inline void integrate_body(BodyArrays& B, ElementArrays& E, std::size_t i, double dt) {
+  B.v[i] += B.f[i] * (B.inv_mass[i] * dt);
+  B.x[i] += B.v[i] * dt;
+  B.L[i] += B.t[i] * dt;
+  const std::uint32_t e0 = B.elem_begin[i], ne = B.elem_count[i];
+  if (B.isotropic[i]) {
+    B.w[i] = B.L[i] * B.inv_inertia[i][0];
+    B.q[i] = exp_map(B.w[i] * dt) * B.q[i];
+    B.q[i].normalize();
+    // A single element at the centre of mass (a sphere) needs no rotation matrix.
+    if (ne == 1 && E.local[e0].isZero(0.0)) {
+      E.pos[e0] = B.x[i];
+      return;
+    }
+    const Mat3 R = B.q[i].toRotationMatrix();
+    for (std::uint32_t k = 0; k < ne; ++k) E.pos[e0 + k] = B.x[i] + R * E.local[e0 + k];
+  } else {
+    const Mat3 R0 = B.q[i].toRotationMatrix();
+    Vec3 Lb = R0.transpose() * B.L[i];
+    dlm_free_rotation(B.q[i], Lb, B.inv_inertia[i], dt);
+    const Mat3 R = B.q[i].toRotationMatrix();
+    B.w[i] = R * B.inv_inertia[i].cwiseProduct(Lb);
+    for (std::uint32_t k = 0; k < ne; ++k) E.pos[e0 + k] = B.x[i] + R * E.local[e0 + k];
+  }
+}
+
+// Sum of the contact forces and torques on body i, in the fixed order of its gather lists.
+inline void gather_body(const World& w, std::size_t i, bool pp_ok, bool pw_ok, Vec3& f, Vec3& t) {
+  const BodyArrays& B = w.bodies;
+  const ContactSet& P = w.pp;
+  const ContactSet& W = w.pw;
+  f.setZero();
+  t.setZero();
+  const Vec3 xi = B.x[i];
+  if (pp_ok) {
+    for (std::uint32_t k = P.gather_offset[i]; k < P.gather_offset[i + 1]; ++k) {
+      const std::int32_t e = P.gather_entry[k];
+      if (e >= 0) {
+        if (!P.touching[e]) continue;
+        const Vec3& F = P.force[e];
+        f += F;
+        t += (P.geom[e].point - xi).cross(F);
+        if (P.has_couple) t += P.couple[e];
+      } else {
+        const auto p = static_cast<std::size_t>(-e - 1);
+        if (!P.touching[p]) continue;
+        const Vec3& F = P.force[p];
+        f -= F;
+        t -= (P.geom[p].point - xi).cross(F);
+        if (P.has_couple) t -= P.couple[p];
+      }
+    }
+  }
+  if (pw_ok) {
+    for (std::uint32_t k = W.gather_offset[i]; k < W.gather_offset[i + 1]; ++k) {
+      const auto p = static_cast<std::size_t>(W.gather_entry[k]);
+      if (!W.touching[p]) continue;
+      f += W.force[p];
+      t += (W.geom[p].point - xi).cross(W.force[p]);
+      if (W.has_couple) t += W.couple[p];
+    }
+  }
+}
+
+// Cundall's local non-viscous damping on one body's force and torque.
+inline void local_damping(Vec3& f, Vec3& t, const Vec3& v, const Vec3& w, double a) {
+  for (int k = 0; k < 3; ++k) {
+    const double vk = v[k], wk = w[k];
+    if (vk != 0) f[k] -= a * std::abs(f[k]) * (vk > 0 ? 1 : -1);
+    if (wk != 0) t[k] -= a * std::abs(t[k]) * (wk > 0 ? 1 : -1);
+  }
+}
+
+}  // namespace
+
 void integrate_bodies(World& w) {
   BodyArrays& B = w.bodies;
   ElementArrays& E = w.elems;
   const double dt = w.dt;
   const auto n = static_cast<std::ptrdiff_t>(B.size());
 #pragma omp parallel for schedule(static) if (n > kOmpMinItems)
-  for (std::ptrdiff_t i = 0; i < n; ++i) {
-    if (!B.alive[i]) continue;
-    B.v[i] += B.f[i] * (B.inv_mass[i] * dt);
-    B.x[i] += B.v[i] * dt;
-    B.L[i] += B.t[i] * dt;
-    const std::uint32_t e0 = B.elem_begin[i], ne = B.elem_count[i];
-    if (B.isotropic[i]) {
-      B.w[i] = B.L[i] * B.inv_inertia[i][0];
-      B.q[i] = exp_map(B.w[i] * dt) * B.q[i];
-      B.q[i].normalize();
-      // A single element at the centre of mass (a sphere) needs no rotation matrix.
-      if (ne == 1 && E.local[e0].isZero(0.0)) {
-        E.pos[e0] = B.x[i];
-        continue;
-      }
-      const Mat3 R = B.q[i].toRotationMatrix();
-      for (std::uint32_t k = 0; k < ne; ++k) E.pos[e0 + k] = B.x[i] + R * E.local[e0 + k];
-    } else {
-      const Mat3 R0 = B.q[i].toRotationMatrix();
-      Vec3 Lb = R0.transpose() * B.L[i];
-      dlm_free_rotation(B.q[i], Lb, B.inv_inertia[i], dt);
-      const Mat3 R = B.q[i].toRotationMatrix();
-      B.w[i] = R * B.inv_inertia[i].cwiseProduct(Lb);
-      for (std::uint32_t k = 0; k < ne; ++k) E.pos[e0 + k] = B.x[i] + R * E.local[e0 + k];
-    }
-  }
+  for (std::ptrdiff_t i = 0; i < n; ++i)
+    if (B.alive[i]) integrate_body(B, E, static_cast<std::size_t>(i), dt);
 }
 
 void gather_contact_forces(World& w) {
   BodyArrays& B = w.bodies;
-  const ContactSet& P = w.pp;
-  const ContactSet& W = w.pw;
-  const bool pp_ok = P.gather_offset.size() == B.size() + 1;
-  const bool pw_ok = W.gather_offset.size() == B.size() + 1;
+  const bool pp_ok = w.pp.gather_offset.size() == B.size() + 1;
+  const bool pw_ok = w.pw.gather_offset.size() == B.size() + 1;
   const auto n = static_cast<std::ptrdiff_t>(B.size());
 #pragma omp parallel for schedule(static) if (n > kOmpMinItems)
   for (std::ptrdiff_t i = 0; i < n; ++i) {
     Vec3 f = Vec3::Zero(), t = Vec3::Zero();
-    if (B.alive[i]) {
-      const Vec3 xi = B.x[i];
-      if (pp_ok) {
-        for (std::uint32_t k = P.gather_offset[i]; k < P.gather_offset[i + 1]; ++k) {
-          const std::int32_t e = P.gather_entry[k];
-          if (e >= 0) {
-            if (!P.touching[e]) continue;
-            const Vec3& F = P.force[e];
-            f += F;
-            t += (P.geom[e].point - xi).cross(F);
-            if (P.has_couple) t += P.couple[e];
-          } else {
-            const auto p = static_cast<std::size_t>(-e - 1);
-            if (!P.touching[p]) continue;
-            const Vec3& F = P.force[p];
-            f -= F;
-            t -= (P.geom[p].point - xi).cross(F);
-            if (P.has_couple) t -= P.couple[p];
-          }
-        }
-      }
-      if (pw_ok) {
-        for (std::uint32_t k = W.gather_offset[i]; k < W.gather_offset[i + 1]; ++k) {
-          const auto p = static_cast<std::size_t>(W.gather_entry[k]);
-          if (!W.touching[p]) continue;
-          f += W.force[p];
-          t += (W.geom[p].point - xi).cross(W.force[p]);
-          if (W.has_couple) t += W.couple[p];
-        }
-      }
-    }
+    if (B.alive[i]) gather_body(w, static_cast<std::size_t>(i), pp_ok, pw_ok, f, t);
     B.f[i] = f;
     B.t[i] = t;
   }
+}
+
+double step_bodies(World& w, const BodyStepOptions& o, const std::vector<Vec3>* elem_ref) {
+  BodyArrays& B = w.bodies;
+  ElementArrays& E = w.elems;
+  const double dt = w.dt;
+  const bool pp_ok = w.pp.gather_offset.size() == B.size() + 1;
+  const bool pw_ok = w.pw.gather_offset.size() == B.size() + 1;
+  const bool gravity = o.gravity.squaredNorm() > 0;
+  const bool damping = o.global_damping > 0;
+  const Vec3* ref = elem_ref && elem_ref->size() == E.size() ? elem_ref->data() : nullptr;
+  const auto n = static_cast<std::ptrdiff_t>(B.size());
+  double disp2 = 0;
+#pragma omp parallel for schedule(dynamic, kBodyChunk) reduction(max : disp2) if (n > kOmpMinBodies)
+  for (std::ptrdiff_t ii = 0; ii < n; ++ii) {
+    const auto i = static_cast<std::size_t>(ii);
+    if (!B.alive[i]) {
+      B.f[i].setZero();
+      B.t[i].setZero();
+      continue;
+    }
+    Vec3 f, t;
+    gather_body(w, i, pp_ok, pw_ok, f, t);
+    if (gravity) f += B.mass[i] * o.gravity;
+    if (damping) local_damping(f, t, B.v[i], B.w[i], o.global_damping);
+    B.f[i] = f;
+    B.t[i] = t;
+    integrate_body(B, E, i, dt);
+    if (ref) {
+      const std::uint32_t e0 = B.elem_begin[i], ne = B.elem_count[i];
+      for (std::uint32_t k = 0; k < ne; ++k)
+        disp2 = std::max(disp2, (E.pos[e0 + k] - ref[e0 + k]).squaredNorm());
+    }
+  }
+  return ref ? disp2 : -1.0;
 }
 
 }  // namespace ss

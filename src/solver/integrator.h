@@ -21,4 +21,22 @@ void dlm_free_rotation(Quat& q, Vec3& Lb, const Vec3& inv_I, double h);
 /// Sum of contact forces and torques on each body (deterministic: fixed order per body).
 void gather_contact_forces(World& w);
 
+/// What acts on every body besides its contacts.
+struct BodyStepOptions {
+  Vec3 gravity = Vec3::Zero();  ///< applied at the centre of mass (zero: off)
+  double global_damping = 0;    ///< Cundall's local damping coefficient (0: off)
+};
+
+/// The whole per-body part of a step in one pass (one parallel region): gather the contact
+/// forces, add gravity and damping, integrate, place the elements. The arithmetic is that of
+/// gather_contact_forces + gravity + damping + integrate_bodies in sequence (bit-identical).
+/// With `elem_ref` (the broad phase's reference positions, same size as the elements) it returns
+/// the largest squared displacement of a live element from its reference, else -1.
+double step_bodies(World& w, const BodyStepOptions& o, const std::vector<Vec3>* elem_ref);
+
+/// Bodies per unit of parallel work in step_bodies, and the count below which it runs on one
+/// thread.
+constexpr int kBodyChunk = 128;
+constexpr long kOmpMinBodies = 512;
+
 }  // namespace ss

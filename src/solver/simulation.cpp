@@ -5,6 +5,8 @@
 #include "solver/integrator.h"
 
 #include <algorithm>
+#include <chrono>
+#include <exception>
 #include <cmath>
 #include <set>
 #include <sstream>
@@ -48,54 +50,30 @@ Simulation::Simulation(World& w, const PhysicsOptions& opt) : w_(w), opt_(opt), 
       w_.pw.kernel_stride = std::max(w_.pw.kernel_stride, tab.pw_state[a][b]);
     }
 
-  if (opt_.moving_walls) {
-    stages_.push_back({"walls: kinematic motion", [this] {
-                         for (Wall& wl : w_.walls) wl.origin += wl.velocity * w_.dt;
-                       }});
-  }
+  // The pipeline as it runs: two parallel regions per step (contacts, bodies); each stage below
+  // is there only when the scene asks for it. The names are what `info` prints.
+  if (opt_.moving_walls) names_.push_back("walls: kinematic motion");
   {
     std::ostringstream s;
     s << "broad phase: cell grid, Verlet skin " << opt_.skin * 1e3 << " mm";
-    stages_.push_back({s.str(), [this] {
-                         if (bp_.needs_rebuild(w_)) bp_.rebuild(w_);
-                       }});
+    names_.push_back(s.str());
   }
-  stages_.push_back({"narrow phase: " + narrow, [this] { narrow_phase(); }});
-  stages_.push_back({"contact law: " + opt_.law.describe() + " (history " +
-                         std::to_string(stride) + " doubles/contact)",
-                     [this] {
-                       const LawInput in = law_input(w_);
-                       law_(in, opt_.particle_particle, w_.pp, false);
-                       law_(in, opt_.particle_wall, w_.pw, true);
-                     }});
-  stages_.push_back({"forces: gather per body", [this] { gather_contact_forces(w_); }});
+  names_.push_back("contacts (one parallel pass over chunks of candidates): narrow phase " + narrow +
+                   "; contact law " + opt_.law.describe() + " (history " + std::to_string(stride) +
+                   " doubles/contact)");
+  std::string body = "bodies (one parallel pass): gather contact forces";
+  body_opt_.gravity = opt_.gravity;
+  body_opt_.global_damping = opt_.global_damping;
   if (opt_.gravity.squaredNorm() > 0) {
     std::ostringstream s;
-    s << "gravity: g = (" << opt_.gravity.x() << ", " << opt_.gravity.y() << ", "
+    s << "; gravity g = (" << opt_.gravity.x() << ", " << opt_.gravity.y() << ", "
       << opt_.gravity.z() << ") m/s^2 at the centre of mass";
-    stages_.push_back({s.str(), [this] {
-                         BodyArrays& B = w_.bodies;
-                         const Vec3 g = opt_.gravity;
-                         const auto n = static_cast<std::ptrdiff_t>(B.size());
-#pragma omp parallel for schedule(static) if (n > kOmpMinItems)
-                         for (std::ptrdiff_t i = 0; i < n; ++i) B.f[i] += B.mass[i] * g;
-                       }});
+    body += s.str();
   }
   if (opt_.global_damping > 0) {
     std::ostringstream s;
-    s << "global damping: Cundall local, alpha = " << opt_.global_damping;
-    stages_.push_back({s.str(), [this] {
-                         BodyArrays& B = w_.bodies;
-                         const double a = opt_.global_damping;
-                         const auto n = static_cast<std::ptrdiff_t>(B.size());
-#pragma omp parallel for schedule(static) if (n > kOmpMinItems)
-                         for (std::ptrdiff_t i = 0; i < n; ++i)
-                           for (int k = 0; k < 3; ++k) {
-                             const double vk = B.v[i][k], wk2 = B.w[i][k];
-                             if (vk != 0) B.f[i][k] -= a * std::abs(B.f[i][k]) * (vk > 0 ? 1 : -1);
-                             if (wk2 != 0) B.t[i][k] -= a * std::abs(B.t[i][k]) * (wk2 > 0 ? 1 : -1);
-                           }
-                       }});
+    s << "; global damping: Cundall local, alpha = " << opt_.global_damping;
+    body += s.str();
   }
   {
     std::size_t iso = 0, gen = 0;
@@ -103,8 +81,9 @@ Simulation::Simulation(World& w, const PhysicsOptions& opt) : w_(w), opt_(opt), 
     std::string rot;
     if (iso) rot += "isotropic fast path";
     if (gen) rot += std::string(rot.empty() ? "" : " + ") + "DLM splitting (anisotropic)";
-    stages_.push_back({"integrate: leapfrog; rotation " + rot, [this] { integrate_bodies(w_); }});
+    body += "; integrate: leapfrog, rotation " + rot;
   }
+  names_.push_back(body);
 }
 
 NarrowInput narrow_input(const World& w) {
@@ -133,8 +112,57 @@ void Simulation::narrow_phase() {
   for (const auto& b : w_.pw.batches) tab.pw[b.kind_a][b.kind_b](in, w_.pw, b.begin, b.end);
 }
 
+void Simulation::plan_chunks() {
+  const PairTable& tab = pair_table();
+  chunks_.clear();
+  auto add = [&](ContactSet& set, bool wall, const ContactSet::Batch& b) {
+    const BatchKernel k = wall ? tab.pw[b.kind_a][b.kind_b] : tab.pp[b.kind_a][b.kind_b];
+    const auto rows = static_cast<std::size_t>(wall ? tab.pw_chunk_rows(b.kind_a, b.kind_b)
+                                                    : tab.pp_chunk_rows(b.kind_a, b.kind_b));
+    for (std::size_t i = b.begin; i < b.end; i += rows)
+      chunks_.push_back({&set, k, wall, i, std::min(b.end, i + rows)});
+  };
+  for (const auto& b : w_.pp.batches) add(w_.pp, false, b);
+  for (const auto& b : w_.pw.batches) add(w_.pw, true, b);
+}
+
+void Simulation::contact_phase() {
+  plan_chunks();
+  const NarrowInput in = narrow_input(w_);
+  const LawInput law_in = law_input(w_);
+  const auto n = static_cast<std::ptrdiff_t>(chunks_.size());
+  // Exceptions cannot leave an OpenMP region: the first one is kept and thrown after it.
+  std::exception_ptr error;
+#pragma omp parallel for schedule(dynamic, 1) if (n >= kMinParallelChunks)
+  for (std::ptrdiff_t c = 0; c < n; ++c) {
+    const Chunk& k = chunks_[static_cast<std::size_t>(c)];
+    try {
+      k.kernel(in, *k.set, k.begin, k.end);
+      law_(law_in, k.wall ? opt_.particle_wall : opt_.particle_particle, *k.set, k.wall, k.begin,
+           k.end);
+    } catch (...) {
+#pragma omp critical(ss_contact_error)
+      if (!error) error = std::current_exception();
+    }
+  }
+  if (error) std::rethrow_exception(error);
+}
+
 void Simulation::step() {
-  for (auto& s : stages_) s.run();
+  using clock = std::chrono::steady_clock;
+  clock::time_point t0;
+  if (gov_) {
+    gov_->begin_step();
+    t0 = clock::now();
+  }
+  if (opt_.moving_walls)
+    for (Wall& wl : w_.walls) wl.origin += wl.velocity * w_.dt;
+  const bool rebuild = bp_.needs_rebuild(w_);
+  if (rebuild) bp_.rebuild(w_);
+  contact_phase();
+  const double disp2 = step_bodies(w_, body_opt_, &bp_.elem_ref());
+  bp_.note_displacement(disp2, w_.pose_epoch);
+  if (gov_) gov_->end_step(std::chrono::duration<double>(clock::now() - t0).count(), !rebuild);
   w_.time += w_.dt;
   ++w_.step;
   for (auto& s : post_) s.run();
@@ -150,8 +178,7 @@ void Simulation::add_stage(std::string name, std::function<void()> fn) {
 }
 
 std::vector<std::string> Simulation::stages() const {
-  std::vector<std::string> out;
-  for (const auto& s : stages_) out.push_back(s.name);
+  std::vector<std::string> out = names_;
   for (const auto& s : post_) out.push_back(s.name);
   return out;
 }

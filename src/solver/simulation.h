@@ -7,6 +7,8 @@
 #include "contact/law/params.h"
 #include "contact/pair_table.h"
 #include "solver/broadphase.h"
+#include "solver/integrator.h"
+#include "solver/threads.h"
 #include "solver/world.h"
 
 #include <functional>
@@ -41,12 +43,18 @@ class Simulation {
   /// Builds the pipeline for world w (which must outlive the simulation).
   Simulation(World& w, const PhysicsOptions& opt);
 
-  /// Advances one time step.
+  /// Advances one time step: walls, broad phase, then one parallel pass over the contacts
+  /// (narrow phase and law, chunk by chunk) and one over the bodies (forces, integration).
   void step();
   /// Advances n steps.
   void run_steps(std::int64_t n) {
     for (std::int64_t i = 0; i < n; ++i) step();
   }
+
+  /// Lets `g` choose the thread count of every step from here on (nullptr: leave it alone). The
+  /// governor must outlive the simulation or be detached.
+  void set_governor(ThreadGovernor* g) { gov_ = g; }
+  ThreadGovernor* governor() const { return gov_; }
 
   /// Appends a stage after integration (sinks, scene actions).
   void add_stage(std::string name, std::function<void()> fn);
@@ -59,17 +67,32 @@ class Simulation {
   BroadPhase& broad_phase() { return bp_; }
   const BroadPhase& broad_phase() const { return bp_; }
   const PhysicsOptions& options() const { return opt_; }
-  /// Recomputes contact forces for the current positions without advancing (for output).
+  /// Recomputes the contact geometry for the current positions without advancing (for output).
   void refresh_forces();
 
+  /// Fewer chunks than this run on one thread (a fork costs more than it saves).
+  static constexpr std::ptrdiff_t kMinParallelChunks = 4;
+
  private:
+  /// A unit of parallel work: rows [begin, end) of a batch, through its kernel and then the law.
+  struct Chunk {
+    ContactSet* set;
+    BatchKernel kernel;
+    bool wall;
+    std::size_t begin, end;
+  };
   void narrow_phase();
+  void plan_chunks();
+  void contact_phase();
   World& w_;
   PhysicsOptions opt_;
   BroadPhase bp_;
   LawFn law_ = nullptr;
-  std::vector<Stage> stages_;
+  BodyStepOptions body_opt_;
+  std::vector<std::string> names_;
+  std::vector<Chunk> chunks_;
   std::vector<Stage> post_;
+  ThreadGovernor* gov_ = nullptr;
 };
 
 }  // namespace ss

@@ -52,6 +52,7 @@ void World::set_angular_velocity(std::uint32_t b, const Vec3& w) {
 
 void World::kill_body(std::uint32_t b) {
   if (!bodies.alive[b]) return;
+  ++pose_epoch;
   bodies.alive[b] = 0;
   bodies.v[b].setZero();
   bodies.L[b].setZero();
@@ -61,6 +62,7 @@ void World::kill_body(std::uint32_t b) {
 }
 
 void World::update_elements(std::uint32_t b) {
+  ++pose_epoch;
   const Mat3 R = bodies.q[b].toRotationMatrix();
   const std::uint32_t e0 = bodies.elem_begin[b], n = bodies.elem_count[b];
   for (std::uint32_t k = 0; k < n; ++k) elems.pos[e0 + k] = bodies.x[b] + R * elems.local[e0 + k];

@@ -54,6 +54,9 @@ struct World {
   double dt = 0;
   std::int64_t step = 0;
   std::int64_t sunk = 0;  ///< bodies removed by sinks
+  /// Counts pose edits made outside the integrator (add_body, update_elements, kill_body), so a
+  /// cache of element displacements taken by the integrator knows when it is stale.
+  std::uint64_t pose_epoch = 0;
 
   /// Adds a template; returns its index.
   std::uint16_t add_template(ShapeTemplate t);

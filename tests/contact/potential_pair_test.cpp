@@ -87,7 +87,7 @@ TEST(PotentialPair, SphereForceThroughTheLaw) {
   std::vector<double> m{1e-3, 1e-3};
   std::vector<std::uint32_t> eb{0, 1};
   LawInput in{x.data(), v.data(), w.data(), m.data(), nullptr, eb.data(), nullptr, 1e-6};
-  select_law(c)(in, test::params(6e4, 0.5, 1.0), s, false);
+  select_law(c)(in, test::params(6e4, 0.5, 1.0), s, false, 0, s.size());
   expect_vec_near(s.force[0], Vec3(0, 0, 6e4 * 0.1e-3), 1e-9);
 }
 

@@ -139,7 +139,7 @@ struct TwoBodyLaw {
   Vec3 apply(const ss::PairParams& p) {
     ss::LawInput in{.body_x = x.data(), .body_v = v.data(), .body_w = w.data(), .body_mass = m.data(),
                     .elem_body = elem_body.data(), .walls = nullptr, .dt = dt};
-    law(in, p, s, false);
+    law(in, p, s, false, 0, s.size());
     return s.force[0];
   }
   Vec3 xi() const { return Vec3(s.hist[0], s.hist[1], s.hist[2]); }

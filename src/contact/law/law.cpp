@@ -43,12 +43,11 @@ double damping_ratio_no_attraction(double e) {
 namespace {
 
 template <class N, class D, class T, class R>
-void run_law(const LawInput& in, const PairParams& p, ContactSet& s, bool wall_set) {
-  const auto n_c = static_cast<std::ptrdiff_t>(s.size());
+void run_law(const LawInput& in, const PairParams& p, ContactSet& s, bool wall_set,
+             std::size_t begin, std::size_t end) {
   const int stride = s.stride;
   constexpr int kRollOffset = T::history;  // history layout: tangential, then rolling
-#pragma omp parallel for schedule(static) if (n_c > kOmpMinItems)
-  for (std::ptrdiff_t i = 0; i < n_c; ++i) {
+  for (std::size_t i = begin; i < end; ++i) {
     double* h = stride ? &s.hist[static_cast<std::size_t>(i) * stride] : nullptr;
     if (!s.touching[i]) {
       s.force[i].setZero();

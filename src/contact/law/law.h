@@ -1,6 +1,6 @@
 // A contact law = one sub-model per slot, composed at compile time; the run picks one
-// instantiation once (select_law) and calls it once per contact set per step: no virtual call
-// and no allocation per contact.
+// instantiation once (select_law) and calls it once per range of contacts per step: no virtual
+// call and no allocation per contact.
 #pragma once
 
 #include "contact/contact_set.h"
@@ -37,9 +37,11 @@ struct LawChoice {
   std::string describe() const;
 };
 
-/// Applies the law to every candidate of a set: reads geom/touching, writes force, updates
-/// history. `wall_set`: b indexes walls (wall velocity, m* = m_a).
-using LawFn = void (*)(const LawInput& in, const PairParams& p, ContactSet& s, bool wall_set);
+/// Applies the law to the candidates [begin, end) of a set: reads geom/touching, writes force,
+/// updates history. `wall_set`: b indexes walls (wall velocity, m* = m_a). Serial: the solver
+/// hands ranges of a set to its threads (each row is independent of the others).
+using LawFn = void (*)(const LawInput& in, const PairParams& p, ContactSet& s, bool wall_set,
+                       std::size_t begin, std::size_t end);
 
 /// The instantiation for a choice (throws for an unknown combination).
 LawFn select_law(const LawChoice& c);

@@ -35,8 +35,6 @@ void add(const pairs::LevelSetStats& s) {
   g_merges.fetch_add(s.patch_merges, std::memory_order_relaxed);
 }
 
-#pragma omp declare reduction(+ : pairs::LevelSetStats : omp_out += omp_in)
-
 pairs::PosedLevelSet posed(const NarrowInput& in, std::uint32_t elem) {
   const std::uint32_t body = in.elem_body[elem];
   const auto* g =
@@ -142,11 +140,8 @@ double patch_radius(const NarrowInput& in, std::uint32_t elem) {
 template <bool kSphereA>
 void batch_pair(const NarrowInput& in, ContactSet& s, std::size_t begin, std::size_t end) {
   check_batch(s, begin, end);
-  const auto n_pairs = static_cast<std::ptrdiff_t>((end - begin) / K);
   pairs::LevelSetStats total;
-#pragma omp parallel for schedule(dynamic, 8) if (n_pairs > 32) reduction(+ : total)
-  for (std::ptrdiff_t ip = 0; ip < n_pairs; ++ip) {
-    const std::size_t i = begin + static_cast<std::size_t>(ip) * K;
+  for (std::size_t i = begin; i < end; i += K) {
     const std::uint32_t a = s.a[i], b = s.b[i];
     // Bounding-sphere rejection before any pose is built.
     const double rs = in.elem_radius[a] + in.elem_radius[b];
@@ -174,11 +169,8 @@ void batch_pair(const NarrowInput& in, ContactSet& s, std::size_t begin, std::si
 
 void batch_wall(const NarrowInput& in, ContactSet& s, std::size_t begin, std::size_t end) {
   check_batch(s, begin, end);
-  const auto n_pairs = static_cast<std::ptrdiff_t>((end - begin) / K);
   pairs::LevelSetStats total;
-#pragma omp parallel for schedule(dynamic, 8) if (n_pairs > 32) reduction(+ : total)
-  for (std::ptrdiff_t ip = 0; ip < n_pairs; ++ip) {
-    const std::size_t i = begin + static_cast<std::size_t>(ip) * K;
+  for (std::size_t i = begin; i < end; i += K) {
     const std::uint32_t a = s.a[i];
     const Wall& w = in.walls[s.b[i]];
     if (wall_distance(w, in.elem_pos[a]) >= in.elem_radius[a]) {
@@ -219,8 +211,11 @@ void register_levelset_pairs(PairTable& t) {
   t.pp_slots[kElemLevelSet][kElemLevelSet] = t.pp_slots[kElemSphere][kElemLevelSet] = K;
   t.pp_state[kElemLevelSet][kElemLevelSet] = t.pp_state[kElemSphere][kElemLevelSet] =
       pairs::kLevelSetSlotState;
+  // A few microseconds per pair: 8 pairs (8 K rows) per unit of parallel work.
+  t.pp_chunk[kElemLevelSet][kElemLevelSet] = t.pp_chunk[kElemSphere][kElemLevelSet] = 8 * K;
   for (int wk = 0; wk < kNumWallKinds; ++wk) {
     t.pw[kElemLevelSet][wk] = &batch_wall;
+    t.pw_chunk[kElemLevelSet][wk] = 8 * K;
     t.pw_slots[kElemLevelSet][wk] = K;
     t.pw_state[kElemLevelSet][wk] = pairs::kLevelSetSlotState;
   }

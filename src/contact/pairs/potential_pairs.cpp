@@ -17,7 +17,7 @@ namespace {
 /// frame) and its multiplier mu (0: none).
 constexpr int kWallState = 8;
 
-/// Process-wide totals; each batch adds its own sum once (an OpenMP reduction over the batch).
+/// Process-wide totals; each call (a range of candidates) adds its own sum once.
 std::atomic<std::uint64_t> g_solves{0}, g_fallbacks{0}, g_nonconverged{0}, g_iterations{0},
     g_fast{0}, g_wall_fallbacks{0};
 
@@ -29,8 +29,6 @@ void add(const pairs::PotentialStats& s) {
   g_fast.fetch_add(s.fast, std::memory_order_relaxed);
   g_wall_fallbacks.fetch_add(s.wall_fallbacks, std::memory_order_relaxed);
 }
-
-#pragma omp declare reduction(+ : pairs::PotentialStats : omp_out += omp_in)
 
 const PotentialGeometry& geometry_of(const NarrowInput& in, std::uint32_t elem) {
   const std::uint32_t body = in.elem_body[elem];
@@ -45,18 +43,16 @@ pairs::WorldPotential posed(const NarrowInput& in, std::uint32_t elem) {
 
 template <bool kSphereA>
 void batch_pair(const NarrowInput& in, ContactSet& s, std::size_t begin, std::size_t end) {
-  const auto b0 = static_cast<std::ptrdiff_t>(begin), b1 = static_cast<std::ptrdiff_t>(end);
   const auto ks = static_cast<std::size_t>(s.kernel_stride);
   pairs::PotentialStats total;
-#pragma omp parallel for schedule(dynamic, 64) if (b1 - b0 > 256) reduction(+ : total)
-  for (std::ptrdiff_t i = b0; i < b1; ++i) {
+  for (std::size_t i = begin; i < end; ++i) {
     const std::uint32_t a = s.a[i], b = s.b[i];
     const std::uint32_t body_b = in.elem_body[b];
     // Cheap bounding-sphere rejection before any pose is built.
     const double rs = in.elem_radius[a] + in.elem_radius[b];
     if ((in.elem_pos[a] - in.elem_pos[b]).squaredNorm() >= rs * rs) {
       s.touching[i] = 0;
-      if (ks >= 4) s.kernel_state[static_cast<std::size_t>(i) * ks + 3] = 0;
+      if (ks >= 4) s.kernel_state[i * ks + 3] = 0;
       continue;
     }
     const pairs::WorldPotential A =
@@ -65,7 +61,7 @@ void batch_pair(const NarrowInput& in, ContactSet& s, std::size_t begin, std::si
     const Mat3 Rb = in.body_q[body_b].toRotationMatrix();
     const Vec3 xb = in.body_x[body_b];
     pairs::PairWarm warm;
-    double* st = ks >= 4 ? &s.kernel_state[static_cast<std::size_t>(i) * ks] : nullptr;
+    double* st = ks >= 4 ? &s.kernel_state[i * ks] : nullptr;
     if (st && st[3] > 0) {
       warm.x = xb + Rb * Vec3(st[0], st[1], st[2]);
       warm.w = st[3];
@@ -85,18 +81,16 @@ void batch_pair(const NarrowInput& in, ContactSet& s, std::size_t begin, std::si
 }
 
 void batch_wall(const NarrowInput& in, ContactSet& s, std::size_t begin, std::size_t end) {
-  const auto b0 = static_cast<std::ptrdiff_t>(begin), b1 = static_cast<std::ptrdiff_t>(end);
   const auto ks = static_cast<std::size_t>(s.kernel_stride);
   pairs::PotentialStats total;
-#pragma omp parallel for schedule(dynamic, 64) if (b1 - b0 > 256) reduction(+ : total)
-  for (std::ptrdiff_t i = b0; i < b1; ++i) {
+  for (std::size_t i = begin; i < end; ++i) {
     const std::uint32_t a = s.a[i];
     const Wall& w = in.walls[s.b[i]];
     if (wall_distance(w, in.elem_pos[a]) >= in.elem_radius[a]) {
       s.touching[i] = 0;
       if (ks >= kWallState) {
-        s.kernel_state[static_cast<std::size_t>(i) * ks + 3] = 0;
-        s.kernel_state[static_cast<std::size_t>(i) * ks + 7] = 0;
+        s.kernel_state[i * ks + 3] = 0;
+        s.kernel_state[i * ks + 7] = 0;
       }
       continue;
     }
@@ -104,7 +98,7 @@ void batch_wall(const NarrowInput& in, ContactSet& s, std::size_t begin, std::si
     const Mat3 R = in.body_q[body].toRotationMatrix();
     const Vec3 x = in.body_x[body];
     const pairs::WorldPotential A = pairs::posed_potential(geometry_of(in, a), x, R);
-    double* st = ks >= kWallState ? &s.kernel_state[static_cast<std::size_t>(i) * ks] : nullptr;
+    double* st = ks >= kWallState ? &s.kernel_state[i * ks] : nullptr;
     pairs::WallWarm warm;
     if (st && st[3] > 0) {
       warm.q = x + R * Vec3(st[0], st[1], st[2]);
@@ -164,9 +158,12 @@ void register_potential_pairs(PairTable& t) {
   t.pp[kElemSphere][kElemPotential] = &batch_pair<true>;
   t.pp_name[kElemSphere][kElemPotential] = "sphere-potential";
   t.pp_state[kElemSphere][kElemPotential] = 4;
+  // About 0.3 us per touching candidate: 64 rows are some tens of microseconds of work.
+  t.pp_chunk[kElemPotential][kElemPotential] = t.pp_chunk[kElemSphere][kElemPotential] = 64;
   for (int wk = 0; wk < kNumWallKinds; ++wk) {
     t.pw[kElemPotential][wk] = &batch_wall;
     t.pw_state[kElemPotential][wk] = kWallState;
+    t.pw_chunk[kElemPotential][wk] = 64;
   }
   t.pw_name[kElemPotential][kWallPanel] = "potential-panel";
   t.pw_name[kElemPotential][kWallDisk] = "potential-disk";

@@ -8,9 +8,7 @@ namespace ss {
 namespace {
 
 void batch_sphere_sphere(const NarrowInput& in, ContactSet& s, std::size_t begin, std::size_t end) {
-  const auto b0 = static_cast<std::ptrdiff_t>(begin), b1 = static_cast<std::ptrdiff_t>(end);
-#pragma omp parallel for schedule(static) if (b1 - b0 > kOmpMinItems)
-  for (std::ptrdiff_t i = b0; i < b1; ++i) {
+  for (std::size_t i = begin; i < end; ++i) {
     const std::uint32_t a = s.a[i], b = s.b[i];
     s.touching[i] = pairs::sphere_sphere(in.elem_pos[a], in.elem_radius[a], in.elem_pos[b],
                                          in.elem_radius[b], s.geom[i]);
@@ -19,9 +17,7 @@ void batch_sphere_sphere(const NarrowInput& in, ContactSet& s, std::size_t begin
 
 template <bool (*K)(const Vec3&, double, const Wall&, ContactGeom&)>
 void batch_sphere_wall(const NarrowInput& in, ContactSet& s, std::size_t begin, std::size_t end) {
-  const auto b0 = static_cast<std::ptrdiff_t>(begin), b1 = static_cast<std::ptrdiff_t>(end);
-#pragma omp parallel for schedule(static) if (b1 - b0 > kOmpMinItems)
-  for (std::ptrdiff_t i = b0; i < b1; ++i) {
+  for (std::size_t i = begin; i < end; ++i) {
     const std::uint32_t a = s.a[i];
     s.touching[i] = K(in.elem_pos[a], in.elem_radius[a], in.walls[s.b[i]], s.geom[i]);
   }
