@@ -36,6 +36,7 @@ struct Options {
   int threads = 0;
   std::int64_t trials = 1;
   bool quiet = false;
+  bool profile = false;
   std::string checkpoint;
   std::string resume;
   std::int64_t stop_after = -1;
@@ -233,6 +234,8 @@ int cmd_run(Options& o) {
         if (!r.warnings.empty()) line << "warnings:\n" << r.warnings;
         std::cout << line.str() << std::flush;
       }
+      if (o.profile)
+        std::cout << ss::io::format_profile(r) << "  threads: " << r.thread_policy << "\n" << std::flush;
       if (!o.checkpoint.empty() || ck.checkpoint_interval > 0) {
         std::error_code ec;
         std::filesystem::remove(rc.checkpoint_path, ec);
@@ -303,6 +306,11 @@ int main(int argc, char** argv) {
       "slower than one thread would be. A number fixes the count.";
   app.add_option("--threads", o.threads, threads_help)->check(CLI::Range(0, 1024));
   app.add_flag("--quiet", o.quiet, "Print only the result line.");
+  const char* profile_help =
+      "Print where the trial's time went: per stage, steps, rebuilds, bodies, contacts and wall "
+      "time per phase of the step; per kernel family, CPU time per row (always stored in the "
+      "result file under /profile).";
+  app.add_flag("--profile", o.profile, profile_help);
   app.add_option("--checkpoint", o.checkpoint,
                  "Checkpoint file (written every output.checkpoint_interval s of wall time).");
   app.add_option("--resume", o.resume, "Resume a run from a checkpoint file.");
@@ -320,6 +328,7 @@ int main(int argc, char** argv) {
   run->add_option("--trials", ro.trials, "Number of trials.")->check(CLI::Range(1, 100000));
   run->add_option("--threads", ro.threads, threads_help)->check(CLI::Range(0, 1024));
   run->add_flag("--quiet", ro.quiet, "Print only the result line.");
+  run->add_flag("--profile", ro.profile, profile_help);
   run->add_option("--checkpoint", ro.checkpoint, "Checkpoint file.");
   run->add_option("--resume", ro.resume, "Resume from a checkpoint.");
   run->add_option("--stop-after", ro.stop_after, "Stop after this many steps.");

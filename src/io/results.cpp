@@ -5,6 +5,7 @@
 #include <cstdio>
 #include <fstream>
 #include <iomanip>
+#include <sstream>
 
 namespace ss::io {
 
@@ -116,6 +117,85 @@ void write_trial(H5Writer& w, const std::string& root, const TrialRecord& r) {
   w.dataset(s + "/contacts", {n}, r.series.contacts.data());
   w.dataset(s + "/bodies", {n}, r.series.bodies.data());
   w.dataset(s + "/stage", {n}, r.series.stage.data());
+
+  // Where the time went, per stage (docs/output.md).
+  if (!r.profile.empty()) {
+    const std::string pr = join(root, "profile");
+    const std::size_t ns = r.profile.size();
+    std::string names;
+    for (const auto& sp : r.profile) names += (names.empty() ? "" : "\n") + sp.name;
+    w.group(pr);
+    w.attr(pr, "stages", names);
+    auto col = [&](const char* name, auto get) {
+      std::vector<double> v;
+      for (const auto& sp : r.profile) v.push_back(get(sp));
+      w.dataset(pr + "/" + name, {ns}, v.data());
+    };
+    col("steps", [](const StageProfile& sp) { return static_cast<double>(sp.p.steps); });
+    col("rebuilds", [](const StageProfile& sp) { return static_cast<double>(sp.p.rebuilds); });
+    col("wall_s", [](const StageProfile& sp) { return sp.wall_s; });
+    col("broad_s", [](const StageProfile& sp) { return sp.p.broad_s; });
+    col("rebuild_s", [](const StageProfile& sp) { return sp.p.rebuild_s; });
+    col("contacts_s", [](const StageProfile& sp) { return sp.p.contacts_s; });
+    col("bodies_s", [](const StageProfile& sp) { return sp.p.bodies_s; });
+    col("post_s", [](const StageProfile& sp) { return sp.p.post_s; });
+    col("mean_bodies", [](const StageProfile& sp) { return sp.mean_bodies; });
+    col("mean_contacts", [](const StageProfile& sp) { return sp.mean_contacts; });
+    for (std::size_t c = 0; c < Simulation::cell_count(); ++c) {
+      bool used = false;
+      for (const auto& sp : r.profile) used = used || (c < sp.p.cell_rows.size() && sp.p.cell_rows[c] > 0);
+      if (!used) continue;
+      const std::string k = pr + "/kernels/" + Simulation::cell_name(c);
+      std::vector<double> cpu, rows;
+      for (const auto& sp : r.profile) {
+        cpu.push_back(sp.p.cell_cpu_s[c]);
+        rows.push_back(static_cast<double>(sp.p.cell_rows[c]));
+      }
+      w.dataset(k + "/cpu_s", {ns}, cpu.data());
+      w.dataset(k + "/rows", {ns}, rows.data());
+    }
+  }
+}
+
+std::string format_profile(const TrialRecord& r) {
+  std::ostringstream o;
+  char buf[256];
+  o << "profile (wall seconds per phase of the step; kernels: CPU seconds summed over threads)\n";
+  std::snprintf(buf, sizeof buf, "  %-28s %9s %8s %7s %9s %8s %8s %8s %8s %8s %8s\n", "stage", "steps",
+                "rebuilds", "bodies", "contacts", "wall", "broad", "(rebuild)", "contacts", "bodies",
+                "other");
+  o << buf;
+  StepProfile total;
+  double wall = 0;
+  for (const auto& sp : r.profile) {
+    const double other = sp.wall_s - sp.p.broad_s - sp.p.contacts_s - sp.p.bodies_s;
+    std::snprintf(buf, sizeof buf,
+                  "  %-28.28s %9lld %8lld %7.0f %9.0f %8.2f %8.2f %8.2f %8.2f %8.2f %8.2f\n",
+                  sp.name.c_str(), static_cast<long long>(sp.p.steps),
+                  static_cast<long long>(sp.p.rebuilds), sp.mean_bodies, sp.mean_contacts, sp.wall_s,
+                  sp.p.broad_s, sp.p.rebuild_s, sp.p.contacts_s, sp.p.bodies_s, other);
+    o << buf;
+    wall += sp.wall_s;
+    if (total.cell_cpu_s.empty()) {
+      total.cell_cpu_s.assign(sp.p.cell_cpu_s.size(), 0.0);
+      total.cell_rows.assign(sp.p.cell_rows.size(), 0);
+    }
+    for (std::size_t c = 0; c < sp.p.cell_cpu_s.size(); ++c) {
+      total.cell_cpu_s[c] += sp.p.cell_cpu_s[c];
+      total.cell_rows[c] += sp.p.cell_rows[c];
+    }
+  }
+  o << "  kernel family (narrow phase + law)       CPU s    rows       ns/row\n";
+  for (std::size_t c = 0; c < total.cell_rows.size(); ++c) {
+    if (total.cell_rows[c] == 0) continue;
+    std::snprintf(buf, sizeof buf, "  %-36s %9.2f %9.3g %10.1f\n", Simulation::cell_name(c).c_str(),
+                  total.cell_cpu_s[c], static_cast<double>(total.cell_rows[c]),
+                  1e9 * total.cell_cpu_s[c] / static_cast<double>(total.cell_rows[c]));
+    o << buf;
+  }
+  std::snprintf(buf, sizeof buf, "  stages %.2f s of the trial's %.2f s wall time\n", wall, r.wall_time_s);
+  o << buf;
+  return o.str();
 }
 
 void export_spheres_csv(const std::string& h5_path, const std::string& csv_path) {

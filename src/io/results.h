@@ -9,6 +9,7 @@
 
 #include "io/h5file.h"
 #include "measure/aor.h"
+#include "solver/simulation.h"
 #include "solver/world.h"
 
 #include <cstdint>
@@ -36,6 +37,15 @@ struct Series {
   }
 };
 
+/// Where one device stage's time went (Trial): the step profile of its steps, its wall time,
+/// and the mean bodies alive and touching contacts over its series samples.
+struct StageProfile {
+  std::string name;
+  StepProfile p;
+  double wall_s = 0;
+  double mean_bodies = 0, mean_contacts = 0;
+};
+
 struct TrialRecord {
   std::string code_version, library_versions, case_toml, case_source, shape, device, label;
   std::string start_time, end_time, pipeline, warnings;
@@ -55,7 +65,12 @@ struct TrialRecord {
   bool has_aor = false;
   measure::AorResult aor, aor_body;
   Series series;
+  std::vector<StageProfile> profile;  ///< per stage that ended
 };
+
+/// The profile as a table (shapestudy --profile): per stage, steps, rebuilds, bodies, contacts
+/// and wall time per phase; per kernel family, CPU time and cost per row.
+std::string format_profile(const TrialRecord& r);
 
 /// Writes one trial under `root` ("/" or "/trials/000").
 void write_trial(H5Writer& w, const std::string& root, const TrialRecord& r);

@@ -61,8 +61,14 @@ bool Trial::at_rest() const {
   return mean_ke < 0.5 * c_.tmpl.mass * c_.rest.speed * c_.rest.speed;
 }
 
+double Trial::wall_now() const {
+  return run_wall0_ + std::chrono::duration<double>(std::chrono::steady_clock::now() - run_t0_).count();
+}
+
 void Trial::begin_stage(const StageDef& s) {
   st_.stage_begun = true;
+  st_.prof_begin = sim_->profile().flat();
+  st_.stage_wall_begin = wall_now();
   st_.stage_start = world_.time;
   st_.motions_end = s.motions.empty() ? world_.time : -1.0;
   st_.motion_start.clear();
@@ -94,6 +100,10 @@ void transfer(IO& io, State& st, Wall& wall_time, Start& start_time) {
   io.io(st.series.bodies);
   io.io(st.series.stage);
   io.io(st.warnings);
+  io.io(st.prof_begin);
+  io.io(st.stage_prof);
+  io.io(st.stage_wall);
+  io.io(st.stage_wall_begin);
   io.io(wall_time);
   io.io(start_time);
 }
@@ -104,6 +114,7 @@ void Trial::checkpoint(const std::string& path) const {
   out.str(c_.cfg.resolved_toml());
   io::write_world_state(out, world_, sim_->broad_phase());
   transfer(out, st_, wall_time_, start_time_);
+  out.vec(sim_->profile().flat());
   out.commit();
 }
 
@@ -112,6 +123,7 @@ void Trial::resume(const std::string& path) {
   (void)in.str();  // the case, read by the caller to build this trial
   io::read_world_state(in, world_, sim_->broad_phase());
   transfer(in, st_, wall_time_, start_time_);
+  sim_->restore_profile(StepProfile::from_flat(in.vec<double>()));
 }
 
 bool Trial::run(const RunControl& rc) {
@@ -127,6 +139,8 @@ bool Trial::run(const RunControl& rc) {
   using clock = std::chrono::steady_clock;
   const auto t0 = clock::now();
   const double wall0 = wall_time_;
+  run_t0_ = t0;
+  run_wall0_ = wall0;
   auto last_ckpt = t0;
   auto last_progress = t0;
   std::int64_t steps_at_progress = world_.step;
@@ -138,6 +152,10 @@ bool Trial::run(const RunControl& rc) {
       for (const auto& m : s.motions) world_.walls[m.wall].velocity.setZero();
       st_.warnings += device_->check_after_stage(st_.stage, world_);
       st_.stage_end_time[static_cast<std::size_t>(st_.stage)] = world_.time;
+      const std::vector<double> d =
+          (sim_->profile() - StepProfile::from_flat(st_.prof_begin)).flat();
+      st_.stage_prof.insert(st_.stage_prof.end(), d.begin(), d.end());
+      st_.stage_wall.push_back(wall_now() - st_.stage_wall_begin);
       ++st_.stage;
       st_.stage_begun = false;
     };
@@ -277,6 +295,27 @@ io::TrialRecord Trial::record() const {
     }
   }
   r.series = st_.series;
+  const std::size_t width = sim_->profile().flat().size();
+  for (std::size_t k = 0; k < st_.stage_wall.size() && (k + 1) * width <= st_.stage_prof.size(); ++k) {
+    io::StageProfile sp;
+    sp.name = k < stages_.size() ? stages_[k].name : "stage " + std::to_string(k);
+    sp.p = StepProfile::from_flat(std::vector<double>(
+        st_.stage_prof.begin() + static_cast<std::ptrdiff_t>(k * width),
+        st_.stage_prof.begin() + static_cast<std::ptrdiff_t>((k + 1) * width)));
+    sp.wall_s = st_.stage_wall[k];
+    double nb = 0, nc = 0, ns = 0;
+    for (std::size_t i = 0; i < st_.series.time.size(); ++i)
+      if (static_cast<std::size_t>(st_.series.stage[i]) == k) {
+        nb += st_.series.bodies[i];
+        nc += st_.series.contacts[i];
+        ++ns;
+      }
+    if (ns > 0) {
+      sp.mean_bodies = nb / ns;
+      sp.mean_contacts = nc / ns;
+    }
+    r.profile.push_back(sp);
+  }
   return r;
 }
 

@@ -7,6 +7,7 @@
 #include "scene/devices.h"
 #include "solver/simulation.h"
 
+#include <chrono>
 #include <functional>
 #include <memory>
 #include <string>
@@ -34,6 +35,10 @@ struct RunState {
   std::vector<double> stage_end_time;
   io::Series series;
   std::string warnings;
+  std::vector<double> prof_begin;   ///< StepProfile::flat() when the current stage began
+  std::vector<double> stage_prof;   ///< per ended stage, its StepProfile::flat() delta
+  std::vector<double> stage_wall;   ///< per ended stage, its wall time (s)
+  double stage_wall_begin = 0;      ///< trial wall time when the current stage began
 };
 
 class Trial {
@@ -54,6 +59,8 @@ class Trial {
  private:
   bool at_rest() const;
   void begin_stage(const StageDef& s);
+  /// Wall time of the trial so far, across resumes.
+  double wall_now() const;
   CaseSetup c_;
   World world_;
   std::unique_ptr<DeviceScene> device_;
@@ -63,6 +70,8 @@ class Trial {
   io::BodySnapshot initial_;
   std::int64_t generated_ = 0;
   double wall_time_ = 0;
+  std::chrono::steady_clock::time_point run_t0_{};
+  double run_wall0_ = 0;
   std::string start_time_, end_time_;
   int threads_ = 1;
   std::unique_ptr<ThreadGovernor> gov_;

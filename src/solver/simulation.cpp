@@ -4,6 +4,8 @@
 #include "core/error.h"
 #include "solver/integrator.h"
 
+#include <omp.h>
+
 #include <algorithm>
 #include <chrono>
 #include <exception>
@@ -14,6 +16,8 @@
 namespace ss {
 
 Simulation::Simulation(World& w, const PhysicsOptions& opt) : w_(w), opt_(opt), bp_(opt.skin) {
+  prof_.cell_cpu_s.assign(cell_count(), 0.0);
+  prof_.cell_rows.assign(cell_count(), 0);
   if (!(opt.skin > 0)) throw RuntimeError("the Verlet skin must be positive");
   law_ = select_law(opt.law);
   const int stride = opt.law.history_size();
@@ -112,6 +116,72 @@ void Simulation::narrow_phase() {
   for (const auto& b : w_.pw.batches) tab.pw[b.kind_a][b.kind_b](in, w_.pw, b.begin, b.end);
 }
 
+std::size_t Simulation::cell_count() {
+  return kMaxElemKinds * kMaxElemKinds + kMaxElemKinds * kNumWallKinds;
+}
+
+std::string Simulation::cell_name(std::size_t cell) {
+  const PairTable& tab = pair_table();
+  const char* n = nullptr;
+  if (cell < kMaxElemKinds * kMaxElemKinds) {
+    n = tab.pp_name[cell / kMaxElemKinds][cell % kMaxElemKinds];
+  } else {
+    const std::size_t c = cell - kMaxElemKinds * kMaxElemKinds;
+    n = tab.pw_name[c / kNumWallKinds][c % kNumWallKinds];
+  }
+  return n ? n : "cell" + std::to_string(cell);
+}
+
+namespace {
+std::uint16_t cell_of(bool wall, int a, int b) {
+  return static_cast<std::uint16_t>(wall ? kMaxElemKinds * kMaxElemKinds + a * kNumWallKinds + b
+                                         : a * kMaxElemKinds + b);
+}
+double seconds_since(std::chrono::steady_clock::time_point t0) {
+  return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+}
+}  // namespace
+
+StepProfile StepProfile::operator-(const StepProfile& o) const {
+  StepProfile d = *this;
+  d.steps -= o.steps;
+  d.rebuilds -= o.rebuilds;
+  d.broad_s -= o.broad_s;
+  d.rebuild_s -= o.rebuild_s;
+  d.contacts_s -= o.contacts_s;
+  d.bodies_s -= o.bodies_s;
+  d.post_s -= o.post_s;
+  for (std::size_t k = 0; k < d.cell_cpu_s.size() && k < o.cell_cpu_s.size(); ++k) {
+    d.cell_cpu_s[k] -= o.cell_cpu_s[k];
+    d.cell_rows[k] -= o.cell_rows[k];
+  }
+  return d;
+}
+
+std::vector<double> StepProfile::flat() const {
+  std::vector<double> v = {static_cast<double>(steps), static_cast<double>(rebuilds), broad_s,
+                           rebuild_s, contacts_s, bodies_s, post_s};
+  v.insert(v.end(), cell_cpu_s.begin(), cell_cpu_s.end());
+  for (auto r : cell_rows) v.push_back(static_cast<double>(r));
+  return v;
+}
+
+StepProfile StepProfile::from_flat(const std::vector<double>& v) {
+  StepProfile p;
+  const std::size_t nc = Simulation::cell_count();
+  if (v.size() != 7 + 2 * nc) throw RuntimeError("step profile of the wrong size in a checkpoint");
+  p.steps = static_cast<std::int64_t>(v[0]);
+  p.rebuilds = static_cast<std::int64_t>(v[1]);
+  p.broad_s = v[2];
+  p.rebuild_s = v[3];
+  p.contacts_s = v[4];
+  p.bodies_s = v[5];
+  p.post_s = v[6];
+  p.cell_cpu_s.assign(v.begin() + 7, v.begin() + 7 + static_cast<std::ptrdiff_t>(nc));
+  for (std::size_t k = 0; k < nc; ++k) p.cell_rows.push_back(static_cast<std::int64_t>(v[7 + nc + k]));
+  return p;
+}
+
 void Simulation::plan_chunks() {
   const PairTable& tab = pair_table();
   chunks_.clear();
@@ -119,8 +189,9 @@ void Simulation::plan_chunks() {
     const BatchKernel k = wall ? tab.pw[b.kind_a][b.kind_b] : tab.pp[b.kind_a][b.kind_b];
     const auto rows = static_cast<std::size_t>(wall ? tab.pw_chunk_rows(b.kind_a, b.kind_b)
                                                     : tab.pp_chunk_rows(b.kind_a, b.kind_b));
+    const std::uint16_t cell = cell_of(wall, b.kind_a, b.kind_b);
     for (std::size_t i = b.begin; i < b.end; i += rows)
-      chunks_.push_back({&set, k, wall, i, std::min(b.end, i + rows)});
+      chunks_.push_back({&set, k, wall, cell, i, std::min(b.end, i + rows)});
   };
   for (const auto& b : w_.pp.batches) add(w_.pp, false, b);
   for (const auto& b : w_.pw.batches) add(w_.pw, true, b);
@@ -131,11 +202,15 @@ void Simulation::contact_phase() {
   const NarrowInput in = narrow_input(w_);
   const LawInput law_in = law_input(w_);
   const auto n = static_cast<std::ptrdiff_t>(chunks_.size());
+  const std::size_t nc = cell_count();
+  const int nt = n >= kMinParallelChunks ? omp_get_max_threads() : 1;
+  thread_cell_cpu_.assign(static_cast<std::size_t>(nt) * nc, 0.0);
   // Exceptions cannot leave an OpenMP region: the first one is kept and thrown after it.
   std::exception_ptr error;
 #pragma omp parallel for schedule(dynamic, 1) if (n >= kMinParallelChunks)
   for (std::ptrdiff_t c = 0; c < n; ++c) {
     const Chunk& k = chunks_[static_cast<std::size_t>(c)];
+    const auto t0 = std::chrono::steady_clock::now();
     try {
       k.kernel(in, *k.set, k.begin, k.end);
       law_(law_in, k.wall ? opt_.particle_wall : opt_.particle_particle, *k.set, k.wall, k.begin,
@@ -144,28 +219,42 @@ void Simulation::contact_phase() {
 #pragma omp critical(ss_contact_error)
       if (!error) error = std::current_exception();
     }
+    thread_cell_cpu_[static_cast<std::size_t>(omp_get_thread_num()) * nc + k.cell] += seconds_since(t0);
   }
   if (error) std::rethrow_exception(error);
+  for (std::size_t t = 0; t < static_cast<std::size_t>(nt); ++t)
+    for (std::size_t k = 0; k < nc; ++k) prof_.cell_cpu_s[k] += thread_cell_cpu_[t * nc + k];
+  for (const Chunk& k : chunks_) prof_.cell_rows[k.cell] += static_cast<std::int64_t>(k.end - k.begin);
 }
 
 void Simulation::step() {
   using clock = std::chrono::steady_clock;
-  clock::time_point t0;
-  if (gov_) {
-    gov_->begin_step();
-    t0 = clock::now();
-  }
+  if (gov_) gov_->begin_step();
+  const auto t0 = clock::now();
   if (opt_.moving_walls)
     for (Wall& wl : w_.walls) wl.origin += wl.velocity * w_.dt;
   const bool rebuild = bp_.needs_rebuild(w_);
-  if (rebuild) bp_.rebuild(w_);
+  if (rebuild) {
+    const auto r0 = clock::now();
+    bp_.rebuild(w_);
+    prof_.rebuild_s += seconds_since(r0);
+    ++prof_.rebuilds;
+  }
+  const auto t1 = clock::now();
   contact_phase();
+  const auto t2 = clock::now();
   const double disp2 = step_bodies(w_, body_opt_, &bp_.elem_ref());
   bp_.note_displacement(disp2, w_.pose_epoch);
-  if (gov_) gov_->end_step(std::chrono::duration<double>(clock::now() - t0).count(), !rebuild);
+  const auto t3 = clock::now();
+  if (gov_) gov_->end_step(std::chrono::duration<double>(t3 - t0).count(), !rebuild);
   w_.time += w_.dt;
   ++w_.step;
   for (auto& s : post_) s.run();
+  prof_.broad_s += std::chrono::duration<double>(t1 - t0).count();
+  prof_.contacts_s += std::chrono::duration<double>(t2 - t1).count();
+  prof_.bodies_s += std::chrono::duration<double>(t3 - t2).count();
+  prof_.post_s += seconds_since(t3);
+  ++prof_.steps;
 }
 
 void Simulation::refresh_forces() {

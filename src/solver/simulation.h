@@ -33,6 +33,24 @@ struct PhysicsOptions {
 NarrowInput narrow_input(const World& w);
 LawInput law_input(const World& w);
 
+/// Where a simulation's time went, accumulated from its start (wall seconds per phase of the
+/// step, CPU seconds per pair-table cell summed over threads). Differences of two snapshots give
+/// the profile of a stretch of steps (Trial keeps one per device stage).
+struct StepProfile {
+  std::int64_t steps = 0, rebuilds = 0;
+  double broad_s = 0;     ///< walls, rebuild check and neighbour rebuilds
+  double rebuild_s = 0;   ///< of which neighbour rebuilds
+  double contacts_s = 0;  ///< the contact pass (narrow phase + law)
+  double bodies_s = 0;    ///< the body pass (gather, body forces, integration)
+  double post_s = 0;      ///< stages after integration (sinks, scene actions)
+  std::vector<double> cell_cpu_s;         ///< per cell (Simulation::cell_name), kernel + law
+  std::vector<std::int64_t> cell_rows;    ///< candidate rows processed per cell
+  StepProfile operator-(const StepProfile& o) const;
+  /// As doubles, for checkpoints (from_flat inverts it).
+  std::vector<double> flat() const;
+  static StepProfile from_flat(const std::vector<double>& v);
+};
+
 class Simulation {
  public:
   struct Stage {
@@ -70,6 +88,13 @@ class Simulation {
   /// Recomputes the contact geometry for the current positions without advancing (for output).
   void refresh_forces();
 
+  /// The accumulated profile (see StepProfile).
+  const StepProfile& profile() const { return prof_; }
+  void restore_profile(const StepProfile& p) { prof_ = p; }
+  /// Number of pair-table cells and their names ("sphere-sphere", "sphere-cylinder", ...).
+  static std::size_t cell_count();
+  static std::string cell_name(std::size_t cell);
+
   /// Fewer chunks than this run on one thread (a fork costs more than it saves).
   static constexpr std::ptrdiff_t kMinParallelChunks = 4;
 
@@ -79,6 +104,7 @@ class Simulation {
     ContactSet* set;
     BatchKernel kernel;
     bool wall;
+    std::uint16_t cell;
     std::size_t begin, end;
   };
   void narrow_phase();
@@ -93,6 +119,8 @@ class Simulation {
   std::vector<Chunk> chunks_;
   std::vector<Stage> post_;
   ThreadGovernor* gov_ = nullptr;
+  StepProfile prof_;
+  std::vector<double> thread_cell_cpu_;  ///< per thread x cell, reduced after each contact pass
 };
 
 }  // namespace ss

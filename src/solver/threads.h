@@ -55,7 +55,7 @@ class ThreadGovernor {
   static constexpr double kMinWindowSeconds = 0.02;
   static constexpr int kMaxWindowSteps = 4096;
   static constexpr double kFirstInterval = 0.25;  ///< s of wall time between probes, at first
-  static constexpr double kMaxInterval = 16.0;    ///< ... doubling up to this while nothing changes
+  static constexpr double kMaxInterval = 4.0;     ///< ... doubling up to this while nothing changes
   static constexpr double kSwitchGain = 0.95;     ///< switch when the probe is at least 5 % faster
   static constexpr double kSlowdown = 1.3;        ///< a window this much slower than the best: probe now
 

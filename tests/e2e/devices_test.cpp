@@ -49,6 +49,18 @@ void run_device(const std::string& dev, int particles) {
     }
     EXPECT_NEAR(theta, 0.5 * (mx + mn), 1e-9);  // Eq. 2
   }
+  // Where the time went: a row per stage whose steps add up to the trial's, and the kernel
+  // families of the scene (sphere-sphere at least) with their rows.
+  const auto steps = r.read_doubles("/profile/steps");
+  double sum = 0;
+  for (double s : steps) sum += s;
+  EXPECT_EQ(steps.size(), 3u);  // both devices have three stages
+  EXPECT_EQ(static_cast<std::int64_t>(sum), r.attr_int("/run", "steps"));
+  EXPECT_GT(r.read_doubles("/profile/kernels/sphere-sphere/rows")[0], 0.0);
+  const auto wall = r.read_doubles("/profile/wall_s");
+  const auto contacts_s = r.read_doubles("/profile/contacts_s");
+  for (std::size_t k = 0; k < wall.size(); ++k) EXPECT_LE(contacts_s[k], wall[k]);
+  EXPECT_NE(r.attr_string("/run", "thread_policy").find("wait policy"), std::string::npos);
   const auto ke = r.read_doubles("/series/kinetic_energy");
   ASSERT_FALSE(ke.empty());
   for (double e : ke) ASSERT_TRUE(std::isfinite(e));
