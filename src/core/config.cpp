@@ -5,7 +5,9 @@
 #include <toml++/toml.h>
 
 #include <cmath>
+#include <filesystem>
 #include <fstream>
+#include <functional>
 #include <map>
 #include <set>
 #include <sstream>
@@ -57,6 +59,108 @@ toml::table* ensure_table(toml::table& root, const std::string& path) {
   auto [it, ok] = pt->insert_or_assign(last, toml::table{});
   (void)ok;
   return it->second.as_table();
+}
+
+/// Most parts a key may have (a.b.c has 3): deeper keys are refused before parsing, since the
+/// parser and the tables recurse once per part.
+constexpr int kMaxKeyParts = 32;
+
+/// Refuses, before the TOML parser sees it, a key with more than kMaxKeyParts dotted parts (in
+/// a table header, before '=', or inside an inline table). Strings and comments are skipped.
+void check_key_depth(const std::string& text, const std::string& source) {
+  int line = 1, parts = 1;
+  bool key_ctx = true;           // reading a key (line start, after '{' or ',' in an inline table)
+  std::vector<char> nest;        // open '[' (value arrays and headers) and '{'
+  bool header = false;
+  for (std::size_t i = 0; i < text.size(); ++i) {
+    const char c = text[i];
+    auto fail = [&] {
+      throw ConfigError(source, "", "",
+                        "line " + std::to_string(line) + ": a key with more than " +
+                            std::to_string(kMaxKeyParts) + " dotted parts (nesting that deep is "
+                            "not a case file)");
+    };
+    if (c == '\n') {
+      ++line;
+      if (nest.empty() || header) {
+        key_ctx = true;
+        header = false;
+        nest.clear();
+      }
+      parts = 1;
+      continue;
+    }
+    if (c == '#') {
+      while (i + 1 < text.size() && text[i + 1] != '\n') ++i;
+      continue;
+    }
+    if (c == '"' || c == '\'') {
+      const bool triple = text.compare(i, 3, std::string(3, c)) == 0;
+      const std::string close = triple ? std::string(3, c) : std::string(1, c);
+      std::size_t j = i + close.size();
+      for (; j < text.size(); ++j) {
+        if (c == '"' && text[j] == '\\') {
+          ++j;
+          continue;
+        }
+        if (text[j] == '\n') ++line;
+        if (text.compare(j, close.size(), close) == 0) break;
+      }
+      i = std::min(text.size(), j + close.size()) - 1;
+      continue;
+    }
+    if (key_ctx) {
+      if (c == '.' && ++parts > kMaxKeyParts) fail();
+      if (c == '[' && nest.empty()) header = true;
+      if (c == '=') {
+        key_ctx = false;
+        parts = 1;
+      }
+      if (c == ']' && header) {
+        key_ctx = false;
+        parts = 1;
+      }
+      continue;
+    }
+    if (c == '[' || c == '{') nest.push_back(c);
+    if ((c == ']' || c == '}') && !nest.empty()) nest.pop_back();
+    if (c == '{' || (c == ',' && !nest.empty() && nest.back() == '{')) {
+      key_ctx = true;
+      parts = 1;
+    }
+  }
+}
+
+/// Checks a --set key: dotted parts of letters, digits, '_' and '-', each optionally indexed
+/// ([N]), at most kMaxKeyParts of them.
+void check_override_key(const std::string& assignment, const std::string& key) {
+  auto bad = [&](const std::string& why) {
+    throw ConfigError("--set " + assignment, key, "", why + "; a key is dotted parts of letters, "
+                      "digits, '_' and '-', each with an optional [index] for arrays of tables, "
+                      "e.g. scene.walls[0].radius");
+  };
+  int parts = 0;
+  std::size_t start = 0;
+  while (true) {
+    const std::size_t dot = key.find('.', start);
+    const std::string part = key.substr(start, dot == std::string::npos ? std::string::npos : dot - start);
+    if (++parts > kMaxKeyParts) bad("more than " + std::to_string(kMaxKeyParts) + " parts");
+    std::size_t k = 0;
+    while (k < part.size() && (std::isalnum(static_cast<unsigned char>(part[k])) || part[k] == '_' ||
+                               part[k] == '-'))
+      ++k;
+    if (k == 0) bad("an empty part");
+    while (k < part.size()) {  // [N][M]...
+      if (part[k] != '[') bad("'" + part + "' is not a key part");
+      std::size_t e = part.find(']', k);
+      if (e == std::string::npos || e == k + 1) bad("'" + part + "' has a malformed [index]");
+      for (std::size_t q = k + 1; q < e; ++q)
+        if (!std::isdigit(static_cast<unsigned char>(part[q]))) bad("'" + part + "' has a malformed [index]");
+      k = e + 1;
+    }
+    if (dot == std::string::npos) break;
+    start = dot + 1;
+  }
 }
 
 }  // namespace
@@ -115,6 +219,7 @@ Config& Config::operator=(const Config& o) {
 Config Config::from_string(const std::string& text, const std::string& source) {
   Config c;
   c.impl_->source = source;
+  check_key_depth(text, source);
   try {
     c.impl_->root = toml::parse(text, source);
   } catch (const toml::parse_error& e) {
@@ -128,6 +233,9 @@ Config Config::from_string(const std::string& text, const std::string& source) {
 }
 
 Config Config::from_file(const std::string& path) {
+  std::error_code ec;
+  if (std::filesystem::is_directory(path, ec))
+    throw ConfigError(path, "", "", "is a directory, not a case file (give a .toml file)");
   std::ifstream in(path, std::ios::binary);
   if (!in) throw ConfigError(path, "", "", "cannot open the case file (missing or unreadable)");
   std::stringstream ss;
@@ -142,12 +250,7 @@ void Config::set_override(const std::string& assignment) {
                       "expected key=value, e.g. --set contact.normal=hertz");
   std::string key = assignment.substr(0, eq);
   std::string value = assignment.substr(eq + 1);
-  for (char ch : key)
-    if (!(std::isalnum(static_cast<unsigned char>(ch)) || ch == '_' || ch == '.' || ch == '-' ||
-          ch == '[' || ch == ']'))
-      throw ConfigError("--set " + assignment, key, "",
-                        "a key is made of letters, digits, '_', '-', '.' and [index] for arrays of "
-                        "tables, e.g. scene.walls[0].radius");
+  check_override_key(assignment, key);
   toml::table parsed;
   bool ok = true;
   try {
@@ -178,6 +281,10 @@ const std::string& Config::source() const { return impl_->source; }
 bool Config::has(const std::string& key) const {
   return static_cast<bool>(impl_->root.at_path(key));
 }
+
+std::string fmt_number(double v) { return fmt_num(v); }
+
+std::string Config::where(const std::string& key) const { return impl_->where(key); }
 
 void Config::fail(const std::string& key, const std::string& value,
                   const std::string& allowed) const {
@@ -371,14 +478,35 @@ std::size_t Config::table_array_size(const std::string& key) {
 
 void Config::mark_known(const std::string& key) { impl_->known.insert(key); }
 
+void Config::mark_known_from(const Config& other, const std::string& prefix) {
+  for (const auto& k : other.impl_->known)
+    if (k.rfind(prefix, 0) == 0) impl_->known.insert(k);
+}
+
 void Config::check_unknown_keys() const {
   // Walk every leaf; report the first one never asked for.
   std::function<void(const toml::table&, const std::string&)> walk;
   walk = [&](const toml::table& t, const std::string& prefix) {
     for (auto&& [k, v] : t) {
-      const std::string path = prefix.empty() ? std::string(k.str()) : prefix + "." + std::string(k.str());
+      const std::string name(k.str());
+      const std::string path = prefix.empty() ? name : prefix + "." + name;
+      // A quoted key like "contact.normal" = ... is one key with a dot in its name, not the
+      // nested key contact.normal: refuse it rather than let it pass for the real one.
+      if (name.empty() || name.find_first_of(".[]\"' \t") != std::string::npos)
+        throw ConfigError(impl_->where(path), "\"" + name + "\"", node_text(v),
+                          "a quoted key with '.', brackets, quotes or spaces in its name is not a "
+                          "key of a case file; write the dotted key without quotes (a.b = ...) or "
+                          "a table [a]");
       if (impl_->known.count(path)) continue;
       if (const toml::table* sub = v.as_table()) {
+        if (sub->empty()) {
+          // An empty table is unknown unless some key below it is known.
+          bool used = false;
+          for (const auto& kk : impl_->known) used = used || kk.rfind(path + ".", 0) == 0;
+          if (!used)
+            throw ConfigError(impl_->where(path), path, "(an empty table)",
+                              "unknown table (a typo of a table name?)");
+        }
         walk(*sub, path);
         continue;
       }

@@ -78,6 +78,8 @@ class Config {
   std::size_t table_array_size(const std::string& key);
   /// Marks a key as known without reading it (for keys read elsewhere, e.g. by the CLI).
   void mark_known(const std::string& key);
+  /// Marks as known every key under `prefix` that `other` (a copy of this configuration) read.
+  void mark_known_from(const Config& other, const std::string& prefix);
 
   /// Throws a ConfigError for the first key that no getter asked for, listing the keys that are
   /// allowed in its table.
@@ -89,6 +91,9 @@ class Config {
   /// The benchmark facts (data/tc105.toml as compiled in) as a read-only Config.
   static const Config& tc105();
 
+  /// Where `key` came from, for messages: the --set assignment that gave it, else the source.
+  std::string where(const std::string& key) const;
+
   /// Throws a ConfigError for `key` with the given value text and explanation.
   [[noreturn]] void fail(const std::string& key, const std::string& value,
                          const std::string& allowed) const;
@@ -97,6 +102,9 @@ class Config {
   struct Impl;
   std::unique_ptr<Impl> impl_;
 };
+
+/// A number for messages: up to 10 significant digits, exponent form when large or small.
+std::string fmt_number(double v);
 
 /// The contents of data/tc105.toml, compiled into the program.
 const char* tc105_toml_text();

@@ -38,4 +38,12 @@ class RuntimeError : public std::runtime_error {
   using std::runtime_error::runtime_error;
 };
 
+/// A run whose physics went wrong: non-finite values, energy from nowhere, an overlap or a step
+/// far beyond what the contact model allows, a jammed device. The trial stops; its result, if
+/// written, is marked failed, and the program exits with code 3.
+class UnstableError : public RuntimeError {
+ public:
+  using RuntimeError::RuntimeError;
+};
+
 }  // namespace ss

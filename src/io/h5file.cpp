@@ -15,6 +15,7 @@
 #include <type_traits>
 #include <utility>
 
+#include "core/atomic_file.h"
 #include "core/error.h"
 
 namespace ss::io {
@@ -339,6 +340,38 @@ Handle open_dataset(hid_t file, const std::string& fname, const std::string& pat
   return o;
 }
 
+// ---------------------------------------------------------------------------------------------
+// The checksum in the user block: "SSRESULT1\nfnv1a64 <16 hex digits>\nbytes <n>\n" then zeros,
+// over bytes [kUserBlock, n) of the file.
+
+constexpr std::size_t kUserBlock = 512;
+constexpr char kSignature[] = "SSRESULT1\n";
+
+void stamp_user_block(std::string& image) {
+  const std::uint64_t h = fnv1a64(image.data() + kUserBlock, image.size() - kUserBlock);
+  char head[128];
+  const int len = std::snprintf(head, sizeof head, "%sfnv1a64 %016llx\nbytes %zu\n", kSignature,
+                                static_cast<unsigned long long>(h), image.size());
+  std::memcpy(image.data(), head, static_cast<std::size_t>(len));
+}
+
+void verify_user_block(const std::string& path, const std::string& file) {
+  auto bad = [&](const std::string& why) {
+    throw RuntimeError("result file '" + path + "' " + why);
+  };
+  if (file.size() <= kUserBlock || file.compare(0, sizeof kSignature - 1, kSignature) != 0)
+    bad("is not a shapestudy result, or is corrupt (no SSRESULT1 checksum header; results of "
+        "shapestudy before 0.2 lack it and are read by the Python scripts only)");
+  unsigned long long h = 0;
+  std::size_t n = 0;
+  if (std::sscanf(file.c_str() + sizeof kSignature - 1, "fnv1a64 %16llx\nbytes %zu", &h, &n) != 2)
+    bad("has a damaged checksum header");
+  if (n != file.size()) bad("is truncated or has extra bytes (length " + std::to_string(file.size()) +
+                            ", header says " + std::to_string(n) + ")");
+  if (h != fnv1a64(file.data() + kUserBlock, file.size() - kUserBlock))
+    bad("is corrupt (checksum mismatch)");
+}
+
 }  // namespace
 
 // =============================================================================================
@@ -347,18 +380,22 @@ Handle open_dataset(hid_t file, const std::string& fname, const std::string& pat
 H5Writer::H5Writer(std::string path) : path_(std::move(path)), tmp_(path_ + ".tmp") {
   silence_hdf5();
   if (path_.empty()) throw RuntimeError("HDF5 writer: empty file name");
-  // Strong close: H5Fclose also closes anything still open, so the file is really closed
-  // before the rename.
+  // The file is built in memory (core driver, no backing store): HDF5 never writes to the disk,
+  // so a full disk cannot leave it with a half-written file open (which crashed in its exit
+  // handler). commit() takes the image, stamps the checksum into the user block and writes it
+  // atomically. Strong close: H5Fclose closes anything still open.
   Handle fapl = checked(H5Pcreate(H5P_FILE_ACCESS), H5Pclose, tmp_, "", "cannot create property list");
   check(H5Pset_fclose_degree(fapl.get(), H5F_CLOSE_STRONG), tmp_, "", "cannot set close degree");
-  file_ = H5Fcreate(tmp_.c_str(), H5F_ACC_TRUNC, H5P_DEFAULT, fapl.get());
+  check(H5Pset_fapl_core(fapl.get(), 1 << 20, 0), tmp_, "", "cannot set the in-memory driver");
+  Handle fcpl = checked(H5Pcreate(H5P_FILE_CREATE), H5Pclose, tmp_, "", "cannot create property list");
+  check(H5Pset_userblock(fcpl.get(), kUserBlock), tmp_, "", "cannot reserve the user block");
+  file_ = H5Fcreate(tmp_.c_str(), H5F_ACC_TRUNC, fcpl.get(), fapl.get());
   if (file_ < 0) fail_h5(tmp_, "", "cannot create file");
 }
 
 H5Writer::~H5Writer() {
-  if (file_ >= 0) H5Fclose(file_);
+  if (file_ >= 0) H5Fclose(file_);  // in memory: nothing reaches the disk
   file_ = -1;
-  if (!committed_) std::remove(tmp_.c_str());  // result ignored: the file may not exist
 }
 
 void H5Writer::group(const std::string& path) {
@@ -491,6 +528,7 @@ void H5Writer::copy_from(const std::string& src_file, const std::string& src_pat
   if (file_ < 0) fail(tmp_, obj_desc("object", normalize(dst_path)), "writer already committed");
   const auto comps = split_path(dst_path);
   if (comps.size() > 1) ensure_groups(file_, tmp_, comps, comps.size() - 1);
+  verify_user_block(src_file, read_file(src_file, "result file"));
   const hid_t src = H5Fopen(src_file.c_str(), H5F_ACC_RDONLY, H5P_DEFAULT);
   if (src < 0) fail_h5(src_file, "", "cannot open file for copying");
   const herr_t rc = H5Ocopy(src, normalize(src_path).c_str(), file_,
@@ -502,13 +540,18 @@ void H5Writer::copy_from(const std::string& src_file, const std::string& src_pat
 void H5Writer::commit() {
   if (file_ < 0) fail(tmp_, "", "writer already committed");
   check(H5Fflush(file_, H5F_SCOPE_LOCAL), tmp_, "", "cannot flush");
+  const ssize_t n = H5Fget_file_image(file_, nullptr, 0);
+  if (n <= static_cast<ssize_t>(kUserBlock)) fail_h5(tmp_, "", "cannot get the file image");
+  std::string image(static_cast<std::size_t>(n), '\0');
+  if (H5Fget_file_image(file_, image.data(), image.size()) != n)
+    fail_h5(tmp_, "", "cannot get the file image");
   const herr_t rc = H5Fclose(file_);
   file_ = -1;
   check(rc, tmp_, "", "cannot close");
-  if (std::rename(tmp_.c_str(), path_.c_str()) != 0) {
-    const int err = errno;
-    fail(tmp_, "", "cannot rename to '" + path_ + "': " + std::strerror(err));
-  }
+  // The image starts at the superblock (without the reserved user block): prepend the block.
+  if (image.compare(0, 8, "\x89HDF\r\n\x1a\n", 8) == 0) image.insert(0, kUserBlock, '\0');
+  stamp_user_block(image);
+  write_file_atomic(path_, image);
   committed_ = true;
 }
 
@@ -517,6 +560,8 @@ void H5Writer::commit() {
 
 H5Reader::H5Reader(const std::string& path) : path_(path) {
   silence_hdf5();
+  // Verified before HDF5 parses a byte of it: a corrupt file cannot crash the library.
+  verify_user_block(path_, read_file(path_, "result file"));
   file_ = H5Fopen(path_.c_str(), H5F_ACC_RDONLY, H5P_DEFAULT);
   if (file_ < 0) fail_h5(path_, "", "cannot open file for reading");
 }

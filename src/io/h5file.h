@@ -12,10 +12,12 @@
 
 namespace ss::io {
 
-/// Writes one HDF5 file atomically. Everything goes to "<path>.tmp"; commit() flushes, closes
-/// and renames it to <path> (std::rename, same directory, replacing an existing file). If the
-/// writer is destroyed without a successful commit() the temporary file is removed, so a crashed
-/// or failed run never leaves a half-written result under the final name.
+/// Writes one HDF5 file atomically. The file is built in memory; commit() stamps a checksum of it
+/// into its 512-byte user block ("SSRESULT1", FNV-1a 64 of every byte after the block) and
+/// writes it with write_file_atomic (core/atomic_file.h): "<path>.tmp", fsync, rename. A writer
+/// destroyed without a successful commit() writes nothing, so a crashed or failed run, or a full
+/// disk, never leaves a half-written result under the final name. H5Reader verifies the checksum
+/// before HDF5 reads the file.
 ///
 /// Datasets are stored little-endian (float64, int64, int32). Datasets with more than 4096
 /// elements are chunked and gzip-compressed (level 4); smaller ones are contiguous.
@@ -74,7 +76,8 @@ class H5Writer {
   bool committed_ = false;
 };
 
-/// Read-only access to an HDF5 file (any HDF5 file, not only ones written by H5Writer).
+/// Read-only access to a result file written by H5Writer: its checksum is verified first, so a
+/// truncated or corrupt file is refused with a message instead of reaching libhdf5.
 class H5Reader {
  public:
   /// Opens `path` read-only; throws ss::RuntimeError naming the path if it cannot be opened.

@@ -89,17 +89,19 @@ CaseSetup resolve_case(const CaseOverrides& o) {
                   : 1.0;
   }
 
-  // Every representation's section is read (so typos in any of them are caught); the chosen one
-  // builds the template.
+  // Every representation's table is read and checked (so a typo in any of them is caught);
+  // only the chosen one builds its template.
+  TemplateBuilder builder;
   for (const auto& r : representations()) {
     if (c.shape == r.name) {
-      c.tmpl = r.build(cfg);
+      builder = r.prepare(cfg);
     } else {
-      Config scratch = cfg;  // validate the other sections without recording them
-      (void)r.build(scratch);
-      cfg.mark_known(std::string("shape.") + r.name);
+      Config scratch = cfg;  // check the other tables without recording their values
+      (void)r.prepare(scratch);
+      cfg.mark_known_from(scratch, std::string("shape.") + r.name + ".");
     }
   }
+  c.tmpl = builder();
 
   // Contact law.
   LawChoice& law = c.phys.law;
@@ -131,33 +133,74 @@ CaseSetup resolve_case(const CaseOverrides& o) {
   for (const auto& e : c.tmpl.elements) rmax = std::max(rmax, e.radius);
   c.phys.skin = rmax * cfg.number("solver.skin_fraction", 0.25, Bounds::open_closed(0, 2), "");
   c.phys.global_damping = cfg.number("solver.global_damping", 0.0, Bounds::closed(0, 0.99), "");
+  c.max_overlap_fraction = cfg.number("solver.max_overlap_fraction", 0.25, Bounds::open_closed(0, 1),
+                                      "(of the contact radius: beyond it a run stops as unstable)");
 
   // Time step.
-  const double fref = cfg.number("time.reference_force", 0.1, Bounds::positive(), "N");
+  const double fref = cfg.number("time.reference_force", 0.1, Bounds::closed(1e-9, 1e9), "N");
   c.ts = estimate_time_step({c.tmpl}, law, c.phys.particle_particle, c.phys.particle_wall, fref);
   const double dt = cfg.number("time.dt", 0.0, Bounds::nonneg(), "s");
-  const double frac = cfg.number("time.dt_fraction", 0.2, Bounds::positive(), "");
+  // Below 1e-3 dt_cr a trial takes millions of times longer than the round robin's smallest
+  // steps (0.01 dt_cr) and still gains nothing: such a value is a typo, refused before it hangs.
+  const double frac = cfg.number("time.dt_fraction", 0.2, Bounds::closed(1e-3, 100),
+                                 "(of dt_cr = sqrt(M / K_n))");
   c.dt = dt > 0 ? dt : frac * c.ts.dt_cr;
+  if (dt > 0 && dt < 1e-3 * c.ts.dt_cr)
+    cfg.fail("time.dt", fmt_number(dt) + " s",
+             "must be at least 1e-3 dt_cr = " + fmt_number(1e-3 * c.ts.dt_cr) +
+                 " s (or 0: time.dt_fraction x dt_cr)");
   if (c.dt > c.ts.dt_stable && !o.force) {
     std::ostringstream s;
     s << "the time step " << c.dt << " s is above the stable step " << c.ts.dt_stable
       << " s (sqrt(m_eff / k_max), m_eff = " << c.ts.m_eff << " kg, " << c.ts.how
       << "); choose time.dt <= " << c.ts.dt_stable << " or time.dt_fraction <= "
       << c.ts.dt_stable / c.ts.dt_cr << ", or pass --force to run anyway";
-    cfg.fail(dt > 0 ? "time.dt" : "time.dt_fraction", std::to_string(dt > 0 ? dt : frac), s.str());
+    cfg.fail(dt > 0 ? "time.dt" : "time.dt_fraction", fmt_number(dt > 0 ? dt : frac), s.str());
   }
 
-  c.rest.speed = cfg.number("rest.speed", Bounds::positive(), "m/s");
-  c.rest.check_interval = cfg.number("rest.check_interval", 0.01, Bounds::positive(), "s");
-  c.settle_min_time = cfg.number("stages.settle_min_time", 0.1, Bounds::nonneg(), "s");
-  c.settle_max_time = cfg.number("stages.settle_max_time", 4.0, Bounds::positive(), "s");
-  c.series_interval = cfg.number("output.series_interval", 0.01, Bounds::positive(), "s");
-  c.checkpoint_interval = cfg.number("output.checkpoint_interval", 0.0, Bounds::nonneg(), "s");
+  c.rest.speed = cfg.number("rest.speed", Bounds::closed(1e-9, 1e3), "m/s");
+  c.settle_min_time = cfg.number("stages.settle_min_time", 0.1, Bounds::closed(0, 1e4), "s");
+  c.settle_max_time = cfg.number("stages.settle_max_time", 4.0, Bounds::open_closed(0, 1e4), "s");
+  if (c.settle_max_time < c.settle_min_time)
+    cfg.fail("stages.settle_max_time", fmt_number(c.settle_max_time) + " s",
+             "must be at least stages.settle_min_time (" + fmt_number(c.settle_min_time) + " s)");
+  // Rest, the settle limits and the sinks are checked every check_interval: it must be short
+  // against the stages, else a stage would overrun its limits by up to one interval.
+  const double check_max = std::min(1.0, 0.25 * c.settle_max_time);
+  c.rest.check_interval =
+      cfg.number("rest.check_interval", std::min(0.01, check_max), Bounds::closed(c.dt, check_max),
+                 "s (at least one time step, at most 1 s and settle_max_time / 4)");
+  c.series_interval = cfg.number("output.series_interval", 0.01, Bounds::closed(c.dt, 1e4),
+                                 "s (at least one time step)");
+  c.checkpoint_interval = cfg.number("output.checkpoint_interval", 0.0, Bounds::closed(0, 1e7),
+                                     "s of wall time (0: no checkpoints)");
 
   // Device keys are read (and checked) here too, so `info` and the run fail alike.
   auto dev = make_device(c.device);
   dev->configure(cfg, c.scale, c.tmpl);
   if (custom) c.particles = dev->particle_count();
+
+  // The longest the stages can run (durations, motions at their speed, settling limits), in
+  // steps: a value that would run for years is refused before it starts.
+  const auto max_steps = cfg.integer("run.max_steps", 1000000000, 1, 1000000000000000LL);
+  double t_max = 0;
+  for (const StageDef& s : dev->stages()) {
+    if (s.duration >= 0) {
+      t_max += s.duration;
+      continue;
+    }
+    double motion = 0;
+    for (const auto& m : s.motions)
+      if (!m.until_clear) motion = std::max(motion, m.distance / m.velocity.norm());
+    t_max += motion + c.settle_max_time;
+  }
+  if (t_max / c.dt > static_cast<double>(max_steps)) {
+    std::ostringstream m;
+    m << "the stages may run " << t_max << " s of simulated time, " << t_max / c.dt
+      << " steps of " << c.dt << " s, more than run.max_steps = " << max_steps
+      << ": check the time step, the stage durations and the motion speeds (or raise run.max_steps)";
+    cfg.fail(dt > 0 ? "time.dt" : "time.dt_fraction", fmt_number(dt > 0 ? dt : frac), m.str());
+  }
 
   cfg.check_unknown_keys();
   return c;

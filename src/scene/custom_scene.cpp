@@ -115,7 +115,8 @@ class CustomScene final : public DeviceScene {
       const std::string k = "scene.stages[" + std::to_string(i) + "]";
       StageDef s;
       s.name = cfg.text(k + ".name", "stage " + std::to_string(i + 1));
-      s.duration = cfg.number(k + ".duration", -1.0, Bounds::any(), "s (negative: until rest)");
+      s.duration = cfg.number(k + ".duration", -1.0, Bounds::closed(-1e300, 1e6),
+                              "s (negative: until rest)");
       const std::size_t nm = cfg.table_array_size(k + ".motions");
       for (std::size_t j = 0; j < nm; ++j) {
         const std::string m = k + ".motions[" + std::to_string(j) + "]";
@@ -130,8 +131,9 @@ class CustomScene final : public DeviceScene {
         StageMotion mo;
         mo.wall = idx;
         mo.velocity = cfg.vec3(m + ".velocity", Vec3::Zero());
-        mo.distance = cfg.number(m + ".distance", Bounds::positive(), "m");
-        if (mo.velocity.norm() <= 0) cfg.fail(m + ".velocity", "[0, 0, 0]", "a motion needs a velocity");
+        mo.distance = cfg.number(m + ".distance", Bounds::open_closed(0, 1e3), "m");
+        if (!(mo.velocity.norm() >= 1e-9))
+          cfg.fail(m + ".velocity", "", "a motion needs a velocity of at least 1e-9 m/s");
         s.motions.push_back(mo);
       }
       stages_.push_back(s);
@@ -144,7 +146,10 @@ class CustomScene final : public DeviceScene {
     } else if (cfg.has("scene.duration")) {
       cfg.fail("scene.duration", "", "not used when [[scene.stages]] are given (give each a duration)");
     }
-    sink_z_ = cfg.number("scene.sink_below", -std::numeric_limits<double>::max(), Bounds::any(), "m");
+    // No sink unless asked (no number is recorded then, so the resolved case reads back).
+    sink_z_ = -std::numeric_limits<double>::infinity();
+    if (cfg.has("scene.sink_below")) sink_z_ = cfg.number("scene.sink_below", Bounds::any(), "m");
+    else cfg.mark_known("scene.sink_below");
 
     aor_ = cfg.choice("scene.measure", "none", {"none", "I", "II"});
     if (aor_ == "I") {
@@ -153,6 +158,13 @@ class CustomScene final : public DeviceScene {
       g1_.y_min = cfg.number("scene.aor.y_min", Bounds::any(), "m");
       g1_.y_max = cfg.number("scene.aor.y_max", Bounds::any(), "m");
       g1_.floor_z = cfg.number("scene.aor.floor_z", 0.0, Bounds::any(), "m");
+      if (!(g1_.x_front > g1_.x_back))
+        cfg.fail("scene.aor.x_front", fmt_number(g1_.x_front) + " m",
+                 "must exceed scene.aor.x_back (" + fmt_number(g1_.x_back) +
+                     " m): the toe is in front of the back wall");
+      if (!(g1_.y_max > g1_.y_min))
+        cfg.fail("scene.aor.y_max", fmt_number(g1_.y_max) + " m",
+                 "must exceed scene.aor.y_min (" + fmt_number(g1_.y_min) + " m)");
     } else if (aor_ == "II") {
       g2_.axis_x = cfg.number("scene.aor.axis_x", 0.0, Bounds::any(), "m");
       g2_.axis_y = cfg.number("scene.aor.axis_y", 0.0, Bounds::any(), "m");

@@ -138,6 +138,17 @@ class DeviceI final : public DeviceScene {
   // to the toe.
   std::string check_after_stage(int k, const World& w) const override {
     if (k != 1) return "";
+    // The plate is out: every particle must have fallen into the lower box.
+    std::size_t above = 0;
+    for (std::uint32_t b = 0; b < w.bodies.size(); ++b)
+      if (w.bodies.alive[b] && w.bodies.x[b].z() > H1_ + rb_) ++above;
+    if (above > 0) {
+      std::ostringstream m;
+      m << "the upper box jammed: " << above << " particles are still above the plate level ("
+        << H1_ * 1e3 << " mm) after 'remove the plate'; the fill did not happen as the procedure "
+           "assumes, so no AOR is measured";
+      throw UnstableError(m.str());
+    }
     double top = 0;
     for (std::size_t e = 0; e < w.elems.size(); ++e)
       if (w.elems.alive[e] && w.elems.pos[e].x() <= L_)

@@ -1,6 +1,7 @@
 #include "scene/runner.h"
 
 #include "contact/pair_table.h"
+#include "core/config.h"
 #include "core/error.h"
 #include "core/version.h"
 #include "io/checkpoint.h"
@@ -44,14 +45,137 @@ Trial::Trial(const CaseSetup& c) : c_(c) {
     bool any = false;
     for (std::uint32_t b = 0; b < world_.bodies.size(); ++b)
       if (world_.bodies.alive[b] && device_->should_sink(world_, b)) {
+        st_.energy_removed += body_energy(b);
         world_.kill_body(b);
         any = true;
       }
     if (any) sim_->broad_phase().invalidate();
   });
   initial_ = io::BodySnapshot::of(world_);
-  reset_kernel_counters();
   st_.stage_end_time.assign(stages_.size(), -1.0);
+  min_element_radius_ = 1e300;
+  for (const auto& e : c_.tmpl.elements) min_element_radius_ = std::min(min_element_radius_, e.radius);
+  check_initial_state();
+  reset_kernel_counters();
+}
+
+double Trial::body_energy(std::uint32_t b) const {
+  const BodyArrays& B = world_.bodies;
+  return 0.5 * B.mass[b] * B.v[b].squaredNorm() + 0.5 * B.L[b].dot(B.w[b]) -
+         B.mass[b] * c_.phys.gravity.dot(B.x[b]);
+}
+
+double Trial::mechanical_energy() const {
+  double e = 0;
+  for (std::uint32_t b = 0; b < world_.bodies.size(); ++b)
+    if (world_.bodies.alive[b]) e += body_energy(b);
+  return e;
+}
+
+void Trial::check_initial_state() {
+  // Elastic energy at the start (generated particles do not overlap; placed ones may a little).
+  sim_->refresh_forces();
+  double elastic = 0, worst = 0;
+  std::size_t worst_row = 0;
+  bool worst_wall = false;
+  auto scan = [&](const ContactSet& s, const PairParams& p, bool wall) {
+    for (std::size_t i = 0; i < s.size(); ++i) {
+      if (!s.touching[i]) continue;
+      const ContactGeom& g = s.geom[i];
+      elastic += elastic_energy(c_.phys.law, p, g.overlap, g.r_eff);
+      const double f = g.r_eff > 0 ? g.overlap / g.r_eff : 0.0;
+      if (f > worst) {
+        worst = f;
+        worst_row = i;
+        worst_wall = wall;
+      }
+    }
+  };
+  scan(world_.pp, c_.phys.particle_particle, false);
+  scan(world_.pw, c_.phys.particle_wall, true);
+  // The energy budget: what the start holds; the scale: the start plus what gravity can give
+  // over the height of the scene.
+  st_.energy_start = mechanical_energy() + elastic;
+  double zmin = 1e300, zmax = -1e300, m = 0;
+  for (std::uint32_t b = 0; b < world_.bodies.size(); ++b) {
+    zmin = std::min(zmin, world_.bodies.x[b].z());
+    zmax = std::max(zmax, world_.bodies.x[b].z());
+    m += world_.bodies.mass[b];
+  }
+  for (const Wall& wl : world_.walls) {
+    const Vec3 p = wall_closest_point(wl, Vec3(0, 0, -1e6));
+    zmin = std::min(zmin, p.z());
+  }
+  const double height = std::max(0.0, zmax - zmin) + 2 * c_.tmpl.bound_radius;
+  double ke = 0;
+  for (std::uint32_t b = 0; b < world_.bodies.size(); ++b)
+    ke += 0.5 * world_.bodies.mass[b] * world_.bodies.v[b].squaredNorm() +
+          0.5 * world_.bodies.L[b].dot(world_.bodies.w[b]);
+  st_.energy_scale = ke + elastic + m * c_.phys.gravity.norm() * height;
+
+  if (c_.device != "custom") return;
+  // Placed bodies: a deep overlap at the start is refused (it would launch them), and so is a
+  // speed the time step cannot follow.
+  if (worst > RunLimits::kMaxInitialOverlap) {
+    const ContactSet& s = worst_wall ? world_.pw : world_.pp;
+    const std::uint32_t ba = world_.elems.body[s.a[worst_row]];
+    std::ostringstream m2;
+    m2 << "body " << ba << " overlaps "
+       << (worst_wall ? "wall '" + world_.walls[s.b[worst_row]].name + "'"
+                      : "body " + std::to_string(world_.elems.body[s.b[worst_row]]))
+       << " by " << s.geom[worst_row].overlap * 1e3 << " mm at the start, "
+       << 100 * worst << " % of the contact radius (at most "
+       << 100 * RunLimits::kMaxInitialOverlap << " % is accepted): place the bodies apart";
+    throw ConfigError(c_.case_source, "scene.bodies", "", m2.str());
+  }
+  for (std::uint32_t b = 0; b < world_.bodies.size(); ++b) {
+    const double sp = world_.bodies.v[b].norm() + world_.bodies.w[b].norm() * c_.tmpl.lever_arm;
+    if (sp * c_.dt > RunLimits::kMaxStepFraction * min_element_radius_) {
+      std::ostringstream m2;
+      m2 << "body " << b << " moves " << sp * c_.dt * 1e3 << " mm in one time step of " << c_.dt
+         << " s (speed " << sp << " m/s), more than " << RunLimits::kMaxStepFraction
+         << " of the smallest element radius (" << min_element_radius_ * 1e3
+         << " mm): it could pass through a wall; lower its velocity or time.dt_fraction";
+      throw ConfigError(c_.case_source, "scene.bodies[" + std::to_string(b) + "].velocity", "",
+                        m2.str());
+    }
+  }
+}
+
+void Trial::check_physics() {
+  const double ke = world_.kinetic_energy();
+  if (!std::isfinite(ke))
+    throw UnstableError("the kinetic energy is not finite at t = " + fmt_number(world_.time) +
+                        " s: the run is unstable (time step, overlap or stiffness)");
+  // Energy from nowhere: what the bodies hold now (and took with them when they sank) can
+  // exceed the start plus the walls' work only by integration error.
+  const double now = mechanical_energy() + st_.energy_removed;
+  const double supplied = st_.energy_start + sim_->wall_work();
+  const double tol = RunLimits::kEnergyTolerance * (st_.energy_scale + std::abs(sim_->wall_work())) + 1e-15;
+  if (now > supplied + tol) {
+    std::ostringstream m;
+    m << "energy from nowhere at t = " << world_.time << " s: the bodies hold " << now
+      << " J (kinetic " << ke << " J) against " << supplied
+      << " J supplied by the start, gravity and the walls: the run is unstable (a time step "
+         "above the stable one, or a contact stiffer than the time step assumes)";
+    throw UnstableError(m.str());
+  }
+  // Overlaps far beyond what the contact law is meant for.
+  double worst = 0;
+  auto scan = [&](const ContactSet& s) {
+    for (std::size_t i = 0; i < s.size(); ++i)
+      if (s.touching[i] && s.geom[i].r_eff > 0)
+        worst = std::max(worst, s.geom[i].overlap / s.geom[i].r_eff);
+  };
+  scan(world_.pp);
+  scan(world_.pw);
+  if (worst > c_.max_overlap_fraction) {
+    std::ostringstream m;
+    m << "an overlap reached " << 100 * worst << " % of its contact radius at t = " << world_.time
+      << " s (solver.max_overlap_fraction = " << c_.max_overlap_fraction
+      << "): the contacts are too soft for the loads, or the run is unstable";
+    throw UnstableError(m.str());
+  }
 }
 
 bool Trial::at_rest() const {
@@ -104,12 +228,17 @@ void transfer(IO& io, State& st, Wall& wall_time, Start& start_time) {
   io.io(st.stage_prof);
   io.io(st.stage_wall);
   io.io(st.stage_wall_begin);
+  io.io(st.energy_start);
+  io.io(st.energy_scale);
+  io.io(st.energy_removed);
+  io.io(st.wall_work);
   io.io(wall_time);
   io.io(start_time);
 }
 }  // namespace
 
-void Trial::checkpoint(const std::string& path) const {
+void Trial::checkpoint(const std::string& path) {
+  st_.wall_work = sim_->wall_work();
   io::BinWriter out(path);
   out.str(c_.cfg.resolved_toml());
   io::write_world_state(out, world_, sim_->broad_phase());
@@ -124,6 +253,26 @@ void Trial::resume(const std::string& path) {
   io::read_world_state(in, world_, sim_->broad_phase());
   transfer(in, st_, wall_time_, start_time_);
   sim_->restore_profile(StepProfile::from_flat(in.vec<double>()));
+  sim_->set_wall_work(st_.wall_work);
+  if (!in.at_end()) in.bad("has extra data after the run state");
+  // The run state must fit the case: stage index, per-motion arrays, series of equal length.
+  const auto& se = st_.series;
+  const std::size_t ns = se.time.size();
+  const bool series_ok = se.kinetic_energy.size() == ns && se.contacts.size() == ns &&
+                         se.bodies.size() == ns && se.stage.size() == ns;
+  const bool stage_ok = st_.stage >= 0 && st_.stage <= static_cast<int>(stages_.size()) &&
+                        st_.stage_end_time.size() == stages_.size();
+  bool motion_ok = st_.motion_start.size() == st_.motion_active.size();
+  if (stage_ok && st_.stage < static_cast<int>(stages_.size()) && st_.stage_begun)
+    motion_ok = motion_ok &&
+                st_.motion_start.size() == stages_[static_cast<std::size_t>(st_.stage)].motions.size();
+  const std::size_t width = sim_->profile().flat().size();
+  const bool prof_ok = st_.stage_prof.size() == st_.stage_wall.size() * width &&
+                       (st_.prof_begin.empty() || st_.prof_begin.size() == width);
+  if (!series_ok || !stage_ok || !motion_ok || !prof_ok)
+    in.bad("holds a run state that does not fit the case (stages, motions or series)");
+  if (!std::isfinite(st_.energy_start) || !std::isfinite(st_.wall_work) || !std::isfinite(wall_time_))
+    in.bad("holds a non-finite run state");
 }
 
 bool Trial::run(const RunControl& rc) {
@@ -161,6 +310,15 @@ bool Trial::run(const RunControl& rc) {
     };
     if (!st_.stage_begun) begin_stage(s);
     sim_->step();
+    if (sim_->max_speed() * world_.dt > RunLimits::kMaxStepFraction * min_element_radius_) {
+      std::ostringstream m;
+      m << "a body moved " << sim_->max_speed() * world_.dt * 1e3 << " mm in one step at t = "
+        << world_.time << " s (speed " << sim_->max_speed() << " m/s), more than "
+        << RunLimits::kMaxStepFraction << " of the smallest element radius ("
+        << min_element_radius_ * 1e3 << " mm): it can pass through a wall or a particle; the run "
+           "is unstable, or needs a smaller time.dt_fraction";
+      throw UnstableError(m.str());
+    }
     // Motions by distance stop exactly at their target.
     for (std::size_t k = 0; k < s.motions.size(); ++k) {
       if (!st_.motion_active[k] || s.motions[k].until_clear) continue;
@@ -190,9 +348,7 @@ bool Trial::run(const RunControl& rc) {
       bool moving = false;
       for (auto a : st_.motion_active) moving = moving || a;
       if (!moving && st_.motions_end < 0) st_.motions_end = world_.time;
-      if (!std::isfinite(world_.kinetic_energy()))
-        throw RuntimeError("the kinetic energy is not finite at t = " + std::to_string(world_.time) +
-                           " s: the run is unstable (time step, overlap or stiffness)");
+      check_physics();
       if (!moving && s.duration < 0) {
         const double since = world_.time - st_.motions_end;
         const double in_stage = world_.time - st_.stage_start;

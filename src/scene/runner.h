@@ -39,6 +39,24 @@ struct RunState {
   std::vector<double> stage_prof;   ///< per ended stage, its StepProfile::flat() delta
   std::vector<double> stage_wall;   ///< per ended stage, its wall time (s)
   double stage_wall_begin = 0;      ///< trial wall time when the current stage began
+  double energy_start = 0;          ///< kinetic + potential + elastic energy at the start (J)
+  double energy_scale = 0;          ///< size of the energies of the scene (J), for the tolerance
+  double energy_removed = 0;        ///< kinetic + potential energy of the bodies sunk (J)
+  double wall_work = 0;             ///< work of the moving walls (Simulation::wall_work) (J)
+};
+
+/// Limits of a run that goes wrong (docs/reliability.md): beyond them the trial stops with an
+/// UnstableError.
+struct RunLimits {
+  /// A body's fastest point may move at most this fraction of the smallest element radius in one
+  /// step (more can pass through a wall or a particle without a contact).
+  static constexpr double kMaxStepFraction = 0.25;
+  /// Energy may exceed what the start, gravity and the walls supplied by this fraction of the
+  /// scene's energy scale (integration error is far smaller; a blow-up far larger).
+  static constexpr double kEnergyTolerance = 0.05;
+  /// Placed bodies (custom scenes) may overlap at the start by at most this fraction of the
+  /// contact radius.
+  static constexpr double kMaxInitialOverlap = 0.05;
 };
 
 class Trial {
@@ -52,12 +70,21 @@ class Trial {
   Simulation& simulation() { return *sim_; }
   const DeviceScene& device() const { return *device_; }
   /// Writes a checkpoint now.
-  void checkpoint(const std::string& path) const;
+  void checkpoint(const std::string& path);
   /// Restores the state of a checkpoint written by a trial of the same case.
   void resume(const std::string& path);
 
  private:
   bool at_rest() const;
+  /// Kinetic + gravitational potential energy of the live bodies (J).
+  double mechanical_energy() const;
+  /// Kinetic + potential energy of body b (J).
+  double body_energy(std::uint32_t b) const;
+  /// Throws UnstableError when energy, overlap or speed went beyond what the run allows.
+  void check_physics();
+  /// Refuses a custom scene whose placed bodies overlap deeply or move too fast for the step.
+  void check_initial_state();
+  double min_element_radius_ = 0;
   void begin_stage(const StageDef& s);
   /// Wall time of the trial so far, across resumes.
   double wall_now() const;

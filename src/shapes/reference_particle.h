@@ -21,8 +21,19 @@ struct ReferenceParticle {
   std::vector<Vec3> body_centres() const;
 };
 
-/// Reads [particle] (sphere_radius, sphere_centres, density) and computes the union's mass
-/// properties.
+/// The keys of [particle], read and checked (nothing computed).
+struct ReferenceSpec {
+  std::vector<Vec3> centres;
+  double radius = 0;
+  double density = 0;
+};
+
+/// Reads and checks [particle] (sphere_radius, sphere_centres, density).
+ReferenceSpec read_reference_spec(Config& cfg);
+/// The reference particle of a spec: the union's mass properties (computed once per spec in a
+/// process and then reused; thread-safe).
+ReferenceParticle reference_particle(const ReferenceSpec& spec);
+/// Both in one.
 ReferenceParticle read_reference_particle(Config& cfg);
 
 }  // namespace ss

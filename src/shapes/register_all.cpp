@@ -10,14 +10,14 @@ namespace ss {
 
 const std::vector<Representation>& representations() {
   static const std::vector<Representation> reps = {
-      {"clump", "rigid union of spheres (TC105: the four given spheres)", &build_clump},
+      {"clump", "rigid union of spheres (TC105: the four given spheres)", &prepare_clump},
       {"sphere", "one sphere per particle, equal volume by default (pair with rolling resistance)",
-       &build_sphere},
+       &prepare_sphere},
       {"potential", "rounded convex potential particle (Houlsby 2009): rounded hull of the spheres",
-       &build_potential},
+       &prepare_potential},
       {"levelset",
        "level set on an OpenVDB grid with surface nodes (Kawamoto 2016): the union of the spheres",
-       &build_levelset},
+       &prepare_levelset},
   };
   return reps;
 }

@@ -4,15 +4,23 @@
 #include "core/config.h"
 #include "shapes/shape.h"
 
+#include <functional>
 #include <string>
 #include <vector>
 
 namespace ss {
 
+/// Builds a template from what `prepare` read (the expensive part: hulls, grids, cubature).
+using TemplateBuilder = std::function<ShapeTemplate()>;
+
 struct Representation {
   const char* name;     ///< value of --shape / run.shape
   const char* summary;  ///< one line for --help and `info`
-  ShapeTemplate (*build)(Config& cfg);
+  /// Reads and checks every key the representation uses (its table shape.<name>, [particle]),
+  /// building nothing: a bad key or value is a ConfigError here. The case reads every
+  /// representation's table this way, so that a typo in any of them is caught, and builds only
+  /// the chosen one.
+  TemplateBuilder (*prepare)(Config& cfg);
 };
 
 /// All registered representations (src/shapes/register_all.cpp).

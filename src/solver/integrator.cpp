@@ -143,7 +143,7 @@ void gather_contact_forces(World& w) {
   }
 }
 
-double step_bodies(World& w, const BodyStepOptions& o, const std::vector<Vec3>* elem_ref) {
+BodyStepResult step_bodies(World& w, const BodyStepOptions& o, const std::vector<Vec3>* elem_ref) {
   BodyArrays& B = w.bodies;
   ElementArrays& E = w.elems;
   const double dt = w.dt;
@@ -153,8 +153,11 @@ double step_bodies(World& w, const BodyStepOptions& o, const std::vector<Vec3>* 
   const bool damping = o.global_damping > 0;
   const Vec3* ref = elem_ref && elem_ref->size() == E.size() ? elem_ref->data() : nullptr;
   const auto n = static_cast<std::ptrdiff_t>(B.size());
-  double disp2 = 0;
-#pragma omp parallel for schedule(dynamic, kBodyChunk) reduction(max : disp2) if (n > kOmpMinBodies)
+  double disp2 = 0, speed = 0;
+  int bad = 0;
+  const ShapeTemplate* tmpl = w.templates.data();
+#pragma omp parallel for schedule(dynamic, kBodyChunk) reduction(max : disp2, speed) \
+    reduction(| : bad) if (n > kOmpMinBodies)
   for (std::ptrdiff_t ii = 0; ii < n; ++ii) {
     const auto i = static_cast<std::size_t>(ii);
     if (!B.alive[i]) {
@@ -169,13 +172,21 @@ double step_bodies(World& w, const BodyStepOptions& o, const std::vector<Vec3>* 
     B.f[i] = f;
     B.t[i] = t;
     integrate_body(B, E, i, dt);
+    // Fastest point of the body: |v| + |w| L (L its largest lever arm); NaN or inf is flagged.
+    const double sp = B.v[i].norm() + B.w[i].norm() * tmpl[B.tmpl[i]].lever_arm;
+    if (!(sp < 1e300) || !B.x[i].allFinite()) bad = 1;
+    speed = std::max(speed, sp);
     if (ref) {
       const std::uint32_t e0 = B.elem_begin[i], ne = B.elem_count[i];
       for (std::uint32_t k = 0; k < ne; ++k)
         disp2 = std::max(disp2, (E.pos[e0 + k] - ref[e0 + k]).squaredNorm());
     }
   }
-  return ref ? disp2 : -1.0;
+  BodyStepResult r;
+  r.max_disp2 = ref ? disp2 : -1.0;
+  r.max_speed = speed;
+  r.finite = bad == 0;
+  return r;
 }
 
 }  // namespace ss

@@ -32,7 +32,12 @@ struct BodyStepOptions {
 /// gather_contact_forces + gravity + damping + integrate_bodies in sequence (bit-identical).
 /// With `elem_ref` (the broad phase's reference positions, same size as the elements) it returns
 /// the largest squared displacement of a live element from its reference, else -1.
-double step_bodies(World& w, const BodyStepOptions& o, const std::vector<Vec3>* elem_ref);
+struct BodyStepResult {
+  double max_disp2 = -1;  ///< largest squared element displacement from elem_ref (-1: none)
+  double max_speed = 0;   ///< largest |v| + |w| L over live bodies (L: the template's lever arm)
+  bool finite = true;     ///< false when some live body's position or velocity is not finite
+};
+BodyStepResult step_bodies(World& w, const BodyStepOptions& o, const std::vector<Vec3>* elem_ref);
 
 /// Bodies per unit of parallel work in step_bodies, and the count below which it runs on one
 /// thread.

@@ -1,6 +1,7 @@
 #include "solver/simulation.h"
 
 #include "contact/pair_table.h"
+#include "core/config.h"
 #include "core/error.h"
 #include "solver/integrator.h"
 
@@ -222,6 +223,14 @@ void Simulation::contact_phase() {
     thread_cell_cpu_[static_cast<std::size_t>(omp_get_thread_num()) * nc + k.cell] += seconds_since(t0);
   }
   if (error) std::rethrow_exception(error);
+  // Force on each wall (from the particles) and the work the moving walls do on them.
+  if (!w_.walls.empty()) {
+    for (Wall& wl : w_.walls) wl.force.setZero();
+    const ContactSet& W = w_.pw;
+    for (std::size_t i = 0; i < W.size(); ++i)
+      if (W.touching[i]) w_.walls[W.b[i]].force -= W.force[i];
+    for (const Wall& wl : w_.walls) wall_work_ -= wl.force.dot(wl.velocity) * w_.dt;
+  }
   for (std::size_t t = 0; t < static_cast<std::size_t>(nt); ++t)
     for (std::size_t k = 0; k < nc; ++k) prof_.cell_cpu_s[k] += thread_cell_cpu_[t * nc + k];
   for (const Chunk& k : chunks_) prof_.cell_rows[k.cell] += static_cast<std::int64_t>(k.end - k.begin);
@@ -243,8 +252,17 @@ void Simulation::step() {
   const auto t1 = clock::now();
   contact_phase();
   const auto t2 = clock::now();
-  const double disp2 = step_bodies(w_, body_opt_, &bp_.elem_ref());
-  bp_.note_displacement(disp2, w_.pose_epoch);
+  const BodyStepResult br = step_bodies(w_, body_opt_, &bp_.elem_ref());
+  // A non-finite state stops here, before the broad phase would grid it.
+  if (!br.finite) {
+    w_.time += w_.dt;
+    ++w_.step;
+    throw UnstableError("a body's position or velocity is not finite at step " +
+                        std::to_string(w_.step) + " (t = " + fmt_number(w_.time) +
+                        " s): the run is unstable (time step, overlap or stiffness)");
+  }
+  bp_.note_displacement(br.max_disp2, w_.pose_epoch);
+  max_speed_ = br.max_speed;
   const auto t3 = clock::now();
   if (gov_) gov_->end_step(std::chrono::duration<double>(t3 - t0).count(), !rebuild);
   w_.time += w_.dt;

@@ -88,6 +88,12 @@ class Simulation {
   /// Recomputes the contact geometry for the current positions without advancing (for output).
   void refresh_forces();
 
+  /// Largest |v| + |w| L of a live body after the last step (m/s).
+  double max_speed() const { return max_speed_; }
+  /// Work the moving walls have done on the particles since the start (J; checkpointed).
+  double wall_work() const { return wall_work_; }
+  void set_wall_work(double w) { wall_work_ = w; }
+
   /// The accumulated profile (see StepProfile).
   const StepProfile& profile() const { return prof_; }
   void restore_profile(const StepProfile& p) { prof_ = p; }
@@ -120,6 +126,7 @@ class Simulation {
   std::vector<Stage> post_;
   ThreadGovernor* gov_ = nullptr;
   StepProfile prof_;
+  double max_speed_ = 0, wall_work_ = 0;
   std::vector<double> thread_cell_cpu_;  ///< per thread x cell, reduced after each contact pass
 };
 

@@ -177,7 +177,8 @@ TEST(H5File, DestroyedWithoutCommitLeavesNothing) {
   {
     H5Writer w(f);
     w.dataset("/x", {1}, &v);
-    EXPECT_TRUE(fs::exists(f + ".tmp"));
+    // The file is built in memory: nothing is on the disk before commit().
+    EXPECT_FALSE(fs::exists(f + ".tmp"));
     EXPECT_FALSE(fs::exists(f));
   }
   EXPECT_FALSE(fs::exists(f));
@@ -217,8 +218,12 @@ TEST(H5File, CommitRenames) {
 TEST(H5File, WriterInMissingDirectoryThrows) {
   TempDir dir;
   const std::string f = dir.file("no/such/dir/out.h5");
-  const std::string msg = error_message([&] { H5Writer w(f); });
-  EXPECT_NE(msg.find(f + ".tmp"), std::string::npos) << msg;
+  const std::string msg = error_message([&] {
+    H5Writer w(f);
+    w.commit();
+  });
+  EXPECT_NE(msg.find(f), std::string::npos) << msg;
+  EXPECT_NE(msg.find("No such file or directory"), std::string::npos) << msg;
 }
 
 TEST(H5File, MissingFileDatasetAttributeThrow) {

@@ -66,7 +66,7 @@ TEST(ConfigErrors, NegativeRadius) {
   const std::string m = error_of(with_sets({"particle.sphere_radius=-0.003"}));
   EXPECT_NE(m.find("particle.sphere_radius"), std::string::npos) << m;
   EXPECT_NE(m.find("-0.003"), std::string::npos) << m;
-  EXPECT_NE(m.find("> 0"), std::string::npos) << m;
+  EXPECT_NE(m.find("[1e-09, 1000]"), std::string::npos) << m;  // the allowed range
 }
 
 TEST(ConfigErrors, UnknownModelName) {

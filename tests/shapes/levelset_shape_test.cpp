@@ -86,7 +86,7 @@ TEST(LevelSetShape, Tc105MassPropertiesAgainstTheExactUnion) {
 TEST(LevelSetShape, BuiltFromTheCaseFile) {
   Config cfg = test::tc105_case("II");
   cfg.set_override("shape.levelset.node_count=500");
-  const ShapeTemplate t = find_representation("levelset")->build(cfg);
+  const ShapeTemplate t = find_representation("levelset")->prepare(cfg)();
   EXPECT_EQ(t.representation, "levelset");
   ASSERT_EQ(t.elements.size(), 1u);
   EXPECT_EQ(t.elements[0].kind, kElemLevelSet);
@@ -97,7 +97,7 @@ TEST(LevelSetShape, BuiltFromTheCaseFile) {
   EXPECT_NE(describe_levelset(t).find("KiB"), std::string::npos);
   Config bad = test::tc105_case("II");
   bad.set_override("shape.levelset.max_overlap_fraction=0.2");  // deeper than the 4-voxel band
-  EXPECT_ANY_THROW(find_representation("levelset")->build(bad));
+  EXPECT_ANY_THROW(find_representation("levelset")->prepare(bad)());
 }
 
 // A closed triangle mesh (a 6 mm cube, OFF) through meshToSignedDistanceField.

@@ -122,6 +122,12 @@ LawFn select_law(const LawChoice& c) {
   throw RuntimeError("unknown normal model '" + c.normal + "'");
 }
 
+double elastic_energy(const LawChoice& c, const PairParams& p, double delta, double r_eff) {
+  if (!(delta > 0)) return 0.0;
+  if (c.normal == "hertz") return 8.0 / 15.0 * p.e_star * std::sqrt(r_eff) * std::pow(delta, 2.5);
+  return 0.5 * p.kn * delta * delta;
+}
+
 int LawChoice::history_size() const {
   int h = 0;
   if (tangential == "spring") h += law::TangentialSpring::history;

@@ -46,6 +46,10 @@ using LawFn = void (*)(const LawInput& in, const PairParams& p, ContactSet& s, b
 /// The instantiation for a choice (throws for an unknown combination).
 LawFn select_law(const LawChoice& c);
 
+/// Elastic energy stored in a contact of overlap delta: linear k_n delta^2 / 2, Hertz
+/// 8/15 E* sqrt(R*) delta^(5/2) (the energy checks of a run).
+double elastic_energy(const LawChoice& c, const PairParams& p, double delta, double r_eff);
+
 /// Allowed values per slot, for validation and messages.
 const std::vector<std::string>& normal_models();
 const std::vector<std::string>& damping_models();

@@ -5,14 +5,16 @@
 
 namespace ss {
 
-ShapeTemplate build_clump(Config& cfg) {
-  const ReferenceParticle ref = read_reference_particle(cfg);
+ShapeTemplate build_clump(Config& cfg) { return prepare_clump(cfg)(); }
+
+std::function<ShapeTemplate()> prepare_clump(Config& cfg) {
+  const ReferenceSpec ref_spec = read_reference_spec(cfg);
   const std::string members = cfg.choice("shape.clump.members", "reference", {"reference", "custom"});
   const std::string method = cfg.choice("shape.clump.mass_properties", "union", {"union", "sum"});
   const double iso_tol = cfg.number("shape.clump.isotropic_tolerance", 1e-3, Bounds::closed(0, 1));
 
-  std::vector<Vec3> centres = ref.centres;
-  std::vector<double> radii = ref.radii;
+  std::vector<Vec3> centres = ref_spec.centres;
+  std::vector<double> radii(centres.size(), ref_spec.radius);
   if (members == "custom") {
     centres = cfg.vec3_list("shape.clump.centres");
     radii = cfg.number_list("shape.clump.radii", Bounds::positive());
@@ -24,7 +26,8 @@ ShapeTemplate build_clump(Config& cfg) {
     cfg.mark_known("shape.clump.centres");
     cfg.mark_known("shape.clump.radii");
   }
-
+  return [=] {
+  const ReferenceParticle ref = reference_particle(ref_spec);
   SolidProperties s;
   double tol = 0;
   if (method == "union") {
@@ -69,6 +72,7 @@ ShapeTemplate build_clump(Config& cfg) {
   // reference clump they coincide with the members.
   for (const Vec3& c : ref.centres) t.reference_points.push_back(R.transpose() * (c - s.centroid));
   return t;
+  };
 }
 
 }  // namespace ss

@@ -3,6 +3,8 @@
 // mass and 21 % too much inertia.
 #pragma once
 
+#include <functional>
+
 #include "core/config.h"
 #include "shapes/shape.h"
 
@@ -10,5 +12,7 @@ namespace ss {
 
 /// Builds the clump template from [shape.clump] (and [particle] for the reference spheres).
 ShapeTemplate build_clump(Config& cfg);
+/// Reads and checks the same keys without building; returns the builder (registry.h).
+std::function<ShapeTemplate()> prepare_clump(Config& cfg);
 
 }  // namespace ss

@@ -2,6 +2,7 @@
 
 #include "core/error.h"
 #include "shapes/levelset/levelset_vdb.h"
+#include "shapes/mesh_io.h"
 #include "shapes/reference_particle.h"
 
 #include <algorithm>
@@ -178,12 +179,10 @@ ShapeTemplate levelset_template(const LevelSetSpec& sp, double rho, double iso_t
     if (!(curv > 0)) curv = *std::min_element(sp.radii.begin(), sp.radii.end());
     source = "union of " + std::to_string(sp.centres.size()) + " spheres";
   } else {
-    std::vector<Vec3> V;
-    std::vector<std::array<int, 3>> T;
-    read_mesh(sp.mesh_path, V, T);
-    for (Vec3& p : V) p *= sp.mesh_scale;
-    v = vdb_from_mesh(V, T, h, sp.band_in, sp.band_out);
-    source = "mesh " + sp.mesh_path + " (" + std::to_string(T.size()) + " triangles)";
+    Mesh m = read_mesh(sp.mesh_path, MeshNeeds{.closed = true});
+    for (Vec3& p : m.vertices) p *= sp.mesh_scale;
+    v = vdb_from_mesh(m.vertices, m.triangles, h, sp.band_in, sp.band_out);
+    source = "mesh " + sp.mesh_path + " (" + std::to_string(m.triangles.size()) + " triangles)";
   }
   auto g = std::make_shared<LevelSetGeometry>();
   g->grid = std::move(v.dense);
@@ -233,64 +232,77 @@ ShapeTemplate levelset_template(const LevelSetSpec& sp, double rho, double iso_t
   return t;
 }
 
-ShapeTemplate build_levelset(Config& cfg) {
-  const ReferenceParticle ref = read_reference_particle(cfg);
+ShapeTemplate build_levelset(Config& cfg) { return prepare_levelset(cfg)(); }
+
+std::function<ShapeTemplate()> prepare_levelset(Config& cfg) {
+  const ReferenceSpec ref_spec = read_reference_spec(cfg);
   const std::string P = "shape.levelset.";
   const std::string src = cfg.choice(P + "source", "reference", {"reference", "mesh"});
-  const double frac = cfg.number(P + "voxel_fraction", 0.02, Bounds::open_closed(0, 0.5),
+  // Below d/250 the dense grid of one template passes a few hundred megabytes.
+  const double frac = cfg.number(P + "voxel_fraction", 0.02, Bounds::closed(0.004, 0.5),
                                  "(voxel size / volume-equivalent diameter)");
   const double band = cfg.number(P + "band_width", 4.0, Bounds::closed(3, 1000), "voxels");
-  const double band_ext = cfg.number(P + "exterior_band_width", 0.0, Bounds::nonneg(),
+  const double band_ext = cfg.number(P + "exterior_band_width", 0.0, Bounds::closed(0, 1000),
                                      "voxels (0: band_width)");
-  const auto nodes = cfg.integer(P + "node_count", 2000, 4, 10000000);
+  const auto nodes = cfg.integer(P + "node_count", 2000, 4, 100000);
   const double max_ov = cfg.number(P + "max_overlap_fraction", 0.02, Bounds::closed(0, 1),
                                    "(of the volume-equivalent diameter)");
   const double iso_tol = cfg.number(P + "isotropic_tolerance", 1e-3, Bounds::closed(0, 1));
-  const double curv = cfg.number(P + "curvature_radius", 0.0, Bounds::nonneg(),
+  const double curv = cfg.number(P + "curvature_radius", 0.0, Bounds::closed(0, 1e3),
                                  "m (0: the smallest sphere radius / equivalent radius)");
-  LevelSetSpec sp;
-  double d_eq = std::cbrt(6 * ref.solid.volume / kPi);
-  std::vector<Vec3> ref_input;
+  std::string mesh_path;
+  double mesh_scale = 1.0;
   if (src == "mesh") {
-    sp.mesh_path = cfg.text(P + "mesh_file", "");
-    sp.mesh_scale = cfg.number(P + "mesh_scale", 1.0, Bounds::positive(), "m per mesh unit");
-    if (sp.mesh_path.empty()) cfg.fail(P + "mesh_file", "\"\"", "a mesh file (OBJ, OFF or ASCII STL)");
-    // Particle size of the mesh: volume by the divergence theorem.
-    std::vector<Vec3> V;
-    std::vector<std::array<int, 3>> T;
-    try {
-      read_mesh(sp.mesh_path, V, T);
-    } catch (const RuntimeError& e) {
-      cfg.fail(P + "mesh_file", "\"" + sp.mesh_path + "\"", e.what());
-    }
-    double vol = 0;
-    for (const auto& f : T)
-      vol += V[f[0]].dot(V[f[1]].cross(V[f[2]])) / 6.0;
-    vol = std::abs(vol) * std::pow(sp.mesh_scale, 3);
-    if (!(vol > 0)) cfg.fail(P + "mesh_file", "\"" + sp.mesh_path + "\"", "a closed mesh with volume");
-    d_eq = std::cbrt(6 * vol / kPi);
-    for (const Vec3& c : ref.centres) ref_input.push_back(c - ref.solid.centroid);
+    mesh_path = cfg.text(P + "mesh_file", "");
+    mesh_scale = cfg.number(P + "mesh_scale", 1.0, Bounds::closed(1e-9, 1e9), "m per mesh unit");
+    if (mesh_path.empty()) cfg.fail(P + "mesh_file", "\"\"", "a mesh file (OBJ, OFF or STL)");
   } else {
     cfg.mark_known(P + "mesh_file");
     cfg.mark_known(P + "mesh_scale");
-    sp.centres = ref.centres;
-    sp.radii = ref.radii;
-    ref_input = ref.centres;
   }
-  sp.h = frac * d_eq;
-  sp.band_in = band * sp.h;
-  sp.band_out = (band_ext > 0 ? band_ext : band) * sp.h;
-  sp.nodes = static_cast<int>(nodes);
-  sp.max_overlap = max_ov * d_eq;
-  sp.curvature_radius = curv;
-  ShapeTemplate t;
-  try {
-    t = levelset_template(sp, ref.density, iso_tol, ref_input);
-  } catch (const RuntimeError& e) {
-    cfg.fail(P + (src == "mesh" ? "mesh_file" : "band_width"), "", e.what());
-  }
-  t.reference_volume = ref.solid.volume;
-  return t;
+  const std::string where_mesh = cfg.where(P + "mesh_file"), where_band = cfg.where(P + "band_width");
+  return [=]() -> ShapeTemplate {
+    const ReferenceParticle ref = reference_particle(ref_spec);
+    LevelSetSpec sp;
+    double d_eq = std::cbrt(6 * ref.solid.volume / kPi);
+    std::vector<Vec3> ref_input;
+    if (src == "mesh") {
+      sp.mesh_path = mesh_path;
+      sp.mesh_scale = mesh_scale;
+      // Particle size of the mesh: volume by the divergence theorem.
+      Mesh m;
+      try {
+        m = read_mesh(sp.mesh_path, MeshNeeds{.closed = true});
+      } catch (const RuntimeError& e) {
+        throw ConfigError(where_mesh, P + "mesh_file", "\"" + sp.mesh_path + "\"", e.what());
+      }
+      const double vol = std::abs(m.signed_volume()) * std::pow(sp.mesh_scale, 3);
+      if (!(vol > 0))
+        throw ConfigError(where_mesh, P + "mesh_file", "\"" + sp.mesh_path + "\"",
+                          "a closed mesh that encloses a volume");
+      d_eq = std::cbrt(6 * vol / kPi);
+      for (const Vec3& c : ref.centres) ref_input.push_back(c - ref.solid.centroid);
+    } else {
+      sp.centres = ref.centres;
+      sp.radii = ref.radii;
+      ref_input = ref.centres;
+    }
+    sp.h = frac * d_eq;
+    sp.band_in = band * sp.h;
+    sp.band_out = (band_ext > 0 ? band_ext : band) * sp.h;
+    sp.nodes = static_cast<int>(nodes);
+    sp.max_overlap = max_ov * d_eq;
+    sp.curvature_radius = curv;
+    ShapeTemplate t;
+    try {
+      t = levelset_template(sp, ref.density, iso_tol, ref_input);
+    } catch (const RuntimeError& e) {
+      if (src == "mesh") throw ConfigError(where_mesh, P + "mesh_file", "", e.what());
+      throw ConfigError(where_band, P + "band_width", "", e.what());
+    }
+    t.reference_volume = ref.solid.volume;
+    return t;
+  };
 }
 
 std::string describe_levelset(const ShapeTemplate& t) {

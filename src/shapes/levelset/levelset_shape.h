@@ -5,6 +5,8 @@
 // openvdb::tools::meshToSignedDistanceField). Mass properties integrated from the grid.
 #pragma once
 
+#include <functional>
+
 #include "core/config.h"
 #include "shapes/levelset/levelset_geometry.h"
 #include "shapes/shape.h"
@@ -51,6 +53,8 @@ ShapeTemplate levelset_template(const LevelSetSpec& spec, double rho, double iso
 
 /// Builds the template from [shape.levelset] (and [particle]).
 ShapeTemplate build_levelset(Config& cfg);
+/// Reads and checks the same keys without building; returns the builder (registry.h).
+std::function<ShapeTemplate()> prepare_levelset(Config& cfg);
 
 /// One paragraph for `shapestudy info`: grid size, voxel, band, nodes, memory.
 std::string describe_levelset(const ShapeTemplate& t);

@@ -8,11 +8,8 @@
 #include <openvdb/tools/SignedFloodFill.h>
 
 #include <algorithm>
-#include <cctype>
 #include <cmath>
-#include <fstream>
 #include <mutex>
-#include <sstream>
 
 namespace ss {
 
@@ -110,100 +107,13 @@ VdbLevelSet vdb_from_mesh(const std::vector<Vec3>& vertices,
   return finish(grid, box.min(), box.max(), h, std::max(band_in, band_out));
 }
 
-void read_mesh(const std::string& path, std::vector<Vec3>& V, std::vector<std::array<int, 3>>& T) {
-  std::ifstream f(path);
-  if (!f) throw RuntimeError("cannot open mesh file " + path);
-  std::string ext = path.substr(path.find_last_of('.') + 1);
-  for (auto& c : ext) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
-  V.clear();
-  T.clear();
-  auto fan = [&](const std::vector<int>& poly) {
-    for (std::size_t i = 1; i + 1 < poly.size(); ++i) T.push_back({poly[0], poly[i], poly[i + 1]});
-  };
-  std::string line;
-  if (ext == "obj") {
-    while (std::getline(f, line)) {
-      std::istringstream s(line);
-      std::string tag;
-      s >> tag;
-      if (tag == "v") {
-        double x, y, z;
-        if (!(s >> x >> y >> z)) throw RuntimeError(path + ": bad vertex line: " + line);
-        V.emplace_back(x, y, z);
-      } else if (tag == "f") {
-        std::vector<int> poly;
-        std::string tok;
-        while (s >> tok) {
-          const int idx = std::stoi(tok.substr(0, tok.find('/')));
-          poly.push_back(idx > 0 ? idx - 1 : static_cast<int>(V.size()) + idx);
-        }
-        if (poly.size() < 3) throw RuntimeError(path + ": face with fewer than 3 vertices");
-        fan(poly);
-      }
-    }
-  } else if (ext == "off") {
-    auto next = [&]() {
-      while (std::getline(f, line)) {
-        const auto p = line.find('#');
-        if (p != std::string::npos) line.resize(p);
-        if (line.find_first_not_of(" \t\r") != std::string::npos) return true;
-      }
-      return false;
-    };
-    if (!next() || line.rfind("OFF", 0) != 0) throw RuntimeError(path + ": not an OFF file");
-    std::istringstream hd(line.substr(3));
-    int nv = -1, nf = -1;
-    if (!(hd >> nv >> nf)) {
-      if (!next()) throw RuntimeError(path + ": missing OFF counts");
-      std::istringstream c(line);
-      c >> nv >> nf;
-    }
-    if (nv <= 0 || nf <= 0) throw RuntimeError(path + ": bad OFF counts");
-    for (int i = 0; i < nv; ++i) {
-      double x, y, z;
-      if (!next()) throw RuntimeError(path + ": too few vertices");
-      std::istringstream s(line);
-      s >> x >> y >> z;
-      V.emplace_back(x, y, z);
-    }
-    for (int i = 0; i < nf; ++i) {
-      if (!next()) throw RuntimeError(path + ": too few faces");
-      std::istringstream s(line);
-      int n = 0;
-      s >> n;
-      std::vector<int> poly(static_cast<std::size_t>(std::max(n, 0)));
-      for (int& q : poly) s >> q;
-      if (n < 3 || !s) throw RuntimeError(path + ": bad face line: " + line);
-      fan(poly);
-    }
-  } else if (ext == "stl") {
-    std::vector<int> tri;
-    while (std::getline(f, line)) {
-      std::istringstream s(line);
-      std::string tag;
-      s >> tag;
-      if (tag == "vertex") {
-        double x, y, z;
-        if (!(s >> x >> y >> z)) throw RuntimeError(path + ": bad vertex line (binary STL is not read)");
-        // Shared corners are not merged: meshToSignedDistanceField does not need a manifold.
-        V.emplace_back(x, y, z);
-        tri.push_back(static_cast<int>(V.size()) - 1);
-        if (tri.size() == 3) {
-          T.push_back({tri[0], tri[1], tri[2]});
-          tri.clear();
-        }
-      }
-    }
-  } else {
-    throw RuntimeError("mesh file " + path + ": unknown extension (obj, off, stl)");
-  }
-  if (V.empty() || T.empty()) throw RuntimeError("mesh file " + path + " has no triangles");
-}
-
 void vdb_sample(const void* g, const std::vector<Vec3>& points, std::vector<double>& phi) {
   const auto& grid = *static_cast<const openvdb::FloatGrid*>(g);
+  // The sampler keeps a reference to the accessor: the accessor must outlive it (a temporary
+  // here was a stack-use-after-scope).
+  const openvdb::FloatGrid::ConstAccessor acc = grid.getConstAccessor();
   openvdb::tools::GridSampler<openvdb::FloatGrid::ConstAccessor, openvdb::tools::BoxSampler> s(
-      grid.getConstAccessor(), grid.transform());
+      acc, grid.transform());
   phi.resize(points.size());
   for (std::size_t i = 0; i < points.size(); ++i)
     phi[i] = s.wsSample(openvdb::Vec3R(points[i].x(), points[i].y(), points[i].z()));

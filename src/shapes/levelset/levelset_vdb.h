@@ -32,11 +32,6 @@ VdbLevelSet vdb_from_mesh(const std::vector<Vec3>& vertices,
                           const std::vector<std::array<int, 3>>& triangles, double h,
                           double band_in, double band_out);
 
-/// Reads a closed triangle mesh: Wavefront OBJ (v / f, polygons fanned), OFF, or ASCII STL.
-/// Throws RuntimeError with the reason.
-void read_mesh(const std::string& path, std::vector<Vec3>& vertices,
-               std::vector<std::array<int, 3>>& triangles);
-
 /// openvdb::tools::BoxSampler (trilinear, world space) on the grid at each point: the reference
 /// for the dense copy and for the timing that chose it.
 void vdb_sample(const void* grid, const std::vector<Vec3>& points, std::vector<double>& phi);

@@ -6,6 +6,7 @@
 #include "shapes/reference_particle.h"
 
 #include <cmath>
+#include <map>
 #include <sstream>
 
 namespace ss {
@@ -98,73 +99,70 @@ ShapeTemplate potential_template(const PotentialSpec& spec, double rho, double i
   return t;
 }
 
-ShapeTemplate build_potential(Config& cfg) {
-  const ReferenceParticle ref = read_reference_particle(cfg);
+ShapeTemplate build_potential(Config& cfg) { return prepare_potential(cfg)(); }
+
+namespace {
+/// min over directions u of max_i n_i . u, over a Fibonacci set of directions: > 0 when the
+/// half-spaces n_i . x <= d_i bound a finite region whatever the offsets (the normals surround
+/// the origin); about 0 or below when some direction escapes every plane.
+double plane_cover(const std::vector<Vec3>& normals) {
+  const int n = 4000;
+  const double golden = kPi * (3.0 - std::sqrt(5.0));
+  double worst = 1.0;
+  for (int k = 0; k < n; ++k) {
+    const double z = 1.0 - 2.0 * (k + 0.5) / n, rho = std::sqrt(std::max(0.0, 1 - z * z));
+    const Vec3 u(rho * std::cos(golden * k), rho * std::sin(golden * k), z);
+    double best = -1.0;
+    for (const Vec3& nn : normals) best = std::max(best, nn.dot(u));
+    worst = std::min(worst, best);
+  }
+  return worst;
+}
+}  // namespace
+
+std::function<ShapeTemplate()> prepare_potential(Config& cfg) {
+  const ReferenceSpec ref_spec = read_reference_spec(cfg);
   const std::string P = "shape.potential.";
   const std::string geom = cfg.choice(P + "geometry", "reference", {"reference", "points", "planes"});
   const std::string blend = cfg.choice(P + "sphere_blend", "fit", {"fit", "given"});
   const double iso_tol = cfg.number(P + "isotropic_tolerance", 1e-3, Bounds::closed(0, 1));
   const double mass_tol = cfg.number(P + "mass_tolerance", 1e-6, Bounds::closed(1e-10, 1e-2));
   const bool match = cfg.boolean(P + "match_clump_mass", false);
-  double r = cfg.number(P + "rounding_radius", 0.0, Bounds::nonneg(), "m (0: the sphere radius)");
-
-  PotentialSpec spec;
-  std::vector<Vec3> ref_input;  // reference sphere centres in the potential's input frame
+  const double r_in = cfg.number(P + "rounding_radius", 0.0, Bounds::closed(0, 1e3),
+                                 "m (0: the sphere radius)");
+  std::vector<Vec3> normals, pts;
+  std::vector<double> offsets;
+  double rs = ref_spec.radius;
   if (geom == "planes") {
     for (const char* k : {"points", "point_radius"}) cfg.mark_known(P + k);
-    std::vector<Vec3> normals = cfg.vec3_list(P + "normals");
-    std::vector<double> offsets = cfg.number_list(P + "offsets", Bounds::any());
+    normals = cfg.vec3_list(P + "normals");
+    offsets = cfg.number_list(P + "offsets", Bounds::closed(-1e3, 1e3));
     if (offsets.size() != normals.size())
       cfg.fail(P + "offsets", std::to_string(offsets.size()) + " offsets",
                "give one offset per normal (" + std::to_string(normals.size()) + ")");
+    if (normals.size() > static_cast<std::size_t>(kMaxPotentialPlanes))
+      cfg.fail(P + "normals", std::to_string(normals.size()) + " planes",
+               "at most " + std::to_string(kMaxPotentialPlanes) + " planes");
     for (auto& n : normals) {
       if (n.norm() < 1e-12) cfg.fail(P + "normals", "[0, 0, 0]", "normals must be non-zero");
       n.normalize();
     }
-    spec.normals = normals;
-    spec.offsets = offsets;
-    spec.r = r;
-    // The input origin is taken as the centroid of the reference particle.
-    for (const Vec3& c : ref.centres) ref_input.push_back(c - ref.solid.centroid);
   } else {
-    std::vector<Vec3> pts = ref.centres;
-    double rs = ref.radii.front();
     if (geom == "points") {
       pts = cfg.vec3_list(P + "points");
-      rs = cfg.number(P + "point_radius", 0.0, Bounds::nonneg(), "m");
+      rs = cfg.number(P + "point_radius", 0.0, Bounds::closed(0, 1e3), "m");
     } else {
       for (const char* k : {"points", "point_radius"}) cfg.mark_known(P + k);
     }
     for (const char* k : {"normals", "offsets"}) cfg.mark_known(P + k);
-    if (r == 0.0) r = rs;
-    if (!(r > 0))
-      cfg.fail(P + "rounding_radius", "0", "a positive rounding radius (point_radius is 0)");
-    Vec3 c;
-    try {
-      spec = rounded_hull_spec(pts, rs, r, &c);
-    } catch (const RuntimeError& e) {
-      cfg.fail(geom == "points" ? P + "points" : "particle.sphere_centres", "", e.what());
-    }
-    for (double d : spec.offsets)
-      if (!(d > 0))
-        cfg.fail(P + "rounding_radius", std::to_string(r),
-                 "a rounding radius below (face distance + sphere radius) for every face");
-    if (blend == "fit") {
-      std::vector<Vec3> rel;
-      for (const Vec3& p : pts) rel.push_back(p - c);
-      fit_sphere_blend(spec, rel, rs);
-    }
-    for (const Vec3& q : ref.centres) ref_input.push_back(q - c);
   }
+  const double r = (geom != "planes" && r_in == 0.0) ? rs : r_in;
+  if (geom != "planes" && !(r > 0))
+    cfg.fail(P + "rounding_radius", "0", "a positive rounding radius (point_radius is 0)");
+  double k_given = 0, R_given = 0;
   if (blend == "given") {
-    spec.k = cfg.number(P + "k", 0.1, Bounds::closed(0, 1), "");
-    double R = cfg.number(P + "R", 0.0, Bounds::nonneg(), "m (0: mean of d_i + r)");
-    if (R == 0.0) {
-      for (double d : spec.offsets) R += d + spec.r;
-      R = spec.offsets.empty() ? 0.0 : R / static_cast<double>(spec.offsets.size());
-    }
-    spec.R = R;
-    if (spec.k == 1.0 && !(spec.R > 0)) cfg.fail(P + "R", "0", "a positive R when k = 1");
+    k_given = cfg.number(P + "k", 0.1, Bounds::closed(0, 1), "");
+    R_given = cfg.number(P + "R", 0.0, Bounds::closed(0, 1e3), "m (0: mean of d_i + r)");
   } else {
     if (geom == "planes")
       cfg.fail(P + "sphere_blend", "\"fit\"",
@@ -172,25 +170,81 @@ ShapeTemplate build_potential(Config& cfg) {
     cfg.mark_known(P + "k");
     cfg.mark_known(P + "R");
   }
-  if (spec.k < 1.0 && !(spec.r > 0) && !spec.normals.empty())
-    cfg.fail(P + "rounding_radius", "0", "a positive rounding radius");
-
-  ShapeTemplate t;
-  try {
-    t = potential_template(spec, ref.density, iso_tol, mass_tol, ref_input);
-  } catch (const RuntimeError& e) {
-    cfg.fail(P + "geometry", "\"" + geom + "\"", e.what());
+  if (geom == "planes") {
+    if (k_given < 1.0 && !(r > 0)) cfg.fail(P + "rounding_radius", "0", "a positive rounding radius");
+    // Without the sphere blend (k = 0) only the planes bound the particle: they must surround it.
+    if (k_given == 0.0 && plane_cover(normals) < 0.05)
+      cfg.fail(P + "normals", std::to_string(normals.size()) + " planes",
+               "the planes do not enclose a finite particle (some direction leaves every "
+               "half-space n . x <= d): add planes facing that way, or a sphere blend k > 0");
   }
-  t.reference_volume = ref.solid.volume;
-  if (match) {
-    // Group 6's adjustment: the density that gives the clump's mass (inertia scales with it).
-    const double f = ref.solid.volume / t.volume;
-    t.density *= f;
-    t.mass *= f;
-    t.inertia *= f;
-    t.mass_method += "; density scaled by V_clump / V = " + std::to_string(f) + " (match_clump_mass)";
-  }
-  return t;
+  std::map<std::string, std::string> where;  // the source of each key a build error can name
+  for (const std::string& k : {P + "points", std::string("particle.sphere_centres"),
+                               P + "rounding_radius", P + "R", P + "geometry"})
+    where[k] = cfg.where(k);
+  return [=]() -> ShapeTemplate {
+    auto fail = [&](const std::string& key, const std::string& value, const std::string& why) {
+      throw ConfigError(where.at(key), key, value, why);
+    };
+    const ReferenceParticle ref = reference_particle(ref_spec);
+    PotentialSpec spec;
+    std::vector<Vec3> ref_input;  // reference sphere centres in the potential's input frame
+    if (geom == "planes") {
+      spec.normals = normals;
+      spec.offsets = offsets;
+      spec.r = r;
+      // The input origin is taken as the centroid of the reference particle.
+      for (const Vec3& c : ref.centres) ref_input.push_back(c - ref.solid.centroid);
+    } else {
+      const std::vector<Vec3> p = geom == "points" ? pts : ref.centres;
+      Vec3 c;
+      try {
+        spec = rounded_hull_spec(p, rs, r, &c);
+      } catch (const RuntimeError& e) {
+        fail(geom == "points" ? P + "points" : "particle.sphere_centres", "", e.what());
+      }
+      for (double d : spec.offsets)
+        if (!(d > 0))
+          fail(P + "rounding_radius", fmt_number(r) + " m",
+               "a rounding radius below (face distance + sphere radius) for every face");
+      if (blend == "fit") {
+        std::vector<Vec3> rel;
+        for (const Vec3& q : p) rel.push_back(q - c);
+        fit_sphere_blend(spec, rel, rs);
+      }
+      for (const Vec3& q : ref.centres) ref_input.push_back(q - c);
+    }
+    if (blend == "given") {
+      spec.k = k_given;
+      double R = R_given;
+      if (R == 0.0) {
+        for (double d : spec.offsets) R += d + spec.r;
+        R = spec.offsets.empty() ? 0.0 : R / static_cast<double>(spec.offsets.size());
+      }
+      spec.R = R;
+      if (spec.k == 1.0 && !(spec.R > 0)) fail(P + "R", "0", "a positive R when k = 1");
+    }
+    ShapeTemplate t;
+    try {
+      t = potential_template(spec, ref.density, iso_tol, mass_tol, ref_input);
+    } catch (const RuntimeError& e) {
+      fail(P + "geometry", "\"" + geom + "\"", e.what());
+    }
+    if (!(std::isfinite(t.mass) && t.mass > 0 && t.inertia.allFinite() && t.bound_radius < 1e6 * r + 1.0))
+      fail(P + "geometry", "\"" + geom + "\"",
+           "the particle has no finite volume (mass " + fmt_number(t.mass) +
+               " kg): check the planes and the blend");
+    t.reference_volume = ref.solid.volume;
+    if (match) {
+      // Group 6's adjustment: the density that gives the clump's mass (inertia scales with it).
+      const double f = ref.solid.volume / t.volume;
+      t.density *= f;
+      t.mass *= f;
+      t.inertia *= f;
+      t.mass_method += "; density scaled by V_clump / V = " + std::to_string(f) + " (match_clump_mass)";
+    }
+    return t;
+  };
 }
 
 }  // namespace ss

@@ -5,6 +5,8 @@
 // + sphere radius - r. Mass properties by adaptive cubature (potential_mass.h).
 #pragma once
 
+#include <functional>
+
 #include "core/config.h"
 #include "shapes/potential/potential_geometry.h"
 #include "shapes/shape.h"
@@ -38,5 +40,7 @@ ShapeTemplate potential_template(const PotentialSpec& spec, double rho, double i
 
 /// Builds the template from [shape.potential] (and [particle]).
 ShapeTemplate build_potential(Config& cfg);
+/// Reads and checks the same keys without building; returns the builder (registry.h).
+std::function<ShapeTemplate()> prepare_potential(Config& cfg);
 
 }  // namespace ss

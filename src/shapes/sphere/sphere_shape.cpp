@@ -6,10 +6,17 @@
 
 namespace ss {
 
-ShapeTemplate build_sphere(Config& cfg) {
-  const ReferenceParticle ref = read_reference_particle(cfg);
-  double r = cfg.number("shape.sphere.radius", 0.0, Bounds::nonneg(), "m (0: equal volume)");
-  if (r == 0.0) r = std::cbrt(3.0 * ref.solid.volume / (4.0 * kPi));
+ShapeTemplate build_sphere(Config& cfg) { return prepare_sphere(cfg)(); }
+
+std::function<ShapeTemplate()> prepare_sphere(Config& cfg) {
+  const ReferenceSpec ref_spec = read_reference_spec(cfg);
+  const double r_given =
+      cfg.number("shape.sphere.radius", 0.0, Bounds::closed(0, 1e3), "m (0: equal volume)");
+  if (r_given > 0 && r_given < 1e-9)
+    cfg.fail("shape.sphere.radius", std::to_string(r_given), "0 (equal volume) or at least 1e-9 m");
+  return [=] {
+  const ReferenceParticle ref = reference_particle(ref_spec);
+  const double r = r_given > 0 ? r_given : std::cbrt(3.0 * ref.solid.volume / (4.0 * kPi));
   ShapeTemplate t;
   t.representation = "sphere";
   t.density = ref.density;
@@ -25,6 +32,7 @@ ShapeTemplate build_sphere(Config& cfg) {
   // stored as well.
   t.reference_points = ref.body_centres();
   return t;
+  };
 }
 
 }  // namespace ss
