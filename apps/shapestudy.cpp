@@ -53,10 +53,12 @@ void add_case_options(CLI::App& app, Options& o) {
   app.add_option("--device", o.co.device,
                  "TC105 device (run.device): I = plane-strain box, front panel lifted; "
                  "II = cylinder on a plate, wall lowered. Default: II.");
-  app.add_option("--seed", o.co.seed, "Random seed for particle generation (run.seed).");
+  app.add_option("--seed", o.co.seed, "Random seed for particle generation (run.seed).")
+      ->check(CLI::Range(std::int64_t{0}, std::int64_t{1} << 62));
   app.add_option("--particles", o.co.particles,
                  "Number of particles (run.particles). Below the full count (2150 / 2700) every "
-                 "device length is scaled by (N / N_full)^(1/3) so a pile still forms.");
+                 "device length is scaled by (N / N_full)^(1/3) so a pile still forms.")
+      ->check(CLI::Range(std::int64_t{1}, std::int64_t{10000000}));
   app.add_flag("--no-scale", o.co.no_scale, "Keep the full device geometry with --particles.");
   app.add_option("--set", o.co.sets,
                  "Override any case value: --set key=value (TOML value), e.g. "
@@ -138,8 +140,8 @@ std::string default_out(const ss::CaseSetup& c) {
   return s.str();
 }
 
-// Under mpirun, trials are spread over the ranks (trial k on rank k mod size); each rank writes its
-// trials to its own file and rank 0 merges them into the one result file.
+// Under mpirun, trials are spread over the ranks (trial k on rank k mod size); each writes its
+// finished trials to the run's parts folder and rank 0 merges them into the one result file.
 struct Ranks {
   int rank = 0, size = 1;
   bool mpi = false;
@@ -148,129 +150,292 @@ struct Ranks {
     if (mpi) MPI_Barrier(MPI_COMM_WORLD);
 #endif
   }
+  /// The largest of every rank's value (exit codes).
+  int max(int v) const {
+#ifdef SS_HAVE_MPI
+    int out = v;
+    if (mpi) MPI_Allreduce(&v, &out, 1, MPI_INT, MPI_MAX, MPI_COMM_WORLD);
+    return out;
+#else
+    return v;
+#endif
+  }
 };
 Ranks g_ranks;
 
+/// Exit codes (README): 0 done, 1 an error while running, 2 bad input, 3 a trial went unstable
+/// (its result is marked failed), 4 stopped by --stop-after (resumable from the checkpoint).
+constexpr int kExitUnstable = 3, kExitStopped = 4;
+
+/// Default interval of checkpoints when --checkpoint is given without output.checkpoint_interval.
+constexpr double kDefaultCheckpointInterval = 300.0;
+
+std::string trial_group(std::int64_t k) {
+  char g[32];
+  std::snprintf(g, sizeof g, "/trials/%03lld", static_cast<long long>(k));
+  return g;
+}
+
+std::string part_file(const std::string& dir, std::int64_t k) {
+  char g[32];
+  std::snprintf(g, sizeof g, "/trial-%03lld.h5", static_cast<long long>(k));
+  return dir + g;
+}
+
+/// The case stored in a result or checkpoint file ("" when it holds none).
+std::string stored_case_of_checkpoint(const std::string& path) {
+  ss::io::BinReader in(path);
+  return in.str();
+}
+
+/// Refuses option combinations that would be ignored or lose work, before anything runs.
+void check_options(const Options& o) {
+  auto refuse = [](const std::string& opt, const std::string& why) {
+    throw ss::ConfigError(opt, "", "", why);
+  };
+  if (!o.resume.empty()) {
+    const auto& c = o.co;
+    if (!c.case_path.empty() || !c.shape.empty() || !c.device.empty() || c.seed >= 0 ||
+        c.particles >= 0 || c.no_scale || !c.sets.empty() || c.force)
+      refuse("--resume", "takes the case from the checkpoint: --case, --shape, --device, --seed, "
+                         "--particles, --no-scale, --set and --force cannot be combined with it");
+    if (o.trials > 1)
+      refuse("--resume", "resumes one trial; to resume a run of several trials, run the same "
+                         "command again (finished trials are kept, the checkpoint is resumed)");
+  }
+  if (o.stop_after >= 0 && o.checkpoint.empty())
+    refuse("--stop-after", "writes a checkpoint to resume from: give --checkpoint FILE");
+  if (o.stop_after == 0) refuse("--stop-after", "must be a positive step count");
+}
+
+bool same_file(const std::string& a, const std::string& b) {
+  std::error_code ec;
+  return std::filesystem::weakly_canonical(a, ec) == std::filesystem::weakly_canonical(b, ec);
+}
+
+/// What one trial needs besides its case.
+struct TrialPlan {
+  std::int64_t index = 0;
+  std::string result;      ///< file this trial's result is written to
+  std::string root = "/";  ///< group in it
+  std::string checkpoint;  ///< "" : none
+  std::string resume;      ///< explicit --resume file
+};
+
+struct TrialOutcome {
+  int code = 0;  ///< 0, kExitUnstable or kExitStopped
+  ss::io::TrialRecord record;
+  bool kept = false;  ///< finished in an earlier run, not run again
+};
+
+TrialOutcome run_trial(const Options& o, const ss::CaseSetup& ck, const TrialPlan& p, int threads,
+                       bool adaptive) {
+  TrialOutcome out;
+  const std::string case_text = ck.cfg.resolved_toml();
+  ss::Trial trial(ck);
+  ss::RunControl rc;
+  rc.threads = threads;
+  rc.adaptive_threads = adaptive;
+  rc.progress = !o.quiet && g_ranks.size == 1;
+  rc.checkpoint_path = p.checkpoint;
+  rc.stop_after_steps = o.stop_after;
+  rc.resume_path = p.resume;
+  // The same command again resumes this trial's checkpoint (when it is this trial's).
+  if (rc.resume_path.empty() && !p.checkpoint.empty() && std::filesystem::exists(p.checkpoint)) {
+    if (stored_case_of_checkpoint(p.checkpoint) == case_text) {
+      rc.resume_path = p.checkpoint;
+      if (!o.quiet) std::cout << "trial " << p.index << ": resuming from " << p.checkpoint << "\n";
+    }
+  }
+  bool complete = false;
+  try {
+    complete = trial.run(rc);
+  } catch (const ss::UnstableError& e) {
+    trial.mark_failed(e.what());
+    out.code = kExitUnstable;
+    complete = true;
+  }
+  if (!complete) {
+    std::cout << "stopped at step " << trial.world().step << "; checkpoint " << rc.checkpoint_path
+              << " (run the same command again, or --resume " << rc.checkpoint_path
+              << ", to go on)\n";
+    out.code = kExitStopped;
+    return out;
+  }
+  out.record = trial.record();
+  {
+    ss::io::H5Writer h5(p.result);
+    ss::io::write_trial(h5, p.root, out.record);
+    h5.commit();
+  }
+  if (!p.checkpoint.empty()) {
+    std::error_code ec;
+    std::filesystem::remove(p.checkpoint, ec);
+  }
+  return out;
+}
+
+void print_outcome(const Options& o, const TrialOutcome& t, const ss::CaseSetup& ck, bool many,
+                   std::int64_t k) {
+  const ss::io::TrialRecord& r = t.record;
+  if (o.quiet && !many && t.code == 0 && !o.profile) return;
+  std::ostringstream line;
+  line << "trial " << k << " seed " << r.seed;
+  if (g_ranks.size > 1) line << " (rank " << g_ranks.rank << ")";
+  line << ": ";
+  if (t.kept) line << "[done in an earlier run, kept] ";
+  if (r.status == "failed") {
+    line << "FAILED (" << r.failure << ")\n";
+  } else {
+    if (r.has_aor)
+      line << "AOR " << r.aor.theta_deg << " deg (from body centres " << r.aor_body.theta_deg
+           << " deg)";
+    else
+      line << "no AOR";
+    line << "; " << r.n_left << " left, " << r.n_sunk << " sunk of " << r.n_generated << "; "
+         << r.steps << " steps, " << r.sim_time << " s simulated in " << r.wall_time_s << " s ("
+         << static_cast<double>(r.steps) * static_cast<double>(ck.tmpl.elements.size()) *
+                static_cast<double>(r.n_generated) / std::max(1e-9, r.wall_time_s)
+         << " sphere-steps/s)\n";
+    if (!r.warnings.empty()) line << "warnings:\n" << r.warnings;
+  }
+  if (!o.quiet || many || r.status == "failed") std::cout << line.str() << std::flush;
+  if (o.profile && !t.kept)
+    std::cout << ss::io::format_profile(r) << "  threads: " << r.thread_policy << "\n" << std::flush;
+}
+
+/// A part file from an earlier run of the same command: its record when it holds this trial.
+bool kept_part(const std::string& file, const std::string& case_text, TrialOutcome& t) {
+  if (!std::filesystem::exists(file)) return false;
+  ss::io::H5Reader in(file);
+  if (in.attr_string("/run", "case_toml") != case_text)
+    throw ss::RuntimeError("'" + file + "' holds a trial of another run (its case differs): remove "
+                           "it, or give another --out");
+  t.kept = true;
+  t.record.seed = in.attr_int("/run", "seed");
+  t.record.status = in.attr_string("/run", "status");
+  t.record.failure = in.attr_string("/run", "failure");
+  t.record.has_aor = in.exists("/measure/aor");
+  if (t.record.has_aor) {
+    t.record.aor.theta_deg = in.attr_double("/measure/aor", "theta_deg");
+    t.record.aor_body.theta_deg = in.attr_double("/measure/aor", "theta_body_deg");
+  }
+  t.record.n_left = in.attr_int("/run", "n_left");
+  t.record.n_sunk = in.attr_int("/run", "n_sunk");
+  t.record.n_generated = in.attr_int("/run", "n_generated");
+  t.record.steps = in.attr_int("/run", "steps");
+  t.record.sim_time = in.attr_double("/run", "sim_time_s");
+  t.record.wall_time_s = in.attr_double("/run", "wall_time_s");
+  t.code = t.record.status == "failed" ? kExitUnstable : 0;
+  return true;
+}
+
 int cmd_run(Options& o) {
+  check_options(o);
   // --threads N (or OMP_NUM_THREADS) fixes the count; by default the governor chooses between
   // one thread and every CPU this process may use, by measurement (src/solver/threads.h).
   const bool adaptive = o.threads == 0 && !std::getenv("OMP_NUM_THREADS");
   const int threads = o.threads > 0 ? o.threads : adaptive ? ss::usable_cpus() : omp_get_max_threads();
   ss::CaseSetup c;
   if (!o.resume.empty()) {
-    ss::io::BinReader in(o.resume);
-    const std::string toml = in.str();
     ss::CaseOverrides co;
     co.force = true;  // the checkpointed case was accepted when it started
-    ss::Config cfg = ss::Config::from_string(toml, "case stored in " + o.resume);
-    // resolve_case reads from a file or built-in text: write the stored case to a temp file.
-    const std::string tmp = o.resume + ".case.toml";
-    { std::ofstream f(tmp); f << toml; }
-    co.case_path = tmp;
+    co.case_text = stored_case_of_checkpoint(o.resume);
+    co.case_text_source = "case stored in " + o.resume;
     c = ss::resolve_case(co);
-    std::filesystem::remove(tmp);
   } else {
     c = ss::resolve_case(o.co);
   }
   if (o.out.empty()) o.out = default_out(c);
-  const std::filesystem::path outp(o.out);
-  if (outp.has_parent_path()) std::filesystem::create_directories(outp.parent_path());
-  if (!o.quiet && g_ranks.rank == 0) {
+  const Ranks& R = g_ranks;
+  const bool many = o.trials > 1 || R.size > 1;
+  // Checkpoints: --checkpoint F, or beside the result when output.checkpoint_interval is set.
+  std::string ckpt = o.checkpoint;
+  if (!ckpt.empty() && c.checkpoint_interval == 0) {
+    c.checkpoint_interval = kDefaultCheckpointInterval;
+    if (!o.quiet && R.rank == 0)
+      std::cout << "checkpoint  every " << kDefaultCheckpointInterval << " s of wall time to "
+                << ckpt << " (output.checkpoint_interval was not set)\n";
+  }
+  if (ckpt.empty() && c.checkpoint_interval > 0) ckpt = o.out + ".ckpt";
+  if (!ckpt.empty() && same_file(ckpt, o.out))
+    throw ss::ConfigError("--checkpoint", "", "'" + ckpt + "'", "must differ from --out (the result would overwrite it)");
+  if (!ckpt.empty() && R.size > 1) ckpt += ".rank" + std::to_string(R.rank);
+  // Every output is checked before the first step: a run must not lose its work at the end.
+  const std::uintmax_t est = 64 * 1024 + static_cast<std::uintmax_t>(c.particles) * 600 *
+                                              static_cast<std::uintmax_t>(many ? o.trials : 1);
+  ss::check_writable(o.out, est, "--out", "result file");
+  if (!ckpt.empty()) ss::check_writable(ckpt, est, "--checkpoint", "checkpoint");
+  if (!o.quiet && R.rank == 0) {
     print_setup(c, std::cout);
     std::cout << "threads     " << (adaptive ? "1 to " : "") << threads
               << (adaptive ? " (chosen by measurement as the run goes; --threads N fixes it)" : "")
               << "\n" << std::flush;
   }
-  const Ranks& R = g_ranks;
-  const bool many = o.trials > 1 || R.size > 1;
-  const std::string my_out = R.size > 1 ? o.out + ".rank" + std::to_string(R.rank) : o.out;
-  auto group_of = [](std::int64_t k) {
-    char g[32];
-    std::snprintf(g, sizeof g, "/trials/%03lld", static_cast<long long>(k));
-    return std::string(g);
-  };
-  {
-    ss::io::H5Writer h5(my_out);
-    for (std::int64_t k = 0; k < o.trials; ++k) {
-      if (k % R.size != R.rank) continue;
-      ss::CaseSetup ck = c;
-      if (k > 0) {
-        ss::CaseOverrides co = o.co;
-        co.seed = static_cast<std::int64_t>(c.seed) + k;
-        ck = ss::resolve_case(co);
-      }
-      ss::Trial trial(ck);
-      ss::RunControl rc;
-      rc.threads = threads;
-      rc.adaptive_threads = adaptive;
-      rc.progress = !o.quiet && R.size == 1;
-      rc.checkpoint_path =
-          o.checkpoint.empty() && ck.checkpoint_interval > 0 ? my_out + ".ckpt" : o.checkpoint;
-      rc.resume_path = k == 0 ? o.resume : "";
-      rc.stop_after_steps = o.stop_after;
-      const bool complete = trial.run(rc);
-      if (!complete) {
-        std::cout << "stopped at step " << trial.world().step << "; checkpoint "
-                  << rc.checkpoint_path << " (resume with --resume " << rc.checkpoint_path << ")\n";
-        return 3;
-      }
-      const ss::io::TrialRecord r = trial.record();
-      ss::io::write_trial(h5, many ? group_of(k) : "/", r);
-      if (!o.quiet || many) {
-        std::ostringstream line;
-        line << "trial " << k << " seed " << ck.seed;
-        if (R.size > 1) line << " (rank " << R.rank << ")";
-        line << ": ";
-        if (r.has_aor)
-          line << "AOR " << r.aor.theta_deg << " deg (from body centres " << r.aor_body.theta_deg
-               << " deg)";
-        else
-          line << "no AOR";
-        line << "; " << r.n_left << " left, " << r.n_sunk << " sunk of " << r.n_generated << "; "
-             << r.steps << " steps, " << r.sim_time << " s simulated in " << r.wall_time_s << " s ("
-             << static_cast<double>(r.steps) * static_cast<double>(ck.tmpl.elements.size()) *
-                    static_cast<double>(r.n_generated) / r.wall_time_s
-             << " sphere-steps/s)\n";
-        if (!r.warnings.empty()) line << "warnings:\n" << r.warnings;
-        std::cout << line.str() << std::flush;
-      }
-      if (o.profile)
-        std::cout << ss::io::format_profile(r) << "  threads: " << r.thread_policy << "\n" << std::flush;
-      if (!o.checkpoint.empty() || ck.checkpoint_interval > 0) {
-        std::error_code ec;
-        std::filesystem::remove(rc.checkpoint_path, ec);
-      }
+  const std::string parts = o.out + ".parts";
+  if (many) std::filesystem::create_directories(parts);
+  int code = 0;
+  std::vector<double> thetas;
+  for (std::int64_t k = 0; k < o.trials; ++k) {
+    if (k % R.size != R.rank) continue;
+    // Trials differ only by their seed: the template is built once and shared.
+    ss::CaseSetup ck = c;
+    if (k > 0) {
+      ck.seed = c.seed + static_cast<std::uint64_t>(k);
+      ck.cfg.set_override("run.seed=" + std::to_string(ck.seed));
     }
-    if (many && R.size == 1) h5.attr("/trials", "count", o.trials);
-    h5.commit();
+    TrialPlan p;
+    p.index = k;
+    p.result = many ? part_file(parts, k) : o.out;
+    p.checkpoint = ckpt;
+    p.resume = k == 0 ? o.resume : "";
+    TrialOutcome t;
+    if (!(many && kept_part(p.result, ck.cfg.resolved_toml(), t))) t = run_trial(o, ck, p, threads, adaptive);
+    if (t.code == kExitStopped) return kExitStopped;
+    code = std::max(code, t.code);
+    print_outcome(o, t, ck, many, k);
   }
+  // The run is complete: a checkpoint left by a kill after the last write is no longer needed.
+  if (!ckpt.empty()) {
+    std::error_code ec;
+    std::filesystem::remove(ckpt, ec);
+    std::filesystem::remove(ckpt + ".tmp", ec);
+  }
+  code = R.max(code);
   R.barrier();
-  if (R.rank != 0) return 0;
-  if (R.size > 1) {
-    // Merge the ranks' files in trial order.
-    ss::io::H5Writer merged(o.out);
-    for (std::int64_t k = 0; k < o.trials; ++k)
-      merged.copy_from(o.out + ".rank" + std::to_string(k % R.size), group_of(k), group_of(k));
-    merged.attr("/trials", "count", o.trials);
-    merged.attr("/trials", "mpi_ranks", static_cast<std::int64_t>(R.size));
-    merged.commit();
-    for (int r = 0; r < R.size; ++r) std::filesystem::remove(o.out + ".rank" + std::to_string(r));
-  }
+  if (R.rank != 0) return code;
   if (many) {
+    // Merge the parts in trial order, then remove them.
+    ss::io::H5Writer merged(o.out);
+    for (std::int64_t k = 0; k < o.trials; ++k) {
+      const std::string f = part_file(parts, k);
+      if (!std::filesystem::exists(f))
+        throw ss::RuntimeError("trial " + std::to_string(k) + " has no result in " + parts);
+      merged.copy_from(f, "/", trial_group(k));
+    }
+    merged.attr("/trials", "count", o.trials);
+    if (R.size > 1) merged.attr("/trials", "mpi_ranks", static_cast<std::int64_t>(R.size));
+    merged.commit();
+    std::filesystem::remove_all(parts);
     ss::io::H5Reader in(o.out);
-    std::vector<double> thetas;
-    for (const auto& g : in.children("/trials"))
+    std::size_t failed = 0;
+    for (const auto& g : in.children("/trials")) {
+      if (in.attr_string("/trials/" + g + "/run", "status") == "failed") ++failed;
       if (in.exists("/trials/" + g + "/measure/aor"))
         thetas.push_back(in.attr_double("/trials/" + g + "/measure/aor", "theta_deg"));
+    }
     double m = 0, s2 = 0;
     for (double t : thetas) m += t;
     m /= static_cast<double>(std::max<std::size_t>(1, thetas.size()));
     for (double t : thetas) s2 += (t - m) * (t - m);
     const double sd = thetas.size() > 1 ? std::sqrt(s2 / static_cast<double>(thetas.size() - 1)) : 0.0;
-    std::cout << "AOR over " << thetas.size() << " trials: mean " << m << " deg, sd " << sd << " deg\n";
+    std::cout << "AOR over " << thetas.size() << " trials: mean " << m << " deg, sd " << sd << " deg";
+    if (failed) std::cout << " (" << failed << " failed trial" << (failed > 1 ? "s" : "") << " left out)";
+    std::cout << "\n";
   }
-  std::cout << "result      " << o.out << "\n";
-  return 0;
+  std::cout << "result      " << o.out << (code == kExitUnstable ? " (with failed trials)" : "")
+            << "\n";
+  return code;
 }
 
 }  // namespace
@@ -341,12 +506,16 @@ int main(int argc, char** argv) {
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
-    return app.exit(e);
+    // --help and --version exit 0; every bad option is bad input (exit 2), with CLI11's message.
+    return app.exit(e) == 0 ? 0 : 2;
   }
   try {
     if (*info) return cmd_info(io);
     if (*report) {
       if (rep_csv.empty()) rep_csv = std::filesystem::path(rep_in).replace_extension(".csv").string();
+      if (same_file(rep_csv, rep_in))
+        throw ss::ConfigError("--csv", "", "'" + rep_csv + "'",
+                              "is the result file itself: give another --csv file name");
       ss::io::export_spheres_csv(rep_in, rep_csv);
       std::cout << "wrote " << rep_csv << "\n";
       return 0;

@@ -264,6 +264,12 @@ void Config::set_override(const std::string& assignment) {
     throw ConfigError("--set " + assignment, key, "",
                       "its parent '" + parent + "' is not a table of the case (an array element "
                       "that does not exist?)");
+  // A bare word is a string; a value that starts like a TOML string, array or table must parse.
+  if (!(ok && parsed.contains("v")) && !value.empty() &&
+      (value.front() == '"' || value.front() == '\'' || value.front() == '[' || value.front() == '{'))
+    throw ConfigError("--set " + assignment, key, value,
+                      "is not a TOML value (a string in quotes, a number, true/false, [list] or "
+                      "{table}; a bare word is taken as a string)");
   if (ok && parsed.contains("v")) {
     t->insert_or_assign(last, *parsed.get("v"));
   } else {

@@ -1,5 +1,6 @@
 #include "io/results.h"
 
+#include "core/atomic_file.h"
 #include "core/error.h"
 
 #include <cstdio>
@@ -64,6 +65,8 @@ void write_trial(H5Writer& w, const std::string& root, const TrialRecord& r) {
   w.attr(run, "seed", r.seed);
   w.attr(run, "threads", r.threads);
   w.attr(run, "thread_policy", r.thread_policy);
+  w.attr(run, "status", r.status);
+  w.attr(run, "failure", r.failure);
   w.attr(run, "start_time", r.start_time);
   w.attr(run, "end_time", r.end_time);
   w.attr(run, "wall_time_s", r.wall_time_s);
@@ -208,25 +211,24 @@ void export_spheres_csv(const std::string& h5_path, const std::string& csv_path)
   } else {
     throw RuntimeError(h5_path + ": not a shapestudy result (no /run and no /trials)");
   }
-  const std::string tmp = csv_path + ".tmp";
-  {
-    std::ofstream out(tmp);
-    if (!out) throw RuntimeError("cannot write " + tmp);
-    out << "# reference sphere centres (m) of every particle left, from " << h5_path << "\n";
-    out << "trial,body,x,y,z\n";
-    out << std::setprecision(9);
-    for (std::size_t t = 0; t < roots.size(); ++t) {
-      std::vector<std::size_t> dims;
-      const auto xyz = in.read_doubles(roots[t] + "/spheres/final", &dims);
-      const auto body = in.read_ints(roots[t] + "/spheres/body");
-      for (std::size_t i = 0; i < body.size(); ++i)
-        out << t << "," << body[i] << "," << xyz[3 * i] << "," << xyz[3 * i + 1] << ","
-            << xyz[3 * i + 2] << "\n";
-    }
-    if (!out) throw RuntimeError("error while writing " + tmp);
+  std::ostringstream out;
+  out << "# reference sphere centres (m) of every particle left, from " << h5_path << "\n";
+  out << "trial,body,x,y,z\n";
+  out << std::setprecision(9);
+  for (std::size_t t = 0; t < roots.size(); ++t) {
+    std::vector<std::size_t> dx, db;
+    const auto xyz = in.read_doubles(roots[t] + "/spheres/final", &dx);
+    const auto body = in.read_ints(roots[t] + "/spheres/body", &db);
+    // The layout is checked before a value is read: rows of three, one body per row.
+    if (dx.size() != 2 || dx[1] != 3 || db.size() != 1 || db[0] != dx[0] || xyz.size() != 3 * dx[0])
+      throw RuntimeError(h5_path + ": " + (roots[t].empty() ? "/" : roots[t]) +
+                         "spheres/final must be N x 3 and spheres/body N long; the file holds "
+                         "other shapes, it is not a shapestudy result");
+    for (std::size_t i = 0; i < body.size(); ++i)
+      out << t << "," << body[i] << "," << xyz[3 * i] << "," << xyz[3 * i + 1] << ","
+          << xyz[3 * i + 2] << "\n";
   }
-  if (std::rename(tmp.c_str(), csv_path.c_str()) != 0)
-    throw RuntimeError("cannot rename " + tmp + " to " + csv_path);
+  write_file_atomic(csv_path, out.str());
 }
 
 }  // namespace ss::io

@@ -50,6 +50,8 @@ struct TrialRecord {
   std::string code_version, library_versions, case_toml, case_source, shape, device, label;
   std::string start_time, end_time, pipeline, warnings;
   std::string thread_policy;  ///< how the thread count was chosen and what it was (ThreadGovernor)
+  std::string status = "completed";  ///< "completed" or "failed" (the run went unstable)
+  std::string failure;               ///< why it failed (empty when completed)
   std::int64_t seed = 0, threads = 0, steps = 0, n_generated = 0, n_left = 0, n_sunk = 0;
   std::int64_t rebuilds = 0;
   /// Counters of the kernel families in the scene (e.g. potential_solves, potential_fallbacks).

@@ -11,7 +11,9 @@ namespace ss {
 
 Config load_case_config(const CaseOverrides& o) {
   Config cfg;
-  if (!o.case_path.empty()) {
+  if (!o.case_text.empty()) {
+    cfg = Config::from_string(o.case_text, o.case_text_source);
+  } else if (!o.case_path.empty()) {
     cfg = Config::from_file(o.case_path);
   } else {
     const std::string dev = o.device.empty() ? "II" : o.device;
@@ -71,6 +73,11 @@ CaseSetup resolve_case(const CaseOverrides& o) {
   c.shape = cfg.choice("run.shape", "clump", representation_names());
   c.seed = static_cast<std::uint64_t>(cfg.integer("run.seed", 1, 0, (1LL << 62)));
   c.label = cfg.text("run.label", "");
+  for (char ch : c.label)
+    if (static_cast<unsigned char>(ch) < 32 || ch == 127)
+      cfg.fail("run.label", "", "a label of printable characters (no NUL, tab or newline): it names "
+               "the case in result files and plots");
+  if (c.label.size() > 200) cfg.fail("run.label", "", "at most 200 characters");
   if (c.label.empty()) c.label = c.shape;
   if (custom) {
     // A custom scene defines its own bodies; nothing is scaled.

@@ -16,6 +16,8 @@ namespace ss {
 /// What the command line adds on top of a case file.
 struct CaseOverrides {
   std::string case_path;             ///< empty: the built-in case of the device
+  std::string case_text;             ///< a case as TOML text instead of a file (e.g. a checkpoint's)
+  std::string case_text_source;      ///< what case_text is, for messages
   std::string shape;                 ///< --shape
   std::string device;                ///< --device (I or II)
   std::int64_t seed = -1;            ///< --seed

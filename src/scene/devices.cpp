@@ -137,18 +137,20 @@ class DeviceI final : public DeviceScene {
   // DESIGN section 6: the fill must exceed 0.9 L for the final slope to run from the back wall
   // to the toe.
   std::string check_after_stage(int k, const World& w) const override {
-    if (k != 1) return "";
-    // The plate is out: every particle must have fallen into the lower box.
-    std::size_t above = 0;
-    for (std::uint32_t b = 0; b < w.bodies.size(); ++b)
-      if (w.bodies.alive[b] && w.bodies.x[b].z() > H1_ + rb_) ++above;
-    if (above > 0) {
-      std::ostringstream m;
-      m << "the upper box jammed: " << above << " particles are still above the plate level ("
-        << H1_ * 1e3 << " mm) after 'remove the plate'; the fill did not happen as the procedure "
-           "assumes, so no AOR is measured";
-      throw UnstableError(m.str());
+    // At the end, every particle must have left the upper box (an arch there never fell).
+    if (k == 2) {
+      std::size_t above = 0;
+      for (std::uint32_t b = 0; b < w.bodies.size(); ++b)
+        if (w.bodies.alive[b] && w.bodies.x[b].z() > H1_ + rb_) ++above;
+      if (above > 0) {
+        std::ostringstream m;
+        m << "the upper box jammed: " << above << " particles never fell below the plate level ("
+          << H1_ * 1e3 << " mm); the fill did not happen as the procedure assumes, so no AOR is "
+             "measured";
+        throw UnstableError(m.str());
+      }
     }
+    if (k != 1) return "";
     double top = 0;
     for (std::size_t e = 0; e < w.elems.size(); ++e)
       if (w.elems.alive[e] && w.elems.pos[e].x() <= L_)
@@ -248,6 +250,26 @@ class DeviceII final : public DeviceScene {
   }
 
   bool cleared(const World&, const StageMotion&) const override { return false; }
+
+  std::string check_after_stage(int k, const World& w) const override {
+    // At the end, every particle must have left the hopper. (After 'open the hopper' some may
+    // still be in its outlet when the heap reaches it; they flow out when the wall goes down.
+    // Those still there at the end are held by an arch: the hopper jammed.)
+    if (k != 2) return "";
+    const double zh = top_ + gap_;
+    std::size_t above = 0;
+    for (std::uint32_t b = 0; b < w.bodies.size(); ++b)
+      if (w.bodies.alive[b] && w.bodies.x[b].z() > zh + rb_) ++above;
+    if (above > 0) {
+      std::ostringstream m;
+      m << "the hopper jammed: " << above << " particles never left it (above its outlet at "
+        << zh * 1e3 << " mm at the end), so the cylinder was not filled as the procedure assumes "
+           "and no AOR is measured (a reduced run may need more particles, or a wider "
+           "device.hopper_diameter)";
+      throw UnstableError(m.str());
+    }
+    return "";
+  }
 
   bool should_sink(const World& w, std::uint32_t b) const override {
     return w.bodies.x[b].z() < -(clearance_ + 2.0 * rb_) - below_;

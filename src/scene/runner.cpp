@@ -416,6 +416,10 @@ io::TrialRecord Trial::record() const {
   r.seed = static_cast<std::int64_t>(c_.seed);
   r.threads = threads_;
   r.thread_policy = gov_ ? gov_->summary() : "not run";
+  if (!failure_.empty()) {
+    r.status = "failed";
+    r.failure = failure_;
+  }
   r.start_time = start_time_;
   r.end_time = end_time_;
   r.wall_time_s = wall_time_;
@@ -440,7 +444,7 @@ io::TrialRecord Trial::record() const {
   r.initial = initial_;
   r.final_state = io::BodySnapshot::of(world_);
   io::reference_spheres(world_, r.spheres, r.sphere_body);
-  if (done_ && device_->has_measure()) {
+  if (done_ && failure_.empty() && device_->has_measure()) {
     try {
       const AorMeasure m = device_->measure(world_);
       r.aor = m.ref;

@@ -64,8 +64,11 @@ class Trial {
   explicit Trial(const CaseSetup& c);
   /// Runs to the end (or to stop_after_steps). Returns true when all stages completed.
   bool run(const RunControl& rc);
-  /// The record of the trial (valid after a completed run).
+  /// The record of the trial (after a completed run; after a failed one, with status "failed"
+  /// and the reason given to mark_failed).
   io::TrialRecord record() const;
+  /// Marks the trial failed (an UnstableError stopped it) with the reason.
+  void mark_failed(const std::string& why) { failure_ = why; }
   World& world() { return world_; }
   Simulation& simulation() { return *sim_; }
   const DeviceScene& device() const { return *device_; }
@@ -103,6 +106,7 @@ class Trial {
   int threads_ = 1;
   std::unique_ptr<ThreadGovernor> gov_;
   bool done_ = false;
+  std::string failure_;
 };
 
 /// Current UTC time, ISO 8601.
