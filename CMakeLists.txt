@@ -18,7 +18,9 @@ option(SS_BUILD_FUZZ "Build the libFuzzer targets in fuzz/ (clang; preset fuzz)"
 
 find_program(CCACHE_PROGRAM ccache)
 if(CCACHE_PROGRAM)
-  set(CMAKE_CXX_COMPILER_LAUNCHER ${CCACHE_PROGRAM})
+  # Paths relative to the checkout, so that every clone (CI's included) shares the cache.
+  set(CMAKE_CXX_COMPILER_LAUNCHER ${CMAKE_COMMAND} -E env CCACHE_BASEDIR=${CMAKE_SOURCE_DIR}
+      ${CCACHE_PROGRAM})
 endif()
 
 # --- dependencies: all Debian packages (see README) ---

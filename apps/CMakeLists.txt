@@ -1,5 +1,6 @@
 add_executable(shapestudy shapestudy.cpp)
 target_compile_options(shapestudy PRIVATE ${SS_WARNINGS})
+target_compile_definitions(shapestudy PRIVATE SS_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
 target_link_libraries(shapestudy PRIVATE ss_scene CLI11::CLI11)
 if(MPI_CXX_FOUND)
   target_link_libraries(shapestudy PRIVATE MPI::MPI_CXX)

@@ -9,6 +9,8 @@
 #include "io/libversions.h"
 #include "io/binary.h"
 #include "io/results.h"
+#include "io/frames.h"
+#include "io/submission.h"
 #include "scene/case.h"
 #include "scene/runner.h"
 #include "shapes/registry.h"
@@ -240,6 +242,7 @@ TrialOutcome run_trial(const Options& o, const ss::CaseSetup& ck, const TrialPla
   rc.checkpoint_path = p.checkpoint;
   rc.stop_after_steps = o.stop_after;
   rc.resume_path = p.resume;
+  rc.frames_dir = p.result + ".frames";
   // The same command again resumes this trial's checkpoint (when it is this trial's).
   if (rc.resume_path.empty() && !p.checkpoint.empty() && std::filesystem::exists(p.checkpoint)) {
     if (stored_case_of_checkpoint(p.checkpoint) == case_text) {
@@ -268,11 +271,25 @@ TrialOutcome run_trial(const Options& o, const ss::CaseSetup& ck, const TrialPla
     ss::io::write_trial(h5, p.root, out.record);
     h5.commit();
   }
-  if (!p.checkpoint.empty()) {
-    std::error_code ec;
-    std::filesystem::remove(p.checkpoint, ec);
-  }
+  std::error_code ec;
+  std::filesystem::remove_all(rc.frames_dir, ec);  // the frames are in the result now
+  if (!p.checkpoint.empty()) std::filesystem::remove(p.checkpoint, ec);
   return out;
+}
+
+/// The XDMF file for ParaView beside a result whose trials hold frames: OUT.xdmf for one trial,
+/// OUT.trialNNN.xdmf for each trial of several. Returns the files written.
+std::vector<std::string> write_xdmf_files(const std::string& out, std::int64_t trials, bool many) {
+  std::vector<std::string> files;
+  const std::string stem = (std::filesystem::path(out).parent_path() /
+                            std::filesystem::path(out).stem()).string();
+  for (std::int64_t k = 0; k < (many ? trials : 1); ++k) {
+    char name[32];
+    std::snprintf(name, sizeof name, ".trial%03lld.xdmf", static_cast<long long>(k));
+    const std::string x = many ? stem + name : stem + ".xdmf";
+    if (ss::io::write_xdmf_of_result(out, many ? trial_group(k) : "/", x)) files.push_back(x);
+  }
+  return files;
 }
 
 void print_outcome(const Options& o, const TrialOutcome& t, const ss::CaseSetup& ck, bool many,
@@ -433,9 +450,37 @@ int cmd_run(Options& o) {
     if (failed) std::cout << " (" << failed << " failed trial" << (failed > 1 ? "s" : "") << " left out)";
     std::cout << "\n";
   }
+  if (c.frame_interval > 0)
+    for (const auto& x : write_xdmf_files(o.out, o.trials, many))
+      std::cout << "frames      " << x << " (open in ParaView)\n";
   std::cout << "result      " << o.out << (code == kExitUnstable ? " (with failed trials)" : "")
             << "\n";
   return code;
+}
+
+/// The picture script: scripts/plot_pile.py of the checkout this program was built from.
+std::string plot_script() {
+  const std::string s = std::string(SS_SOURCE_DIR) + "/scripts/plot_pile.py";
+  if (!std::filesystem::exists(s))
+    throw ss::RuntimeError("the picture script " + s + " is missing (it comes with the checkout "
+                           "this program was built from)");
+  return s;
+}
+
+std::string quoted(const std::string& s) {
+  std::string q = "'";
+  for (char c : s) q += c == '\'' ? std::string("'\\''") : std::string(1, c);
+  return q + "'";
+}
+
+int cmd_plot(const std::string& in, const std::string& out, int trial) {
+  (void)ss::io::H5Reader(in);  // a clear error for a missing or damaged file
+  std::string cmd = "/usr/bin/python3 " + quoted(plot_script()) + " " + quoted(in);
+  if (!out.empty()) cmd += " --out " + quoted(out);
+  if (trial >= 0) cmd += " --trial " + std::to_string(trial);
+  const int rc = std::system(cmd.c_str());
+  if (rc != 0) throw ss::RuntimeError("the picture script failed (exit " + std::to_string(rc) + ")");
+  return 0;
 }
 
 }  // namespace
@@ -497,10 +542,25 @@ int main(int argc, char** argv) {
   run->add_option("--checkpoint", ro.checkpoint, "Checkpoint file.");
   run->add_option("--resume", ro.resume, "Resume from a checkpoint.");
   run->add_option("--stop-after", ro.stop_after, "Stop after this many steps.");
-  auto* report = app.add_subcommand("report", "Export a result file's reference sphere centres as CSV.");
-  std::string rep_in, rep_csv;
+  auto* report = app.add_subcommand(
+      "report", "Export a result file's reference sphere centres as CSV, or the round robin's "
+                "whole submission (--submission DIR).");
+  std::string rep_in, rep_csv, rep_dir;
   report->add_option("file", rep_in, "Result file (HDF5)")->required();
   report->add_option("--csv", rep_csv, "CSV file to write (default: FILE with .csv)");
+  report->add_option("--submission", rep_dir,
+                     "Folder for the TC105 submission: spheres.csv (every sphere of every "
+                     "particle at the end) and answers.md (software, parallel environment, contact "
+                     "model and parameters, particle, initial configuration, wall speed, trials), "
+                     "all from the result file.");
+  auto* plot = app.add_subcommand(
+      "plot", "Draw the final pile of a result (side and top views, walls, apex, the lines of "
+              "Eq. 1 or 2, wall forces over time; a contact sheet for several trials) as PNG.");
+  std::string plot_in, plot_out;
+  int plot_trial = -1;
+  plot->add_option("file", plot_in, "Result file (HDF5)")->required();
+  plot->add_option("--out", plot_out, "PNG to write (default: FILE with .png)");
+  plot->add_option("--trial", plot_trial, "The picture of one trial of several");
   app.require_subcommand(0, 1);
 
   try {
@@ -511,7 +571,12 @@ int main(int argc, char** argv) {
   }
   try {
     if (*info) return cmd_info(io);
+    if (*plot) return cmd_plot(plot_in, plot_out, plot_trial);
     if (*report) {
+      if (!rep_dir.empty()) {
+        std::cout << ss::io::write_submission(rep_in, rep_dir);
+        if (rep_csv.empty()) return 0;
+      }
       if (rep_csv.empty()) rep_csv = std::filesystem::path(rep_in).replace_extension(".csv").string();
       if (same_file(rep_csv, rep_in))
         throw ss::ConfigError("--csv", "", "'" + rep_csv + "'",

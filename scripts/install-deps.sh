@@ -1,5 +1,6 @@
 #!/usr/bin/env bash
-# Installs the Debian 12 packages shapestudy needs (run as root). Does nothing when all are there.
+# Installs the Debian 12 packages shapestudy needs (as root, or through sudo for a user who has
+# it). Does nothing when all are there.
 set -euo pipefail
 PKGS=(cmake g++ ninja-build ccache git
   libcgal-dev libeigen3-dev libccd-dev libfcl-dev libopenvdb-dev libboost-iostreams-dev
@@ -15,9 +16,15 @@ if [ ${#missing[@]} -eq 0 ]; then
   exit 0
 fi
 echo "install-deps: installing ${missing[*]}"
+# As root: apt-get directly (a root Debian machine often has no sudo); otherwise through sudo.
+as_root=()
 if [ "$(id -u)" -ne 0 ]; then
-  echo "install-deps: run as root (sudo $0)" >&2
-  exit 1
+  if command -v sudo >/dev/null 2>&1; then
+    as_root=(sudo)
+  else
+    echo "install-deps: installing packages needs root: run this as root, or install sudo" >&2
+    exit 1
+  fi
 fi
-apt-get update -q
-DEBIAN_FRONTEND=noninteractive apt-get install -y -q --no-install-recommends "${missing[@]}"
+"${as_root[@]}" apt-get update -q
+"${as_root[@]}" env DEBIAN_FRONTEND=noninteractive apt-get install -y -q --no-install-recommends "${missing[@]}"

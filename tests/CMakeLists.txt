@@ -16,6 +16,10 @@ gtest_discover_tests(ss_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600 ENVIRO
 
 add_test(NAME scripts_compare
          COMMAND /usr/bin/python3 ${CMAKE_SOURCE_DIR}/tests/scripts/test_compare.py)
+add_test(NAME scripts_outputs
+         COMMAND /usr/bin/python3 ${CMAKE_SOURCE_DIR}/tests/scripts/test_outputs.py
+                 $<TARGET_FILE:shapestudy> ${CMAKE_SOURCE_DIR})
+set_tests_properties(scripts_outputs PROPERTIES ENVIRONMENT OMP_NUM_THREADS=1 TIMEOUT 900)
 
 find_program(SS_MPIRUN mpirun)
 if(MPI_CXX_FOUND AND SS_MPIRUN)

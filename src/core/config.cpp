@@ -550,6 +550,14 @@ std::string Config::resolved_toml() const {
   return s.str();
 }
 
+std::string Config::table_toml(const std::string& table) const {
+  const toml::table* t = impl_->root.at_path(table).as_table();
+  if (!t) return "";
+  std::ostringstream s;
+  s << *t;
+  return s.str();
+}
+
 const Config& Config::tc105() {
   static const Config facts = Config::from_string(tc105_toml_text(), "data/tc105.toml");
   return facts;

@@ -87,6 +87,8 @@ class Config {
 
   /// The configuration as resolved so far, as TOML text.
   std::string resolved_toml() const;
+  /// One table of the configuration as TOML text ("" when absent), e.g. "contact".
+  std::string table_toml(const std::string& table) const;
 
   /// The benchmark facts (data/tc105.toml as compiled in) as a read-only Config.
   static const Config& tc105();

@@ -366,6 +366,11 @@ void verify_user_block(const std::string& path, const std::string& file) {
   std::size_t n = 0;
   if (std::sscanf(file.c_str() + sizeof kSignature - 1, "fnv1a64 %16llx\nbytes %zu", &h, &n) != 2)
     bad("has a damaged checksum header");
+  // The rest of the user block is zeros: a change there is damage too.
+  const std::size_t head = file.find('\n', file.find("bytes ")) + 1;
+  if (head == 0 || head > kUserBlock ||
+      file.find_first_not_of('\0', head) < kUserBlock)
+    bad("has a damaged checksum header");
   if (n != file.size()) bad("is truncated or has extra bytes (length " + std::to_string(file.size()) +
                             ", header says " + std::to_string(n) + ")");
   if (h != fnv1a64(file.data() + kUserBlock, file.size() - kUserBlock))
@@ -664,6 +669,17 @@ std::vector<double> H5Reader::read_doubles(const std::string& path,
   Handle d = open_dataset(file_, path_, path);
   return read_numeric<double>(d.get(), false, true, H5T_NATIVE_DOUBLE, dims, path_,
                               obj_desc("dataset", normalize(path)));
+}
+
+std::vector<std::size_t> H5Reader::dims(const std::string& path) const {
+  Handle d = open_dataset(file_, path_, path);
+  Handle sp = checked(H5Dget_space(d.get()), H5Sclose, path_, obj_desc("dataset", normalize(path)),
+                      "cannot get its dataspace");
+  const int rank = H5Sget_simple_extent_ndims(sp.get());
+  if (rank < 0) fail_h5(path_, obj_desc("dataset", normalize(path)), "cannot get its rank");
+  std::vector<hsize_t> h(static_cast<std::size_t>(rank));
+  if (rank > 0) H5Sget_simple_extent_dims(sp.get(), h.data(), nullptr);
+  return std::vector<std::size_t>(h.begin(), h.end());
 }
 
 std::vector<std::int64_t> H5Reader::read_ints(const std::string& path,

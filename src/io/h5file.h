@@ -108,6 +108,8 @@ class H5Reader {
   /// `*dims` if given (empty for a scalar).
   std::vector<double> read_doubles(const std::string& path,
                                    std::vector<std::size_t>* dims = nullptr) const;
+  /// Shape of a dataset (empty for a scalar), without reading it.
+  std::vector<std::size_t> dims(const std::string& path) const;
   /// Reads an integer dataset (int32, int64 or any other integer type) as int64, row-major;
   /// stores its shape in `*dims` if given. Floating-point datasets throw.
   std::vector<std::int64_t> read_ints(const std::string& path,

@@ -120,15 +120,30 @@ void write_trial(H5Writer& w, const std::string& root, const TrialRecord& r) {
   w.dataset(s + "/contacts", {n}, r.series.contacts.data());
   w.dataset(s + "/bodies", {n}, r.series.bodies.data());
   w.dataset(s + "/stage", {n}, r.series.stage.data());
+  const std::size_t nw = r.wall_names.size();
+  if (nw > 0 && r.series.wall_force.size() == n * nw * 3) {
+    w.dataset(s + "/wall_force", {n, nw, 3}, r.series.wall_force.data());
+    std::string walls;
+    for (const auto& wn : r.wall_names) walls += (walls.empty() ? "" : "\n") + wn;
+    w.attr(s + "/wall_force", "walls", walls);
+    w.attr(s + "/wall_force", "units", std::string("N, force of the particles on each wall"));
+  }
+  for (std::size_t k = 0; k < r.frame_files.size(); ++k) {
+    char g[32];
+    std::snprintf(g, sizeof g, "frames/%05zu", k);
+    w.copy_from(r.frame_files[k], "/", join(root, g));
+  }
+  if (!r.frame_files.empty())
+    w.attr(join(root, "frames"), "count", static_cast<std::int64_t>(r.frame_files.size()));
 
   // Where the time went, per stage (docs/output.md).
   if (!r.profile.empty()) {
     const std::string pr = join(root, "profile");
     const std::size_t ns = r.profile.size();
-    std::string names;
-    for (const auto& sp : r.profile) names += (names.empty() ? "" : "\n") + sp.name;
+    std::string stages;
+    for (const auto& sp : r.profile) stages += (stages.empty() ? "" : "\n") + sp.name;
     w.group(pr);
-    w.attr(pr, "stages", names);
+    w.attr(pr, "stages", stages);
     auto col = [&](const char* name, auto get) {
       std::vector<double> v;
       for (const auto& sp : r.profile) v.push_back(get(sp));

@@ -28,6 +28,8 @@ struct BodySnapshot {
 
 struct Series {
   std::vector<double> time, kinetic_energy, contacts, bodies, stage;
+  /// Force the particles exert on each wall at each sample (samples x walls x 3, N).
+  std::vector<double> wall_force;
   void sample(double t, double ke, double nc, double nb, double st) {
     time.push_back(t);
     kinetic_energy.push_back(ke);
@@ -68,6 +70,8 @@ struct TrialRecord {
   measure::AorResult aor, aor_body;
   Series series;
   std::vector<StageProfile> profile;  ///< per stage that ended
+  std::vector<std::string> wall_names;
+  std::vector<std::string> frame_files;  ///< copied into /frames/NNNNN (output.frame_interval)
 };
 
 /// The profile as a table (shapestudy --profile): per stage, steps, rebuilds, bodies, contacts

@@ -181,6 +181,12 @@ CaseSetup resolve_case(const CaseOverrides& o) {
                                  "s (at least one time step)");
   c.checkpoint_interval = cfg.number("output.checkpoint_interval", 0.0, Bounds::closed(0, 1e7),
                                      "s of wall time (0: no checkpoints)");
+  c.frame_interval = cfg.number("output.frame_interval", 0.0, Bounds::closed(0, 1e4),
+                                "s of simulated time between frames (0: none)");
+  if (c.frame_interval > 0 && c.frame_interval < c.dt)
+    cfg.fail("output.frame_interval", fmt_number(c.frame_interval) + " s",
+             "0 (no frames) or at least one time step (" + fmt_number(c.dt) + " s)");
+  c.frame_contacts = cfg.boolean("output.frame_contacts", true);
 
   // Device keys are read (and checked) here too, so `info` and the run fail alike.
   auto dev = make_device(c.device);

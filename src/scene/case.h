@@ -49,7 +49,9 @@ struct CaseSetup {
   double settle_min_time = 0, settle_max_time = 0;
   double series_interval = 0;
   double checkpoint_interval = 0;
-  double max_overlap_fraction = 0.25;  ///< overlap / contact radius beyond which a run is unstable
+  double max_overlap_fraction = 0.25;
+  double frame_interval = 0;    ///< simulated s between frames (0: none)
+  bool frame_contacts = true;   ///< frames hold the touching contacts  ///< overlap / contact radius beyond which a run is unstable
   std::string case_source;    ///< file or built-in name
 };
 

@@ -5,12 +5,14 @@
 #include "core/error.h"
 #include "core/version.h"
 #include "io/checkpoint.h"
+#include "io/frames.h"
 #include "io/libversions.h"
 
 #include <chrono>
 #include <cmath>
 #include <cstdio>
 #include <ctime>
+#include <filesystem>
 #include <sstream>
 #include <unistd.h>
 
@@ -223,6 +225,7 @@ void transfer(IO& io, State& st, Wall& wall_time, Start& start_time) {
   io.io(st.series.contacts);
   io.io(st.series.bodies);
   io.io(st.series.stage);
+  io.io(st.series.wall_force);
   io.io(st.warnings);
   io.io(st.prof_begin);
   io.io(st.stage_prof);
@@ -232,6 +235,8 @@ void transfer(IO& io, State& st, Wall& wall_time, Start& start_time) {
   io.io(st.energy_scale);
   io.io(st.energy_removed);
   io.io(st.wall_work);
+  io.io(st.next_frame);
+  io.io(st.frames);
   io.io(wall_time);
   io.io(start_time);
 }
@@ -259,7 +264,8 @@ void Trial::resume(const std::string& path) {
   const auto& se = st_.series;
   const std::size_t ns = se.time.size();
   const bool series_ok = se.kinetic_energy.size() == ns && se.contacts.size() == ns &&
-                         se.bodies.size() == ns && se.stage.size() == ns;
+                         se.bodies.size() == ns && se.stage.size() == ns &&
+                         se.wall_force.size() == ns * 3 * world_.walls.size();
   const bool stage_ok = st_.stage >= 0 && st_.stage <= static_cast<int>(stages_.size()) &&
                         st_.stage_end_time.size() == stages_.size();
   bool motion_ok = st_.motion_start.size() == st_.motion_active.size();
@@ -275,8 +281,29 @@ void Trial::resume(const std::string& path) {
     in.bad("holds a non-finite run state");
 }
 
+std::vector<std::string> Trial::frame_files() const {
+  std::vector<std::string> out;
+  for (std::int64_t k = 0; k < st_.frames; ++k) {
+    char name[32];
+    std::snprintf(name, sizeof name, "/frame-%05lld.h5", static_cast<long long>(k));
+    out.push_back(frames_dir_ + name);
+  }
+  return out;
+}
+
+void Trial::write_frame() {
+  char name[32];
+  std::snprintf(name, sizeof name, "/frame-%05lld.h5", static_cast<long long>(st_.frames));
+  io::write_frame(frames_dir_ + name, world_, std::min(st_.stage, static_cast<int>(stages_.size()) - 1),
+                  c_.frame_contacts);
+  ++st_.frames;
+  st_.next_frame += c_.frame_interval;
+}
+
 bool Trial::run(const RunControl& rc) {
   threads_ = rc.threads;
+  frames_dir_ = c_.frame_interval > 0 ? rc.frames_dir : "";
+  if (!frames_dir_.empty()) std::filesystem::create_directories(frames_dir_);
   gov_ = std::make_unique<ThreadGovernor>(rc.threads, rc.adaptive_threads);
   sim_->set_governor(gov_.get());
   struct Detach {
@@ -285,6 +312,7 @@ bool Trial::run(const RunControl& rc) {
   } detach{*sim_};
   if (!rc.resume_path.empty()) resume(rc.resume_path);
   if (start_time_.empty()) start_time_ = now_iso8601();
+  if (!frames_dir_.empty() && st_.frames == 0) write_frame();  // the start
   using clock = std::chrono::steady_clock;
   const auto t0 = clock::now();
   const double wall0 = wall_time_;
@@ -336,8 +364,11 @@ bool Trial::run(const RunControl& rc) {
       st_.series.sample(world_.time, world_.kinetic_energy(),
                         static_cast<double>(world_.pp.touching_count() + world_.pw.touching_count()),
                         static_cast<double>(world_.alive_count()), st_.stage);
+      for (const Wall& wl : world_.walls)
+        st_.series.wall_force.insert(st_.series.wall_force.end(), {wl.force.x(), wl.force.y(), wl.force.z()});
       st_.next_series += c_.series_interval;
     }
+    if (!frames_dir_.empty() && world_.time + 0.5 * world_.dt >= st_.next_frame) write_frame();
     if (world_.time + 0.5 * world_.dt >= st_.next_check) {
       st_.next_check += c_.rest.check_interval;
       for (std::size_t k = 0; k < s.motions.size(); ++k)
@@ -398,6 +429,9 @@ bool Trial::run(const RunControl& rc) {
     }
   }
   if (tty) std::fprintf(stderr, "\n");
+  // The end state is always a frame.
+  if (!frames_dir_.empty() && st_.next_frame - c_.frame_interval < world_.time - 0.5 * world_.dt)
+    write_frame();
   wall_time_ = wall0 + std::chrono::duration<double>(clock::now() - t0).count();
   end_time_ = now_iso8601();
   done_ = true;
@@ -455,6 +489,8 @@ io::TrialRecord Trial::record() const {
     }
   }
   r.series = st_.series;
+  for (const Wall& wl : world_.walls) r.wall_names.push_back(wl.name);
+  r.frame_files = frame_files();
   const std::size_t width = sim_->profile().flat().size();
   for (std::size_t k = 0; k < st_.stage_wall.size() && (k + 1) * width <= st_.stage_prof.size(); ++k) {
     io::StageProfile sp;

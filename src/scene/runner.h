@@ -21,6 +21,7 @@ struct RunControl {
   std::string checkpoint_path;      ///< where checkpoints go (empty: none)
   std::string resume_path;          ///< resume from this checkpoint
   std::int64_t stop_after_steps = -1;  ///< stop (after a checkpoint) at this step: tests, batch limits
+  std::string frames_dir;           ///< folder of the frame files (output.frame_interval > 0)
 };
 
 /// The state of a run (everything a checkpoint holds besides the world).
@@ -43,6 +44,8 @@ struct RunState {
   double energy_scale = 0;          ///< size of the energies of the scene (J), for the tolerance
   double energy_removed = 0;        ///< kinetic + potential energy of the bodies sunk (J)
   double wall_work = 0;             ///< work of the moving walls (Simulation::wall_work) (J)
+  double next_frame = 0;            ///< simulated time of the next frame
+  std::int64_t frames = 0;          ///< frames written
 };
 
 /// Limits of a run that goes wrong (docs/reliability.md): beyond them the trial stops with an
@@ -67,6 +70,8 @@ class Trial {
   /// The record of the trial (after a completed run; after a failed one, with status "failed"
   /// and the reason given to mark_failed).
   io::TrialRecord record() const;
+  /// Frame files written so far (in RunControl::frames_dir), in order.
+  std::vector<std::string> frame_files() const;
   /// Marks the trial failed (an UnstableError stopped it) with the reason.
   void mark_failed(const std::string& why) { failure_ = why; }
   World& world() { return world_; }
@@ -89,6 +94,8 @@ class Trial {
   void check_initial_state();
   double min_element_radius_ = 0;
   void begin_stage(const StageDef& s);
+  void write_frame();
+  std::string frames_dir_;
   /// Wall time of the trial so far, across resumes.
   double wall_now() const;
   CaseSetup c_;

@@ -118,7 +118,7 @@ void Simulation::narrow_phase() {
 }
 
 std::size_t Simulation::cell_count() {
-  return kMaxElemKinds * kMaxElemKinds + kMaxElemKinds * kNumWallKinds;
+  return std::size_t{kMaxElemKinds} * kMaxElemKinds + std::size_t{kMaxElemKinds} * kNumWallKinds;
 }
 
 std::string Simulation::cell_name(std::size_t cell) {
