@@ -13,7 +13,10 @@
 // --load: time every thread setting twice, on an idle machine and with one busy process (a spin
 //   loop at normal priority) beside it, and print both figures.
 // --repeat R: time the list R times over, alternating (A B A B ...), for ratios.
+// --frame FILE: also write one frame of the settled scene (io/frames.h) to FILE, 5 times, and
+//   print its size and the time to write it.
 #include "contact/pair_table.h"
+#include "io/frames.h"
 #include "scene/case.h"
 #include "scene/runner.h"
 #include "solver/threads.h"
@@ -27,6 +30,7 @@
 #include <chrono>
 #include <cstdio>
 #include <cstring>
+#include <filesystem>
 #include <sstream>
 #include <string>
 #include <vector>
@@ -64,7 +68,7 @@ int main(int argc, char** argv) {
   std::int64_t steps = 2000;
   std::vector<int> threads = {1, 2};  // 0: auto
   bool settle = true, load = false;
-  std::string state;
+  std::string state, frame;
   int repeat = 1;
   for (int i = 1; i < argc; ++i) {
     const std::string a = argv[i];
@@ -82,6 +86,7 @@ int main(int argc, char** argv) {
     else if (a == "--no-settle") settle = false;
     else if (a == "--load") load = true;
     else if (a == "--state") state = next();
+    else if (a == "--frame") frame = next();
     else if (a == "--repeat") repeat = std::stoi(next());
     else if (a == "--set") o.sets.push_back(next());
     else if (a == "--threads") {
@@ -128,6 +133,20 @@ int main(int argc, char** argv) {
                 static_cast<long long>(w.step), w.dt);
     std::printf("contacts: %zu touching of %zu candidates (particle-particle), %zu of %zu (wall)\n",
                 w.pp.touching_count(), w.pp.size(), w.pw.touching_count(), w.pw.size());
+    if (!frame.empty()) {
+      trial.simulation().run_steps(1);  // contact forces of the current state
+      double best = 1e300;
+      for (int k = 0; k < 5; ++k) {
+        const auto f0 = std::chrono::steady_clock::now();
+        ss::io::write_frame(frame, w, 0, true);
+        best = std::min(best, std::chrono::duration<double>(std::chrono::steady_clock::now() - f0).count());
+      }
+      std::error_code ec;
+      const auto bytes = std::filesystem::file_size(frame, ec);
+      std::printf("frame: %.1f KiB (%zu bytes), written in %.1f ms (best of 5), %zu touching contacts\n",
+                  static_cast<double>(bytes) / 1024.0, static_cast<std::size_t>(bytes), 1e3 * best,
+                  w.pp.touching_count() + w.pw.touching_count());
+    }
     std::printf("cpus: %d usable; wait policy %s\n", ss::usable_cpus(),
                 ss::wait_policy_description().c_str());
     BusyCore busy;

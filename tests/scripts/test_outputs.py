@@ -170,16 +170,33 @@ print('frames', len(times))
 r.UpdatePipeline(times[-1])
 info = r.GetDataInformation()
 print('points', info.GetNumberOfPoints())
-view = CreateView('RenderView')
-view.OffScreenRendering = 1
-Show(r, view)
-ResetCamera(view)
-SaveScreenshot(r'{png}', view, ImageResolution=[640, 480])
+rng = info.GetPointDataInformation().GetArrayInformation('radius').GetComponentRange(0)
+print('radius %.6e %.6e' % (rng[0], rng[1]))
+import sys
+if sys.argv[-1] == 'render':
+    view = CreateView('RenderView')
+    Show(r, view)
+    ResetCamera(view)
+    SaveScreenshot(r'{png}', view, ImageResolution=[640, 480])
+    print('rendered')
 """)
-        out = subprocess.run([pv, "--force-offscreen-rendering", str(script)], capture_output=True, text=True, timeout=300)
+        # Debian's ParaView renders through X: offscreen under a virtual display (xvfb-run).
+        xvfb = shutil.which("xvfb-run")
+        cmd = ([xvfb, "-a"] if xvfb else []) + [pv, "--force-offscreen-rendering", str(script)]
+        cmd += ["render"] if xvfb else ["read"]
+        out = subprocess.run(cmd, capture_output=True, text=True, timeout=300)
         self.assertEqual(out.returncode, 0, out.stdout + out.stderr)
         with h5py.File(self.res, "r") as f:
             self.assertIn(f"frames {len(f['frames'])}", out.stdout)
+            last = f["frames"][sorted(f["frames"])[-1]]
+            points = (last["elements/radius"].shape[0] + last["contacts/line"].shape[0]
+                      + last["walls/vertices"].shape[0])
+            self.assertIn(f"points {points}", out.stdout)
+        self.assertIn("radius 3.101000e-03 3.101000e-03", out.stdout)
+        if not xvfb:
+            print("(xvfb-run is not installed: the frames were read by ParaView but not rendered)")
+            return
+        self.assertIn("rendered", out.stdout)
         self.assertTrue(png.exists() and png.stat().st_size > 1000)
 
     def test_plate_load_at_rest_is_the_weight(self):
