@@ -32,6 +32,8 @@ inline PotentialGeometry geometry(const PotentialSpec& s, double bound) {
   g.R = s.R;
   g.bound_radius = bound;
   g.curvature_radius = s.r;
+  g.vertices = potential_vertices(s.normals, s.offsets);
+  g.edges = potential_edges(s.normals, s.offsets, g.vertices);
   return g;
 }
 

@@ -21,6 +21,14 @@ WorldPotential posed_potential(const PotentialGeometry& g, const Vec3& x, const 
   P.centre = x;
   P.bound = g.bound_radius;
   P.curv = g.curvature_radius;
+  if (g.k == 0.0 && P.n > 0) {
+    P.nv = static_cast<int>(std::min<std::size_t>(g.vertices.size(), kMaxPotentialVertices));
+    for (int i = 0; i < P.nv; ++i) P.vert[i] = x + Rm * g.vertices[static_cast<std::size_t>(i)];
+    P.ne = static_cast<int>(std::min<std::size_t>(g.edges.size(), kMaxPotentialEdges));
+    for (int e = 0; e < P.ne; ++e)
+      for (int k = 0; k < 2; ++k)
+        P.edge[e][k] = static_cast<std::uint8_t>(g.edges[static_cast<std::size_t>(e)][k]);
+  }
   return P;
 }
 
@@ -226,6 +234,144 @@ Solve kkt_newton(const WorldPotential& A, const WorldPotential& B, double L, Inn
 
 }  // namespace
 
+namespace {
+
+/// The soft maximum of overlaps used by the k = 0 models: U = k_n Delta^2 / 2 with
+/// Delta^2 = S_4 / S_2, S_p = sum_i psi_i delta_i^p over the features i (vertex spheres, edge
+/// crossings) with overlap delta_i > 0 and weight psi_i in (0, 1]. The contact is U's gradient:
+/// force k_n Delta sum_i w_i n_i with w_i = psi_i d Delta / d delta_i, at sum w_i m_i / sum w_i.
+struct SoftMax {
+  static constexpr int kMax = 256;
+  int n = 0;
+  double d[kMax], psi[kMax];
+  Vec3 nrm[kMax], mid[kMax];
+  double dmax = 0;
+  void add(double delta, double weight, const Vec3& normal, const Vec3& middle) {
+    if (!(delta > 0) || !(weight > 0) || n == kMax) return;
+    d[n] = delta;
+    psi[n] = weight;
+    nrm[n] = normal;
+    mid[n] = middle;
+    dmax = std::max(dmax, delta);
+    ++n;
+  }
+  /// rel_cut: features shallower than rel_cut[0] dmax are left out, and their weight ramps up to
+  /// full at rel_cut[1] dmax (both 0: all features at full weight).
+  bool finish(ContactGeom& g, double r_eff, double cut0 = 0, double cut1 = 0) {
+    double S2 = 0, S4 = 0;
+    for (int i = 0; i < n; ++i) {
+      if (cut1 > 0) psi[i] *= ramp01((d[i] / dmax - cut0) / (cut1 - cut0));
+      const double d2 = d[i] * d[i];
+      S2 += psi[i] * d2;
+      S4 += psi[i] * d2 * d2;
+    }
+    if (!(S2 > 0)) return false;
+    const double D = std::sqrt(S4 / S2);
+    // d Delta / d delta_i = (4 delta^3 S2 - 2 delta S4) / (2 Delta S2^2).
+    const double c3 = 2.0 / (D * S2), c1 = -S4 / (D * S2 * S2);
+    Vec3 F = Vec3::Zero(), P = Vec3::Zero();
+    double W = 0;
+    for (int i = 0; i < n; ++i) {
+      const double wi = psi[i] * d[i] * (c3 * d[i] * d[i] + c1);
+      F += wi * nrm[i];
+      W += wi;
+      P += wi * mid[i];
+    }
+    const double fn = F.norm();
+    if (!(W > 0) || !(fn > 0)) return false;
+    g.normal = F / fn;
+    g.overlap = D * fn;
+    g.point = P / W;
+    g.r_eff = r_eff;
+    return true;
+  }
+  static double ramp01(double u) {
+    u = std::clamp(u, 0.0, 1.0);
+    return u * u * (3.0 - 2.0 * u);
+  }
+};
+
+/// Feature pairs of two k = 0 bodies shallower than kFeatureCut0 times the deepest are left
+/// out, and ramp up to full weight at kFeatureCut1 times the deepest: a shallow feature next to
+/// a deep one (an edge's far end just reaching the other body's rounded edge) would otherwise
+/// pull the soft maximum down and tilt its normal.
+constexpr double kFeatureCut0 = 0.5, kFeatureCut1 = 0.8;
+
+/// C1 ramp: 0 for u <= 0, 1 for u >= 1.
+double ramp(double u) {
+  u = std::clamp(u, 0.0, 1.0);
+  return u * u * (3.0 - 2.0 * u);
+}
+
+/// Distance of x to the inner polytope of a k = 0 potential in the metric of f (the Euclidean
+/// distance for orthogonal planes): D = sqrt(f + r^2), and its unit gradient.
+double polytope_distance(const WorldPotential& P, const Vec3& x, Vec3& dir) {
+  Vec3 gr;
+  const double f = P.eval(x, &gr);
+  const double D = std::sqrt(std::max(f + P.r * P.r, 0.0));
+  const double gn = gr.norm();
+  dir = gn > 0 ? Vec3(gr / gn) : Vec3::Zero();
+  return D;
+}
+
+/// Two k = 0 potentials (rounded polytopes): the features are each body's vertex spheres
+/// against the other body (delta = r_A + r_B - D_other(v)) and crossing edge pairs
+/// (delta = r_A + r_B - |p_A - p_B|, closest points p of the two edges), the latter weighted
+/// down to 0 as the closest point reaches an edge's end (where the vertex term takes over) or the
+/// edges turn parallel (where the vertex terms of the overlap's corners carry the contact).
+bool feature_pair_contact(const WorldPotential& A, const WorldPotential& B, ContactGeom& g) {
+  SoftMax sm;
+  const double rr = A.r + B.r;
+  for (int i = 0; i < A.nv; ++i) {
+    Vec3 dir;
+    const double D = polytope_distance(B, A.vert[i], dir);
+    const double delta = rr - D;
+    if (delta > 0 && dir.squaredNorm() > 0)
+      sm.add(delta, 1.0, dir, A.vert[i] - dir * (A.r - 0.5 * delta));
+  }
+  for (int j = 0; j < B.nv; ++j) {
+    Vec3 dir;
+    const double D = polytope_distance(A, B.vert[j], dir);
+    const double delta = rr - D;
+    if (delta > 0 && dir.squaredNorm() > 0)  // normal from B to A: -dir
+      sm.add(delta, 1.0, -dir, B.vert[j] - dir * (B.r - 0.5 * delta));
+  }
+  constexpr double kEnd = 0.1;  // fraction of an edge over which its term fades at each end
+  for (int a = 0; a < A.ne; ++a) {
+    const Vec3 p1 = A.vert[A.edge[a][0]], d1 = A.vert[A.edge[a][1]] - p1;
+    const double aa = d1.squaredNorm();
+    for (int b = 0; b < B.ne; ++b) {
+      const Vec3 p2 = B.vert[B.edge[b][0]], d2 = B.vert[B.edge[b][1]] - p2;
+      const double ee = d2.squaredNorm();
+      const Vec3 r = p1 - p2;
+      const double bb = d1.dot(d2), cc = d1.dot(r), ff = d2.dot(r);
+      const double den = aa * ee - bb * bb;  // |d1 x d2|^2
+      const double sin2 = den / (aa * ee);
+      if (!(sin2 > 0.01)) continue;          // nearly parallel: no crossing term
+      double s = std::clamp((bb * ff - cc * ee) / den, 0.0, 1.0);
+      double t = (bb * s + ff) / ee;
+      if (t < 0) {
+        t = 0;
+        s = std::clamp(-cc / aa, 0.0, 1.0);
+      } else if (t > 1) {
+        t = 1;
+        s = std::clamp((bb - cc) / aa, 0.0, 1.0);
+      }
+      const Vec3 pa = p1 + s * d1, pb = p2 + t * d2, e = pa - pb;
+      const double dist = e.norm();
+      const double delta = rr - dist;
+      if (!(delta > 0) || !(dist > 0)) continue;
+      const double psi = ramp(std::min(s, 1 - s) / kEnd) * ramp(std::min(t, 1 - t) / kEnd) *
+                         ramp((std::sqrt(sin2) - 0.1) / 0.2);
+      const Vec3 n = e / dist;
+      sm.add(delta, psi, n, pb + n * (B.r - 0.5 * delta));
+    }
+  }
+  return sm.finish(g, A.curv * B.curv / (A.curv + B.curv), kFeatureCut0, kFeatureCut1);
+}
+
+}  // namespace
+
 bool potential_pair(const WorldPotential& A, const WorldPotential& B, ContactGeom& g,
                     PairWarm& warm, PotentialStats& st) {
   const Vec3 dc = A.centre - B.centre;
@@ -233,6 +379,11 @@ bool potential_pair(const WorldPotential& A, const WorldPotential& B, ContactGeo
   if (dc.squaredNorm() >= rs * rs) {  // bounding spheres apart
     warm.w = 0;
     return false;
+  }
+  if (A.nv > 0 && B.nv > 0) {  // two rounded polytopes (k = 0): features, no iteration
+    ++st.solves;
+    warm.w = 0;
+    return feature_pair_contact(A, B, g);
   }
   ++st.solves;
   const double L = std::max(A.bound, B.bound);
@@ -308,12 +459,26 @@ struct WallMap {
   }
 };
 
-/// Projected Newton for min f_A(map(p)) within the parameter box; returns the point.
-Vec3 wall_min(const WorldPotential& A, const WallMap& m, double* p, double L, std::uint64_t& iters) {
+/// Projected Newton for min f_A(map(p)) + (eps / 2) |map(p) - xref|^2 within the parameter box;
+/// returns the point. The tie-break term (eps > 0 only for nearly flat potentials, see
+/// tie_break()) makes the minimiser unique where f is constant along the wall (a flat face
+/// parallel to it): the point of that set nearest xref.
+Vec3 wall_min(const WorldPotential& A, const WallMap& m, double* p, double L, std::uint64_t& iters,
+              double eps = 0, const Vec3& xref = Vec3::Zero()) {
   for (int i = 0; i < 2; ++i) p[i] = std::clamp(p[i], m.lo[i], m.hi[i]);
   Vec3 g;
   Mat3 H;
-  double f = A.eval(m.x(p), &g, &H);
+  auto eval = [&](const double* pp, Vec3& gg, Mat3& HH) {
+    const Vec3 x = m.x(pp);
+    double v = A.eval(x, &gg, &HH);
+    if (eps > 0) {
+      v += 0.5 * eps * (x - xref).squaredNorm();
+      gg += eps * (x - xref);
+      HH += eps * Mat3::Identity();
+    }
+    return v;
+  };
+  double f = eval(p, g, H);
   for (int it = 0; it < 60; ++it) {
     ++iters;
     Vec3 j0, j1;
@@ -353,7 +518,7 @@ Vec3 wall_min(const WorldPotential& A, const WallMap& m, double* p, double L, st
     bool ok = false;
     for (int ls = 0; ls < 40; ++ls) {
       for (int i = 0; i < 2; ++i) pn[i] = std::clamp(p[i] + t * step[i], m.lo[i], m.hi[i]);
-      fn = A.eval(m.x(pn), &gn, &Hn);
+      fn = eval(pn, gn, Hn);
       const double dec = g2[0] * (pn[0] - p[0]) + g2[1] * (pn[1] - p[1]);
       if (fn <= f + 1e-4 * dec) {
         ok = true;
@@ -373,29 +538,55 @@ Vec3 wall_min(const WorldPotential& A, const WallMap& m, double* p, double L, st
   return m.x(p);
 }
 
-/// Deepest point of A along -n: argmin n . x over f <= 0. x_mu = argmin f + mu n . x (Newton with
-/// backtracking); g(mu) = f(x_mu) increases with mu, dg/dmu = mu n^T H^-1 n; Newton on mu inside
-/// a bisection bracket. Returns false when it did not converge.
-bool support_point(const WorldPotential& A, const Vec3& n, double L, Vec3& x, double& mu_out,
-                   std::uint64_t& iters) {
+/// Tie-break strengths (docs/models.md): the support problem's tangential term eps = this / L
+/// (1/m), and the wall-minimum term (relative to the Hessian scale of f, about 2).
+constexpr double kSupportTieBreak = 1e-9;
+constexpr double kEdgeTieBreak = 2e-8;
+
+/// The objective of the support problem: the height n . x above the plane, plus a tangential
+/// tie-break (eps / 2) |P (x - c)|^2 (P = I - n n^T, c = the particle's centre) that makes the
+/// deepest point unique where the deepest set is a whole face or edge (k = 0): the point of that
+/// set nearest the line through the centre along n (see docs/models.md).
+struct SupportObj {
+  Vec3 n, c;
+  double eps = 0;
+  double value(const Vec3& x) const {
+    const Vec3 d = x - c;
+    const double dn = n.dot(d);
+    return n.dot(x) + 0.5 * eps * (d.squaredNorm() - dn * dn);
+  }
+  Vec3 grad(const Vec3& x) const {
+    const Vec3 d = x - c;
+    return n + eps * (d - n * n.dot(d));
+  }
+  Mat3 hess() const { return eps * (Mat3::Identity() - n * n.transpose()); }
+};
+
+/// Deepest point of A along -n: argmin obj over f <= 0. x_mu = argmin f + mu obj (Newton with
+/// backtracking); g(mu) = f(x_mu) increases with mu, dg/dmu = mu a^T K^-1 a (a = grad obj,
+/// K = H + mu hess obj); Newton on mu inside a bisection bracket. Returns false when it did not
+/// converge.
+bool support_point(const WorldPotential& A, const SupportObj& o, double L, Vec3& x,
+                   double& mu_out, std::uint64_t& iters) {
   double lo = 0, hi = 1e300, mu = 2 * L;
   Vec3 g;
   Mat3 H;
+  const Mat3 Ho = o.hess();
   for (int outer = 0; outer < 60; ++outer) {
-    double phi = A.eval(x, &g, &H) + mu * n.dot(x);
+    double phi = A.eval(x, &g, &H) + mu * o.value(x);
     for (int it = 0; it < 60; ++it) {
       ++iters;
-      const Vec3 gr = g + mu * n;
+      const Vec3 gr = g + mu * o.grad(x);
       if (gr.norm() <= 1e-13 * L) break;
-      const Vec3 p = newton_step(H, gr);
+      const Vec3 p = newton_step(H + mu * Ho, gr);
       double t = 1;
       Vec3 xn = x + p, gn;
       Mat3 Hn;
-      double pn = A.eval(xn, &gn, &Hn) + mu * n.dot(xn);
+      double pn = A.eval(xn, &gn, &Hn) + mu * o.value(xn);
       while (!(pn <= phi + 1e-4 * t * gr.dot(p)) && t > 1e-12) {
         t *= 0.5;
         xn = x + t * p;
-        pn = A.eval(xn, &gn, &Hn) + mu * n.dot(xn);
+        pn = A.eval(xn, &gn, &Hn) + mu * o.value(xn);
       }
       if (!(pn <= phi + 1e-4 * t * gr.dot(p))) break;
       x = xn;
@@ -408,8 +599,9 @@ bool support_point(const WorldPotential& A, const Vec3& n, double L, Vec3& x, do
     mu_out = mu;
     if (std::abs(f) <= 1e-13 * L * L) return true;
     if (f < 0) lo = mu; else hi = mu;
-    Eigen::LDLT<Mat3> ldlt(H);
-    const double dg = mu * n.dot(ldlt.solve(n));
+    Eigen::LDLT<Mat3> ldlt(H + mu * Ho);
+    const Vec3 a = o.grad(x);
+    const double dg = mu * a.dot(ldlt.solve(a));
     double mn = dg > 0 && std::isfinite(dg) ? mu - f / dg : -1;
     if (!(mn > lo && mn < hi)) mn = hi < 1e299 ? 0.5 * (lo + hi) : 2 * mu;
     if (hi - lo <= 1e-15 * hi) return true;
@@ -418,24 +610,26 @@ bool support_point(const WorldPotential& A, const Vec3& n, double L, Vec3& x, do
   return false;
 }
 
-/// The same support point by Newton on its optimality system g + mu n = 0, f = 0 in (x, mu)
-/// jointly, from a warm (x, mu); false when mu leaves (0, inf), H is not positive definite or 12
-/// iterations do not converge.
-bool support_newton(const WorldPotential& A, const Vec3& n, double L, Vec3& x, double& mu,
+/// The same support point by Newton on its optimality system g + mu a = 0, f = 0 in (x, mu)
+/// jointly (a = grad obj), from a warm (x, mu); false when mu leaves (0, inf), K = H + mu hess obj
+/// is not positive definite or 12 iterations do not converge.
+bool support_newton(const WorldPotential& A, const SupportObj& o, double L, Vec3& x, double& mu,
                     std::uint64_t& iters) {
   Vec3 g;
   Mat3 H;
+  const Mat3 Ho = o.hess();
   for (int it = 0; it < 12; ++it) {
     ++iters;
     const double f = A.eval(x, &g, &H);
-    const Vec3 r1 = g + mu * n;
-    Eigen::LLT<Mat3> llt(H);
+    const Vec3 a = o.grad(x);
+    const Vec3 r1 = g + mu * a;
+    Eigen::LLT<Mat3> llt(H + mu * Ho);
     if (llt.info() != Eigen::Success) return false;
-    const Vec3 hr = llt.solve(r1), hn = llt.solve(n);
-    const double s = g.dot(hn);
+    const Vec3 hr = llt.solve(r1), ha = llt.solve(a);
+    const double s = g.dot(ha);
     if (!(s < 0) || !std::isfinite(s)) return false;
     const double dmu = (f - g.dot(hr)) / s;
-    const Vec3 p = -(hr + hn * dmu);
+    const Vec3 p = -(hr + ha * dmu);
     const double mun = mu + dmu;
     if (!(mun > 0) || !p.allFinite()) return false;
     x += p;
@@ -452,6 +646,102 @@ Vec3 any_perpendicular(const Vec3& n) {
 
 }  // namespace
 
+namespace {
+
+/// Weight of the tie-breaks for nearly flat potentials: 1 for k = 0, falling linearly to 0 at
+/// k = kFlatK and above (a k-curved face has a unique deepest point, so TC105, k = 0.367, is
+/// solved without them).
+constexpr double kFlatK = 0.01;
+double flatness(const WorldPotential& P) { return P.n > 0 ? std::max(0.0, 1.0 - P.k / kFlatK) : 0.0; }
+
+/// The deepest point of A below a plane with unit normal ns (pointing to A's side): support
+/// problem with the tie-break towards A's centre line; warm start (p, mu) updated. Returns false
+/// when neither solve converged.
+bool plane_support(const WorldPotential& A, const Vec3& ns, double L, WallWarm& warm, Vec3& p,
+                   PotentialStats& st) {
+  SupportObj o;
+  o.n = ns;
+  o.c = A.centre;
+  o.eps = kSupportTieBreak * flatness(A) / L;
+  double mu = 0;
+  bool found = false;
+  if (warm.mu > 0) {
+    p = warm.p;
+    mu = warm.mu;
+    found = support_newton(A, o, L, p, mu, st.iterations);
+  }
+  if (!found) {
+    // Cold: the surface point under the centre, mu from g + mu a = 0 there.
+    p = A.centre - ns * potential_line_root(A, A.centre, -ns);
+    Vec3 g;
+    A.eval(p, &g);
+    mu = g.norm() / o.grad(p).norm();
+    found = mu > 0 && support_newton(A, o, L, p, mu, st.iterations);
+    if (!found) {
+      p = A.centre - ns * potential_line_root(A, A.centre, -ns);
+      found = support_point(A, o, L, p, mu, st.iterations);
+    } else {
+      ++st.fast;
+    }
+  } else {
+    ++st.fast;
+  }
+  warm.p = p;
+  warm.mu = found ? mu : 0;
+  return found;
+}
+
+bool edge_contact(const WorldPotential& A, const Vec3& q, const Vec3& fallback_n, double L,
+                  ContactGeom& g) {
+  Vec3 grad;
+  const double fq = A.eval(q, &grad);
+  if (!(fq < 0)) return false;
+  const double gn = grad.norm();
+  const Vec3 n = gn > 1e-12 * L ? Vec3(-grad / gn) : fallback_n;
+  const double delta = potential_line_root(A, q, -n, fq, grad);
+  if (!(delta > 0)) return false;
+  g.normal = n;
+  g.overlap = delta;
+  g.point = q - n * (0.5 * delta);
+  g.r_eff = A.curv;
+  return true;
+}
+
+/// k = 0 against a plane wall: the body is the union of the spheres of radius r about the inner
+/// polytope's vertices v_i (exact for orthogonal planes), each vertex sphere penetrating the
+/// wall by delta_i = r - s_i (s_i: signed height of v_i above the wall towards the particle's
+/// side; beyond the wall's extent the distance to its edge or rim, along that direction). The
+/// vertex overlaps are combined into one contact by the potential
+///   U = k_n Delta^2 / 2,  Delta^2 = S_4 / S_2,  S_p = sum_i <delta_i>^p,
+/// which is C1 in the pose and equals delta for a single vertex, for an edge (two equal) and a
+/// face (all equal) lying flat; the contact is its exact gradient: force k_n Delta sum_i w_i n_i,
+/// w_i = d Delta / d delta_i, applied at sum_i w_i m_i / sum_i w_i (m_i: middle of vertex i's
+/// overlap). See docs/models.md (potential walls, k = 0).
+bool vertex_wall_contact(const WorldPotential& A, const Wall& w, const Vec3& ns, ContactGeom& g) {
+  SoftMax sm;
+  for (int i = 0; i < A.nv; ++i) {
+    const Vec3& v = A.vert[i];
+    const Vec3 rel = v - w.origin;
+    const bool within = w.kind == kWallPanel
+                            ? std::abs(rel.dot(w.u)) <= w.half_u && std::abs(rel.dot(w.v)) <= w.half_v
+                            : (rel - rel.dot(w.normal) * w.normal).norm() <= w.radius;
+    double s;
+    Vec3 n = ns;
+    if (within) {
+      s = ns.dot(rel);
+    } else {
+      const Vec3 e = v - wall_closest_point(w, v);
+      s = e.norm();
+      if (s > 0) n = e / s;
+    }
+    const double delta = A.r - s;
+    sm.add(delta, 1.0, n, v - n * (A.r - 0.5 * delta));
+  }
+  return sm.finish(g, A.curv);
+}
+
+}  // namespace
+
 bool potential_wall(const WorldPotential& A, const Wall& w, ContactGeom& g, WallWarm& warm,
                     PotentialStats& st) {
   if (wall_distance(w, A.centre) >= A.bound) {
@@ -461,30 +751,66 @@ bool potential_wall(const WorldPotential& A, const Wall& w, ContactGeom& g, Wall
   }
   ++st.solves;
   const double L = A.bound;
-  const Vec3 start = warm.valid ? warm.q : A.centre;
-  const Vec3 rel = start - w.origin;
-  Vec3 q;
-  Vec3 fallback_n = w.normal;
-  bool interior = false;  // q* inside the wall's face (not on an edge or rim): plane contact
   if (w.kind == kWallPanel || w.kind == kWallDisk) {
+    // A plane wall: the contact is the deepest point p of A below the wall's plane (on the side
+    // of A's centre), n the plane's normal, delta the depth of p; when p lies beyond the wall's
+    // extent the wall meets A at its edge or rim instead.
+    const Vec3 ns = (A.centre - w.origin).dot(w.normal) < 0 ? Vec3(-w.normal) : w.normal;
+    if (ns.dot(A.centre - w.origin) >= A.bound) {  // the plane misses the bounding sphere
+      warm.mu = 0;
+        return false;
+    }
+    if (A.nv > 0) {  // k = 0: the vertex spheres (exact for orthogonal planes, no iteration)
+      warm.valid = false;
+      return vertex_wall_contact(A, w, ns, g);
+    }
+    Vec3 p;
+    const bool found = plane_support(A, ns, L, warm, p, st);
+    if (!found) ++st.fallbacks;  // p is the last iterate (the depth below is then approximate)
+    const double delta = ns.dot(w.origin - p);
+    if (!(delta > 0)) {
+        return false;
+    }
+    const Vec3 rel = p - w.origin;
     WallMap m;
     m.o = w.origin;
+    double pp[2];
+    bool inside;
     if (w.kind == kWallPanel) {
       m.e1 = w.u;
       m.e2 = w.v;
+      pp[0] = rel.dot(w.u);
+      pp[1] = rel.dot(w.v);
+      inside = std::abs(pp[0]) <= w.half_u && std::abs(pp[1]) <= w.half_v;
+    } else {
+      m.e1 = any_perpendicular(w.normal);
+      m.e2 = w.normal.cross(m.e1);
+      pp[0] = rel.dot(m.e1);
+      pp[1] = rel.dot(m.e2);
+      inside = pp[0] * pp[0] + pp[1] * pp[1] <= w.radius * w.radius;
+    }
+    if (inside) {
+      g.normal = ns;
+      g.overlap = delta;
+      g.point = p + ns * (0.5 * delta);
+      g.r_eff = A.curv;
+      return true;
+    }
+    // The edge (panel: the sides p lies beyond, fixed; a corner when both) or the rim.
+    const double eps = kEdgeTieBreak * flatness(A);
+    Vec3 q;
+    if (w.kind == kWallPanel) {
       m.lo[0] = -w.half_u;
       m.hi[0] = w.half_u;
       m.lo[1] = -w.half_v;
       m.hi[1] = w.half_v;
+      for (int i = 0; i < 2; ++i) {
+        const double hi = i == 0 ? w.half_u : w.half_v;
+        pp[i] = std::clamp(pp[i], -hi, hi);
+        if (std::abs(pp[i]) >= hi) m.lo[i] = m.hi[i] = pp[i];
+      }
+      q = wall_min(A, m, pp, L, st.iterations, eps, m.x(pp));
     } else {
-      m.e1 = any_perpendicular(w.normal);
-      m.e2 = w.normal.cross(m.e1);
-    }
-    double p[2] = {rel.dot(m.e1), rel.dot(m.e2)};
-    q = wall_min(A, m, p, L, st.iterations);
-    interior = w.kind == kWallDisk ? p[0] * p[0] + p[1] * p[1] <= w.radius * w.radius
-                                   : std::abs(p[0]) < w.half_u && std::abs(p[1]) < w.half_v;
-    if (w.kind == kWallDisk && p[0] * p[0] + p[1] * p[1] > w.radius * w.radius) {
       WallMap rim;
       rim.kind = WallMap::kCylinder;
       rim.o = w.origin;
@@ -493,27 +819,34 @@ bool potential_wall(const WorldPotential& A, const Wall& w, ContactGeom& g, Wall
       rim.axis = w.normal;
       rim.radius = w.radius;
       rim.lo[1] = rim.hi[1] = 0;
-      double pr[2] = {std::atan2(p[1], p[0]), 0};
-      q = wall_min(A, rim, pr, L, st.iterations);
+      double pr[2] = {std::atan2(pp[1], pp[0]), 0};
+      q = wall_min(A, rim, pr, L, st.iterations, eps, rim.x(pr));
     }
-    if ((A.centre - w.origin).dot(w.normal) < 0) fallback_n = -w.normal;
-  } else {
-    WallMap m;
-    m.kind = WallMap::kCylinder;
-    m.o = w.origin;
-    m.axis = w.normal;
-    m.e1 = (w.u - w.normal * w.normal.dot(w.u)).normalized();
-    m.e2 = w.normal.cross(m.e1);
-    m.radius = w.radius;
-    m.lo[1] = w.axial_min;
-    m.hi[1] = w.axial_max;
-    double p[2] = {std::atan2(rel.dot(m.e2), rel.dot(m.e1)), rel.dot(w.normal)};
-    q = wall_min(A, m, p, L, st.iterations);
-    interior = p[1] > w.axial_min && p[1] < w.axial_max;
-    const Vec3 radial = (A.centre - w.origin) - w.normal * (A.centre - w.origin).dot(w.normal);
-    const Vec3 dir = radial.norm() > 1e-14 * w.radius ? Vec3(radial.normalized()) : m.e1;
-    fallback_n = radial.norm() < w.radius ? Vec3(-dir) : dir;
+    warm.q = q;
+    warm.valid = true;
+    return edge_contact(A, q, ns, L, g);
   }
+  // Cylinder shell.
+  const Vec3 start = warm.valid ? warm.q : A.centre;
+  const Vec3 rel = start - w.origin;
+  WallMap m;
+  m.kind = WallMap::kCylinder;
+  m.o = w.origin;
+  m.axis = w.normal;
+  m.e1 = (w.u - w.normal * w.normal.dot(w.u)).normalized();
+  m.e2 = w.normal.cross(m.e1);
+  m.radius = w.radius;
+  m.lo[1] = w.axial_min;
+  m.hi[1] = w.axial_max;
+  double p[2] = {std::atan2(rel.dot(m.e2), rel.dot(m.e1)), rel.dot(w.normal)};
+  // Tie-break reference: the wall point nearest the centre (a flat face along the axis touches
+  // the shell along a whole segment).
+  const Vec3 cref = wall_closest_point(w, A.centre);
+  const Vec3 q = wall_min(A, m, p, L, st.iterations, kEdgeTieBreak * flatness(A), cref);
+  const bool interior = p[1] > w.axial_min && p[1] < w.axial_max;
+  const Vec3 radial = (A.centre - w.origin) - w.normal * (A.centre - w.origin).dot(w.normal);
+  const Vec3 dir = radial.norm() > 1e-14 * w.radius ? Vec3(radial.normalized()) : m.e1;
+  const Vec3 fallback_n = radial.norm() < w.radius ? Vec3(-dir) : dir;
   Vec3 grad;
   const double fq = A.eval(q, &grad);
   warm.q = q;
@@ -525,39 +858,37 @@ bool potential_wall(const WorldPotential& A, const Wall& w, ContactGeom& g, Wall
   const double gn = grad.norm();
   const Vec3 n = gn > 1e-12 * L ? Vec3(-grad / gn) : fallback_n;
   if (interior) {
-    // On the face the wall is locally the plane through q* with normal n: the overlap is the
+    // On the shell the wall is locally the plane through q* with normal n: the overlap is the
     // depth of A's deepest point p below it (a conservative force: d delta / dx = n).
     // Warm: last step's deepest point and multiplier; cold: from q* with mu = |grad f(q*)| (the
     // multiplier's value if q* were the deepest point).
-    Vec3 p = warm.mu > 0 ? warm.p : q;
+    SupportObj o;
+    o.n = n;
+    o.c = A.centre;
+    o.eps = kSupportTieBreak * flatness(A) / L;
+    Vec3 pt = warm.mu > 0 ? warm.p : q;
     double mu = warm.mu > 0 ? warm.mu : gn;
-    bool found = mu > 0 && support_newton(A, n, L, p, mu, st.iterations);
+    bool found = mu > 0 && support_newton(A, o, L, pt, mu, st.iterations);
     if (found) {
       ++st.fast;
     } else {
-      p = q;
-      found = support_point(A, n, L, p, mu, st.iterations);
+      pt = q;
+      found = support_point(A, o, L, pt, mu, st.iterations);
     }
-    warm.p = p;
+    warm.p = pt;
     warm.mu = found ? mu : 0;
     if (found) {
-      const double delta = n.dot(q - p);
+      const double delta = n.dot(q - pt);
       if (!(delta > 0)) return false;
       g.normal = n;
       g.overlap = delta;
-      g.point = p + n * (0.5 * delta);
+      g.point = pt + n * (0.5 * delta);
       g.r_eff = A.curv;
       return true;
     }
     ++st.fallbacks;  // the line root below is the fallback
   }
-  const double delta = potential_line_root(A, q, -n);
-  if (!(delta > 0)) return false;
-  g.normal = n;
-  g.overlap = delta;
-  g.point = q - n * (0.5 * delta);
-  g.r_eff = A.curv;
-  return true;
+  return edge_contact(A, q, n, L, g);
 }
 
 }  // namespace ss::pairs

@@ -46,6 +46,11 @@ struct WorldPotential {
   Vec3 centre = Vec3::Zero();  ///< centre of the bounding sphere
   double bound = 0;            ///< bounding radius
   double curv = 0;             ///< curvature radius for R*
+  /// k = 0 only: the inner polytope's vertices, world (0 otherwise; see potential_wall).
+  int nv = 0;
+  Vec3 vert[kMaxPotentialVertices];
+  int ne = 0;                                     ///< edges, k = 0 only
+  std::array<std::uint8_t, 2> edge[kMaxPotentialEdges];  ///< vertex index pairs
   double eval(const Vec3& x, Vec3* g = nullptr, Mat3* H = nullptr) const {
     return potential_eval(nrm, d, n, r, k, R, o, x, g, H);
   }

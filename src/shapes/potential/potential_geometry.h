@@ -14,12 +14,18 @@
 
 #include "core/types.h"
 
+#include <array>
 #include <vector>
 
 namespace ss {
 
 /// Most planes a potential particle may have (the kernels keep a world copy on the stack).
 constexpr int kMaxPotentialPlanes = 32;
+/// Most vertices of the inner polytope kept for the k = 0 wall contact (2 n - 4 for n planes in
+/// general position; 60 for 32 planes).
+constexpr int kMaxPotentialVertices = 64;
+/// Most edges of that polytope (3 V / 2 for a simple polytope).
+constexpr int kMaxPotentialEdges = 128;
 
 struct PotentialGeometry {
   std::vector<Vec3> normals;    ///< unit outward normals n_i, body frame
@@ -30,7 +36,22 @@ struct PotentialGeometry {
   Vec3 o = Vec3::Zero();        ///< blend sphere centre, body frame
   double bound_radius = 0;      ///< encloses the body about the body origin (centre of mass)
   double curvature_radius = 0;  ///< R* used by the contact law for this particle (see models.md)
+  /// k = 0 only: vertices of the inner polytope n_i . y <= d_i (body frame). With orthogonal
+  /// planes the body is that polytope swept by a sphere of radius r; the contact kernels use its
+  /// vertices and edges (potential_contact.cpp).
+  std::vector<Vec3> vertices;
+  /// Edges of the inner polytope: pairs of vertex indices sharing two planes.
+  std::vector<std::array<int, 2>> edges;
 };
+
+/// Vertices of the polytope {y : n_i . y <= d_i} (every feasible intersection of three planes,
+/// duplicates merged).
+std::vector<Vec3> potential_vertices(const std::vector<Vec3>& normals,
+                                     const std::vector<double>& offsets);
+/// Edges of that polytope: the vertex pairs that lie together on two of the planes.
+std::vector<std::array<int, 2>> potential_edges(const std::vector<Vec3>& normals,
+                                                const std::vector<double>& offsets,
+                                                const std::vector<Vec3>& vertices);
 
 /// f, its gradient and Hessian at y (frame of the given planes).
 inline double potential_eval(const Vec3* n, const double* d, int np, double r, double k, double R,

@@ -5,6 +5,8 @@
 #include "shapes/potential/potential_mass.h"
 #include "shapes/reference_particle.h"
 
+#include <Eigen/LU>
+
 #include <cmath>
 #include <sstream>
 
@@ -47,6 +49,48 @@ void fit_sphere_blend(PotentialSpec& s, const std::vector<Vec3>& points, double 
   s.k = (A < 0 && B > 0) ? A / (A - B) : 0.0;
 }
 
+std::vector<Vec3> potential_vertices(const std::vector<Vec3>& n, const std::vector<double>& d) {
+  std::vector<Vec3> out;
+  const std::size_t m = n.size();
+  double scale = 0;
+  for (double di : d) scale = std::max(scale, std::abs(di));
+  const double tol = 1e-10 * std::max(scale, 1e-300);
+  for (std::size_t i = 0; i < m; ++i)
+    for (std::size_t j = i + 1; j < m; ++j)
+      for (std::size_t k = j + 1; k < m; ++k) {
+        Mat3 A;
+        A.row(0) = n[i].transpose();
+        A.row(1) = n[j].transpose();
+        A.row(2) = n[k].transpose();
+        if (std::abs(A.determinant()) < 1e-9) continue;
+        const Vec3 y = A.partialPivLu().solve(Vec3(d[i], d[j], d[k]));
+        bool feasible = y.allFinite();
+        for (std::size_t l = 0; l < m && feasible; ++l) feasible = n[l].dot(y) <= d[l] + tol;
+        if (!feasible) continue;
+        bool dup = false;
+        for (const Vec3& q : out) dup = dup || (q - y).norm() <= 1e3 * tol;
+        if (!dup) out.push_back(y);
+      }
+  return out;
+}
+
+std::vector<std::array<int, 2>> potential_edges(const std::vector<Vec3>& n,
+                                                const std::vector<double>& d,
+                                                const std::vector<Vec3>& v) {
+  double scale = 0;
+  for (double di : d) scale = std::max(scale, std::abs(di));
+  const double tol = 1e-8 * std::max(scale, 1e-300);
+  std::vector<std::array<int, 2>> out;
+  for (std::size_t a = 0; a < v.size(); ++a)
+    for (std::size_t b = a + 1; b < v.size(); ++b) {
+      int shared = 0;
+      for (std::size_t l = 0; l < n.size(); ++l)
+        shared += std::abs(n[l].dot(v[a]) - d[l]) <= tol && std::abs(n[l].dot(v[b]) - d[l]) <= tol;
+      if (shared >= 2) out.push_back({static_cast<int>(a), static_cast<int>(b)});
+    }
+  return out;
+}
+
 ShapeTemplate potential_template(const PotentialSpec& spec, double rho, double iso_tol,
                                  double mass_tol, const std::vector<Vec3>& ref_input) {
   if (spec.normals.size() > static_cast<std::size_t>(kMaxPotentialPlanes))
@@ -68,6 +112,17 @@ ShapeTemplate potential_template(const PotentialSpec& spec, double rho, double i
   for (std::size_t i = 0; i < in.normals.size(); ++i) {
     g->normals.push_back(Rm.transpose() * in.normals[i]);
     g->offsets.push_back(in.offsets[i] - in.normals[i].dot(cm));
+  }
+  if (in.k == 0.0 && !in.normals.empty()) {  // the k = 0 contact model (potential_contact.cpp)
+    const std::vector<Vec3> verts = potential_vertices(in.normals, in.offsets);
+    if (verts.size() > static_cast<std::size_t>(kMaxPotentialVertices))
+      throw RuntimeError("a potential particle with k = 0 may have at most " +
+                         std::to_string(kMaxPotentialVertices) + " vertices");
+    for (const Vec3& v : verts) g->vertices.push_back(Rm.transpose() * (v - cm));
+    g->edges = potential_edges(in.normals, in.offsets, verts);
+    if (g->edges.size() > static_cast<std::size_t>(kMaxPotentialEdges))
+      throw RuntimeError("a potential particle with k = 0 may have at most " +
+                         std::to_string(kMaxPotentialEdges) + " edges");
   }
   g->r = in.r;
   g->k = in.k;
