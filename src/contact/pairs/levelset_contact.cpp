@@ -1,5 +1,7 @@
 #include "contact/pairs/levelset_contact.h"
 
+#include <Eigen/Cholesky>
+
 #include <algorithm>
 #include <cmath>
 #include <vector>
@@ -8,44 +10,103 @@ namespace ss::pairs {
 
 namespace {
 
-/// Sum of the penetrating nodes of one patch (see levelset_contact.h).
-struct Accum {
-  Vec3 nsum = Vec3::Zero(), psum = Vec3::Zero();
-  double wsum = 0, dmax = 0;
-  void add(const Vec3& n, const Vec3& m, double d) {
-    nsum += d * n;
-    psum += d * m;
-    wsum += d;
+/// The conservative aggregation of a patch's node depths d_i into one overlap Delta
+/// (docs/models.md): with S_p = sum_i d_i^p,
+///   Delta = (S4 / S3) (1 + kappa (S2 S4 / S3^2 - 1)),  kappa = 15 / 4,
+/// 1-homogeneous and C1 in the depths (nodes enter at d = 0 without a jump), equal to d when all
+/// depths are equal (a flat face lying flat) and to the largest depth for depths spread
+/// uniformly from 0 to it (the nodes of a spherical cap, or of a tilted face touching along a
+/// strip). The patch's contact is the gradient of U = k Delta^2 / 2: force k Delta sum w_i n_i,
+/// w_i = d Delta / d d_i, at sum w_i m_i / sum w_i.
+struct PatchSum {
+  static constexpr double kKappa = 15.0 / 4.0;
+  double S2 = 0, S3 = 0, S4 = 0;
+  double N = 0, Sd = 0, Sdd = 0, dmax = 0;
+  Vec3 Sm = Vec3::Zero(), Sdm = Vec3::Zero(), Sdn = Vec3::Zero();
+  Mat3 Smm = Mat3::Zero();
+  double D = 0, a2 = 0, a3 = 0, a4 = 0, beta = 0;  // Delta, d Delta / d S_p, blend
+  Vec3 F = Vec3::Zero(), P = Vec3::Zero();
+  double W = 0;
+  void add(double d, const Vec3& n, const Vec3& m) {
+    const double d2 = d * d;
+    S2 += d2;
+    S3 += d2 * d;
+    S4 += d2 * d2;
+    N += 1;
+    Sd += d;
+    Sdd += d2;
     dmax = std::max(dmax, d);
+    Sm += m;
+    Sdm += d * m;
+    Sdn += d * n;
+    Smm += m * m.transpose();
   }
-  void add(const Accum& o) {
-    nsum += o.nsum;
-    psum += o.psum;
-    wsum += o.wsum;
-    dmax = std::max(dmax, o.dmax);
+  void prepare() {
+    if (!(S3 > 0)) return;
+    const double A = S4 / S3, q = S2 * S4 / (S3 * S3), H = 1 + kKappa * (q - 1);
+    D = A * H;
+    a4 = H / S3 + A * kKappa * S2 / (S3 * S3);
+    a3 = -H * S4 / (S3 * S3) - 2 * A * kKappa * S2 * S4 / (S3 * S3 * S3);
+    a2 = A * kKappa * S4 / (S3 * S3);
+    // How far the depths are from a linear function of the position in the tangent plane
+    // (1 - R^2 of the least-squares plane): 0 for a flat face (lying flat or tilted), about 1
+    // for a cap.
+    const Vec3 nrm = Sdn.norm() > 0 ? Vec3(Sdn.normalized()) : Vec3::UnitZ();
+    const Vec3 mb = Sm / N;
+    const double db = Sd / N, vd = Sdd / N - db * db;
+    double r2 = 1;
+    if (vd > 1e-12 * db * db) {
+      const Mat3 Pt = Mat3::Identity() - nrm * nrm.transpose();
+      const Mat3 C = Pt * (Smm / N - mb * mb.transpose()) * Pt;
+      const Vec3 b = Pt * (Sdm / N - db * mb);
+      const Mat3 Cr = C + (1e-9 * C.trace() + 1e-300) * (nrm * nrm.transpose());
+      Eigen::LDLT<Mat3> ldlt(Cr);
+      r2 = std::clamp(b.dot(ldlt.solve(b)) / vd, 0.0, 1.0);
+    }
+    const double u = std::clamp(15.0 * (q - 1.0), 0.0, 1.0);
+    beta = (1 - r2) * u * u * (3 - 2 * u);
+  }
+  void accumulate(double d, const Vec3& n, const Vec3& m) {
+    const double w = d * (2 * a2 + d * (3 * a3 + 4 * a4 * d));
+    F += w * n;
+    P += w * m;
+    W += w;
   }
   bool finish(ContactGeom& g, double r_eff, const Vec3& fallback) const {
-    if (!(wsum > 0)) return false;
-    const double nn = nsum.norm();
-    g.normal = nn > 0 ? Vec3(nsum / nn) : fallback;
-    g.overlap = dmax;
-    g.point = psum / wsum;
+    const double fn = F.norm(), on = Sdn.norm();
+    if (!(D > 0) || !(Sd > 0)) return false;
+    const bool cons = W > 0 && fn > 0;
+    const double b = cons ? beta : 1.0;
+    const Vec3 nc = cons ? Vec3(F / fn) : Vec3::Zero(), no = on > 0 ? Vec3(Sdn / on) : fallback;
+    const Vec3 nn = (1 - b) * nc + b * no;
+    g.normal = nn.norm() > 0 ? Vec3(nn.normalized()) : fallback;
+    g.overlap = std::min(D, dmax) * ((1 - b) * (cons ? fn : 0.0) + b);
+    g.point = (1 - b) * (cons ? Vec3(P / W) : Vec3::Zero()) + b * (Sdm / Sd);
     g.r_eff = r_eff;
-    return true;
+    return g.overlap > 0;
   }
 };
+
+/// A patch with beta below this is flat (a face lying on the other surface: its depths are a
+/// linear function of the position), and is shared among the quadrants of its tangent plane.
+constexpr double kFlatBeta = 0.1;
+/// ... and has at least this many nodes (a few nodes always fit a plane).
+constexpr double kFlatNodes = 12;
 
 /// One penetrating node: normal (B to A), middle point, depth.
 struct Hit {
   Vec3 n, m;
   double d;
+  std::uint32_t unit;  ///< the node's cluster (offset by the first body's cluster count)
 };
 
 /// The penetrating nodes of one candidate, grouped into patches at the end (make_patches).
 /// A per-thread buffer: the kernels run candidates in parallel, one candidate per call.
 struct Hits {
   std::vector<Hit> v;
-  void add(const Vec3& n, const Vec3& m, double d) { v.push_back({n, m, d}); }
+  void add(const Vec3& n, const Vec3& m, double d, std::uint32_t unit) {
+    v.push_back({n, m, d, unit});
+  }
 };
 
 Hits& thread_hits() {
@@ -56,77 +117,176 @@ Hits& thread_hits() {
 
 /// Groups the hits into patches (levelset_contact.h) and fills out; false when there is none.
 ///
-/// The greedy rule (deepest node first, each node joins the nearest patch whose first node is
-/// within rho with an agreeing normal, else starts one) without sorting the hits: the patches'
-/// first nodes ("seeds") are found deepest first, a seed being the deepest node that no deeper
-/// seed covers; every other node then joins the nearest covering seed deeper than itself, which
-/// is the patch the sorted greedy walk would give it. Depth ties go to the earlier node. Cost
-/// O(hits x patches) instead of a sort of the hits (which was a tenth of a step at d/50).
-bool make_patches(Hits& hits, double rho, double r_eff, const Vec3& fallback,
-                  LevelSetContacts& out, LevelSetStats& st) {
+/// A patch is a connected region of penetrating nodes: the hits' clusters ("units") are linked
+/// when their hit spheres (centroid and radius of the hits' middle points) lie within `gap` of
+/// each other and their mean normals agree (dot > 0.5); the components of that graph are the
+/// patches (a flat face in contact is one patch, separate lobe contacts are separate patches).
+/// Cost O(hits + units^2). Patches beyond kLevelSetSlots join the kept patch with the nearest
+/// centroid (counted); kept patches are ordered deepest first. Each patch is aggregated by
+/// PatchSum.
+bool make_patches(Hits& hits, double gap, double r_eff, const Vec3& fallback,
+                  const Vec3& ref_dir, LevelSetContacts& out, LevelSetStats& st) {
   out.n = 0;
   const std::vector<Hit>& v = hits.v;
   const std::size_t nh = v.size();
   if (nh == 0) return false;
-  const double rho2 = rho * rho;
-  auto covers = [&](std::size_t seed, std::size_t i) {
-    return (v[i].m - v[seed].m).squaredNorm() < rho2 && v[i].n.dot(v[seed].n) > 0.5;
+  struct Unit {
+    Vec3 c = Vec3::Zero(), n = Vec3::Zero();
+    double r = 0, dmax = 0;
+    int count = 0, parent = 0;
   };
-  // i deeper than j in the walk order (ties: the earlier node).
-  auto deeper = [&](std::size_t i, std::size_t j) {
-    return v[i].d > v[j].d || (v[i].d == v[j].d && i < j);
-  };
-  thread_local std::vector<std::uint8_t> covered;
-  thread_local std::vector<std::size_t> seeds;
-  covered.assign(nh, 0);
-  seeds.clear();
-  for (;;) {
-    std::size_t best = nh;
-    for (std::size_t i = 0; i < nh; ++i)
-      if (!covered[i] && (best == nh || deeper(i, best))) best = i;
-    if (best == nh) break;
-    seeds.push_back(best);
-    covered[best] = 1;
-    for (std::size_t i = 0; i < nh; ++i)
-      if (!covered[i] && covers(best, i)) covered[i] = 1;
-  }
-  thread_local std::vector<Accum> acc;
-  acc.assign(seeds.size(), Accum{});
+  thread_local std::vector<int> unit_of;  // unit id -> compact index, -1 when unused
+  thread_local std::vector<Unit> units;
+  thread_local std::vector<int> hit_unit;
+  units.clear();
+  hit_unit.resize(nh);
   for (std::size_t i = 0; i < nh; ++i) {
-    std::size_t best = 0;
-    double bd = 1e300;
-    for (std::size_t k = 0; k < seeds.size(); ++k) {
-      const std::size_t sk = seeds[k];
-      if (sk == i) {  // a seed is its own patch
-        best = k;
-        break;
-      }
-      if (!deeper(sk, i) || !covers(sk, i)) continue;
-      const double d2 = (v[i].m - v[sk].m).squaredNorm();
-      if (d2 < bd) {
-        bd = d2;
-        best = k;
-      }
+    const std::uint32_t u = v[i].unit;
+    if (u >= unit_of.size()) unit_of.resize(u + 1, -1);
+    if (unit_of[u] < 0) {
+      unit_of[u] = static_cast<int>(units.size());
+      units.push_back(Unit{});
+      units.back().parent = unit_of[u];
     }
-    acc[best].add(v[i].n, v[i].m, v[i].d);
+    Unit& U = units[static_cast<std::size_t>(unit_of[u])];
+    hit_unit[i] = unit_of[u];
+    U.c += v[i].m;
+    U.n += v[i].n;
+    U.dmax = std::max(U.dmax, v[i].d);
+    ++U.count;
   }
-  // More patches than slots: each extra one joins the kept patch with the nearest seed.
-  for (std::size_t k = kLevelSetSlots; k < seeds.size(); ++k) {
-    std::size_t best = 0;
+  for (Unit& U : units) U.c /= U.count;
+  for (std::size_t i = 0; i < nh; ++i) {
+    Unit& U = units[static_cast<std::size_t>(hit_unit[i])];
+    U.r = std::max(U.r, (v[i].m - U.c).norm());
+  }
+  for (std::size_t i = 0; i < nh; ++i) unit_of[v[i].unit] = -1;  // reset for the next call
+  auto root = [&](int a) {
+    while (units[static_cast<std::size_t>(a)].parent != a)
+      a = units[static_cast<std::size_t>(a)].parent = units[static_cast<std::size_t>(units[static_cast<std::size_t>(a)].parent)].parent;
+    return a;
+  };
+  const std::size_t nu = units.size();
+  for (std::size_t a = 0; a < nu; ++a)
+    for (std::size_t b = a + 1; b < nu; ++b) {
+      const Unit &A = units[a], &B = units[b];
+      if ((A.c - B.c).norm() > A.r + B.r + gap) continue;
+      if (A.n.dot(B.n) <= 0.5 * A.n.norm() * B.n.norm()) continue;
+      const int ra = root(static_cast<int>(a)), rb = root(static_cast<int>(b));
+      if (ra != rb) units[static_cast<std::size_t>(std::max(ra, rb))].parent = std::min(ra, rb);
+    }
+  // Components, deepest first (ties: the lower unit index, i.e. hit order): patch index per root.
+  thread_local std::vector<int> comp_of;  // root -> component
+  thread_local std::vector<double> comp_depth;
+  thread_local std::vector<Vec3> comp_c;
+  thread_local std::vector<int> comp_count;
+  comp_of.assign(nu, -1);
+  comp_depth.clear();
+  comp_c.clear();
+  comp_count.clear();
+  for (std::size_t a = 0; a < nu; ++a) {
+    const int r = root(static_cast<int>(a));
+    if (comp_of[static_cast<std::size_t>(r)] < 0) {
+      comp_of[static_cast<std::size_t>(r)] = static_cast<int>(comp_depth.size());
+      comp_depth.push_back(0);
+      comp_c.push_back(Vec3::Zero());
+      comp_count.push_back(0);
+    }
+    const int k = comp_of[static_cast<std::size_t>(r)];
+    comp_depth[static_cast<std::size_t>(k)] = std::max(comp_depth[static_cast<std::size_t>(k)], units[a].dmax);
+    comp_c[static_cast<std::size_t>(k)] += units[a].c * units[a].count;
+    comp_count[static_cast<std::size_t>(k)] += units[a].count;
+  }
+  const std::size_t nc = comp_depth.size();
+  thread_local std::vector<int> order, slot_of_comp;
+  order.resize(nc);
+  for (std::size_t k = 0; k < nc; ++k) order[k] = static_cast<int>(k);
+  std::sort(order.begin(), order.end(), [&](int x, int y) {
+    const double dx = comp_depth[static_cast<std::size_t>(x)], dy = comp_depth[static_cast<std::size_t>(y)];
+    return dx != dy ? dx > dy : x < y;
+  });
+  const std::size_t kept = std::min(nc, static_cast<std::size_t>(kLevelSetSlots));
+  slot_of_comp.assign(nc, -1);
+  for (std::size_t j = 0; j < kept; ++j) slot_of_comp[static_cast<std::size_t>(order[j])] = static_cast<int>(j);
+  for (std::size_t j = kept; j < nc; ++j) {  // merge the extra ones into the nearest kept patch
+    const std::size_t k = static_cast<std::size_t>(order[j]);
+    const Vec3 ck = comp_c[k] / comp_count[k];
+    int best = 0;
     double bd = 1e300;
-    for (std::size_t j = 0; j < static_cast<std::size_t>(kLevelSetSlots); ++j) {
-      const double d2 = (v[seeds[k]].m - v[seeds[j]].m).squaredNorm();
+    for (std::size_t i = 0; i < kept; ++i) {
+      const std::size_t ki = static_cast<std::size_t>(order[i]);
+      const double d2 = (comp_c[ki] / comp_count[ki] - ck).squaredNorm();
       if (d2 < bd) {
         bd = d2;
-        best = j;
+        best = static_cast<int>(i);
       }
     }
-    acc[best].add(acc[k]);
+    slot_of_comp[k] = best;
     ++st.patch_merges;
   }
-  const std::size_t kept = std::min(seeds.size(), static_cast<std::size_t>(kLevelSetSlots));
+  PatchSum ps[kLevelSetSlots];
+  thread_local std::vector<int> patch_of;
+  patch_of.resize(nh);
+  for (std::size_t i = 0; i < nh; ++i) {
+    const int r = root(hit_unit[i]);
+    patch_of[i] = slot_of_comp[static_cast<std::size_t>(comp_of[static_cast<std::size_t>(r)])];
+    ps[patch_of[i]].add(v[i].d, v[i].n, v[i].m);
+  }
+  for (std::size_t k = 0; k < kept; ++k) ps[k].prepare();
+  for (std::size_t i = 0; i < nh; ++i) ps[patch_of[i]].accumulate(v[i].d, v[i].n, v[i].m);
+  if (kept == 1 && ps[0].N >= kFlatNodes && ps[0].beta < kFlatBeta && ps[0].W > 0 &&
+      ps[0].F.norm() > 0) {
+    // One flat patch (a face lying on the other surface): its force, the gradient of its
+    // U = k Delta^2 / 2, is shared among the quadrants of its tangent plane about the centroid
+    // of its nodes (axes fixed to body a), so
+    // that the face stands on several contacts (each with its own tangential spring: the face
+    // resists twisting and rocking, as a clump's three lobes do) while the total force and torque
+    // stay exactly the patch's.
+    const PatchSum& p = ps[0];
+    const Vec3 n = p.F.normalized(), c = p.Sm / p.N;  // quadrants about the nodes' centroid
+    Vec3 e1 = ref_dir - n * n.dot(ref_dir);
+    if (e1.norm() < 0.3) e1 = n.unitOrthogonal();
+    e1.normalize();
+    const Vec3 e2 = n.cross(e1);
+    Vec3 Fq[4] = {Vec3::Zero(), Vec3::Zero(), Vec3::Zero(), Vec3::Zero()};
+    Vec3 Pq[4] = {Vec3::Zero(), Vec3::Zero(), Vec3::Zero(), Vec3::Zero()};
+    double Wq[4] = {0, 0, 0, 0};
+    for (std::size_t i = 0; i < nh; ++i) {
+      const double d = v[i].d;
+      const double w = d * (2 * p.a2 + d * (3 * p.a3 + 4 * p.a4 * d));
+      const Vec3 t = v[i].m - c;
+      const int q = (t.dot(e1) > 0 ? 1 : 0) + (t.dot(e2) > 0 ? 2 : 0);
+      Fq[q] += w * v[i].n;
+      Pq[q] += w * v[i].m;
+      Wq[q] += w;
+    }
+    // A quadrant whose share is not clearly positive joins the largest one.
+    int big = 0;
+    for (int q = 1; q < 4; ++q)
+      if (Wq[q] > Wq[big]) big = q;
+    for (int q = 0; q < 4; ++q)
+      if (q != big && !(Wq[q] > 0.05 * p.W)) {
+        Fq[big] += Fq[q];
+        Pq[big] += Pq[q];
+        Wq[big] += Wq[q];
+        Wq[q] = 0;
+      }
+    const double D = std::min(p.D, p.dmax);
+    for (int q = 0; q < 4; ++q) {
+      if (!(Wq[q] > 0)) continue;
+      const double fq = Fq[q].norm();
+      if (!(fq > 0)) continue;
+      ContactGeom& g = out.c[out.n++];
+      g.normal = Fq[q] / fq;
+      g.overlap = D * fq;
+      g.point = Pq[q] / Wq[q];
+      g.r_eff = r_eff;
+    }
+    // Deepest first (the slot assignment does not depend on the order).
+    return out.n > 0;
+  }
   for (std::size_t k = 0; k < kept; ++k)
-    if (acc[k].finish(out.c[out.n], r_eff, fallback)) ++out.n;
+    if (ps[k].finish(out.c[out.n], r_eff, fallback)) ++out.n;
   return out.n > 0;
 }
 
@@ -138,7 +298,7 @@ Vec3 unit_or(const Vec3& v, const Vec3& fallback) {
 /// Nodes of A inside B. `sign` +1: the contact normal (B to A) is B's outward normal; -1: the
 /// roles are swapped (A is the candidate's b), so the normal is flipped.
 void nodes_inside(const PosedLevelSet& A, const PosedLevelSet& B, double sign, Hits& acc,
-                  LevelSetStats& st) {
+                  std::uint32_t unit0, LevelSetStats& st) {
   const LevelSetGeometry& ga = *A.g;
   const LevelSetGeometry& gb = *B.g;
   const Mat3 M = B.G * A.R;          // A body -> B grid
@@ -146,7 +306,8 @@ void nodes_inside(const PosedLevelSet& A, const PosedLevelSet& B, double sign, H
   const Vec3 ob = gb.off;            // B's centre of mass in B's grid frame
   const double RB = gb.bound_radius, RB2 = RB * RB, hB = gb.grid.h;
   const Vec3 fallback = unit_or(sign * (A.x - B.x), Vec3::UnitZ());
-  for (const NodeCluster& cl : ga.clusters) {
+  for (std::size_t ci = 0; ci < ga.clusters.size(); ++ci) {
+    const NodeCluster& cl = ga.clusters[ci];
     const Vec3 qc = M * cl.centre + u;
     if ((qc - ob).norm() > RB + cl.radius) continue;
     const LevelSetSample sc = gb.grid.sample(qc, false);
@@ -169,7 +330,7 @@ void nodes_inside(const PosedLevelSet& A, const PosedLevelSet& B, double sign, H
       }
       const Vec3 n = unit_or(B.G.transpose() * s.grad, sign * fallback);  // out of B, world
       const Vec3 x = A.x + A.R * ga.nodes[i];
-      acc.add(sign * n, x + n * (0.5 * d), d);
+      acc.add(sign * n, x + n * (0.5 * d), d, unit0 + static_cast<std::uint32_t>(ci));
     }
   }
 }
@@ -191,11 +352,11 @@ bool levelset_levelset(const PosedLevelSet& A, const PosedLevelSet& B, LevelSetC
                        LevelSetStats& st) {
   ++st.contacts;
   Hits& acc = thread_hits();
-  nodes_inside(A, B, 1.0, acc, st);
-  nodes_inside(B, A, -1.0, acc, st);
+  nodes_inside(A, B, 1.0, acc, 0, st);
+  nodes_inside(B, A, -1.0, acc, static_cast<std::uint32_t>(A.g->clusters.size()), st);
   const double ra = A.g->curvature_radius, rb = B.g->curvature_radius;
-  return make_patches(acc, levelset_patch_radius(ra, rb), ra * rb / (ra + rb),
-                      unit_or(A.x - B.x, Vec3::UnitZ()), out, st);
+  return make_patches(acc, levelset_link_gap(*A.g, *B.g), ra * rb / (ra + rb),
+                      unit_or(A.x - B.x, Vec3::UnitZ()), A.R.col(0), out, st);
 }
 
 bool sphere_levelset(const Vec3& c, double r, const PosedLevelSet& B, LevelSetContacts& out,
@@ -221,7 +382,8 @@ bool sphere_levelset(const Vec3& c, double r, const PosedLevelSet& B, LevelSetCo
   // The centre is outside the stored band: B's nodes against the analytic sphere.
   ++st.sphere_fallbacks;
   Hits& acc = thread_hits();
-  for (const NodeCluster& cl : gb.clusters) {
+  for (std::size_t ci = 0; ci < gb.clusters.size(); ++ci) {
+    const NodeCluster& cl = gb.clusters[ci];
     const Vec3 cw = B.x + B.R * cl.centre;
     if ((cw - c).norm() > r + cl.radius) continue;
     for (std::uint32_t i = cl.begin; i < cl.end; ++i) {
@@ -230,11 +392,11 @@ bool sphere_levelset(const Vec3& c, double r, const PosedLevelSet& B, LevelSetCo
       if (dist >= r) continue;
       const Vec3 n = unit_or(p - c, Vec3::UnitZ());  // out of the sphere (A)
       const double d = r - dist;
-      acc.add(-n, p + n * (0.5 * d), d);
+      acc.add(-n, p + n * (0.5 * d), d, static_cast<std::uint32_t>(ci));
     }
   }
-  return make_patches(acc, levelset_patch_radius(r, rb), reff, unit_or(c - B.x, Vec3::UnitZ()),
-                      out, st);
+  return make_patches(acc, levelset_link_gap(gb, gb), reff, unit_or(c - B.x, Vec3::UnitZ()),
+                      B.R.col(0), out, st);
 }
 
 bool levelset_wall(const PosedLevelSet& A, const Wall& w, LevelSetContacts& out,
@@ -301,7 +463,8 @@ bool levelset_wall(const PosedLevelSet& A, const Wall& w, LevelSetContacts& out,
     return true;
   }
   Hits& acc = thread_hits();
-  for (const NodeCluster& cl : ga.clusters) {
+  for (std::size_t ci = 0; ci < ga.clusters.size(); ++ci) {
+    const NodeCluster& cl = ga.clusters[ci];
     if (height(A.x + A.R * cl.centre, nullptr, nullptr) > cl.radius) continue;
     for (std::uint32_t i = cl.begin; i < cl.end; ++i) {
       const Vec3 p = A.x + A.R * ga.nodes[i];
@@ -311,11 +474,11 @@ bool levelset_wall(const PosedLevelSet& A, const Wall& w, LevelSetContacts& out,
       ++st.node_samples;
       if (!(hp < 0) || !within) continue;
       const double d = -hp;
-      acc.add(n, p + n * (0.5 * d), d);
+      acc.add(n, p + n * (0.5 * d), d, static_cast<std::uint32_t>(ci));
     }
   }
-  return make_patches(acc, levelset_patch_radius(ga.curvature_radius, ga.curvature_radius),
-                      ga.curvature_radius, side * w.normal, out, st);
+  return make_patches(acc, levelset_link_gap(ga, ga), ga.curvature_radius, side * w.normal,
+                      A.R.col(0), out, st);
 }
 
 }  // namespace ss::pairs

@@ -6,21 +6,24 @@
 // overlap m_i (m_i = x_i + n_i d_i / 2 for A's nodes, x_i - n_i d_i / 2 for B's).
 //
 // PATCHES. The penetrating nodes of a candidate, both ways, are grouped into patches, one per
-// separate place of contact (e.g. one per touching lobe pair of two TC105 particles): greedily,
-// deepest node first, a node joins the nearest patch whose first (deepest) node's point lies
-// within rho of m_i and whose first normal agrees (n_i . n_patch > 0.5); otherwise it starts a
-// new patch. rho is half the smaller curvature radius of the two bodies (for TC105 half the lobe
-// radius, 1.55 mm): the nodes of one lobe contact lie within its contact disk (radius
-// sqrt(2 R* overlap), 0.56 mm at an overlap of 50 um on a plate), while separate lobe contacts
-// lie about a lobe radius apart (three lobes on a plate: exactly the tetrahedron edge, which
-// equals the lobe radius, so rho = the lobe radius itself would sit on the boundary). Each patch
-// is one contact, aggregated as one sphere-sphere contact of the clump would be:
-//   n = normalize(sum d_i n_i),  overlap = max_i d_i,  point = sum d_i m_i / sum d_i,
-// so each patch converges to the corresponding member contact of the clump as the grid is refined.
+// separate place of contact (e.g. one per touching lobe pair of two TC105 particles, one for a
+// face lying on a plate): the connected components of the penetrating nodes, linked cluster by
+// cluster when their nodes lie within 1.5 node spacings of each other with agreeing normals.
+// Each patch is one contact whose force is the gradient of U = k Delta^2 / 2 with
+//   Delta = (S4 / S3) (1 + (15/4) (S2 S4 / S3^2 - 1)),  S_p = sum_i d_i^p,
+// which is d for a face lying flat (all depths equal) and the deepest depth for depths spread
+// uniformly from 0 (a spherical cap: a lobe contact, so each patch still converges to the
+// corresponding member contact of the clump; a tilted face touching along a strip). Flat patches
+// (depths a linear function of position) take that gradient exactly: force k Delta sum w_i n_i,
+// w_i = d Delta / d d_i, at sum w_i m_i / sum w_i, conservative; curved ones (caps) take the
+// overlap min(Delta, max d_i) at the depth-weighted centroid with the depth-weighted normal (the
+// gradient's point is noisy on the few nodes of a small cap). A single flat patch is shared
+// among the quadrants of its tangent plane, up to four contacts with the same total force and
+// torque, so a face resists twisting and rocking through separate tangential springs.
 // A candidate holds kLevelSetSlots contacts (sub-contact slots: PairTable::pp_slots, the batch
 // kernels in levelset_pairs.cpp keep each patch in its slot from step to step so that its
 // tangential spring follows it); patches beyond that are merged into the nearest kept patch
-// (counted as levelset_counters().patch_merges).
+// (counted as levelset_counters().patch_merges). See docs/models.md.
 //
 // Nodes are tested by clusters: a cluster is skipped when its bounding sphere misses the other
 // body's bounding sphere or when phi at its centre exceeds its radius (phi is a distance).
@@ -98,8 +101,13 @@ struct LevelSetStats {
   }
 };
 
-/// The patch radius rho of two bodies with curvature radii ra, rb.
+/// The patch radius rho of two bodies with curvature radii ra, rb: how far a patch's contact
+/// point may move between steps and keep its slot (levelset_pairs.cpp).
 inline double levelset_patch_radius(double ra, double rb) { return 0.5 * std::min(ra, rb); }
+/// The largest gap between penetrating nodes of one patch: 1.5 times the larger node spacing.
+inline double levelset_link_gap(const LevelSetGeometry& a, const LevelSetGeometry& b) {
+  return 1.5 * std::max(a.node_spacing, b.node_spacing);
+}
 
 /// Level set A against level set B (n from B to A). True and out filled (out.n >= 1 patches)
 /// when any node penetrates.

@@ -100,6 +100,7 @@ struct LevelSetGeometry {
   std::vector<NodeCluster> clusters;
   double bound_radius = 0;       ///< encloses the body and its nodes about the centre of mass
   double curvature_radius = 0;   ///< R* used by the contact law for this particle
+  double node_spacing = 0;       ///< mean distance from a node to its nearest neighbour
   double band_inside = 0;        ///< depth below the surface up to which phi is stored, m
   double band_outside = 0;       ///< distance above the surface up to which phi is stored, m
   // Bookkeeping for `shapestudy info`.

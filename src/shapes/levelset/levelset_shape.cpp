@@ -138,6 +138,28 @@ void make_clusters(LevelSetGeometry& g, double extent, int n) {
   }
 }
 
+/// Mean nearest-neighbour distance of the nodes (at most 4000 sampled nodes, against all nodes of
+/// the clusters that can hold a nearer one).
+double mean_node_spacing(const LevelSetGeometry& g) {
+  const std::size_t n = g.nodes.size();
+  if (n < 2) return g.bound_radius;
+  const std::size_t stride = std::max<std::size_t>(1, n / 4000);
+  double sum = 0;
+  std::size_t count = 0;
+  for (std::size_t i = 0; i < n; i += stride) {
+    double best = 1e300;
+    for (const NodeCluster& cl : g.clusters) {
+      const double dc = (g.nodes[i] - cl.centre).norm() - cl.radius;
+      if (dc * std::abs(dc) >= best) continue;
+      for (std::uint32_t j = cl.begin; j < cl.end; ++j)
+        if (j != i) best = std::min(best, (g.nodes[i] - g.nodes[j]).squaredNorm());
+    }
+    sum += std::sqrt(best);
+    ++count;
+  }
+  return sum / static_cast<double>(count);
+}
+
 }  // namespace
 
 ShapeTemplate levelset_template(const LevelSetSpec& sp, double rho, double iso_tol,
@@ -216,6 +238,7 @@ ShapeTemplate levelset_template(const LevelSetSpec& sp, double rho, double iso_t
           br = std::max(br, (d.origin + h * Vec3(i, j, k) - cm).norm() + std::sqrt(3.0) * 0.5 * h);
   g->bound_radius = br * 1.001;
   make_clusters(*g, g->bound_radius, sp.nodes);
+  g->node_spacing = mean_node_spacing(*g);
   t.mass_rel_tolerance = std::max(m.rel_error, 1e-12);
   std::ostringstream how;
   how << "grid integration of {phi <= 0} (" << source << ", smoothed Heaviside at h and 2 h, Richardson, voxel "
