@@ -92,6 +92,8 @@ struct PatchSum {
 constexpr double kFlatBeta = 0.1;
 /// ... and has at least this many nodes (a few nodes always fit a plane).
 constexpr double kFlatNodes = 12;
+/// A quadrant with a smaller share of the patch's force joins the largest one.
+constexpr double kQuadrantShare = 0.02;
 
 /// One penetrating node: normal (B to A), middle point, depth.
 struct Hit {
@@ -260,12 +262,15 @@ bool make_patches(Hits& hits, double gap, double r_eff, const Vec3& fallback,
       Pq[q] += w * v[i].m;
       Wq[q] += w;
     }
-    // A quadrant whose share is not clearly positive joins the largest one.
+    // A quadrant whose share is not clearly positive, or whose point lies beyond the patch's
+    // nodes, joins the largest one.
+    double extent = 0;
+    for (std::size_t i = 0; i < nh; ++i) extent = std::max(extent, (v[i].m - c).norm());
     int big = 0;
     for (int q = 1; q < 4; ++q)
       if (Wq[q] > Wq[big]) big = q;
     for (int q = 0; q < 4; ++q)
-      if (q != big && !(Wq[q] > 0.05 * p.W)) {
+      if (q != big && (!(Wq[q] > kQuadrantShare * p.W) || (Pq[q] / Wq[q] - c).norm() > extent)) {
         Fq[big] += Fq[q];
         Pq[big] += Pq[q];
         Wq[big] += Wq[q];
