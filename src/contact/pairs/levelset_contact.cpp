@@ -10,6 +10,14 @@ namespace ss::pairs {
 
 namespace {
 
+/// A patch with beta below this is flat (a face lying on the other surface: its depths are a
+/// linear function of the position), and is shared among the quadrants of its tangent plane.
+constexpr double kFlatBeta = 0.1;
+/// ... and has at least this many nodes (a few nodes always fit a plane).
+constexpr double kFlatNodes = 12;
+/// A quadrant of a flat patch with a smaller share of its force joins the largest one.
+constexpr double kQuadrantShare = 0.02;
+
 /// The conservative aggregation of a patch's node depths d_i into one overlap Delta
 /// (docs/models.md): with S_p = sum_i d_i^p,
 ///   Delta = (S4 / S3) (1 + kappa (S2 S4 / S3^2 - 1)),  kappa = 15 / 4,
@@ -64,7 +72,10 @@ struct PatchSum {
       r2 = std::clamp(b.dot(ldlt.solve(b)) / vd, 0.0, 1.0);
     }
     const double u = std::clamp(15.0 * (q - 1.0), 0.0, 1.0);
-    beta = (1 - r2) * u * u * (3 - 2 * u);
+    // A few nodes always fit a plane: a patch of 4 nodes or fewer (a small cap) is taken as
+    // curved, one of kFlatNodes or more by its shape, with a smooth step between.
+    const double un = std::clamp((N - 4.0) / (kFlatNodes - 4.0), 0.0, 1.0);
+    beta = 1 - (1 - (1 - r2) * u * u * (3 - 2 * u)) * un * un * (3 - 2 * un);
   }
   void accumulate(double d, const Vec3& n, const Vec3& m) {
     const double w = d * (2 * a2 + d * (3 * a3 + 4 * a4 * d));
@@ -86,14 +97,6 @@ struct PatchSum {
     return g.overlap > 0;
   }
 };
-
-/// A patch with beta below this is flat (a face lying on the other surface: its depths are a
-/// linear function of the position), and is shared among the quadrants of its tangent plane.
-constexpr double kFlatBeta = 0.1;
-/// ... and has at least this many nodes (a few nodes always fit a plane).
-constexpr double kFlatNodes = 12;
-/// A quadrant with a smaller share of the patch's force joins the largest one.
-constexpr double kQuadrantShare = 0.02;
 
 /// One penetrating node: normal (B to A), middle point, depth.
 struct Hit {
@@ -238,53 +241,54 @@ bool make_patches(Hits& hits, double gap, double r_eff, const Vec3& fallback,
   for (std::size_t i = 0; i < nh; ++i) ps[patch_of[i]].accumulate(v[i].d, v[i].n, v[i].m);
   if (kept == 1 && ps[0].N >= kFlatNodes && ps[0].beta < kFlatBeta && ps[0].W > 0 &&
       ps[0].F.norm() > 0) {
-    // One flat patch (a face lying on the other surface): its force, the gradient of its
-    // U = k Delta^2 / 2, is shared among the quadrants of its tangent plane about the centroid
-    // of its nodes (axes fixed to body a), so
-    // that the face stands on several contacts (each with its own tangential spring: the face
-    // resists twisting and rocking, as a clump's three lobes do) while the total force and torque
-    // stay exactly the patch's.
+    // One flat patch (a face lying on the other surface): its contact is shared among the
+    // quadrants of its tangent plane about the centroid of its nodes (axes fixed to body a), so
+    // that the face stands on up to four contacts, each with its own tangential spring: it
+    // resists twisting about its normal and rocking, as a clump's lobes do.
     const PatchSum& p = ps[0];
-    const Vec3 n = p.F.normalized(), c = p.Sm / p.N;  // quadrants about the nodes' centroid
+    const Vec3 n = p.F.normalized(), c = p.Sm / p.N;
     Vec3 e1 = ref_dir - n * n.dot(ref_dir);
     if (e1.norm() < 0.3) e1 = n.unitOrthogonal();
     e1.normalize();
     const Vec3 e2 = n.cross(e1);
-    Vec3 Fq[4] = {Vec3::Zero(), Vec3::Zero(), Vec3::Zero(), Vec3::Zero()};
     Vec3 Pq[4] = {Vec3::Zero(), Vec3::Zero(), Vec3::Zero(), Vec3::Zero()};
     double Wq[4] = {0, 0, 0, 0};
+    double extent = 0;
     for (std::size_t i = 0; i < nh; ++i) {
       const double d = v[i].d;
       const double w = d * (2 * p.a2 + d * (3 * p.a3 + 4 * p.a4 * d));
       const Vec3 t = v[i].m - c;
       const int q = (t.dot(e1) > 0 ? 1 : 0) + (t.dot(e2) > 0 ? 2 : 0);
-      Fq[q] += w * v[i].n;
       Pq[q] += w * v[i].m;
       Wq[q] += w;
+      extent = std::max(extent, t.norm());
     }
     // A quadrant whose share is not clearly positive, or whose point lies beyond the patch's
     // nodes, joins the largest one.
-    double extent = 0;
-    for (std::size_t i = 0; i < nh; ++i) extent = std::max(extent, (v[i].m - c).norm());
     int big = 0;
     for (int q = 1; q < 4; ++q)
       if (Wq[q] > Wq[big]) big = q;
     for (int q = 0; q < 4; ++q)
       if (q != big && (!(Wq[q] > kQuadrantShare * p.W) || (Pq[q] / Wq[q] - c).norm() > extent)) {
-        Fq[big] += Fq[q];
         Pq[big] += Pq[q];
         Wq[big] += Wq[q];
         Wq[q] = 0;
       }
-    const double D = std::min(p.D, p.dmax);
+    // The quadrants share the patch's own contact (as if unsplit: overlap, normal, point) in
+    // proportion to their weights, their points shifted so that the shares' mean is the patch's
+    // point: the total force and torque are the patch's, also where a patch starts or stops being
+    // split.
+    ContactGeom whole;
+    if (!p.finish(whole, r_eff, fallback)) return false;
+    double Wk = 0;
+    for (int q = 0; q < 4; ++q) Wk += Wq[q];
+    const Vec3 shift = whole.point - p.P / p.W;
     for (int q = 0; q < 4; ++q) {
       if (!(Wq[q] > 0)) continue;
-      const double fq = Fq[q].norm();
-      if (!(fq > 0)) continue;
       ContactGeom& g = out.c[out.n++];
-      g.normal = Fq[q] / fq;
-      g.overlap = D * fq;
-      g.point = Pq[q] / Wq[q];
+      g.normal = whole.normal;
+      g.overlap = whole.overlap * Wq[q] / Wk;
+      g.point = Pq[q] / Wq[q] + shift;
       g.r_eff = r_eff;
     }
     // Deepest first (the slot assignment does not depend on the order).
