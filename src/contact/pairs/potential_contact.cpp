@@ -295,7 +295,7 @@ struct SoftMax {
 /// out, and ramp up to full weight at kFeatureCut1 times the deepest: a shallow feature next to
 /// a deep one (an edge's far end just reaching the other body's rounded edge) would otherwise
 /// pull the soft maximum down and tilt its normal.
-constexpr double kFeatureCut0 = 0.5, kFeatureCut1 = 0.8;
+constexpr double kFeatureCut0 = 0.15, kFeatureCut1 = 0.3;
 
 /// C1 ramp: 0 for u <= 0, 1 for u >= 1.
 double ramp(double u) {
