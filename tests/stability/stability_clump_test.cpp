@@ -1,4 +1,5 @@
-// Hard cases stay numerically stable for the sphere-based representations: deep initial overlap,
+// Stability suite, the original clump cases (moved from tests/solver/stability_test.cpp,
+// assertions kept). Hard cases stay numerically stable for the sphere-based representations: deep initial overlap,
 // a fast impact, a long rest on a plate, a time step near the stable limit. Each must not produce
 // NaN, energy growth or runaway overlap.
 #include "core/config.h"
@@ -6,6 +7,7 @@
 #include "shapes/clump/clump_shape.h"
 #include "solver/simulation.h"
 #include "solver/timestep.h"
+#include "stability/stability_util.h"
 #include "support/test_util.h"
 
 #include <gtest/gtest.h>
@@ -72,6 +74,8 @@ TEST(Stability, DeepInitialOverlapSeparates) {
     sim.step();
     dmax = std::max(dmax, max_overlap(w));
   }
+  stab::report("Stability.DeepInitialOverlapSeparates/ClumpTc105")("initial_overlap_m", d0)(
+      "max_overlap_over_initial", dmax / d0)("ke_over_elastic", w.kinetic_energy() / e0);
   ASSERT_TRUE(all_finite(w));
   EXPECT_LE(dmax, d0 * 1.0001);                  // overlap never grows beyond the start
   EXPECT_LE(w.kinetic_energy(), e0 * 1.02);      // no energy from nowhere (2 %: leapfrog error)
@@ -95,6 +99,9 @@ TEST(Stability, FastImpactOnPlate) {
     dmax = std::max(dmax, max_overlap(w));
     ASSERT_TRUE(all_finite(w)) << "step " << s;
   }
+  stab::report("Stability.FastImpactOnPlate/ClumpTc105")("max_overlap_m", dmax)(
+      "overlap_over_bound", dmax / (v0 * std::sqrt(t.mass / 6.0e4)))(
+      "speed_after_over_before", w.bodies.v[0].norm() / v0);
   // Overlap bounded by the energy balance of one member spring: m v^2 / 2 = k d^2 / 2.
   EXPECT_LT(dmax, v0 * std::sqrt(t.mass / 6.0e4) * 1.05);
   EXPECT_LT(dmax, 3.101e-3);  // never through a member
@@ -130,6 +137,8 @@ TEST(Stability, LongRestOnPlate) {
     sim.step();
     ke_max = std::max(ke_max, w.kinetic_energy());
   }
+  stab::report("Stability.LongRestOnPlate/ClumpTc105")("creep_m", (w.bodies.x[0] - x0).norm())(
+      "ke_start_J", ke0)("ke_max_J", ke_max);
   ASSERT_TRUE(all_finite(w));
   EXPECT_LT((w.bodies.x[0] - x0).norm(), 1e-7);  // no creep
   EXPECT_LE(ke_max, std::max(2.0 * ke0, 1e-13));  // no energy growth
@@ -165,6 +174,8 @@ TEST(Stability, TimeStepNearLimit) {
     sim.step();
     ke_max = std::max(ke_max, w.kinetic_energy());
   }
+  stab::report("Stability.TimeStepNearLimit/ClumpTc105")("dt_over_stable", 0.9)(
+      "ke_max_over_pe0", ke_max / pe0)("overlap_rel_radius", max_overlap(w) / 3.101e-3);
   ASSERT_TRUE(all_finite(w));
   EXPECT_LT(ke_max, pe0);
   EXPECT_LT(max_overlap(w), 0.1 * 3.101e-3);
