@@ -265,7 +265,10 @@ void run_device(const std::string& dev, int particles) {
                           " --particles " + std::to_string(particles) +
                           " --seed 2 --quiet --threads 1 --set stages.settle_max_time=0.3"
                           " --set rest.speed=0.03 --set shape.levelset.voxel_fraction=0.06"
-                          " --set shape.levelset.node_count=250 --out " + out;
+                          " --set shape.levelset.node_count=250 --out " + out +
+                          // a 40-particle hopper is three particles wide and may arch: the
+                          // widest hopper the plate allows keeps this run about the shape
+                          (dev == "II" ? " --set device.hopper_diameter=0.16" : "");
   ASSERT_EQ(test::run_command(cmd, &log), 0) << log;
   io::H5Reader r(out);
   const std::int64_t gen = r.attr_int("/run", "n_generated");

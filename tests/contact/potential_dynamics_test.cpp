@@ -110,7 +110,10 @@ void run_device(const std::string& dev, int particles) {
   std::string log;
   const std::string cmd = std::string(SS_APP) + " --shape potential --device " + dev +
                           " --particles " + std::to_string(particles) +
-                          " --seed 2 --quiet --threads 1 --set stages.settle_max_time=0.4 --set rest.speed=0.02 --out " + out;
+                          " --seed 2 --quiet --threads 1 --set stages.settle_max_time=0.4 --set rest.speed=0.02 --out " + out +
+                          // a 40-particle hopper is three particles wide and may arch: the
+                          // widest hopper the plate allows keeps this run about the shape
+                          (dev == "II" ? " --set device.hopper_diameter=0.16" : "");
   ASSERT_EQ(test::run_command(cmd, &log), 0) << log;
   io::H5Reader r(out);
   const std::int64_t gen = r.attr_int("/run", "n_generated");
