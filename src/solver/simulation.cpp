@@ -171,6 +171,9 @@ StepProfile StepProfile::from_flat(const std::vector<double>& v) {
   StepProfile p;
   const std::size_t nc = Simulation::cell_count();
   if (v.size() != 7 + 2 * nc) throw RuntimeError("step profile of the wrong size in a checkpoint");
+  // Counts and times are finite and not negative (a damaged checkpoint must not reach a cast).
+  for (double x : v)
+    if (!(x >= 0 && x < 4.6e18)) throw RuntimeError("step profile out of range in a checkpoint");
   p.steps = static_cast<std::int64_t>(v[0]);
   p.rebuilds = static_cast<std::int64_t>(v[1]);
   p.broad_s = v[2];
