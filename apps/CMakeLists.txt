@@ -1,4 +1,4 @@
-add_executable(shapestudy shapestudy.cpp)
+add_executable(shapestudy shapestudy.cpp sweep.cpp)
 target_compile_options(shapestudy PRIVATE ${SS_WARNINGS})
 target_compile_definitions(shapestudy PRIVATE SS_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
 target_link_libraries(shapestudy PRIVATE ss_scene CLI11::CLI11)

@@ -13,6 +13,7 @@
 #include "io/submission.h"
 #include "scene/case.h"
 #include "scene/runner.h"
+#include "app.h"
 #include "shapes/registry.h"
 #include "solver/threads.h"
 
@@ -30,19 +31,7 @@
 #include <iostream>
 #include <sstream>
 
-namespace {
-
-struct Options {
-  ss::CaseOverrides co;
-  std::string out;
-  int threads = 0;
-  std::int64_t trials = 1;
-  bool quiet = false;
-  bool profile = false;
-  std::string checkpoint;
-  std::string resume;
-  std::int64_t stop_after = -1;
-};
+namespace app {
 
 void add_case_options(CLI::App& app, Options& o) {
   std::string shapes;
@@ -142,35 +131,9 @@ std::string default_out(const ss::CaseSetup& c) {
   return s.str();
 }
 
-// Under mpirun, trials are spread over the ranks (trial k on rank k mod size); each writes its
-// finished trials to the run's parts folder and rank 0 merges them into the one result file.
-struct Ranks {
-  int rank = 0, size = 1;
-  bool mpi = false;
-  void barrier() const {
-#ifdef SS_HAVE_MPI
-    if (mpi) MPI_Barrier(MPI_COMM_WORLD);
-#endif
-  }
-  /// The largest of every rank's value (exit codes).
-  int max(int v) const {
-#ifdef SS_HAVE_MPI
-    int out = v;
-    if (mpi) MPI_Allreduce(&v, &out, 1, MPI_INT, MPI_MAX, MPI_COMM_WORLD);
-    return out;
-#else
-    return v;
-#endif
-  }
-};
 Ranks g_ranks;
 
-/// Exit codes (README): 0 done, 1 an error while running, 2 bad input, 3 a trial went unstable
-/// (its result is marked failed), 4 stopped by --stop-after (resumable from the checkpoint).
-constexpr int kExitUnstable = 3, kExitStopped = 4;
 
-/// Default interval of checkpoints when --checkpoint is given without output.checkpoint_interval.
-constexpr double kDefaultCheckpointInterval = 300.0;
 
 std::string trial_group(std::int64_t k) {
   char g[32];
@@ -215,20 +178,6 @@ bool same_file(const std::string& a, const std::string& b) {
   return std::filesystem::weakly_canonical(a, ec) == std::filesystem::weakly_canonical(b, ec);
 }
 
-/// What one trial needs besides its case.
-struct TrialPlan {
-  std::int64_t index = 0;
-  std::string result;      ///< file this trial's result is written to
-  std::string root = "/";  ///< group in it
-  std::string checkpoint;  ///< "" : none
-  std::string resume;      ///< explicit --resume file
-};
-
-struct TrialOutcome {
-  int code = 0;  ///< 0, kExitUnstable or kExitStopped
-  ss::io::TrialRecord record;
-  bool kept = false;  ///< finished in an earlier run, not run again
-};
 
 TrialOutcome run_trial(const Options& o, const ss::CaseSetup& ck, const TrialPlan& p, int threads,
                        bool adaptive) {
@@ -483,7 +432,9 @@ int cmd_plot(const std::string& in, const std::string& out, int trial) {
   return 0;
 }
 
-}  // namespace
+}  // namespace app
+
+using namespace app;
 
 int main(int argc, char** argv) {
   // First of all: the OpenMP waiting policy is read when libgomp loads (may re-execute).
@@ -561,6 +512,20 @@ int main(int argc, char** argv) {
   plot->add_option("file", plot_in, "Result file (HDF5)")->required();
   plot->add_option("--out", plot_out, "PNG to write (default: FILE with .png)");
   plot->add_option("--trial", plot_trial, "The picture of one trial of several");
+  auto* sweep = app.add_subcommand(
+      "sweep", "Run a sweep file: named variations (--set lists) of a base case times seeds, "
+               "handed out to local worker processes or, under mpirun, to whichever rank is free; "
+               "kept as they finish (the same sweep again skips them), merged into one result "
+               "file and a CSV summary.");
+  std::string sweep_file;
+  int sweep_workers = 0;
+  bool sweep_quiet = false, sweep_dry = false;
+  sweep->add_option("file", sweep_file, "Sweep file (TOML)")->required();
+  sweep->add_option("--workers", sweep_workers,
+                    "Local worker processes (default: sweep.workers, else usable CPUs / threads)")
+      ->check(CLI::Range(0, 4096));
+  sweep->add_flag("--quiet", sweep_quiet, "Print progress only at the end.");
+  sweep->add_flag("--dry-run", sweep_dry, "List the trials and their commands, run nothing.");
   app.require_subcommand(0, 1);
 
   try {
@@ -572,6 +537,7 @@ int main(int argc, char** argv) {
   try {
     if (*info) return cmd_info(io);
     if (*plot) return cmd_plot(plot_in, plot_out, plot_trial);
+    if (*sweep) return cmd_sweep(sweep_file, sweep_workers, sweep_quiet, sweep_dry, argv);
     if (*report) {
       if (!rep_dir.empty()) {
         std::cout << ss::io::write_submission(rep_in, rep_dir);

@@ -19,10 +19,21 @@ add_custom_target(ss_version
   BYPRODUCTS ${CMAKE_CURRENT_BINARY_DIR}/version.cpp
   COMMENT "code version")
 
+# Each library sees only the source folders of its own layer and those below it: its include
+# directory is a folder of links to them (build/layers/<library>/), so an include that points up
+# the stack ("solver/world.h" from src/contact) does not build. Libraries above get the union
+# through their own view (which holds the lower folders too).
 function(ss_library name)
-  cmake_parse_arguments(A "" "" "SOURCES;PUBLIC;PRIVATE" ${ARGN})
+  cmake_parse_arguments(A "" "" "SOURCES;PUBLIC;PRIVATE;LAYERS" ${ARGN})
   add_library(${name} STATIC ${A_SOURCES})
-  target_include_directories(${name} PUBLIC ${CMAKE_SOURCE_DIR}/src)
+  set(view ${CMAKE_BINARY_DIR}/layers/${name})
+  file(MAKE_DIRECTORY ${view})
+  foreach(l ${A_LAYERS})
+    if(NOT EXISTS ${view}/${l})
+      file(CREATE_LINK ${CMAKE_SOURCE_DIR}/src/${l} ${view}/${l} SYMBOLIC)
+    endif()
+  endforeach()
+  target_include_directories(${name} PUBLIC ${view})
   target_compile_options(${name} PRIVATE ${SS_WARNINGS})
   target_link_libraries(${name} PUBLIC ${A_PUBLIC} PRIVATE ${A_PRIVATE})
 endfunction()
@@ -30,40 +41,44 @@ endfunction()
 file(GLOB SS_CORE_SRC CONFIGURE_DEPENDS core/*.cpp)
 ss_library(ss_core SOURCES ${SS_CORE_SRC} ${CMAKE_CURRENT_BINARY_DIR}/embedded_data.cpp
            ${CMAKE_CURRENT_BINARY_DIR}/version.cpp
-           PUBLIC Eigen3::Eigen OpenMP::OpenMP_CXX PRIVATE tomlplusplus::tomlplusplus)
+           PUBLIC Eigen3::Eigen OpenMP::OpenMP_CXX PRIVATE tomlplusplus::tomlplusplus LAYERS core)
 add_dependencies(ss_core ss_version)
 
 file(GLOB_RECURSE SS_SHAPES_SRC CONFIGURE_DEPENDS shapes/*.cpp)
 list(FILTER SS_SHAPES_SRC EXCLUDE REGEX "(cgal_hull|levelset_vdb)\\.cpp$")
 # CGAL's convex hull (potential particles) in its own small library: -frounding-math stays there.
-ss_library(ss_cgal_hull SOURCES shapes/potential/cgal_hull.cpp PUBLIC ss_core PRIVATE CGAL::CGAL)
+ss_library(ss_cgal_hull SOURCES shapes/potential/cgal_hull.cpp PUBLIC ss_core PRIVATE CGAL::CGAL
+           LAYERS core shapes)
 # OpenVDB (level-set grids) likewise in its own library; the kernels sample a dense copy.
 ss_library(ss_levelset_vdb SOURCES shapes/levelset/levelset_vdb.cpp PUBLIC ss_core
-           PRIVATE OpenVDB::openvdb)
-ss_library(ss_shapes SOURCES ${SS_SHAPES_SRC} PUBLIC ss_core PRIVATE ss_cgal_hull ss_levelset_vdb)
+           PRIVATE OpenVDB::openvdb LAYERS core shapes)
+ss_library(ss_shapes SOURCES ${SS_SHAPES_SRC} PUBLIC ss_core PRIVATE ss_cgal_hull ss_levelset_vdb
+           LAYERS core shapes)
 
 file(GLOB_RECURSE SS_CONTACT_SRC CONFIGURE_DEPENDS contact/*.cpp)
-ss_library(ss_contact SOURCES ${SS_CONTACT_SRC} PUBLIC ss_shapes)
+ss_library(ss_contact SOURCES ${SS_CONTACT_SRC} PUBLIC ss_shapes LAYERS core shapes contact)
 if(NOT SS_ROLLING)
   target_compile_definitions(ss_contact PRIVATE SS_NO_ROLLING)
 endif()
 
 file(GLOB SS_SOLVER_SRC CONFIGURE_DEPENDS solver/*.cpp)
-ss_library(ss_solver SOURCES ${SS_SOLVER_SRC} PUBLIC ss_contact)
+ss_library(ss_solver SOURCES ${SS_SOLVER_SRC} PUBLIC ss_contact LAYERS core shapes contact solver)
 
 file(GLOB SS_MEASURE_SRC CONFIGURE_DEPENDS measure/*.cpp)
-ss_library(ss_measure SOURCES ${SS_MEASURE_SRC} PUBLIC ss_solver)
+ss_library(ss_measure SOURCES ${SS_MEASURE_SRC} PUBLIC ss_core LAYERS core measure)
 
 # HDF5 only inside io/h5file.cpp.
-ss_library(ss_h5 SOURCES io/h5file.cpp PUBLIC ss_core PRIVATE hdf5::hdf5)
+ss_library(ss_h5 SOURCES io/h5file.cpp PUBLIC ss_core PRIVATE hdf5::hdf5 LAYERS core io)
 # Versions of the geometry libraries wired for the later representations (recorded in outputs).
 ss_library(ss_libversions SOURCES io/libversions.cpp PUBLIC ss_core
-           PRIVATE CGAL::CGAL ccd fcl OpenVDB::openvdb)
+           PRIVATE CGAL::CGAL ccd fcl OpenVDB::openvdb LAYERS core io)
 
 file(GLOB SS_IO_SRC CONFIGURE_DEPENDS io/*.cpp)
 list(REMOVE_ITEM SS_IO_SRC ${CMAKE_CURRENT_SOURCE_DIR}/io/h5file.cpp
      ${CMAKE_CURRENT_SOURCE_DIR}/io/libversions.cpp)
-ss_library(ss_io SOURCES ${SS_IO_SRC} PUBLIC ss_solver ss_measure ss_h5 ss_libversions)
+ss_library(ss_io SOURCES ${SS_IO_SRC} PUBLIC ss_solver ss_measure ss_h5 ss_libversions
+           LAYERS core shapes contact solver measure io)
 
 file(GLOB SS_SCENE_SRC CONFIGURE_DEPENDS scene/*.cpp)
-ss_library(ss_scene SOURCES ${SS_SCENE_SRC} PUBLIC ss_solver ss_measure ss_io)
+ss_library(ss_scene SOURCES ${SS_SCENE_SRC} PUBLIC ss_solver ss_measure ss_io
+           LAYERS core shapes contact solver measure io scene)

@@ -22,8 +22,18 @@ add_test(NAME scripts_outputs
 set_tests_properties(scripts_outputs PROPERTIES ENVIRONMENT OMP_NUM_THREADS=1 TIMEOUT 900)
 
 find_program(SS_MPIRUN mpirun)
+add_test(NAME scripts_sweep
+         COMMAND /usr/bin/python3 ${CMAKE_SOURCE_DIR}/tests/scripts/test_sweep.py
+                 $<TARGET_FILE:shapestudy> ${SS_MPIRUN})
+set_tests_properties(scripts_sweep PROPERTIES TIMEOUT 900)
 if(MPI_CXX_FOUND AND SS_MPIRUN)
   add_test(NAME mpi_trials
            COMMAND /usr/bin/python3 ${CMAKE_SOURCE_DIR}/tests/scripts/test_mpi_trials.py
                    $<TARGET_FILE:shapestudy> ${SS_MPIRUN})
 endif()
+
+# The layers: an include that points up does not build (tests/layering/check_layers.cmake).
+add_test(NAME layering
+         COMMAND ${CMAKE_COMMAND} -DCXX=${CMAKE_CXX_COMPILER} -DLAYERS=${CMAKE_BINARY_DIR}/layers
+                 -P ${CMAKE_SOURCE_DIR}/tests/layering/check_layers.cmake
+         WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR})

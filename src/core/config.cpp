@@ -473,6 +473,44 @@ std::vector<double> Config::number_list(const std::string& key, Bounds b) {
   return out;
 }
 
+std::vector<std::string> Config::text_list(const std::string& key) {
+  impl_->known.insert(key);
+  auto node = impl_->root.at_path(key);
+  std::vector<std::string> out;
+  if (!node) return out;
+  const toml::array* a = node.as_array();
+  if (!a) fail(key, node_text(*node.node()), "expected a list of strings [\"...\", ...]");
+  toml::array rec;
+  for (const auto& e : *a) {
+    if (!e.is_string()) fail(key, node_text(e), "each entry must be a string");
+    out.push_back(e.as_string()->get());
+    rec.push_back(out.back());
+  }
+  impl_->record(key, std::move(rec));
+  return out;
+}
+
+std::vector<std::int64_t> Config::integer_list(const std::string& key, std::int64_t lo,
+                                               std::int64_t hi) {
+  impl_->known.insert(key);
+  auto node = impl_->root.at_path(key);
+  std::vector<std::int64_t> out;
+  if (!node) return out;
+  const toml::array* a = node.as_array();
+  if (!a) fail(key, node_text(*node.node()), "expected a list of integers");
+  toml::array rec;
+  for (const auto& e : *a) {
+    const auto v = e.value<std::int64_t>();
+    if (!e.is_integer() || !v || *v < lo || *v > hi)
+      fail(key, node_text(e), "each entry an integer in [" + std::to_string(lo) + ", " +
+                                  std::to_string(hi) + "]");
+    out.push_back(*v);
+    rec.push_back(*v);
+  }
+  impl_->record(key, std::move(rec));
+  return out;
+}
+
 std::size_t Config::table_array_size(const std::string& key) {
   auto node = impl_->root.at_path(key);
   if (!node) return 0;

@@ -74,6 +74,10 @@ class Config {
   std::vector<Vec3> vec3_list(const std::string& key);
   /// A list of numbers (empty when absent).
   std::vector<double> number_list(const std::string& key, Bounds b);
+  /// A list of strings (empty when absent).
+  std::vector<std::string> text_list(const std::string& key);
+  /// A list of integers in [lo, hi] (empty when absent).
+  std::vector<std::int64_t> integer_list(const std::string& key, std::int64_t lo, std::int64_t hi);
   /// Number of entries of an array of tables ([[key]]), 0 when absent.
   std::size_t table_array_size(const std::string& key);
   /// Marks a key as known without reading it (for keys read elsewhere, e.g. by the CLI).

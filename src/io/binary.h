@@ -38,6 +38,7 @@ class BinWriter {
   /// Symmetric names for transfer functions written once for writing and reading.
   template <class T>
   void io(const T& v) { pod(v); }
+  void io(bool v) { pod<std::uint8_t>(v ? 1 : 0); }
   template <class T>
   void io(const std::vector<T>& v) { vec(v); }
   void io(const std::string& s) { str(s); }
@@ -87,6 +88,12 @@ class BinReader {
   }
   template <class T>
   void io(T& v) { v = pod<T>(); }
+  /// A bool is one byte that must be 0 or 1 (another value is not a bool: undefined behaviour).
+  void io(bool& v) {
+    const auto b = pod<std::uint8_t>();
+    if (b > 1) bad("is inconsistent (a flag that is neither 0 nor 1)");
+    v = b != 0;
+  }
   template <class T>
   void io(std::vector<T>& v) { v = vec<T>(); }
   void io(std::string& s) { s = str(); }

@@ -102,6 +102,7 @@ void write_trial(H5Writer& w, const std::string& root, const TrialRecord& r) {
     w.group(m);
     w.attr(m, "theta_deg", r.aor.theta_deg);
     w.attr(m, "theta_body_deg", r.aor_body.theta_deg);
+    w.attr(m, "theta_top_deg", r.aor_top.theta_deg);
     w.attr(m, "apex", std::vector<double>{r.aor.apex.x(), r.aor.apex.y(), r.aor.apex.z()});
     w.attr(m, "apex_body", static_cast<std::int64_t>(r.aor.apex_body));
     w.attr(m, "apex_height", r.aor.z_apex_height);
@@ -111,6 +112,7 @@ void write_trial(H5Writer& w, const std::string& root, const TrialRecord& r) {
       w.dataset(m + "/theta_i_deg", {r.aor.theta_i_deg.size()}, r.aor.theta_i_deg.data());
       w.dataset(m + "/theta_i_body_deg", {r.aor_body.theta_i_deg.size()},
                 r.aor_body.theta_i_deg.data());
+      w.dataset(m + "/theta_i_top_deg", {r.aor_top.theta_i_deg.size()}, r.aor_top.theta_i_deg.data());
     }
   }
   const std::string s = join(root, "series");

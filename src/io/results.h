@@ -67,7 +67,7 @@ struct TrialRecord {
   std::vector<double> spheres;          // M x 3 reference sphere centres
   std::vector<std::int32_t> sphere_body;
   bool has_aor = false;
-  measure::AorResult aor, aor_body;
+  measure::AorResult aor, aor_body, aor_top;
   Series series;
   std::vector<StageProfile> profile;  ///< per stage that ended
   std::vector<std::string> wall_names;

@@ -35,6 +35,9 @@ struct StageDef {
 struct AorMeasure {
   measure::AorResult ref;   ///< from the reference sphere centres (the paper's definition)
   measure::AorResult body;  ///< from body centres
+  /// From the tops of the reference spheres (centres raised by their radius): the paper's Device
+  /// II text measures theta_i to "the top of the sphere element"; Device I uses the centroid.
+  measure::AorResult top;
 };
 
 class DeviceScene {
@@ -75,7 +78,10 @@ AorMeasure measure_world(const World& w, F f) {
     bodies.push_back(w.bodies.x[b]);
     body_of.push_back(static_cast<int>(b));
   }
-  return {f(ref, ref_of), f(bodies, body_of)};
+  const double r = w.templates.empty() ? 0.0 : w.templates.front().reference_radius;
+  std::vector<Vec3> tops = ref;
+  for (Vec3& p : tops) p.z() += r;
+  return {f(ref, ref_of), f(bodies, body_of), f(tops, ref_of)};
 }
 
 /// "I", "II" or "custom" (walls, bodies, generation and stages from [scene]); nullptr otherwise.

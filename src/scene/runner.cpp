@@ -483,6 +483,7 @@ io::TrialRecord Trial::record() const {
       const AorMeasure m = device_->measure(world_);
       r.aor = m.ref;
       r.aor_body = m.body;
+      r.aor_top = m.top;
       r.has_aor = true;
     } catch (const std::exception& e) {
       r.warnings += std::string("no AOR: ") + e.what() + "\n";

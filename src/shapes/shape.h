@@ -50,6 +50,7 @@ struct ShapeTemplate {
   double isotropic_tolerance = 0;  ///< relative spread of the moments accepted as isotropic
   std::vector<ElementDef> elements;   ///< collision elements, body frame
   std::vector<Vec3> reference_points; ///< TC105 reference sphere centres, body frame (AOR, export)
+  double reference_radius = 0;        ///< radius of the reference spheres (the AOR's "top" reading)
   double bound_radius = 0;     ///< radius of a sphere about the centre of mass enclosing the body
   double lever_arm = 0;        ///< largest distance from the centre of mass to a contact point
   double mass_rel_tolerance = 0;  ///< stated relative error of the mass properties

@@ -71,6 +71,7 @@ std::function<ShapeTemplate()> prepare_clump(Config& cfg) {
   // Reference points: the reference particle's centres carried in this body frame. For the
   // reference clump they coincide with the members.
   for (const Vec3& c : ref.centres) t.reference_points.push_back(R.transpose() * (c - s.centroid));
+  t.reference_radius = ref.radii.front();
   return t;
   };
 }

@@ -324,6 +324,7 @@ std::function<ShapeTemplate()> prepare_levelset(Config& cfg) {
       throw ConfigError(where_band, P + "band_width", "", e.what());
     }
     t.reference_volume = ref.solid.volume;
+    t.reference_radius = ref.radii.front();
     return t;
   };
 }

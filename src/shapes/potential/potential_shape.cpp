@@ -290,6 +290,7 @@ std::function<ShapeTemplate()> prepare_potential(Config& cfg) {
            "the particle has no finite volume (mass " + fmt_number(t.mass) +
                " kg): check the planes and the blend");
     t.reference_volume = ref.solid.volume;
+    t.reference_radius = ref.radii.front();
     if (match) {
       // Group 6's adjustment: the density that gives the clump's mass (inertia scales with it).
       const double f = ref.solid.volume / t.volume;

@@ -31,6 +31,7 @@ std::function<ShapeTemplate()> prepare_sphere(Config& cfg) {
   // The carried tetrahedron: only a convention for a sphere, so the AOR from body centres is
   // stored as well.
   t.reference_points = ref.body_centres();
+  t.reference_radius = ref.radii.front();
   return t;
   };
 }

@@ -1,0 +1,145 @@
+#!/usr/bin/python3
+"""shapestudy sweep: the merged file and the CSV hold every trial with its variation; the trials
+are those `shapestudy run` gives alone; a sweep killed half way and run again keeps its finished
+trials and ends with the same results; under mpirun the trials are handed out by rank 0.
+
+Usage: test_sweep.py SHAPESTUDY [MPIRUN]   (unittest; writes only into a temporary folder)
+"""
+import csv
+import os
+import shutil
+import signal
+import subprocess
+import sys
+import tempfile
+import time
+import unittest
+from pathlib import Path
+
+import h5py
+
+APP = MPIRUN = None
+ENV = dict(os.environ, OMPI_ALLOW_RUN_AS_ROOT="1", OMPI_ALLOW_RUN_AS_ROOT_CONFIRM="1", OMP_NUM_THREADS="1")
+
+SWEEP = """
+[sweep]
+device = "II"
+particles = 60
+seeds = [1, 2]
+set = ["stages.settle_max_time=2.0"]
+out = "{out}"
+threads = 1
+workers = 2
+
+[[variation]]
+name = "wall 43 mm/s"
+set = []
+
+[[variation]]
+name = "wall 20 mm/s"
+set = ["device.wall_speed=0.02"]
+"""
+
+
+def results(path):
+    with h5py.File(path, "r") as f:
+        t = f["trials"]
+        return [(k, t[k].attrs["variation"], int(t[k]["run"].attrs["seed"]), str(t[k]["run"].attrs["status"]),
+                 t[k]["bodies/final/position"][:].tobytes()) for k in sorted(t)]
+
+
+class Sweep(unittest.TestCase):
+    @classmethod
+    def setUpClass(cls):
+        cls.tmp = Path(tempfile.mkdtemp(prefix="ss_sweep_"))
+        cls.ref = cls.tmp / "ref.h5"
+        cls.file = cls.tmp / "ref.toml"
+        cls.file.write_text(SWEEP.format(out=cls.ref))
+        r = subprocess.run([APP, "sweep", str(cls.file)], capture_output=True, text=True, env=ENV)
+        assert r.returncode == 0, r.stdout + r.stderr
+        cls.log = r.stdout
+        cls.reference = results(cls.ref)
+
+    @classmethod
+    def tearDownClass(cls):
+        shutil.rmtree(cls.tmp, ignore_errors=True)
+
+    def test_merged_file_and_summary(self):
+        names = [x[1] for x in self.reference]
+        self.assertEqual(names, ["wall 43 mm/s"] * 2 + ["wall 20 mm/s"] * 2)
+        self.assertEqual([x[2] for x in self.reference], [1, 2, 1, 2])
+        with h5py.File(self.ref, "r") as f:
+            self.assertEqual(int(f["trials"].attrs["count"]), 4)
+            self.assertIn("wall_speed=0.02", f["sweep"].attrs["sweep_toml"])
+            self.assertEqual(f["trials/002/run"].attrs["label"], "wall 20 mm/s")
+            self.assertIn("device.wall_speed=0.02", f["trials/003"].attrs["variation_sets"])
+            self.assertIn("wall_speed = 0.02", f["trials/003/run"].attrs["case_toml"])
+        rows = list(csv.DictReader(open(self.ref.with_suffix(".csv"))))
+        self.assertEqual(len(rows), 4)
+        for r in rows:
+            self.assertEqual(r["status"], "completed")
+            self.assertTrue(0 < float(r["theta_deg"]) < 90)
+            self.assertTrue(0 < float(r["theta_top_deg"]) < 90)
+        self.assertIn("4/4 done", self.log)
+        self.assertFalse((self.tmp / "ref.h5.parts").exists())
+
+    def test_a_trial_is_what_run_gives_alone(self):
+        one = self.tmp / "one.h5"
+        subprocess.run([APP, "--device", "II", "--particles", "60", "--seed", "2", "--threads", "1", "--quiet",
+                        "--set", "stages.settle_max_time=2.0", "--set", "device.wall_speed=0.02",
+                        "--set", 'run.label="wall 20 mm/s"', "--out", str(one)], check=True, env=ENV,
+                       capture_output=True)
+        with h5py.File(one, "r") as f:
+            self.assertEqual(f["bodies/final/position"][:].tobytes(), self.reference[3][4])
+
+    def test_killed_sweep_resumes_and_keeps_finished_trials(self):
+        out = self.tmp / "kill.h5"
+        sf = self.tmp / "kill.toml"
+        sf.write_text(SWEEP.format(out=out))
+        parts = Path(str(out) + ".parts")
+        p = subprocess.Popen([APP, "sweep", str(sf)], stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, env=ENV)
+        deadline = time.time() + 300
+        while time.time() < deadline and not list(parts.glob("*.spec")):
+            time.sleep(0.2)
+        os.kill(p.pid, signal.SIGKILL)
+        p.wait()
+        self.assertTrue(list(parts.glob("*.spec")), "no trial finished before the kill")
+        time.sleep(0.5)
+        # The workers died with the sweep.
+        left = subprocess.run(["pgrep", "-f", str(parts)], capture_output=True, text=True).stdout.split()
+        self.assertEqual(left, [])
+        r = subprocess.run([APP, "sweep", str(sf)], capture_output=True, text=True, env=ENV)
+        self.assertEqual(r.returncode, 0, r.stdout + r.stderr)
+        self.assertIn("done in an earlier run and kept", r.stdout)
+        got = results(out)
+        self.assertEqual([x[1:4] for x in got], [x[1:4] for x in self.reference])
+        for g, ref in zip(got, self.reference):
+            self.assertEqual(g[4], ref[4], f"trial {g[0]} differs after the resume")
+
+    def test_under_mpirun_rank_zero_hands_out_the_trials(self):
+        if not MPIRUN:
+            self.skipTest("no mpirun")
+        out = self.tmp / "mpi.h5"
+        sf = self.tmp / "mpi.toml"
+        sf.write_text(SWEEP.format(out=out))
+        r = subprocess.run([MPIRUN, "--oversubscribe", "--bind-to", "none", "-np", "3", APP, "sweep", str(sf)],
+                           capture_output=True, text=True, env=ENV)
+        self.assertEqual(r.returncode, 0, r.stdout + r.stderr)
+        got = results(out)
+        for g, ref in zip(got, self.reference):
+            self.assertEqual(g[1:], ref[1:])
+
+    def test_bad_variation_is_refused_before_running(self):
+        sf = self.tmp / "bad.toml"
+        sf.write_text(SWEEP.format(out=self.tmp / "bad.h5").replace("device.wall_speed=0.02", "device.wall_sped=0.02"))
+        r = subprocess.run([APP, "sweep", str(sf)], capture_output=True, text=True, env=ENV)
+        self.assertEqual(r.returncode, 2, r.stdout + r.stderr)
+        self.assertIn("wall 20 mm/s", r.stderr)
+        self.assertIn("wall_sped", r.stderr)
+        self.assertFalse((self.tmp / "bad.h5.parts").exists() and any((self.tmp / "bad.h5.parts").iterdir()))
+
+
+if __name__ == "__main__":
+    APP = sys.argv[1]
+    MPIRUN = sys.argv[2] if len(sys.argv) > 2 else None
+    unittest.main(argv=[sys.argv[0]], verbosity=2)
