@@ -223,8 +223,10 @@ void parse_stl(const std::string& bytes, const std::string& name, Builder& b) {
       tri.clear();
     } else if (tok[0] != "solid" && tok[0] != "endsolid" && tok[0] != "facet" &&
                tok[0] != "outer" && tok[0] != "endfacet") {
-      fail(name, in.number, "'" + std::string(tok[0]) + "' is not an STL keyword (a binary STL "
-           "whose size does not match its triangle count?)");
+      std::string m(1, '\'');  // built by appending: GCC 12 warns wrongly (-Wrestrict) on a + b + c
+      m.append(tok[0]);
+      m.append("' is not an STL keyword (a binary STL whose size does not match its triangle count?)");
+      fail(name, in.number, m);
     }
   }
   if (!solid) fail(name, 0, "not an STL file (no 'solid' line, and not a binary STL)");
