@@ -82,6 +82,10 @@ class Sweep(unittest.TestCase):
             self.assertTrue(0 < float(r["theta_top_deg"]) < 90)
         self.assertIn("4/4 done", self.log)
         self.assertFalse((self.tmp / "ref.h5.parts").exists())
+        # The picture of a sweep: one contact sheet of every trial.
+        png = self.tmp / "sheet.png"
+        subprocess.run([APP, "plot", str(self.ref), "--out", str(png)], check=True, capture_output=True)
+        self.assertEqual(png.read_bytes()[:8], b"\x89PNG\r\n\x1a\n")
 
     def test_a_trial_is_what_run_gives_alone(self):
         one = self.tmp / "one.h5"
