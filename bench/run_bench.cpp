@@ -70,6 +70,7 @@ int main(int argc, char** argv) {
   bool settle = true, load = false;
   std::string state, frame;
   int repeat = 1;
+  int rebuilds = 0;  // > 0: also time this many neighbour-list rebuilds of the state
   for (int i = 1; i < argc; ++i) {
     const std::string a = argv[i];
     auto next = [&]() -> std::string {
@@ -88,6 +89,7 @@ int main(int argc, char** argv) {
     else if (a == "--state") state = next();
     else if (a == "--frame") frame = next();
     else if (a == "--repeat") repeat = std::stoi(next());
+    else if (a == "--rebuilds") rebuilds = std::stoi(next());
     else if (a == "--set") o.sets.push_back(next());
     else if (a == "--threads") {
       threads.clear();
@@ -97,7 +99,7 @@ int main(int argc, char** argv) {
     } else {
       std::fprintf(stderr, "usage: %s [--device I|II] [--shape S] [--particles N] [--steps K] "
                            "[--threads 1,2,auto] [--no-settle] [--state FILE] [--load] [--repeat R] "
-                           "[--set key=value]\n", argv[0]);
+                           "[--rebuilds K] [--set key=value]\n", argv[0]);
       return 2;
     }
   }
@@ -131,8 +133,6 @@ int main(int argc, char** argv) {
                 "wall (%lld steps), dt = %.4g s\n",
                 c.device.c_str(), c.shape.c_str(), n_bodies, n_spheres, w.time, settle_s,
                 static_cast<long long>(w.step), w.dt);
-    std::printf("contacts: %zu touching of %zu candidates (particle-particle), %zu of %zu (wall)\n",
-                w.pp.touching_count(), w.pp.size(), w.pw.touching_count(), w.pw.size());
     if (!frame.empty()) {
       trial.simulation().run_steps(1);  // contact forces of the current state
       double best = 1e300;
@@ -165,6 +165,10 @@ int main(int argc, char** argv) {
           trial.simulation().run_steps(steps);
           const double s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
           trial.simulation().set_governor(nullptr);
+          if (round == 0 && loaded == 0 && t == threads.front())
+            std::printf("contacts after the timed steps: %zu touching of %zu candidates "
+                        "(particle-particle), %zu of %zu (wall)\n",
+                        w.pp.touching_count(), w.pp.size(), w.pw.touching_count(), w.pw.size());
           // The narrow-phase kernels' own counters over the timed steps (e.g. an iterative
           // solver's solves and fallbacks), only those that are not zero.
           std::string counters;
@@ -183,6 +187,25 @@ int main(int argc, char** argv) {
         }
         if (loaded) busy.stop();
       }
+    if (rebuilds > 0) {
+      // The broad phase alone: K rebuilds of the same state at each thread count (best and mean).
+      for (int t : threads) {
+        const int nt = t > 0 ? t : ss::usable_cpus();
+        omp_set_num_threads(nt);
+        if (!state.empty()) trial.resume(state);
+        trial.simulation().broad_phase().rebuild(w);  // warm
+        double best = 1e300, sum = 0;
+        for (int k = 0; k < rebuilds; ++k) {
+          const auto r0 = std::chrono::steady_clock::now();
+          trial.simulation().broad_phase().rebuild(w);
+          const double s = std::chrono::duration<double>(std::chrono::steady_clock::now() - r0).count();
+          best = std::min(best, s);
+          sum += s;
+        }
+        std::printf("rebuild, threads %d: %.3f ms best, %.3f ms mean of %d (%zu + %zu candidates)\n",
+                    nt, 1e3 * best, 1e3 * sum / rebuilds, rebuilds, w.pp.size(), w.pw.size());
+      }
+    }
     rusage ru{};
     getrusage(RUSAGE_SELF, &ru);
     std::printf("peak memory: %.1f MB (max resident set)\n", static_cast<double>(ru.ru_maxrss) / 1024.0);

@@ -267,41 +267,69 @@ void BroadPhase::build_pairs(World& w, std::vector<std::uint32_t>& na,
     for (std::size_t i = 0; i < n; ++i)
       if (E.alive[i]) cell_elems_[fill[elem_cell_[i]]++] = static_cast<std::uint32_t>(i);
   }
+  // The elements in cell order, packed: the three cells of a row (dx = -1..1) are one contiguous
+  // range, read front to back instead of through an index per candidate.
+  const std::size_t n_packed = cell_elems_.size();
+  packed_x_.resize(n_packed);
+  packed_y_.resize(n_packed);
+  packed_z_.resize(n_packed);
+  packed_r_.resize(n_packed);
+  packed_body_.resize(n_packed);
+  for (std::size_t k = 0; k < n_packed; ++k) {
+    const std::uint32_t j = cell_elems_[k];
+    packed_x_[k] = E.pos[j].x();
+    packed_y_[k] = E.pos[j].y();
+    packed_z_[k] = E.pos[j].z();
+    packed_r_[k] = E.radius[j];
+    packed_body_[k] = E.body[j];
+  }
 
-  // Per element, its partners j > i in the 27 neighbouring cells, in increasing j.
+  // Per element, its partners j > i (another body) within the summed radii plus the skin, from
+  // the 27 neighbouring cells, in increasing j.
   const double skin = skin_;
+  const double* const px = packed_x_.data();
+  const double* const py = packed_y_.data();
+  const double* const pz = packed_z_.data();
+  const double* const pr = packed_r_.data();
+  const std::uint32_t* const pb = packed_body_.data();
+  const std::uint32_t* const pe = cell_elems_.data();
+  const std::uint32_t* const cs = cell_start_.data();
   collect_by_element(n, [&](std::size_t i, std::vector<std::uint32_t>& la,
                             std::vector<std::uint32_t>& lb) {
     if (!E.alive[i]) return;
     thread_local std::vector<std::uint32_t> tmp;
-    tmp.clear();
     const std::uint32_t c = elem_cell_[i];
     const long ix = c % nx, iy = (c / nx) % ny, iz = c / (nx * ny);
-    const Vec3 pi = E.pos[i];
+    const long x0 = std::max(0L, ix - 1), x1 = std::min(nx - 1, ix + 1);
+    const double xi = E.pos[i].x(), yi = E.pos[i].y(), zi = E.pos[i].z();
     const double ri = E.radius[i] + skin;
     const std::uint32_t bi = E.body[i];
+    const auto ii = static_cast<std::uint32_t>(i);
+    std::size_t m = 0;
     for (long dz = -1; dz <= 1; ++dz) {
       const long z = iz + dz;
       if (z < 0 || z >= nz) continue;
       for (long dy = -1; dy <= 1; ++dy) {
         const long y = iy + dy;
         if (y < 0 || y >= ny) continue;
-        for (long dx = -1; dx <= 1; ++dx) {
-          const long x = ix + dx;
-          if (x < 0 || x >= nx) continue;
-          const auto cc = static_cast<std::size_t>(x + nx * (y + ny * z));
-          for (std::uint32_t k = cell_start_[cc]; k < cell_start_[cc + 1]; ++k) {
-            const std::uint32_t j = cell_elems_[k];
-            if (j <= i || E.body[j] == bi) continue;
-            const double rs = ri + E.radius[j];
-            if ((E.pos[j] - pi).squaredNorm() < rs * rs) tmp.push_back(j);
-          }
+        const auto row = static_cast<std::size_t>(nx * (y + ny * z));
+        const std::uint32_t k0 = cs[row + static_cast<std::size_t>(x0)];
+        const std::uint32_t k1 = cs[row + static_cast<std::size_t>(x1) + 1];
+        if (tmp.size() < m + (k1 - k0)) tmp.resize(2 * (m + (k1 - k0)) + 64);
+        std::uint32_t* const out = tmp.data();
+        for (std::uint32_t k = k0; k < k1; ++k) {
+          const double dx = px[k] - xi, dy2 = py[k] - yi, dz2 = pz[k] - zi;
+          const double rs = ri + pr[k];
+          const std::uint32_t j = pe[k];
+          // Branch-free: the index is written always, kept when it is a partner.
+          out[m] = j;
+          m += (dx * dx + dy2 * dy2 + dz2 * dz2 < rs * rs) & (j > ii) & (pb[k] != bi);
         }
       }
     }
-    std::sort(tmp.begin(), tmp.end());
-    const auto ii = static_cast<std::uint32_t>(i);
-    for (std::uint32_t j : tmp) {
+    std::sort(tmp.begin(), tmp.begin() + static_cast<std::ptrdiff_t>(m));
+    for (std::size_t q = 0; q < m; ++q) {
+      const std::uint32_t j = tmp[q];
       if (E.kind[ii] <= E.kind[j]) {
         la.push_back(ii);
         lb.push_back(j);

@@ -49,6 +49,8 @@ class BroadPhase {
   std::int64_t rebuilds_ = 0;
   std::vector<Vec3> elem_ref_, wall_ref_;
   std::vector<std::uint32_t> cell_start_, cell_elems_, elem_cell_;
+  std::vector<double> packed_x_, packed_y_, packed_z_, packed_r_;  ///< elements in cell order
+  std::vector<std::uint32_t> packed_body_;
 };
 
 /// Repeats each candidate pair of a category with K sub-contact slots (PairTable::pp_slots,

@@ -70,42 +70,57 @@ inline void integrate_body(BodyArrays& B, ElementArrays& E, std::size_t i, doubl
   }
 }
 
-// Sum of the contact forces and torques on body i, in the fixed order of its gather lists.
-inline void gather_body(const World& w, std::size_t i, bool pp_ok, bool pw_ok, Vec3& f, Vec3& t) {
-  const BodyArrays& B = w.bodies;
+// Sum of the contact forces and torques on body i, in the fixed order of its gather lists. The
+// sums are kept in locals (not in the caller's f, t, which the compiler must assume alias the
+// arrays read here) and the array pointers are hoisted out of the loops.
+inline void gather_body(const World& w, std::size_t i, bool pp_ok, bool pw_ok, Vec3& f_out,
+                        Vec3& t_out) {
   const ContactSet& P = w.pp;
   const ContactSet& W = w.pw;
-  f.setZero();
-  t.setZero();
-  const Vec3 xi = B.x[i];
+  Vec3 f = Vec3::Zero(), t = Vec3::Zero();
+  const Vec3 xi = w.bodies.x[i];
   if (pp_ok) {
-    for (std::uint32_t k = P.gather_offset[i]; k < P.gather_offset[i + 1]; ++k) {
-      const std::int32_t e = P.gather_entry[k];
+    const std::int32_t* const entry = P.gather_entry.data();
+    const std::uint8_t* const touching = P.touching.data();
+    const Vec3* const force = P.force.data();
+    const ContactGeom* const geom = P.geom.data();
+    const Vec3* const couple = P.has_couple ? P.couple.data() : nullptr;
+    const std::uint32_t k0 = P.gather_offset[i], k1 = P.gather_offset[i + 1];
+    for (std::uint32_t k = k0; k < k1; ++k) {
+      const std::int32_t e = entry[k];
       if (e >= 0) {
-        if (!P.touching[e]) continue;
-        const Vec3& F = P.force[e];
+        if (!touching[e]) continue;
+        const Vec3& F = force[e];
         f += F;
-        t += (P.geom[e].point - xi).cross(F);
-        if (P.has_couple) t += P.couple[e];
+        t += (geom[e].point - xi).cross(F);
+        if (couple) t += couple[e];
       } else {
         const auto p = static_cast<std::size_t>(-e - 1);
-        if (!P.touching[p]) continue;
-        const Vec3& F = P.force[p];
+        if (!touching[p]) continue;
+        const Vec3& F = force[p];
         f -= F;
-        t -= (P.geom[p].point - xi).cross(F);
-        if (P.has_couple) t -= P.couple[p];
+        t -= (geom[p].point - xi).cross(F);
+        if (couple) t -= couple[p];
       }
     }
   }
   if (pw_ok) {
-    for (std::uint32_t k = W.gather_offset[i]; k < W.gather_offset[i + 1]; ++k) {
-      const auto p = static_cast<std::size_t>(W.gather_entry[k]);
-      if (!W.touching[p]) continue;
-      f += W.force[p];
-      t += (W.geom[p].point - xi).cross(W.force[p]);
-      if (W.has_couple) t += W.couple[p];
+    const std::int32_t* const entry = W.gather_entry.data();
+    const std::uint8_t* const touching = W.touching.data();
+    const Vec3* const force = W.force.data();
+    const ContactGeom* const geom = W.geom.data();
+    const Vec3* const couple = W.has_couple ? W.couple.data() : nullptr;
+    const std::uint32_t k0 = W.gather_offset[i], k1 = W.gather_offset[i + 1];
+    for (std::uint32_t k = k0; k < k1; ++k) {
+      const auto p = static_cast<std::size_t>(entry[k]);
+      if (!touching[p]) continue;
+      f += force[p];
+      t += (geom[p].point - xi).cross(force[p]);
+      if (couple) t += couple[p];
     }
   }
+  f_out = f;
+  t_out = t;
 }
 
 // Cundall's local non-viscous damping on one body's force and torque.

@@ -47,22 +47,37 @@ void run_law(const LawInput& in, const PairParams& p, ContactSet& s, bool wall_s
              std::size_t begin, std::size_t end) {
   const int stride = s.stride;
   constexpr int kRollOffset = T::history;  // history layout: tangential, then rolling
+  const std::uint8_t* const touching = s.touching.data();
+  const ContactGeom* const geom = s.geom.data();
+  const std::uint32_t* const A = s.a.data();
+  const std::uint32_t* const B = s.b.data();
+  Vec3* const force = s.force.data();
+  Vec3* const couple = s.couple.data();
+  double* const hist = s.hist.data();
   for (std::size_t i = begin; i < end; ++i) {
-    double* h = stride ? &s.hist[static_cast<std::size_t>(i) * stride] : nullptr;
-    if (!s.touching[i]) {
-      s.force[i].setZero();
-      if constexpr (!std::is_same_v<R, law::RollingNone>) s.couple[i].setZero();
-      for (int k = 0; k < stride; ++k) h[k] = 0.0;  // history ends with the contact
+    double* h = stride ? &hist[static_cast<std::size_t>(i) * stride] : nullptr;
+    if (!touching[i]) {
+      // A candidate that does not touch has no force and no history (it ends with the contact).
+      // Most were already cleared on an earlier step: written only when not zero, so that the
+      // cache lines of the many open candidates stay clean.
+      Vec3& F = force[i];
+      if (F.x() != 0 || F.y() != 0 || F.z() != 0) F.setZero();
+      if constexpr (!std::is_same_v<R, law::RollingNone>) {
+        Vec3& C = couple[i];
+        if (C.x() != 0 || C.y() != 0 || C.z() != 0) C.setZero();
+      }
+      for (int k = 0; k < stride; ++k)
+        if (h[k] != 0.0) h[k] = 0.0;
       continue;
     }
-    const ContactGeom& g = s.geom[i];
-    const std::uint32_t ba = in.elem_body[s.a[i]];
+    const ContactGeom& g = geom[i];
+    const std::uint32_t ba = in.elem_body[A[i]];
     Vec3 vrel = in.body_v[ba] + in.body_w[ba].cross(g.point - in.body_x[ba]);
     double m_eff = in.body_mass[ba];
     if (wall_set) {
-      vrel -= in.walls[s.b[i]].velocity;
+      vrel -= in.walls[B[i]].velocity;
     } else {
-      const std::uint32_t bb = in.elem_body[s.b[i]];
+      const std::uint32_t bb = in.elem_body[B[i]];
       vrel -= in.body_v[bb] + in.body_w[bb].cross(g.point - in.body_x[bb]);
       const double mb = in.body_mass[bb];
       m_eff = m_eff * mb / (m_eff + mb);
@@ -76,17 +91,17 @@ void run_law(const LawInput& in, const PairParams& p, ContactSet& s, bool wall_s
     const Vec3 vt = vrel - vn * g.normal;
     const double kt = N::tangential_stiffness(p, k, g.overlap, g.r_eff);
     const Vec3 ft = T::force(p, g.normal, vt, fn, kt, in.dt, h);
-    s.force[i] = fn * g.normal + ft;
+    force[i] = fn * g.normal + ft;
     if constexpr (!std::is_same_v<R, law::RollingNone>) {
       Vec3 wrel = in.body_w[ba];
       double inv_ir = in.body_inv_inertia[ba].maxCoeff();
       if (!wall_set) {
-        const std::uint32_t bb = in.elem_body[s.b[i]];
+        const std::uint32_t bb = in.elem_body[B[i]];
         wrel -= in.body_w[bb];
         inv_ir += in.body_inv_inertia[bb].maxCoeff();
       }
       const Vec3 wr = wrel - g.normal * g.normal.dot(wrel);
-      s.couple[i] = R::couple(p, g.normal, wr, fn, g.r_eff, k, 1.0 / inv_ir, in.dt,
+      couple[i] = R::couple(p, g.normal, wr, fn, g.r_eff, k, 1.0 / inv_ir, in.dt,
                               h ? h + kRollOffset : nullptr);
     }
   }

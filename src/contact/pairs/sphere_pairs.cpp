@@ -7,19 +7,33 @@ namespace ss {
 
 namespace {
 
+// The array pointers are taken into locals first: a store to `touching` (bytes, which may alias
+// anything) would otherwise make the compiler reload every vector's data pointer per candidate.
 void batch_sphere_sphere(const NarrowInput& in, ContactSet& s, std::size_t begin, std::size_t end) {
+  const std::uint32_t* const A = s.a.data();
+  const std::uint32_t* const B = s.b.data();
+  const Vec3* const pos = in.elem_pos;
+  const double* const rad = in.elem_radius;
+  ContactGeom* const geom = s.geom.data();
+  std::uint8_t* const touching = s.touching.data();
   for (std::size_t i = begin; i < end; ++i) {
-    const std::uint32_t a = s.a[i], b = s.b[i];
-    s.touching[i] = pairs::sphere_sphere(in.elem_pos[a], in.elem_radius[a], in.elem_pos[b],
-                                         in.elem_radius[b], s.geom[i]);
+    const std::uint32_t a = A[i], b = B[i];
+    touching[i] = pairs::sphere_sphere(pos[a], rad[a], pos[b], rad[b], geom[i]);
   }
 }
 
 template <bool (*K)(const Vec3&, double, const Wall&, ContactGeom&)>
 void batch_sphere_wall(const NarrowInput& in, ContactSet& s, std::size_t begin, std::size_t end) {
+  const std::uint32_t* const A = s.a.data();
+  const std::uint32_t* const B = s.b.data();
+  const Vec3* const pos = in.elem_pos;
+  const double* const rad = in.elem_radius;
+  const Wall* const walls = in.walls;
+  ContactGeom* const geom = s.geom.data();
+  std::uint8_t* const touching = s.touching.data();
   for (std::size_t i = begin; i < end; ++i) {
-    const std::uint32_t a = s.a[i];
-    s.touching[i] = K(in.elem_pos[a], in.elem_radius[a], in.walls[s.b[i]], s.geom[i]);
+    const std::uint32_t a = A[i];
+    touching[i] = K(pos[a], rad[a], walls[B[i]], geom[i]);
   }
 }
 
