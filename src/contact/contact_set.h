@@ -23,6 +23,10 @@ struct ContactSet {
   std::vector<Vec3> force;           ///< force on A at geom.point, world
   std::vector<Vec3> couple;          ///< extra couple on A (-couple on B); only with rolling
   std::vector<double> hist;          ///< history, `stride` doubles per candidate
+  /// 1 while a candidate may hold a force, couple or history that is not zero (set by the law
+  /// when it touches, cleared with them): the law reads one byte, not the rows, of the many
+  /// candidates that stay apart. Sets without it (tests) have every row checked instead.
+  std::vector<std::uint8_t> live;
   int stride = 0;
   /// State kept by narrow-phase kernels between steps (e.g. a warm start for an iterative
   /// contact solve), `kernel_stride` doubles per candidate; carried across rebuilds like `hist`.
@@ -51,6 +55,7 @@ struct ContactSet {
     force.assign(n, Vec3::Zero());
     if (has_couple) couple.assign(n, Vec3::Zero());
     hist.assign(n * static_cast<std::size_t>(stride), 0.0);
+    live.assign(n, 1);  // history may be carried in: checked once on the next step
     kernel_state.assign(n * static_cast<std::size_t>(kernel_stride), 0.0);
   }
 };

@@ -168,33 +168,69 @@ BodyStepResult step_bodies(World& w, const BodyStepOptions& o, const std::vector
   const bool damping = o.global_damping > 0;
   const Vec3* ref = elem_ref && elem_ref->size() == E.size() ? elem_ref->data() : nullptr;
   const auto n = static_cast<std::ptrdiff_t>(B.size());
+  const std::ptrdiff_t n_chunks = (n + kBodyChunk - 1) / kBodyChunk;
   double disp2 = 0, speed = 0;
   int bad = 0;
   const ShapeTemplate* tmpl = w.templates.data();
-#pragma omp parallel for schedule(dynamic, kBodyChunk) reduction(max : disp2, speed) \
-    reduction(| : bad) if (n > kOmpMinBodies)
-  for (std::ptrdiff_t ii = 0; ii < n; ++ii) {
-    const auto i = static_cast<std::size_t>(ii);
-    if (!B.alive[i]) {
-      B.f[i].setZero();
-      B.t[i].setZero();
-      continue;
+  // A chunk of bodies goes through three passes: forces and the translation; the rotation
+  // increments of isotropic bodies (their sin and cos); the orientation and the elements. The
+  // arithmetic per body is that of integrate_body, in the same order (bit-identical); split so
+  // the long dependent chain of one body (norm, sin, cos, normalisation) overlaps the next one's
+  // instead of waiting for it.
+#pragma omp parallel for schedule(dynamic, 1) reduction(max : disp2, speed) reduction(| : bad) \
+    if (n > kOmpMinBodies)
+  for (std::ptrdiff_t c = 0; c < n_chunks; ++c) {
+    const std::size_t i0 = static_cast<std::size_t>(c) * kBodyChunk;
+    const std::size_t i1 = std::min(static_cast<std::size_t>(n), i0 + kBodyChunk);
+    Quat rot[kBodyChunk];
+    for (std::size_t i = i0; i < i1; ++i) {
+      if (!B.alive[i]) {
+        B.f[i].setZero();
+        B.t[i].setZero();
+        continue;
+      }
+      Vec3 f, t;
+      gather_body(w, i, pp_ok, pw_ok, f, t);
+      if (gravity) f += B.mass[i] * o.gravity;
+      if (damping) local_damping(f, t, B.v[i], B.w[i], o.global_damping);
+      B.f[i] = f;
+      B.t[i] = t;
+      B.v[i] += B.f[i] * (B.inv_mass[i] * dt);
+      B.x[i] += B.v[i] * dt;
+      B.L[i] += B.t[i] * dt;
+      if (B.isotropic[i]) B.w[i] = B.L[i] * B.inv_inertia[i][0];
     }
-    Vec3 f, t;
-    gather_body(w, i, pp_ok, pw_ok, f, t);
-    if (gravity) f += B.mass[i] * o.gravity;
-    if (damping) local_damping(f, t, B.v[i], B.w[i], o.global_damping);
-    B.f[i] = f;
-    B.t[i] = t;
-    integrate_body(B, E, i, dt);
-    // Fastest point of the body: |v| + |w| L (L its largest lever arm); NaN or inf is flagged.
-    const double sp = B.v[i].norm() + B.w[i].norm() * tmpl[B.tmpl[i]].lever_arm;
-    if (!(sp < 1e300) || !B.x[i].allFinite()) bad = 1;
-    speed = std::max(speed, sp);
-    if (ref) {
+    for (std::size_t i = i0; i < i1; ++i)
+      if (B.alive[i] && B.isotropic[i]) rot[i - i0] = exp_map(B.w[i] * dt);
+    for (std::size_t i = i0; i < i1; ++i) {
+      if (!B.alive[i]) continue;
       const std::uint32_t e0 = B.elem_begin[i], ne = B.elem_count[i];
-      for (std::uint32_t k = 0; k < ne; ++k)
-        disp2 = std::max(disp2, (E.pos[e0 + k] - ref[e0 + k]).squaredNorm());
+      if (B.isotropic[i]) {
+        B.q[i] = rot[i - i0] * B.q[i];
+        B.q[i].normalize();
+        // A single element at the centre of mass (a sphere) needs no rotation matrix.
+        if (ne == 1 && E.local[e0].isZero(0.0)) {
+          E.pos[e0] = B.x[i];
+        } else {
+          const Mat3 R = B.q[i].toRotationMatrix();
+          for (std::uint32_t k = 0; k < ne; ++k) E.pos[e0 + k] = B.x[i] + R * E.local[e0 + k];
+        }
+      } else {
+        const Mat3 R0 = B.q[i].toRotationMatrix();
+        Vec3 Lb = R0.transpose() * B.L[i];
+        dlm_free_rotation(B.q[i], Lb, B.inv_inertia[i], dt);
+        const Mat3 R = B.q[i].toRotationMatrix();
+        B.w[i] = R * B.inv_inertia[i].cwiseProduct(Lb);
+        for (std::uint32_t k = 0; k < ne; ++k) E.pos[e0 + k] = B.x[i] + R * E.local[e0 + k];
+      }
+      // Fastest point of the body: |v| + |w| L (L its largest lever arm); NaN or inf is flagged.
+      const double sp = B.v[i].norm() + B.w[i].norm() * tmpl[B.tmpl[i]].lever_arm;
+      if (!(sp < 1e300) || !B.x[i].allFinite()) bad = 1;
+      speed = std::max(speed, sp);
+      if (ref) {
+        for (std::uint32_t k = 0; k < ne; ++k)
+          disp2 = std::max(disp2, (E.pos[e0 + k] - ref[e0 + k]).squaredNorm());
+      }
     }
   }
   BodyStepResult r;

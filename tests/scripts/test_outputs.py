@@ -182,9 +182,18 @@ if sys.argv[-1] == 'render':
 """)
         # Debian's ParaView renders through X: offscreen under a virtual display (xvfb-run).
         xvfb = shutil.which("xvfb-run")
-        cmd = ([xvfb, "-a"] if xvfb else []) + [pv, "--force-offscreen-rendering", str(script)]
+        # A 24-bit screen (the default is 8-bit); xvfb-run -a may lose a race for a display with
+        # another X server starting at the same moment, so a failure to open the window (not to
+        # read or draw the data) is tried once more.
+        cmd = ([xvfb, "-a", "-s", "-screen 0 1280x1024x24"] if xvfb else [])
+        cmd += [pv, "--force-offscreen-rendering", str(script)]
         cmd += ["render"] if xvfb else ["read"]
         out = subprocess.run(cmd, capture_output=True, text=True, timeout=300)
+        x_trouble = ("CreateAWindow", "bad X server connection", "Could not open display",
+                     "Xvfb failed to start")
+        if xvfb and out.returncode != 0 and any(m in out.stdout + out.stderr for m in x_trouble):
+            print("(the virtual display could not be opened: trying once more)")
+            out = subprocess.run(cmd, capture_output=True, text=True, timeout=300)
         self.assertEqual(out.returncode, 0, out.stdout + out.stderr)
         with h5py.File(self.res, "r") as f:
             self.assertIn(f"frames {len(f['frames'])}", out.stdout)

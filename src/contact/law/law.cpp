@@ -3,6 +3,7 @@
 #include "contact/law/submodels.h"
 #include "core/error.h"
 
+#include <algorithm>
 #include <cmath>
 #include <type_traits>
 
@@ -54,22 +55,36 @@ void run_law(const LawInput& in, const PairParams& p, ContactSet& s, bool wall_s
   Vec3* const force = s.force.data();
   Vec3* const couple = s.couple.data();
   double* const hist = s.hist.data();
-  for (std::size_t i = begin; i < end; ++i) {
-    double* h = stride ? &hist[static_cast<std::size_t>(i) * stride] : nullptr;
-    if (!touching[i]) {
-      // A candidate that does not touch has no force and no history (it ends with the contact).
-      // Most were already cleared on an earlier step: written only when not zero, so that the
-      // cache lines of the many open candidates stay clean.
-      Vec3& F = force[i];
-      if (F.x() != 0 || F.y() != 0 || F.z() != 0) F.setZero();
-      if constexpr (!std::is_same_v<R, law::RollingNone>) {
-        Vec3& C = couple[i];
-        if (C.x() != 0 || C.y() != 0 || C.z() != 0) C.setZero();
-      }
-      for (int k = 0; k < stride; ++k)
-        if (h[k] != 0.0) h[k] = 0.0;
-      continue;
+  std::uint8_t* const live = s.live.size() == s.size() ? s.live.data() : nullptr;
+  // Blocks of candidates: the touching ones are listed first (branch-free), the others cleared,
+  // then the law runs over the list with no unpredictable branch between contacts, so that the
+  // work of successive contacts overlaps. Each contact's arithmetic is independent of the others.
+  constexpr std::size_t kBlock = 256;
+  std::uint32_t list[kBlock], ended[kBlock];
+  for (std::size_t b0 = begin; b0 < end; b0 += kBlock) {
+    const std::size_t b1 = std::min(end, b0 + kBlock);
+    // The touching candidates, and those apart that may still hold a force or history (the
+    // contacts that just ended; every row when the set has no `live` flags).
+    std::size_t m = 0, m_end = 0;
+    for (std::size_t i = b0; i < b1; ++i) {
+      const bool t = touching[i] != 0;
+      list[m] = ended[m_end] = static_cast<std::uint32_t>(i);
+      m += t;
+      m_end += !t & (live ? live[i] != 0 : true);
     }
+    for (std::size_t q = 0; q < m_end; ++q) {
+      const std::size_t i = ended[q];
+      // A candidate that does not touch has no force and no history (it ends with the contact).
+      if (live) live[i] = 0;
+      force[i].setZero();
+      if constexpr (!std::is_same_v<R, law::RollingNone>) couple[i].setZero();
+      double* h = stride ? &hist[i * static_cast<std::size_t>(stride)] : nullptr;
+      for (int k = 0; k < stride; ++k) h[k] = 0.0;
+    }
+    for (std::size_t q = 0; q < m; ++q) {
+    const std::size_t i = list[q];
+    if (live) live[i] = 1;
+    double* h = stride ? &hist[i * static_cast<std::size_t>(stride)] : nullptr;
     const ContactGeom& g = geom[i];
     const std::uint32_t ba = in.elem_body[A[i]];
     Vec3 vrel = in.body_v[ba] + in.body_w[ba].cross(g.point - in.body_x[ba]);
@@ -103,6 +118,7 @@ void run_law(const LawInput& in, const PairParams& p, ContactSet& s, bool wall_s
       const Vec3 wr = wrel - g.normal * g.normal.dot(wrel);
       couple[i] = R::couple(p, g.normal, wr, fn, g.r_eff, k, 1.0 / inv_ir, in.dt,
                               h ? h + kRollOffset : nullptr);
+    }
     }
   }
 }

@@ -3,6 +3,8 @@
 #include "contact/pairs/sphere_sphere.h"
 #include "contact/pairs/sphere_wall.h"
 
+#include <algorithm>
+
 namespace ss {
 
 namespace {
@@ -16,9 +18,27 @@ void batch_sphere_sphere(const NarrowInput& in, ContactSet& s, std::size_t begin
   const double* const rad = in.elem_radius;
   ContactGeom* const geom = s.geom.data();
   std::uint8_t* const touching = s.touching.data();
-  for (std::size_t i = begin; i < end; ++i) {
-    const std::uint32_t a = A[i], b = B[i];
-    touching[i] = pairs::sphere_sphere(pos[a], rad[a], pos[b], rad[b], geom[i]);
+  // In blocks: first which candidates overlap (no data-dependent branch; most do not), then the
+  // geometry of those that do, by the same function as always (identical results).
+  constexpr std::size_t kBlock = 256;
+  std::uint32_t list[kBlock];
+  for (std::size_t b0 = begin; b0 < end; b0 += kBlock) {
+    const std::size_t b1 = std::min(end, b0 + kBlock);
+    std::size_t m = 0;
+    for (std::size_t i = b0; i < b1; ++i) {
+      const std::uint32_t a = A[i], b = B[i];
+      const Vec3 d = pos[a] - pos[b];
+      const double sum = rad[a] + rad[b];
+      const bool t = d.squaredNorm() < sum * sum;
+      touching[i] = t;
+      list[m] = static_cast<std::uint32_t>(i);
+      m += t;
+    }
+    for (std::size_t q = 0; q < m; ++q) {
+      const std::size_t i = list[q];
+      const std::uint32_t a = A[i], b = B[i];
+      touching[i] = pairs::sphere_sphere(pos[a], rad[a], pos[b], rad[b], geom[i]);
+    }
   }
 }
 
