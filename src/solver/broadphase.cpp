@@ -284,8 +284,10 @@ void BroadPhase::build_pairs(World& w, std::vector<std::uint32_t>& na,
     packed_body_[k] = E.body[j];
   }
 
-  // Per element, its partners j > i (another body) within the summed radii plus the skin, from
-  // the 27 neighbouring cells, in increasing j.
+  // Every pair once, from the cell that comes first: a packed element k looks at the rest of its
+  // own cell and the next cell of its row, the three cells of the next row (y + 1), and the nine
+  // of the next layer (z + 1): five contiguous ranges, 13.5 cells instead of 27. A pair is kept
+  // when the two belong to different bodies and lie within their radii plus the skin.
   const double skin = skin_;
   const double* const px = packed_x_.data();
   const double* const py = packed_y_.data();
@@ -294,51 +296,89 @@ void BroadPhase::build_pairs(World& w, std::vector<std::uint32_t>& na,
   const std::uint32_t* const pb = packed_body_.data();
   const std::uint32_t* const pe = cell_elems_.data();
   const std::uint32_t* const cs = cell_start_.data();
-  collect_by_element(n, [&](std::size_t i, std::vector<std::uint32_t>& la,
-                            std::vector<std::uint32_t>& lb) {
-    if (!E.alive[i]) return;
-    thread_local std::vector<std::uint32_t> tmp;
-    const std::uint32_t c = elem_cell_[i];
-    const long ix = c % nx, iy = (c / nx) % ny, iz = c / (nx * ny);
-    const long x0 = std::max(0L, ix - 1), x1 = std::min(nx - 1, ix + 1);
-    const double xi = E.pos[i].x(), yi = E.pos[i].y(), zi = E.pos[i].z();
-    const double ri = E.radius[i] + skin;
-    const std::uint32_t bi = E.body[i];
-    const auto ii = static_cast<std::uint32_t>(i);
-    std::size_t m = 0;
-    for (long dz = -1; dz <= 1; ++dz) {
-      const long z = iz + dz;
-      if (z < 0 || z >= nz) continue;
-      for (long dy = -1; dy <= 1; ++dy) {
-        const long y = iy + dy;
-        if (y < 0 || y >= ny) continue;
+  std::vector<std::vector<std::uint32_t>> found;  // per thread: (lower, higher element) pairs
+#pragma omp parallel if (n_packed > static_cast<std::size_t>(kOmpMinItems))
+  {
+    const int nt = omp_get_num_threads(), tid = omp_get_thread_num();
+#pragma omp single
+    found.resize(static_cast<std::size_t>(nt));
+    std::vector<std::uint32_t>& out = found[static_cast<std::size_t>(tid)];
+    out.clear();
+    std::size_t used = 0;  // pairs written (x2); out grows geometrically, not per range
+    const std::size_t k_begin = n_packed * static_cast<std::size_t>(tid) / static_cast<std::size_t>(nt);
+    const std::size_t k_end = n_packed * static_cast<std::size_t>(tid + 1) / static_cast<std::size_t>(nt);
+    std::uint32_t c = 0;
+    for (std::size_t k = k_begin; k < k_end; ++k) {
+      while (cs[c + 1] <= k) ++c;  // the cell of packed element k
+      const long ix = c % nx, iy = (c / nx) % ny, iz = c / (nx * ny);
+      const long x0 = std::max(0L, ix - 1), x1 = std::min(nx - 1, ix + 1);
+      std::pair<std::uint32_t, std::uint32_t> range[5];
+      int n_range = 0;
+      range[n_range++] = {static_cast<std::uint32_t>(k + 1), cs[c + (ix + 1 < nx ? 2 : 1)]};
+      auto add_row = [&](long y, long z) {
+        if (y < 0 || y >= ny || z >= nz) return;
         const auto row = static_cast<std::size_t>(nx * (y + ny * z));
-        const std::uint32_t k0 = cs[row + static_cast<std::size_t>(x0)];
-        const std::uint32_t k1 = cs[row + static_cast<std::size_t>(x1) + 1];
-        if (tmp.size() < m + (k1 - k0)) tmp.resize(2 * (m + (k1 - k0)) + 64);
-        std::uint32_t* const out = tmp.data();
-        for (std::uint32_t k = k0; k < k1; ++k) {
-          const double dx = px[k] - xi, dy2 = py[k] - yi, dz2 = pz[k] - zi;
-          const double rs = ri + pr[k];
-          const std::uint32_t j = pe[k];
-          // Branch-free: the index is written always, kept when it is a partner.
-          out[m] = j;
-          m += (dx * dx + dy2 * dy2 + dz2 * dz2 < rs * rs) & (j > ii) & (pb[k] != bi);
+        range[n_range++] = {cs[row + static_cast<std::size_t>(x0)], cs[row + static_cast<std::size_t>(x1) + 1]};
+      };
+      add_row(iy + 1, iz);
+      for (long dy = -1; dy <= 1; ++dy) add_row(iy + dy, iz + 1);
+      const double xi = px[k], yi = py[k], zi = pz[k];
+      const double ri = pr[k] + skin;
+      const std::uint32_t bi = pb[k], ei = pe[k];
+      for (int r = 0; r < n_range; ++r) {
+        const std::uint32_t k0 = range[r].first, k1 = range[r].second;
+        if (k0 >= k1) continue;
+        const std::size_t m0 = used;
+        if (out.size() < m0 + 2 * (k1 - k0)) out.resize(2 * (m0 + 2 * (k1 - k0)) + 4096);
+        std::uint32_t* const o = out.data() + m0;
+        std::size_t m = 0;
+        for (std::uint32_t q = k0; q < k1; ++q) {
+          const double dx = px[q] - xi, dy = py[q] - yi, dz = pz[q] - zi;
+          const double rs = ri + pr[q];
+          const std::uint32_t ej = pe[q];
+          // Branch-free: the pair is written always, kept when it is a candidate.
+          o[m] = std::min(ei, ej);
+          o[m + 1] = std::max(ei, ej);
+          m += 2 * static_cast<std::size_t>((dx * dx + dy * dy + dz * dz < rs * rs) & (pb[q] != bi));
         }
+        used = m0 + m;
       }
     }
-    std::sort(tmp.begin(), tmp.begin() + static_cast<std::ptrdiff_t>(m));
-    for (std::size_t q = 0; q < m; ++q) {
-      const std::uint32_t j = tmp[q];
-      if (E.kind[ii] <= E.kind[j]) {
-        la.push_back(ii);
-        lb.push_back(j);
-      } else {  // canonical order: lower kind first
-        la.push_back(j);
-        lb.push_back(ii);
+    out.resize(used);
+  }
+  // Ordered by the lower element, then the higher (counting sort, then each short list sorted):
+  // the order the merge and the gather lists rely on, whatever the thread count.
+  std::vector<std::uint32_t> start(n + 1, 0);
+  std::size_t total = 0;
+  for (const auto& f : found) {
+    total += f.size() / 2;
+    for (std::size_t q = 0; q < f.size(); q += 2) ++start[f[q] + 1];
+  }
+  for (std::size_t i = 0; i < n; ++i) start[i + 1] += start[i];
+  std::vector<std::uint32_t> partner(total);
+  {
+    std::vector<std::uint32_t> fill(start.begin(), start.end() - 1);
+    for (const auto& f : found)
+      for (std::size_t q = 0; q < f.size(); q += 2) partner[fill[f[q]]++] = f[q + 1];
+  }
+  na.resize(total);
+  nb.resize(total);
+  for (std::size_t i = 0; i < n; ++i) {
+    const std::uint32_t p0 = start[i], p1 = start[i + 1];
+    if (p0 == p1) continue;
+    std::sort(partner.begin() + p0, partner.begin() + p1);
+    const auto ii = static_cast<std::uint32_t>(i);
+    for (std::uint32_t p = p0; p < p1; ++p) {
+      const std::uint32_t j = partner[p];
+      if (E.kind[ii] <= E.kind[j]) {  // canonical order: lower kind first
+        na[p] = ii;
+        nb[p] = j;
+      } else {
+        na[p] = j;
+        nb[p] = ii;
       }
     }
-  }, na, nb);
+  }
 }
 
 void BroadPhase::build_walls(World& w, std::vector<std::uint32_t>& na,
