@@ -9,6 +9,7 @@ import csv
 import os
 import shutil
 import signal
+import statistics
 import subprocess
 import sys
 import tempfile
@@ -86,6 +87,45 @@ class Sweep(unittest.TestCase):
         png = self.tmp / "sheet.png"
         subprocess.run([APP, "plot", str(self.ref), "--out", str(png)], check=True, capture_output=True)
         self.assertEqual(png.read_bytes()[:8], b"\x89PNG\r\n\x1a\n")
+
+    def test_sensitivity_table_and_tornado(self):
+        # The knob's effect against the baseline, as scripts/sensitivity.py gives it, equals the
+        # one computed here from the sweep's own CSV summary; the same from a folder of parts.
+        script = Path(__file__).resolve().parents[2] / "scripts" / "sensitivity.py"
+        rows = list(csv.DictReader(open(self.ref.with_suffix(".csv"))))
+        th = {v: [float(r["theta_deg"]) for r in rows if r["variation"] == v]
+              for v in ("wall 43 mm/s", "wall 20 mm/s")}
+        se = {v: statistics.stdev(x) / len(x) ** 0.5 for v, x in th.items()}
+        diff = statistics.mean(th["wall 20 mm/s"]) - statistics.mean(th["wall 43 mm/s"])
+        diff_se = (se["wall 43 mm/s"] ** 2 + se["wall 20 mm/s"] ** 2) ** 0.5
+        png, out = self.tmp / "tornado.png", self.tmp / "sens.csv"
+        r = subprocess.run(["/usr/bin/python3", str(script), str(self.ref), "--baseline", "wall 43 mm/s",
+                            "--png", str(png), "--csv", str(out)], capture_output=True, text=True)
+        self.assertEqual(r.returncode, 0, r.stdout + r.stderr)
+        self.assertIn("| wall 20 mm/s | 2 (0) |", r.stdout)
+        got = {x["variation"]: x for x in csv.DictReader(open(out))}
+        self.assertAlmostEqual(float(got["wall 20 mm/s"]["diff_deg"]), diff, places=6)  # the summary CSV holds 10 digits
+        self.assertAlmostEqual(float(got["wall 20 mm/s"]["diff_se_deg"]), diff_se, places=6)
+        self.assertEqual(float(got["wall 43 mm/s"]["diff_deg"]), 0.0)
+        self.assertEqual(png.read_bytes()[:8], b"\x89PNG\r\n\x1a\n")
+        # Student's t quantiles of the Welch interval against the printed tables.
+        sys.path.insert(0, str(script.parent))
+        import sensitivity
+        for df, q in ((1, 12.706), (4, 2.776), (10, 2.228), (30, 2.042)):
+            self.assertAlmostEqual(sensitivity.t_quantile(0.975, df), q, places=3)
+        # A sweep still running: its finished parts, one file per trial.
+        parts = self.tmp / "sens.parts"
+        parts.mkdir()
+        with h5py.File(self.ref, "r") as f:
+            for k in sorted(f["trials"])[:3]:
+                with h5py.File(parts / f"trial-{k}.h5", "w") as g:
+                    for name in ("run", "measure"):
+                        f.copy(f["trials"][k][name], g, name)
+        r = subprocess.run(["/usr/bin/python3", str(script), str(parts), "--baseline", "wall 43 mm/s"],
+                           capture_output=True, text=True)
+        self.assertEqual(r.returncode, 0, r.stdout + r.stderr)
+        self.assertIn("3 finished trials", r.stdout)
+        self.assertIn("| wall 20 mm/s | 1 (0) |", r.stdout)
 
     def test_a_trial_is_what_run_gives_alone(self):
         one = self.tmp / "one.h5"
