@@ -5,3 +5,6 @@ target_link_libraries(ss_bench_kernels PRIVATE ss_scene benchmark::benchmark ben
 add_executable(ss_bench_run run_bench.cpp)
 target_compile_options(ss_bench_run PRIVATE ${SS_WARNINGS})
 target_link_libraries(ss_bench_run PRIVATE ss_scene)
+add_executable(ss_bench_size size_bench.cpp)
+target_compile_options(ss_bench_size PRIVATE ${SS_WARNINGS})
+target_link_libraries(ss_bench_size PRIVATE ss_scene)

@@ -12,6 +12,8 @@
 #include "solver/integrator.h"
 #include "solver/simulation.h"
 
+#include "packing.h"
+
 #include <benchmark/benchmark.h>
 #include <omp.h>
 
@@ -20,30 +22,7 @@
 
 namespace {
 
-// A cubic lattice of n^3 clumps spaced so that neighbouring members touch with a small overlap.
-struct Packing {
-  ss::World w;
-  std::unique_ptr<ss::Simulation> sim;
-  explicit Packing(int n, const std::string& tangential = "spring",
-                   const std::string& shape = "clump", const std::vector<std::string>& sets = {}) {
-    ss::CaseOverrides o;
-    o.shape = shape;
-    o.sets = sets;
-    o.sets.push_back("contact.tangential=\"" + tangential + "\"");
-    ss::CaseSetup c = ss::resolve_case(o);
-    const auto t = w.add_template(c.tmpl);
-    ss::Rng rng(7);
-    const double a = 1.55 * c.tmpl.bound_radius;  // closer than 2 bounding radii: interpenetrating shells
-    for (int i = 0; i < n; ++i)
-      for (int j = 0; j < n; ++j)
-        for (int k = 0; k < n; ++k) w.add_body(t, ss::Vec3(i * a, j * a, k * a), rng.rotation());
-    w.dt = c.dt;
-    ss::PhysicsOptions p = c.phys;
-    p.gravity.setZero();
-    sim = std::make_unique<ss::Simulation>(w, p);
-    sim->refresh_forces();
-  }
-};
+using ss::bench::Packing;
 
 void set_threads(benchmark::State& st) { omp_set_num_threads(static_cast<int>(st.range(1))); }
 
