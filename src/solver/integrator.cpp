@@ -43,15 +43,25 @@ void dlm_free_rotation(Quat& q, Vec3& Lb, const Vec3& inv_I, double h) {
 
 namespace {
 
-// One body's leapfrog step (translation, rotation, element positions).
-inline void integrate_body(BodyArrays& B, ElementArrays& E, std::size_t i, double dt) {
+// One body's leapfrog step in three parts (step_bodies runs each part over a chunk of bodies
+// before the next): the translation and angular momentum; the rotation increment of an isotropic
+// body, exp(w dt) (its sin and cos); the orientation and the element positions.
+inline void translate_body(BodyArrays& B, std::size_t i, double dt) {
   B.v[i] += B.f[i] * (B.inv_mass[i] * dt);
   B.x[i] += B.v[i] * dt;
   B.L[i] += B.t[i] * dt;
+  if (B.isotropic[i]) B.w[i] = B.L[i] * B.inv_inertia[i][0];
+}
+
+inline Quat rotation_increment(const BodyArrays& B, std::size_t i, double dt) {
+  return exp_map(B.w[i] * dt);
+}
+
+// `rot`: the rotation increment of an isotropic body (ignored for the others).
+inline void orient_body(BodyArrays& B, ElementArrays& E, std::size_t i, double dt, const Quat& rot) {
   const std::uint32_t e0 = B.elem_begin[i], ne = B.elem_count[i];
   if (B.isotropic[i]) {
-    B.w[i] = B.L[i] * B.inv_inertia[i][0];
-    B.q[i] = exp_map(B.w[i] * dt) * B.q[i];
+    B.q[i] = rot * B.q[i];
     B.q[i].normalize();
     // A single element at the centre of mass (a sphere) needs no rotation matrix.
     if (ne == 1 && E.local[e0].isZero(0.0)) {
@@ -68,6 +78,11 @@ inline void integrate_body(BodyArrays& B, ElementArrays& E, std::size_t i, doubl
     B.w[i] = R * B.inv_inertia[i].cwiseProduct(Lb);
     for (std::uint32_t k = 0; k < ne; ++k) E.pos[e0 + k] = B.x[i] + R * E.local[e0 + k];
   }
+}
+
+inline void integrate_body(BodyArrays& B, ElementArrays& E, std::size_t i, double dt) {
+  translate_body(B, i, dt);
+  orient_body(B, E, i, dt, B.isotropic[i] ? rotation_increment(B, i, dt) : Quat::Identity());
 }
 
 // Sum of the contact forces and torques on body i, in the fixed order of its gather lists. The
@@ -195,34 +210,14 @@ BodyStepResult step_bodies(World& w, const BodyStepOptions& o, const std::vector
       if (damping) local_damping(f, t, B.v[i], B.w[i], o.global_damping);
       B.f[i] = f;
       B.t[i] = t;
-      B.v[i] += B.f[i] * (B.inv_mass[i] * dt);
-      B.x[i] += B.v[i] * dt;
-      B.L[i] += B.t[i] * dt;
-      if (B.isotropic[i]) B.w[i] = B.L[i] * B.inv_inertia[i][0];
+      translate_body(B, i, dt);
     }
     for (std::size_t i = i0; i < i1; ++i)
-      if (B.alive[i] && B.isotropic[i]) rot[i - i0] = exp_map(B.w[i] * dt);
+      if (B.alive[i] && B.isotropic[i]) rot[i - i0] = rotation_increment(B, i, dt);
     for (std::size_t i = i0; i < i1; ++i) {
       if (!B.alive[i]) continue;
+      orient_body(B, E, i, dt, rot[i - i0]);
       const std::uint32_t e0 = B.elem_begin[i], ne = B.elem_count[i];
-      if (B.isotropic[i]) {
-        B.q[i] = rot[i - i0] * B.q[i];
-        B.q[i].normalize();
-        // A single element at the centre of mass (a sphere) needs no rotation matrix.
-        if (ne == 1 && E.local[e0].isZero(0.0)) {
-          E.pos[e0] = B.x[i];
-        } else {
-          const Mat3 R = B.q[i].toRotationMatrix();
-          for (std::uint32_t k = 0; k < ne; ++k) E.pos[e0 + k] = B.x[i] + R * E.local[e0 + k];
-        }
-      } else {
-        const Mat3 R0 = B.q[i].toRotationMatrix();
-        Vec3 Lb = R0.transpose() * B.L[i];
-        dlm_free_rotation(B.q[i], Lb, B.inv_inertia[i], dt);
-        const Mat3 R = B.q[i].toRotationMatrix();
-        B.w[i] = R * B.inv_inertia[i].cwiseProduct(Lb);
-        for (std::uint32_t k = 0; k < ne; ++k) E.pos[e0 + k] = B.x[i] + R * E.local[e0 + k];
-      }
       // Fastest point of the body: |v| + |w| L (L its largest lever arm); NaN or inf is flagged.
       const double sp = B.v[i].norm() + B.w[i].norm() * tmpl[B.tmpl[i]].lever_arm;
       if (!(sp < 1e300) || !B.x[i].allFinite()) bad = 1;
