@@ -16,7 +16,7 @@ and of resin on acrylic), the same skin (a quarter of the radius). Then it runs 
 number of steps, one thread each, alternating, and prints the time per step of each and their
 ratio per round. Both start from the same state; neither writes output during the timed steps.
 
-Needs Debian's `liggghts` (3.8): apt-get install liggghts.
+Needs Debian's `liggghts` (3.8): bash scripts/install-deps.sh --with-liggghts.
 """
 import argparse
 import math

@@ -1,11 +1,12 @@
 #!/usr/bin/env bash
 # Installs the Debian 12 packages shapestudy needs (as root, or through sudo for a user who has
 # it). Does nothing when all are there.
-#   bash scripts/install-deps.sh [--with-paraview] [--with-fuzz]
+#   bash scripts/install-deps.sh [--with-paraview] [--with-fuzz] [--with-liggghts]
 # --with-paraview: also ParaView (paraview, python3-paraview) and a virtual display (xvfb) for its
 #   test, which opens and renders the frames (about 80 MB more); without them that test reads the
 #   XDMF against its structure only.
 # --with-fuzz: clang and libFuzzer for scripts/fuzz.sh.
+# --with-liggghts: LIGGGHTS-PUBLIC 3.8 for bench/liggghts_compare.py (the same scene in both codes).
 set -euo pipefail
 PKGS=(cmake g++ ninja-build ccache git
   libcgal-dev libeigen3-dev libccd-dev libfcl-dev libopenvdb-dev libboost-iostreams-dev
@@ -16,7 +17,8 @@ for a in "$@"; do
   case "$a" in
     --with-paraview) PKGS+=(paraview python3-paraview xvfb xauth) ;;
     --with-fuzz) PKGS+=(clang-14 libclang-rt-14-dev libomp-14-dev) ;;
-    *) echo "install-deps: unknown option $a (--with-paraview, --with-fuzz)" >&2; exit 2 ;;
+    --with-liggghts) PKGS+=(liggghts) ;;
+    *) echo "install-deps: unknown option $a (--with-paraview, --with-fuzz, --with-liggghts)" >&2; exit 2 ;;
   esac
 done
 missing=()
