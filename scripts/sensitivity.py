@@ -160,7 +160,7 @@ def tornado(rows, baseline, reading, device, png):
     others = sorted((r for r in rows if r["variation"] != baseline and r["s"][0] > 0),
                     key=lambda r: abs(r["d"]))
     m0 = base["s"][1]
-    fig, ax = plt.subplots(figsize=(8, 1.2 + 0.55 * max(1, len(others))))
+    fig, ax = plt.subplots(figsize=(9.5, 1.4 + 0.55 * max(1, len(others))))
     for i, r in enumerate(others):
         m = r["s"][1]
         ax.barh(i, m - m0, left=m0, color="tab:red" if m < m0 else "tab:blue", alpha=0.6, height=0.6)

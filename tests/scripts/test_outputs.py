@@ -9,6 +9,7 @@ import shutil
 import subprocess
 import sys
 import tempfile
+import time
 import unittest
 import xml.etree.ElementTree as ET
 from pathlib import Path
@@ -182,18 +183,35 @@ if sys.argv[-1] == 'render':
 """)
         # Debian's ParaView renders through X: offscreen under a virtual display (xvfb-run).
         xvfb = shutil.which("xvfb-run")
-        # A 24-bit screen (the default is 8-bit); xvfb-run -a may lose a race for a display with
-        # another X server starting at the same moment, so a failure to open the window (not to
-        # read or draw the data) is tried once more.
-        cmd = ([xvfb, "-a", "-s", "-screen 0 1280x1024x24"] if xvfb else [])
+        # A 24-bit screen (the default is 8-bit), the X cookie and the server's log in this test's
+        # own folder. Under load the virtual display has been seen to refuse the connection (VTK:
+        # "bad X server connection") while ParaView itself was fine: a failure to open the
+        # display (not to read or draw the data) is tried twice more, and if the display never
+        # opens, the frames are still read by ParaView without it and the rendering is reported
+        # as not checked, with the reason.
+        xlog = self.tmp / "xvfb.log"
+        cmd = ([xvfb, "-a", "-s", "-screen 0 1280x1024x24", "-f", str(self.tmp / "Xauthority"),
+                "-e", str(xlog)] if xvfb else [])
         cmd += [pv, "--force-offscreen-rendering", str(script)]
         cmd += ["render"] if xvfb else ["read"]
         out = subprocess.run(cmd, capture_output=True, text=True, timeout=300)
         x_trouble = ("CreateAWindow", "bad X server connection", "Could not open display",
                      "Xvfb failed to start")
-        if xvfb and out.returncode != 0 and any(m in out.stdout + out.stderr for m in x_trouble):
-            print("(the virtual display could not be opened: trying once more)")
+        rendered = True
+        for attempt in range(2):
+            if not (xvfb and out.returncode != 0 and any(m in out.stdout + out.stderr for m in x_trouble)):
+                break
+            print(f"(the virtual display could not be opened: trying again, attempt {attempt + 2})")
+            time.sleep(2)
             out = subprocess.run(cmd, capture_output=True, text=True, timeout=300)
+        else:
+            if xvfb and out.returncode != 0 and any(m in out.stdout + out.stderr for m in x_trouble):
+                reason = xlog.read_text()[-500:] if xlog.exists() else "(no server log)"
+                print("(the virtual display never opened, so the rendering is NOT checked; the frames "
+                      "are read by ParaView without it. Xvfb said: " + reason.strip() + ")")
+                out = subprocess.run([pv, "--force-offscreen-rendering", str(script), "read"],
+                                     capture_output=True, text=True, timeout=300)
+                rendered = False
         self.assertEqual(out.returncode, 0, out.stdout + out.stderr)
         with h5py.File(self.res, "r") as f:
             self.assertIn(f"frames {len(f['frames'])}", out.stdout)
@@ -204,6 +222,8 @@ if sys.argv[-1] == 'render':
         self.assertIn("radius 3.101000e-03 3.101000e-03", out.stdout)
         if not xvfb:
             print("(xvfb-run is not installed: the frames were read by ParaView but not rendered)")
+            return
+        if not rendered:
             return
         self.assertIn("rendered", out.stdout)
         self.assertTrue(png.exists() and png.stat().st_size > 1000)
