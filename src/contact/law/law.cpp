@@ -82,43 +82,43 @@ void run_law(const LawInput& in, const PairParams& p, ContactSet& s, bool wall_s
       for (int k = 0; k < stride; ++k) h[k] = 0.0;
     }
     for (std::size_t q = 0; q < m; ++q) {
-    const std::size_t i = list[q];
-    if (live) live[i] = 1;
-    double* h = stride ? &hist[i * static_cast<std::size_t>(stride)] : nullptr;
-    const ContactGeom& g = geom[i];
-    const std::uint32_t ba = in.elem_body[A[i]];
-    Vec3 vrel = in.body_v[ba] + in.body_w[ba].cross(g.point - in.body_x[ba]);
-    double m_eff = in.body_mass[ba];
-    if (wall_set) {
-      vrel -= in.walls[B[i]].velocity;
-    } else {
-      const std::uint32_t bb = in.elem_body[B[i]];
-      vrel -= in.body_v[bb] + in.body_w[bb].cross(g.point - in.body_x[bb]);
-      const double mb = in.body_mass[bb];
-      m_eff = m_eff * mb / (m_eff + mb);
-    }
-    const double vn = vrel.dot(g.normal);
-    double fe = 0, k = 0;
-    N::elastic(p, g.overlap, g.r_eff, fe, k);
-    const double c = D::coefficient(p, k, m_eff, N::damping_scale);
-    // No attractive force at the end of unloading.
-    const double fn = std::max(0.0, fe - c * vn);
-    const Vec3 vt = vrel - vn * g.normal;
-    const double kt = N::tangential_stiffness(p, k, g.overlap, g.r_eff);
-    const Vec3 ft = T::force(p, g.normal, vt, fn, kt, in.dt, h);
-    force[i] = fn * g.normal + ft;
-    if constexpr (!std::is_same_v<R, law::RollingNone>) {
-      Vec3 wrel = in.body_w[ba];
-      double inv_ir = in.body_inv_inertia[ba].maxCoeff();
-      if (!wall_set) {
+      const std::size_t i = list[q];
+      if (live) live[i] = 1;
+      double* h = stride ? &hist[i * static_cast<std::size_t>(stride)] : nullptr;
+      const ContactGeom& g = geom[i];
+      const std::uint32_t ba = in.elem_body[A[i]];
+      Vec3 vrel = in.body_v[ba] + in.body_w[ba].cross(g.point - in.body_x[ba]);
+      double m_eff = in.body_mass[ba];
+      if (wall_set) {
+        vrel -= in.walls[B[i]].velocity;
+      } else {
         const std::uint32_t bb = in.elem_body[B[i]];
-        wrel -= in.body_w[bb];
-        inv_ir += in.body_inv_inertia[bb].maxCoeff();
+        vrel -= in.body_v[bb] + in.body_w[bb].cross(g.point - in.body_x[bb]);
+        const double mb = in.body_mass[bb];
+        m_eff = m_eff * mb / (m_eff + mb);
       }
-      const Vec3 wr = wrel - g.normal * g.normal.dot(wrel);
-      couple[i] = R::couple(p, g.normal, wr, fn, g.r_eff, k, 1.0 / inv_ir, in.dt,
+      const double vn = vrel.dot(g.normal);
+      double fe = 0, k = 0;
+      N::elastic(p, g.overlap, g.r_eff, fe, k);
+      const double c = D::coefficient(p, k, m_eff, N::damping_scale);
+      // No attractive force at the end of unloading.
+      const double fn = std::max(0.0, fe - c * vn);
+      const Vec3 vt = vrel - vn * g.normal;
+      const double kt = N::tangential_stiffness(p, k, g.overlap, g.r_eff);
+      const Vec3 ft = T::force(p, g.normal, vt, fn, kt, in.dt, h);
+      force[i] = fn * g.normal + ft;
+      if constexpr (!std::is_same_v<R, law::RollingNone>) {
+        Vec3 wrel = in.body_w[ba];
+        double inv_ir = in.body_inv_inertia[ba].maxCoeff();
+        if (!wall_set) {
+          const std::uint32_t bb = in.elem_body[B[i]];
+          wrel -= in.body_w[bb];
+          inv_ir += in.body_inv_inertia[bb].maxCoeff();
+        }
+        const Vec3 wr = wrel - g.normal * g.normal.dot(wrel);
+        couple[i] = R::couple(p, g.normal, wr, fn, g.r_eff, k, 1.0 / inv_ir, in.dt,
                               h ? h + kRollOffset : nullptr);
-    }
+      }
     }
   }
 }
