@@ -188,6 +188,16 @@ std::string Bounds::describe() const {
 }
 
 struct Config::Impl {
+  /// The list at `key` (marked known), nullptr when absent; anything else than a list fails
+  /// with "expected <what>".
+  const toml::array* list_at(Config& c, const std::string& key, const std::string& what) {
+    known.insert(key);
+    auto node = root.at_path(key);
+    if (!node) return nullptr;
+    const toml::array* a = node.as_array();
+    if (!a) c.fail(key, node_text(*node.node()), "expected " + what);
+    return a;
+  }
   std::string source;
   toml::table root;
   toml::table resolved;
@@ -474,12 +484,9 @@ std::vector<double> Config::number_list(const std::string& key, Bounds b) {
 }
 
 std::vector<std::string> Config::text_list(const std::string& key) {
-  impl_->known.insert(key);
-  auto node = impl_->root.at_path(key);
   std::vector<std::string> out;
-  if (!node) return out;
-  const toml::array* a = node.as_array();
-  if (!a) fail(key, node_text(*node.node()), "expected a list of strings [\"...\", ...]");
+  const toml::array* a = impl_->list_at(*this, key, "a list of strings [\"...\", ...]");
+  if (!a) return out;
   toml::array rec;
   for (const auto& e : *a) {
     if (!e.is_string()) fail(key, node_text(e), "each entry must be a string");
@@ -492,12 +499,9 @@ std::vector<std::string> Config::text_list(const std::string& key) {
 
 std::vector<std::int64_t> Config::integer_list(const std::string& key, std::int64_t lo,
                                                std::int64_t hi) {
-  impl_->known.insert(key);
-  auto node = impl_->root.at_path(key);
   std::vector<std::int64_t> out;
-  if (!node) return out;
-  const toml::array* a = node.as_array();
-  if (!a) fail(key, node_text(*node.node()), "expected a list of integers");
+  const toml::array* a = impl_->list_at(*this, key, "a list of integers");
+  if (!a) return out;
   toml::array rec;
   for (const auto& e : *a) {
     const auto v = e.value<std::int64_t>();

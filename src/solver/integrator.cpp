@@ -85,55 +85,44 @@ inline void integrate_body(BodyArrays& B, ElementArrays& E, std::size_t i, doubl
   orient_body(B, E, i, dt, B.isotropic[i] ? rotation_increment(B, i, dt) : Quat::Identity());
 }
 
-// Sum of the contact forces and torques on body i, in the fixed order of its gather lists. The
+// Adds the contacts of body i in one set to f and t, in the fixed order of its gather list: an
+// entry e >= 0 is row e seen from A, e < 0 row -e-1 seen from B (wall sets have only the first
+// kind). The array pointers are hoisted out of the loop; f and t are the caller's locals.
+inline void gather_set(const ContactSet& S, std::size_t i, const Vec3& xi, Vec3& f, Vec3& t) {
+  const std::int32_t* const entry = S.gather_entry.data();
+  const std::uint8_t* const touching = S.touching.data();
+  const Vec3* const force = S.force.data();
+  const ContactGeom* const geom = S.geom.data();
+  const Vec3* const couple = S.has_couple ? S.couple.data() : nullptr;
+  const std::uint32_t k0 = S.gather_offset[i], k1 = S.gather_offset[i + 1];
+  for (std::uint32_t k = k0; k < k1; ++k) {
+    const std::int32_t e = entry[k];
+    if (e >= 0) {
+      if (!touching[e]) continue;
+      const Vec3& F = force[e];
+      f += F;
+      t += (geom[e].point - xi).cross(F);
+      if (couple) t += couple[e];
+    } else {
+      const auto p = static_cast<std::size_t>(-e - 1);
+      if (!touching[p]) continue;
+      const Vec3& F = force[p];
+      f -= F;
+      t -= (geom[p].point - xi).cross(F);
+      if (couple) t -= couple[p];
+    }
+  }
+}
+
+// Sum of the contact forces and torques on body i: particle contacts, then wall contacts. The
 // sums are kept in locals (not in the caller's f, t, which the compiler must assume alias the
-// arrays read here) and the array pointers are hoisted out of the loops.
+// arrays read here).
 inline void gather_body(const World& w, std::size_t i, bool pp_ok, bool pw_ok, Vec3& f_out,
                         Vec3& t_out) {
-  const ContactSet& P = w.pp;
-  const ContactSet& W = w.pw;
   Vec3 f = Vec3::Zero(), t = Vec3::Zero();
   const Vec3 xi = w.bodies.x[i];
-  if (pp_ok) {
-    const std::int32_t* const entry = P.gather_entry.data();
-    const std::uint8_t* const touching = P.touching.data();
-    const Vec3* const force = P.force.data();
-    const ContactGeom* const geom = P.geom.data();
-    const Vec3* const couple = P.has_couple ? P.couple.data() : nullptr;
-    const std::uint32_t k0 = P.gather_offset[i], k1 = P.gather_offset[i + 1];
-    for (std::uint32_t k = k0; k < k1; ++k) {
-      const std::int32_t e = entry[k];
-      if (e >= 0) {
-        if (!touching[e]) continue;
-        const Vec3& F = force[e];
-        f += F;
-        t += (geom[e].point - xi).cross(F);
-        if (couple) t += couple[e];
-      } else {
-        const auto p = static_cast<std::size_t>(-e - 1);
-        if (!touching[p]) continue;
-        const Vec3& F = force[p];
-        f -= F;
-        t -= (geom[p].point - xi).cross(F);
-        if (couple) t -= couple[p];
-      }
-    }
-  }
-  if (pw_ok) {
-    const std::int32_t* const entry = W.gather_entry.data();
-    const std::uint8_t* const touching = W.touching.data();
-    const Vec3* const force = W.force.data();
-    const ContactGeom* const geom = W.geom.data();
-    const Vec3* const couple = W.has_couple ? W.couple.data() : nullptr;
-    const std::uint32_t k0 = W.gather_offset[i], k1 = W.gather_offset[i + 1];
-    for (std::uint32_t k = k0; k < k1; ++k) {
-      const auto p = static_cast<std::size_t>(entry[k]);
-      if (!touching[p]) continue;
-      f += force[p];
-      t += (geom[p].point - xi).cross(force[p]);
-      if (couple) t += couple[p];
-    }
-  }
+  if (pp_ok) gather_set(w.pp, i, xi, f, t);
+  if (pw_ok) gather_set(w.pw, i, xi, f, t);
   f_out = f;
   t_out = t;
 }
