@@ -83,6 +83,7 @@ const PairTable& pair_table();
 void register_sphere_pairs(PairTable& t);
 void register_potential_pairs(PairTable& t);
 void register_levelset_pairs(PairTable& t);
+void register_hull_pairs(PairTable& t);
 
 /// Name of a wall kind.
 const char* wall_kind_name(WallKind k);

@@ -10,6 +10,7 @@ const PairTable& pair_table() {
     register_sphere_pairs(t);
     register_potential_pairs(t);
     register_levelset_pairs(t);
+    register_hull_pairs(t);
     return t;
   }();
   return table;

@@ -1,6 +1,7 @@
 // One line per representation. Adding one: a folder in src/shapes/, its builder, a line here,
 // its pair kernels registered in src/contact/register_all.cpp, and tests.
 #include "shapes/clump/clump_shape.h"
+#include "shapes/hull/hull_shape.h"
 #include "shapes/levelset/levelset_shape.h"
 #include "shapes/potential/potential_shape.h"
 #include "shapes/registry.h"
@@ -18,6 +19,8 @@ const std::vector<Representation>& representations() {
       {"levelset",
        "level set on an OpenVDB grid with surface nodes (Kawamoto 2016): the union of the spheres",
        &prepare_levelset},
+      {"hull", "exact convex hull of the particle, contacts through libccd: the hull of the spheres",
+       &prepare_hull},
   };
   return reps;
 }

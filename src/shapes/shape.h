@@ -21,6 +21,7 @@ enum ElemKind : std::uint8_t {
   kElemSphere = 0,
   kElemPotential = 1,  ///< rounded convex potential particle (geometry: PotentialGeometry)
   kElemLevelSet = 2,   ///< level set on a grid with surface nodes (geometry: LevelSetGeometry)
+  kElemHull = 3,       ///< convex point set swept by a sphere (geometry: HullGeometry)
   kMaxElemKinds = 8,  ///< table size; later representations take the next values
 };
 

@@ -60,7 +60,7 @@ namespace ss::pairs {
 constexpr int kLevelSetSlots = 4;
 /// Kernel state per slot row: the previous contact point in the body frame of the candidate's
 /// body a (3 doubles) and a flag, 1 when the slot held a contact at the previous step.
-constexpr int kLevelSetSlotState = 4;
+constexpr int kLevelSetSlotState = 4;  // = kSlotState (slots.h)
 
 /// The contacts of one candidate: n patches, deepest first.
 struct LevelSetContacts {

@@ -3,16 +3,11 @@
 //
 // Sub-contact slots: every candidate pair of these cells is kLevelSetSlots consecutive rows of
 // the candidate list (PairTable::pp_slots / pw_slots, expanded by the broad phase), and a kernel
-// walks its batch one pair (kLevelSetSlots rows) at a time. The pair's patches
-// (levelset_contact.h) are put into its rows so that a patch keeps its row, and with it its law
-// history (tangential spring), from step to step: each row's kernel state holds the contact point
-// of the previous step in the body frame of body a and a flag. Assignment, deterministic: the
-// (patch, previous row) pairs whose points lie within the patch radius rho are taken nearest
-// first; a patch left over takes the first row that held nothing, else the first row whose old
-// patch has gone (its history is cleared: it is a new contact). Rows without a patch are not
-// touching, so the law ends their history as for any contact that opens.
+// walks its batch one pair (kLevelSetSlots rows) at a time; the pair's patches
+// (levelset_contact.h) keep their rows from step to step (slots.h, within the patch radius rho).
 #include "contact/pair_table.h"
 #include "contact/pairs/levelset_contact.h"
+#include "contact/pairs/slots.h"
 #include "core/error.h"
 
 #include <algorithm>
@@ -42,93 +37,15 @@ pairs::PosedLevelSet posed(const NarrowInput& in, std::uint32_t elem) {
   return pairs::posed_levelset(*g, in.body_x[body], in.body_q[body].toRotationMatrix());
 }
 
-/// Checks that [begin, end) is made of whole K-row pairs.
 void check_batch(const ContactSet& s, std::size_t begin, std::size_t end) {
-  if ((end - begin) % K != 0 || s.kernel_stride < pairs::kLevelSetSlotState)
-    throw RuntimeError("level-set batch [" + std::to_string(begin) + ", " + std::to_string(end) +
-                       ") is not made of " + std::to_string(K) +
-                       "-row sub-contact pairs with slot state");
-  for (std::size_t i = begin; i < end; i += K)
-    if (s.a[i] != s.a[i + K - 1] || s.b[i] != s.b[i + K - 1])
-      throw RuntimeError("level-set batch: a pair's sub-contact rows are not consecutive");
+  pairs::check_slot_batch<K>(s, begin, end, "level-set");
 }
 
-/// Marks the K rows from i0 as not touching (no contact this step).
-void clear_rows(ContactSet& s, std::size_t i0) {
-  const auto ks = static_cast<std::size_t>(s.kernel_stride);
-  for (std::size_t r = i0; r < i0 + K; ++r) {
-    s.touching[r] = 0;
-    s.kernel_state[r * ks + 3] = 0.0;
-  }
-}
+void clear_rows(ContactSet& s, std::size_t i0) { pairs::clear_slot_rows<K>(s, i0); }
 
-/// Puts the patches of the pair at rows [i0, i0 + K) into their slots (see the file comment).
-/// (xa, Ra): pose of body a, whose frame holds the remembered points.
 void assign_slots(const pairs::LevelSetContacts& pc, ContactSet& s, std::size_t i0, const Vec3& xa,
                   const Mat3& Ra, double rho) {
-  const auto ks = static_cast<std::size_t>(s.kernel_stride);
-  const auto hs = static_cast<std::size_t>(s.stride);
-  Vec3 q[K];
-  for (int p = 0; p < pc.n; ++p) q[p] = Ra.transpose() * (pc.c[p].point - xa);
-  int slot_of[K], patch_in[K];
-  std::fill(slot_of, slot_of + K, -1);
-  std::fill(patch_in, patch_in + K, -1);
-  // (distance^2, patch, slot) within rho, nearest first.
-  struct Match {
-    double d2;
-    int p, k;
-  };
-  Match m[K * K];
-  int nm = 0;
-  for (int k = 0; k < K; ++k) {
-    const double* st = &s.kernel_state[(i0 + k) * ks];
-    if (st[3] == 0.0) continue;
-    const Vec3 prev(st[0], st[1], st[2]);
-    for (int p = 0; p < pc.n; ++p) {
-      const double d2 = (q[p] - prev).squaredNorm();
-      if (d2 < rho * rho) m[nm++] = {d2, p, k};
-    }
-  }
-  std::sort(m, m + nm, [](const Match& x, const Match& y) {
-    if (x.d2 != y.d2) return x.d2 < y.d2;
-    if (x.p != y.p) return x.p < y.p;
-    return x.k < y.k;
-  });
-  for (int t = 0; t < nm; ++t)
-    if (slot_of[m[t].p] < 0 && patch_in[m[t].k] < 0) {
-      slot_of[m[t].p] = m[t].k;
-      patch_in[m[t].k] = m[t].p;
-    }
-  for (int p = 0; p < pc.n; ++p) {
-    if (slot_of[p] >= 0) continue;
-    int k = -1;
-    for (int j = 0; j < K && k < 0; ++j)
-      if (patch_in[j] < 0 && s.kernel_state[(i0 + j) * ks + 3] == 0.0) k = j;
-    if (k < 0) {
-      for (int j = 0; j < K && k < 0; ++j)
-        if (patch_in[j] < 0) k = j;
-      // The row's old patch has gone: this is a new contact, without the old spring.
-      for (std::size_t h = 0; h < hs; ++h) s.hist[(i0 + k) * hs + h] = 0.0;
-    }
-    slot_of[p] = k;
-    patch_in[k] = p;
-  }
-  for (int k = 0; k < K; ++k) {
-    const std::size_t r = i0 + k;
-    double* st = &s.kernel_state[r * ks];
-    const int p = patch_in[k];
-    if (p < 0) {
-      s.touching[r] = 0;
-      st[3] = 0.0;
-      continue;
-    }
-    s.touching[r] = 1;
-    s.geom[r] = pc.c[p];
-    st[0] = q[p].x();
-    st[1] = q[p].y();
-    st[2] = q[p].z();
-    st[3] = 1.0;
-  }
+  pairs::assign_slots<K>(pc.c, pc.n, s, i0, xa, Ra, rho);
 }
 
 double patch_radius(const NarrowInput& in, std::uint32_t elem) {

@@ -18,4 +18,15 @@ struct HullPlane {
 /// ss::RuntimeError when the points do not span a solid (fewer than 4, or coplanar).
 std::vector<HullPlane> convex_hull_planes(const std::vector<Vec3>& points);
 
+/// The convex hull of a point cloud as a polytope: its extreme points, and its faces (coplanar
+/// triangles merged into one convex polygon) as vertex loops, counter-clockwise seen from outside.
+struct HullPolytope {
+  std::vector<Vec3> vertices;
+  std::vector<std::vector<int>> faces;
+  std::vector<Vec3> normals;  ///< unit, outward, one per face
+};
+
+/// Throws ss::RuntimeError when the points do not span a solid (fewer than 4, or coplanar).
+HullPolytope convex_hull_polytope(const std::vector<Vec3>& points);
+
 }  // namespace ss

@@ -1,0 +1,402 @@
+#include "contact/pairs/hull_contact.h"
+
+#include "contact/pairs/sphere_wall.h"
+
+#include <ccd/ccd.h>
+
+#include <algorithm>
+#include <cmath>
+
+namespace ss::pairs {
+
+PosedHull posed_hull(const HullGeometry& g, const Vec3& x, const Mat3& R) {
+  PosedHull h;
+  h.g = &g;
+  h.n = static_cast<int>(std::min<std::size_t>(g.vertices.size(), kMaxHullVertices));
+  for (int i = 0; i < h.n; ++i) h.v[i] = x + R * g.vertices[static_cast<std::size_t>(i)];
+  h.x = x;
+  h.R = R;
+  h.r = g.r;
+  return h;
+}
+
+PosedHull posed_sphere(const Vec3& c, double r) {
+  PosedHull h;
+  h.n = 1;
+  h.v[0] = c;
+  h.x = c;
+  h.r = r;
+  return h;
+}
+
+namespace {
+
+int argmax_dot(const PosedHull& h, const Vec3& d) {
+  int best = 0;
+  double bd = h.v[0].dot(d);
+  for (int i = 1; i < h.n; ++i) {
+    const double t = h.v[i].dot(d);
+    if (t > bd) {
+      bd = t;
+      best = i;
+    }
+  }
+  return best;
+}
+
+void ccd_support(const void* obj, const ccd_vec3_t* dir, ccd_vec3_t* out) {
+  const PosedHull& h = *static_cast<const PosedHull*>(obj);
+  const Vec3 d(dir->v[0], dir->v[1], dir->v[2]);
+  const double nd = d.norm();
+  const Vec3 p = h.v[argmax_dot(h, d)] + (nd > 0 ? h.r / nd : 0.0) * d;
+  out->v[0] = p.x();
+  out->v[1] = p.y();
+  out->v[2] = p.z();
+}
+
+void ccd_center(const void* obj, ccd_vec3_t* out) {
+  const PosedHull& h = *static_cast<const PosedHull*>(obj);
+  out->v[0] = h.x.x();
+  out->v[1] = h.x.y();
+  out->v[2] = h.x.z();
+}
+
+/// Closest point of segment [p, q] to x.
+Vec3 closest_on_segment(const Vec3& p, const Vec3& q, const Vec3& x) {
+  const Vec3 d = q - p;
+  const double dd = d.squaredNorm();
+  const double t = dd > 0 ? std::clamp((x - p).dot(d) / dd, 0.0, 1.0) : 0.0;
+  return p + t * d;
+}
+
+/// Closest points of segments [p1, q1] and [p2, q2] (Ericson, Real-Time Collision Detection 5.1.9).
+void closest_segments(const Vec3& p1, const Vec3& q1, const Vec3& p2, const Vec3& q2, Vec3& c1,
+                      Vec3& c2) {
+  const Vec3 d1 = q1 - p1, d2 = q2 - p2, r = p1 - p2;
+  const double a = d1.squaredNorm(), e = d2.squaredNorm(), f = d2.dot(r);
+  const double eps = 1e-30;
+  double s = 0, t = 0;
+  if (a <= eps && e <= eps) {
+  } else if (a <= eps) {
+    t = std::clamp(f / e, 0.0, 1.0);
+  } else {
+    const double c = d1.dot(r);
+    if (e <= eps) {
+      s = std::clamp(-c / a, 0.0, 1.0);
+    } else {
+      const double b = d1.dot(d2), den = a * e - b * b;
+      // Parallel segments: any s; take the middle of the overlap of their projections.
+      if (den > 1e-12 * a * e) {
+        s = std::clamp((b * f - c * e) / den, 0.0, 1.0);
+      } else {
+        const double s0 = std::clamp(-c / a, 0.0, 1.0), s1 = std::clamp((b - c) / a, 0.0, 1.0);
+        s = 0.5 * (s0 + s1);
+      }
+      t = (b * s + f) / e;
+      if (t < 0) {
+        t = 0;
+        s = std::clamp(-c / a, 0.0, 1.0);
+      } else if (t > 1) {
+        t = 1;
+        s = std::clamp((b - c) / a, 0.0, 1.0);
+      }
+    }
+  }
+  c1 = p1 + s * d1;
+  c2 = p2 + t * d2;
+}
+
+/// A contact feature of a posed hull: kind 1 vertex, 2 edge, 3 face (idx: vertex ids; face: f).
+struct Feature {
+  int kind = 0;
+  int nv = 0;
+  int idx[kMaxHullVertices];
+  int face = -1;
+  Vec3 fn = Vec3::Zero();  ///< face: outward normal, world
+};
+
+/// The feature of h facing direction u (unit): its vertices within `band` of the extreme one.
+/// False when they form no vertex, edge or face of h (then the caller keeps MPR's answer).
+bool feature(const PosedHull& h, const Vec3& u, double band, Feature& f) {
+  const double top = h.v[argmax_dot(h, u)].dot(u);
+  int in[kMaxHullVertices], m = 0;
+  for (int i = 0; i < h.n; ++i)
+    if (h.v[i].dot(u) >= top - band) in[m++] = i;
+  if (m == 1 || !h.g) {
+    f.kind = 1;
+    f.nv = 1;
+    f.idx[0] = in[0];
+    return true;
+  }
+  if (m == 2)
+    for (const auto& e : h.g->edges)
+      if ((e[0] == in[0] && e[1] == in[1]) || (e[0] == in[1] && e[1] == in[0])) {
+        f.kind = 2;
+        f.nv = 2;
+        f.idx[0] = in[0];
+        f.idx[1] = in[1];
+        return true;
+      }
+  // The face best aligned with u that holds every vertex of the band.
+  double best = -2;
+  for (std::size_t k = 0; k < h.g->faces.size(); ++k) {
+    const auto& loop = h.g->faces[k];
+    bool all = true;
+    for (int j = 0; j < m && all; ++j) all = std::find(loop.begin(), loop.end(), in[j]) != loop.end();
+    if (!all) continue;
+    const Vec3 nw = h.R * h.g->normals[k];
+    const double al = nw.dot(u);
+    if (al > best) {
+      best = al;
+      f.kind = 3;
+      f.face = static_cast<int>(k);
+      f.fn = nw;
+      f.nv = static_cast<int>(std::min<std::size_t>(loop.size(), kMaxHullVertices));
+      for (int j = 0; j < f.nv; ++j) f.idx[j] = loop[static_cast<std::size_t>(j)];
+    }
+  }
+  return best > -2;
+}
+
+/// Closest point of the convex face f of h (its plane) to x.
+Vec3 closest_on_face(const PosedHull& h, const Feature& f, const Vec3& x) {
+  const Vec3& v0 = h.v[f.idx[0]];
+  const Vec3 proj = x - (x - v0).dot(f.fn) * f.fn;
+  bool inside = true;
+  for (int i = 0; i < f.nv && inside; ++i) {
+    const Vec3& a = h.v[f.idx[i]];
+    const Vec3& b = h.v[f.idx[(i + 1) % f.nv]];
+    inside = (b - a).cross(proj - a).dot(f.fn) >= 0;
+  }
+  if (inside) return proj;
+  Vec3 best = v0;
+  double bd = 1e300;
+  for (int i = 0; i < f.nv; ++i) {
+    const Vec3 c = closest_on_segment(h.v[f.idx[i]], h.v[f.idx[(i + 1) % f.nv]], x);
+    const double d = (c - x).squaredNorm();
+    if (d < bd) {
+      bd = d;
+      best = c;
+    }
+  }
+  return best;
+}
+
+/// Closest points of two features, at least one of them a vertex or both edges.
+void closest_features(const PosedHull& A, const Feature& fa, const PosedHull& B, const Feature& fb,
+                      Vec3& pa, Vec3& pb) {
+  if (fa.kind == 1) {
+    pa = A.v[fa.idx[0]];
+    pb = fb.kind == 1 ? B.v[fb.idx[0]]
+         : fb.kind == 2 ? closest_on_segment(B.v[fb.idx[0]], B.v[fb.idx[1]], pa)
+                        : closest_on_face(B, fb, pa);
+  } else if (fb.kind == 1) {
+    pb = B.v[fb.idx[0]];
+    pa = fa.kind == 2 ? closest_on_segment(A.v[fa.idx[0]], A.v[fa.idx[1]], pb)
+                      : closest_on_face(A, fa, pb);
+  } else {
+    closest_segments(A.v[fa.idx[0]], A.v[fa.idx[1]], B.v[fb.idx[0]], B.v[fb.idx[1]], pa, pb);
+  }
+}
+
+/// Twice the area of triangle a b c.
+double area2(const Vec3& a, const Vec3& b, const Vec3& c) { return (b - a).cross(c - a).norm(); }
+
+/// The manifold: `inc` (edge or face of body I) clipped against the side planes of the
+/// reference face `ref` of body F. ref_is_b: the reference face belongs to B. Returns the number
+/// of contacts written.
+int manifold(const PosedHull& F, const Feature& ref, const PosedHull& I, const Feature& inc,
+             bool ref_is_b, double rA, double rB, double r_eff, HullContacts& out) {
+  // Incident polygon (or segment), clipped plane by plane (Sutherland-Hodgman).
+  constexpr int kMaxPts = 2 * kMaxHullVertices + 8;
+  Vec3 poly[kMaxPts], next[kMaxPts];
+  int np = inc.nv;
+  for (int i = 0; i < np; ++i) poly[i] = I.v[inc.idx[i]];
+  const bool segment = inc.kind == 2;
+  const Vec3 nr = ref.fn;  // outward normal of the reference face
+  for (int e = 0; e < ref.nv && np > 0; ++e) {
+    const Vec3& a = F.v[ref.idx[e]];
+    const Vec3& b = F.v[ref.idx[(e + 1) % ref.nv]];
+    const Vec3 side = nr.cross(b - a);  // inward: the loop is counter-clockwise about nr
+    auto inside = [&](const Vec3& p) { return side.dot(p - a); };
+    int m = 0;
+    const int edges = segment ? 1 : np;
+    for (int i = 0; i < edges; ++i) {
+      const Vec3& p = poly[i];
+      const Vec3& q = poly[(i + 1) % np];
+      const double dp = inside(p), dq = inside(q);
+      if (segment) {
+        if (dp >= 0 && dq >= 0) {
+          next[m++] = p;
+          next[m++] = q;
+        } else if (dp >= 0 || dq >= 0) {
+          const Vec3 x = p + (dp / (dp - dq)) * (q - p);
+          next[m++] = dp >= 0 ? p : x;
+          next[m++] = dp >= 0 ? x : q;
+        }
+        continue;
+      }
+      if (dp >= 0) next[m++] = p;
+      if ((dp >= 0) != (dq >= 0) && m < kMaxPts) next[m++] = p + (dp / (dp - dq)) * (q - p);
+    }
+    np = std::min(m, kMaxPts);
+    std::copy(next, next + np, poly);
+  }
+  // Depth of each clipped point below the reference face, and its contact.
+  const Vec3 n = ref_is_b ? nr : Vec3(-nr);  // from B to A
+  const Vec3& r0 = F.v[ref.idx[0]];
+  ContactGeom c[kMaxPts];
+  int nc = 0;
+  for (int i = 0; i < np; ++i) {
+    const double s = (poly[i] - r0).dot(nr);  // gap between the cores at this point
+    const double d = rA + rB - s;
+    if (!(d > 0)) continue;
+    const Vec3 on_ref = poly[i] - s * nr;
+    const Vec3 pa = ref_is_b ? poly[i] : on_ref, pb = ref_is_b ? on_ref : poly[i];
+    ContactGeom& g = c[nc++];
+    g.normal = n;
+    g.overlap = d;
+    g.point = 0.5 * (pa + pb) + 0.5 * (rB - rA) * n;
+    g.r_eff = r_eff;
+  }
+  if (nc == 0) return 0;
+  // At most kHullSlots: the deepest, the farthest from it, then the largest triangle, then the
+  // point that adds the most area.
+  int pick[kHullSlots], k = 0;
+  bool used[kMaxPts] = {};
+  auto take = [&](int i) {
+    pick[k++] = i;
+    used[i] = true;
+  };
+  int deepest = 0;
+  for (int i = 1; i < nc; ++i)
+    if (c[i].overlap > c[deepest].overlap) deepest = i;
+  take(deepest);
+  const double tiny = 1e-12 * (rA + rB);
+  if (nc > 1) {
+    int far = -1;
+    double fd = tiny * tiny;
+    for (int i = 0; i < nc; ++i)
+      if (!used[i] && (c[i].point - c[pick[0]].point).squaredNorm() > fd) {
+        fd = (c[i].point - c[pick[0]].point).squaredNorm();
+        far = i;
+      }
+    if (far >= 0) take(far);
+  }
+  while (k >= 2 && k < kHullSlots) {
+    int bi = -1;
+    double ba = tiny * tiny;
+    for (int i = 0; i < nc; ++i) {
+      if (used[i]) continue;
+      double a = 0;
+      for (int j = 0; j < k; ++j) a += area2(c[pick[j]].point, c[pick[(j + 1) % k]].point, c[i].point);
+      if (k >= 3) a -= area2(c[pick[0]].point, c[pick[1]].point, c[pick[2]].point);
+      if (a > ba) {
+        ba = a;
+        bi = i;
+      }
+    }
+    if (bi < 0) break;
+    take(bi);
+  }
+  for (int j = 0; j < k; ++j) out.c[j] = c[pick[j]];
+  out.n = k;
+  return k;
+}
+
+}  // namespace
+
+bool hull_hull(const PosedHull& A, const PosedHull& B, HullContacts& out, HullStats& st) {
+  out.n = 0;
+  ++st.tests;
+  ccd_t ccd;
+  CCD_INIT(&ccd);
+  ccd.support1 = &ccd_support;
+  ccd.support2 = &ccd_support;
+  ccd.center1 = &ccd_center;
+  ccd.center2 = &ccd_center;
+  ccd.max_iterations = 100;
+  const double scale = A.r + B.r;
+  ccd.mpr_tolerance = 1e-10 * scale;
+  ccd_real_t depth = 0;
+  ccd_vec3_t dir, pos;
+  if (ccdMPRPenetration(&A, &B, &ccd, &depth, &dir, &pos) != 0) return false;
+  // dir: the way B moves out of A; n from B to A is its opposite.
+  Vec3 n0(-dir.v[0], -dir.v[1], -dir.v[2]);
+  const double nn = n0.norm();
+  if (!(nn > 0)) return false;
+  n0 /= nn;
+  const double r_eff = A.r * B.r / (A.r + B.r);
+  // Overlap along n0 from the support functions; the features within it.
+  const double lowA = A.v[argmax_dot(A, -n0)].dot(n0), highB = B.v[argmax_dot(B, n0)].dot(n0);
+  const double d0 = A.r + B.r - (lowA - highB);
+  if (!(d0 > 0)) return false;
+  const double band = d0 + 1e-9 * scale;
+  Feature fa, fb;
+  const bool ok = feature(A, -n0, band, fa) && feature(B, n0, band, fb);
+  auto from_mpr = [&] {
+    ++st.mpr_fallbacks;
+    ContactGeom& g = out.c[0];
+    g.normal = n0;
+    g.overlap = depth;
+    g.point = Vec3(pos.v[0], pos.v[1], pos.v[2]);
+    g.r_eff = r_eff;
+    out.n = 1;
+    return true;
+  };
+  if (!ok) return from_mpr();
+  if (fa.kind >= 2 && fb.kind >= 2 && (fa.kind == 3 || fb.kind == 3)) {
+    // Edge or face on a face: the face better aligned with n0 is the reference.
+    const bool ref_b = fb.kind == 3 && (fa.kind != 3 || fb.fn.dot(n0) >= -fa.fn.dot(n0));
+    const int k = ref_b ? manifold(B, fb, A, fa, true, A.r, B.r, r_eff, out)
+                        : manifold(A, fa, B, fb, false, A.r, B.r, r_eff, out);
+    if (k > 0) {
+      ++st.manifolds;
+      return true;
+    }
+    return false;  // nothing of the incident feature within the reference face at positive overlap
+  }
+  Vec3 pa, pb;
+  closest_features(A, fa, B, fb, pa, pb);
+  const Vec3 dv = pa - pb;
+  const double dist = dv.norm();
+  if (!(dist > 1e-9 * scale) || dv.dot(n0) <= 0) return from_mpr();  // the cores intersect
+  ContactGeom& g = out.c[0];
+  g.normal = dv / dist;
+  g.overlap = A.r + B.r - dist;
+  if (!(g.overlap > 0)) return false;
+  g.point = 0.5 * (pa + pb) + 0.5 * (B.r - A.r) * g.normal;
+  g.r_eff = r_eff;
+  out.n = 1;
+  return true;
+}
+
+bool hull_wall(const PosedHull& A, const Wall& w, HullContacts& out, HullStats& st) {
+  out.n = 0;
+  ++st.tests;
+  ContactGeom c[kMaxHullVertices];
+  int nc = 0;
+  for (int i = 0; i < A.n; ++i) {
+    bool t = false;
+    switch (w.kind) {
+      case kWallPanel: t = sphere_panel(A.v[i], A.r, w, c[nc]); break;
+      case kWallDisk: t = sphere_disk(A.v[i], A.r, w, c[nc]); break;
+      case kWallCylinder: t = sphere_cylinder(A.v[i], A.r, w, c[nc]); break;
+      default: break;
+    }
+    nc += t;
+  }
+  if (nc == 0) return false;
+  if (nc > kHullSlots) {  // keep the deepest (a general hull with many corners on one wall)
+    std::stable_sort(c, c + nc, [](const ContactGeom& x, const ContactGeom& y) {
+      return x.overlap > y.overlap;
+    });
+    st.dropped += static_cast<std::uint64_t>(nc - kHullSlots);
+    nc = kHullSlots;
+  }
+  for (int i = 0; i < nc; ++i) out.c[i] = c[i];
+  out.n = nc;
+  return true;
+}
+
+}  // namespace ss::pairs

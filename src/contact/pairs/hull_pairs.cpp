@@ -1,0 +1,149 @@
+// Batch kernels of the hull element: hull-hull, sphere-hull (canonical order: a = the sphere
+// element, b = the hull) and hull against each wall kind. Hull-hull and hull-wall candidates are
+// kHullSlots rows each (sub-contact slots, slots.h: a manifold's corners keep their springs);
+// sphere-hull has one contact and one row.
+#include "contact/pair_table.h"
+#include "contact/pairs/hull_contact.h"
+#include "contact/pairs/slots.h"
+
+#include <atomic>
+
+namespace ss {
+
+namespace {
+
+constexpr int K = pairs::kHullSlots;
+
+std::atomic<std::uint64_t> g_tests{0}, g_manifolds{0}, g_mpr{0}, g_dropped{0};
+
+void add(const pairs::HullStats& s) {
+  g_tests.fetch_add(s.tests, std::memory_order_relaxed);
+  g_manifolds.fetch_add(s.manifolds, std::memory_order_relaxed);
+  g_mpr.fetch_add(s.mpr_fallbacks, std::memory_order_relaxed);
+  g_dropped.fetch_add(s.dropped, std::memory_order_relaxed);
+}
+
+const HullGeometry& geometry_of(const NarrowInput& in, std::uint32_t elem) {
+  const std::uint32_t body = in.elem_body[elem];
+  return *static_cast<const HullGeometry*>(in.templates[in.body_tmpl[body]].geometry.get());
+}
+
+pairs::PosedHull posed(const NarrowInput& in, std::uint32_t elem) {
+  const std::uint32_t body = in.elem_body[elem];
+  return pairs::posed_hull(geometry_of(in, elem), in.body_x[body],
+                           in.body_q[body].toRotationMatrix());
+}
+
+/// How far a corner's contact point may move in a step and keep its slot.
+double slot_radius(double ra, double rb) { return 0.5 * std::min(ra, rb); }
+
+void batch_hull_hull(const NarrowInput& in, ContactSet& s, std::size_t begin, std::size_t end) {
+  pairs::check_slot_batch<K>(s, begin, end, "hull");
+  pairs::HullStats total;
+  for (std::size_t i = begin; i < end; i += K) {
+    const std::uint32_t a = s.a[i], b = s.b[i];
+    const double rs = in.elem_radius[a] + in.elem_radius[b];
+    if ((in.elem_pos[a] - in.elem_pos[b]).squaredNorm() >= rs * rs) {
+      pairs::clear_slot_rows<K>(s, i);
+      continue;
+    }
+    const pairs::PosedHull A = posed(in, a), B = posed(in, b);
+    pairs::HullContacts hc;
+    pairs::hull_hull(A, B, hc, total);
+    pairs::assign_slots<K>(hc.c, hc.n, s, i, A.x, A.R, slot_radius(A.r, B.r));
+  }
+  add(total);
+}
+
+void batch_sphere_hull(const NarrowInput& in, ContactSet& s, std::size_t begin, std::size_t end) {
+  pairs::HullStats total;
+  for (std::size_t i = begin; i < end; ++i) {
+    const std::uint32_t a = s.a[i], b = s.b[i];
+    const double rs = in.elem_radius[a] + in.elem_radius[b];
+    if ((in.elem_pos[a] - in.elem_pos[b]).squaredNorm() >= rs * rs) {
+      s.touching[i] = 0;
+      continue;
+    }
+    const pairs::PosedHull A = pairs::posed_sphere(in.elem_pos[a], in.elem_radius[a]);
+    const pairs::PosedHull B = posed(in, b);
+    pairs::HullContacts hc;
+    s.touching[i] = pairs::hull_hull(A, B, hc, total);
+    if (s.touching[i]) s.geom[i] = hc.c[0];
+  }
+  add(total);
+}
+
+void batch_wall(const NarrowInput& in, ContactSet& s, std::size_t begin, std::size_t end) {
+  pairs::check_slot_batch<K>(s, begin, end, "hull-wall");
+  pairs::HullStats total;
+  for (std::size_t i = begin; i < end; i += K) {
+    const std::uint32_t a = s.a[i];
+    const Wall& w = in.walls[s.b[i]];
+    if (wall_distance(w, in.elem_pos[a]) >= in.elem_radius[a]) {
+      pairs::clear_slot_rows<K>(s, i);
+      continue;
+    }
+    const pairs::PosedHull A = posed(in, a);
+    pairs::HullContacts hc;
+    pairs::hull_wall(A, w, hc, total);
+    pairs::assign_slots<K>(hc.c, hc.n, s, i, A.x, A.R, slot_radius(A.r, A.r));
+  }
+  add(total);
+}
+
+}  // namespace
+
+}  // namespace ss
+
+namespace ss {
+
+pairs::HullStats hull_counters() {
+  pairs::HullStats s;
+  s.tests = g_tests.load();
+  s.manifolds = g_manifolds.load();
+  s.mpr_fallbacks = g_mpr.load();
+  s.dropped = g_dropped.load();
+  return s;
+}
+
+void reset_hull_counters() {
+  g_tests = 0;
+  g_manifolds = 0;
+  g_mpr = 0;
+  g_dropped = 0;
+}
+
+void register_hull_pairs(PairTable& t) {
+  t.elem_name[kElemHull] = "hull";
+  t.pp[kElemHull][kElemHull] = &batch_hull_hull;
+  t.pp_name[kElemHull][kElemHull] = "hull-hull";
+  t.pp_slots[kElemHull][kElemHull] = K;
+  t.pp_state[kElemHull][kElemHull] = pairs::kSlotState;
+  t.pp_chunk[kElemHull][kElemHull] = 16 * K;
+  t.pp[kElemSphere][kElemHull] = &batch_sphere_hull;
+  t.pp_name[kElemSphere][kElemHull] = "sphere-hull";
+  t.pp_chunk[kElemSphere][kElemHull] = 64;
+  for (int wk = 0; wk < kNumWallKinds; ++wk) {
+    t.pw[kElemHull][wk] = &batch_wall;
+    t.pw_slots[kElemHull][wk] = K;
+    t.pw_state[kElemHull][wk] = pairs::kSlotState;
+    t.pw_chunk[kElemHull][wk] = 16 * K;
+  }
+  t.pw_name[kElemHull][kWallPanel] = "hull-panel";
+  t.pw_name[kElemHull][kWallDisk] = "hull-disk";
+  t.pw_name[kElemHull][kWallCylinder] = "hull-cylinder";
+  KernelCounters c;
+  c.family = "hull";
+  c.names = {"tests", "manifolds", "mpr_fallbacks", "dropped"};
+  // mpr_fallbacks: cores intersecting (an overlap beyond the rounding) or a band of several
+  // features; dropped: corners on a wall beyond the slots. Both worth a look when not 0.
+  c.warn_if_nonzero = {false, false, true, true};
+  c.read = [] {
+    const pairs::HullStats s = hull_counters();
+    return std::vector<std::uint64_t>{s.tests, s.manifolds, s.mpr_fallbacks, s.dropped};
+  };
+  c.reset = &reset_hull_counters;
+  t.counters.push_back(c);
+}
+
+}  // namespace ss
