@@ -182,20 +182,63 @@ Vec3 closest_on_face(const PosedHull& h, const Feature& f, const Vec3& x) {
   return best;
 }
 
-/// Closest points of two features, at least one of them a vertex or both edges.
-void closest_features(const PosedHull& A, const Feature& fa, const PosedHull& B, const Feature& fb,
-                      Vec3& pa, Vec3& pb) {
-  if (fa.kind == 1) {
-    pa = A.v[fa.idx[0]];
-    pb = fb.kind == 1 ? B.v[fb.idx[0]]
-         : fb.kind == 2 ? closest_on_segment(B.v[fb.idx[0]], B.v[fb.idx[1]], pa)
-                        : closest_on_face(B, fb, pa);
-  } else if (fb.kind == 1) {
-    pb = B.v[fb.idx[0]];
-    pa = fa.kind == 2 ? closest_on_segment(A.v[fa.idx[0]], A.v[fa.idx[1]], pb)
-                      : closest_on_face(A, fa, pb);
-  } else {
-    closest_segments(A.v[fa.idx[0]], A.v[fa.idx[1]], B.v[fb.idx[0]], B.v[fb.idx[1]], pa, pb);
+/// Face k of h as a feature.
+Feature face_feature(const PosedHull& h, std::size_t k) {
+  Feature f;
+  const auto& loop = h.g->faces[k];
+  f.kind = 3;
+  f.face = static_cast<int>(k);
+  f.fn = h.R * h.g->normals[k];
+  f.nv = static_cast<int>(std::min<std::size_t>(loop.size(), kMaxHullVertices));
+  for (int j = 0; j < f.nv; ++j) f.idx[j] = loop[static_cast<std::size_t>(j)];
+  return f;
+}
+
+/// Closest points of the two cores (separate), over every vertex-face and edge-edge pair.
+void core_closest(const PosedHull& A, const PosedHull& B, Vec3& pa, Vec3& pb) {
+  double best = 1e300;
+  auto consider = [&](const Vec3& x, const Vec3& y) {
+    const double d = (x - y).squaredNorm();
+    if (d < best) {
+      best = d;
+      pa = x;
+      pb = y;
+    }
+  };
+  if (!A.g && !B.g) {
+    consider(A.v[0], B.v[0]);
+    return;
+  }
+  // A vertex behind a face's plane is left out for that face: the closest point of a convex body
+  // to an outside point lies on a face that the point is in front of.
+  if (B.g)
+    for (std::size_t k = 0; k < B.g->faces.size(); ++k) {
+      const Feature f = face_feature(B, k);
+      for (int i = 0; i < A.n; ++i)
+        if ((A.v[i] - B.v[f.idx[0]]).dot(f.fn) > 0) consider(A.v[i], closest_on_face(B, f, A.v[i]));
+    }
+  if (A.g)
+    for (std::size_t k = 0; k < A.g->faces.size(); ++k) {
+      const Feature f = face_feature(A, k);
+      for (int i = 0; i < B.n; ++i)
+        if ((B.v[i] - A.v[f.idx[0]]).dot(f.fn) > 0) consider(closest_on_face(A, f, B.v[i]), B.v[i]);
+    }
+  // Edge pairs whose bounding spheres are farther apart than the best pair so far cannot win.
+  if (A.g && B.g) {
+    const double bd = std::sqrt(best);
+    for (std::size_t i = 0; i < A.g->edges.size(); ++i) {
+      const auto& ea = A.g->edges[i];
+      const Vec3 ma = 0.5 * (A.v[ea[0]] + A.v[ea[1]]);
+      const double ha = A.g->edge_half_length[i];
+      for (std::size_t j = 0; j < B.g->edges.size(); ++j) {
+        const auto& eb = B.g->edges[j];
+        const double reach = bd + ha + B.g->edge_half_length[j];
+        if ((ma - 0.5 * (B.v[eb[0]] + B.v[eb[1]])).squaredNorm() >= reach * reach) continue;
+        Vec3 x, y;
+        closest_segments(A.v[ea[0]], A.v[ea[1]], B.v[eb[0]], B.v[eb[1]], x, y);
+        consider(x, y);
+      }
+    }
   }
 }
 
@@ -309,42 +352,65 @@ int manifold(const PosedHull& F, const Feature& ref, const PosedHull& I, const F
 bool hull_hull(const PosedHull& A, const PosedHull& B, HullContacts& out, HullStats& st) {
   out.n = 0;
   ++st.tests;
-  ccd_t ccd;
-  CCD_INIT(&ccd);
-  ccd.support1 = &ccd_support;
-  ccd.support2 = &ccd_support;
-  ccd.center1 = &ccd_center;
-  ccd.center2 = &ccd_center;
-  ccd.max_iterations = 100;
   const double scale = A.r + B.r;
-  ccd.mpr_tolerance = 1e-10 * scale;
-  ccd_real_t depth = 0;
-  ccd_vec3_t dir, pos;
-  if (ccdMPRPenetration(&A, &B, &ccd, &depth, &dir, &pos) != 0) return false;
-  // dir: the way B moves out of A; n from B to A is its opposite.
-  Vec3 n0(-dir.v[0], -dir.v[1], -dir.v[2]);
-  const double nn = n0.norm();
-  if (!(nn > 0)) return false;
-  n0 /= nn;
   const double r_eff = A.r * B.r / (A.r + B.r);
-  // Overlap along n0 from the support functions; the features within it.
-  const double lowA = A.v[argmax_dot(A, -n0)].dot(n0), highB = B.v[argmax_dot(B, n0)].dot(n0);
-  const double d0 = A.r + B.r - (lowA - highB);
-  if (!(d0 > 0)) return false;
-  const double band = d0 + 1e-9 * scale;
-  Feature fa, fb;
-  const bool ok = feature(A, -n0, band, fa) && feature(B, n0, band, fb);
-  auto from_mpr = [&] {
+  // A separating axis along the line of centres: the support functions prove most pairs of a
+  // pile apart without more work.
+  auto separates = [&](const Vec3& u) {  // u from B towards A, any length
+    return (A.v[argmax_dot(A, -u)].dot(u) - B.v[argmax_dot(B, u)].dot(u)) >= (A.r + B.r) * u.norm();
+  };
+  if (separates(A.x - B.x)) return false;
+  // The cores' closest points (every vertex-face and edge-edge pair): exact separation while the
+  // cores are apart, i.e. for any overlap below r_A + r_B.
+  Vec3 pa0 = A.x, pb0 = B.x;
+  core_closest(A, B, pa0, pb0);
+  const Vec3 dv0 = pa0 - pb0;
+  const double dist0 = dv0.norm();
+  if (dist0 >= scale) return false;
+  if (!(dist0 > 1e-9 * scale)) {
+    // The cores touch or intersect (an overlap beyond the rounding): libccd's MPR on the rounded
+    // support functions gives depth, direction and point.
     ++st.mpr_fallbacks;
+    ccd_t ccd;
+    CCD_INIT(&ccd);
+    ccd.support1 = &ccd_support;
+    ccd.support2 = &ccd_support;
+    ccd.center1 = &ccd_center;
+    ccd.center2 = &ccd_center;
+    ccd.max_iterations = 100;
+    ccd.mpr_tolerance = 1e-10 * scale;
+    ccd_real_t depth = 0;
+    ccd_vec3_t dir, pos;
+    if (ccdMPRPenetration(&A, &B, &ccd, &depth, &dir, &pos) != 0) return false;
+    // dir: the way B moves out of A; n from B to A is its opposite.
+    Vec3 n(-dir.v[0], -dir.v[1], -dir.v[2]);
+    if (!(n.norm() > 0) || !(depth > 0)) return false;
     ContactGeom& g = out.c[0];
-    g.normal = n0;
+    g.normal = n.normalized();
     g.overlap = depth;
     g.point = Vec3(pos.v[0], pos.v[1], pos.v[2]);
     g.r_eff = r_eff;
     out.n = 1;
     return true;
+  }
+  const Vec3 n0 = dv0 / dist0;
+  const double d0 = scale - dist0;
+  const double band = d0 + 1e-9 * scale;
+  Feature fa, fb;
+  const bool ok = feature(A, -n0, band, fa) && feature(B, n0, band, fb);
+  auto single = [&](const Vec3& pa, const Vec3& pb) {
+    ContactGeom& g = out.c[0];
+    g.normal = n0;
+    g.overlap = d0;
+    g.point = 0.5 * (pa + pb) + 0.5 * (B.r - A.r) * n0;
+    g.r_eff = r_eff;
+    out.n = 1;
+    return true;
   };
-  if (!ok) return from_mpr();
+  if (!ok) {
+    ++st.several_features;
+    return single(pa0, pb0);
+  }
   if (fa.kind >= 2 && fb.kind >= 2 && (fa.kind == 3 || fb.kind == 3)) {
     // Edge or face on a face: the face better aligned with n0 is the reference.
     const bool ref_b = fb.kind == 3 && (fa.kind != 3 || fb.fn.dot(n0) >= -fa.fn.dot(n0));
@@ -354,21 +420,9 @@ bool hull_hull(const PosedHull& A, const PosedHull& B, HullContacts& out, HullSt
       ++st.manifolds;
       return true;
     }
-    return false;  // nothing of the incident feature within the reference face at positive overlap
   }
-  Vec3 pa, pb;
-  closest_features(A, fa, B, fb, pa, pb);
-  const Vec3 dv = pa - pb;
-  const double dist = dv.norm();
-  if (!(dist > 1e-9 * scale) || dv.dot(n0) <= 0) return from_mpr();  // the cores intersect
-  ContactGeom& g = out.c[0];
-  g.normal = dv / dist;
-  g.overlap = A.r + B.r - dist;
-  if (!(g.overlap > 0)) return false;
-  g.point = 0.5 * (pa + pb) + 0.5 * (B.r - A.r) * g.normal;
-  g.r_eff = r_eff;
-  out.n = 1;
-  return true;
+  // Vertex or edge against vertex, edge or face: the cores' closest points.
+  return single(pa0, pb0);
 }
 
 bool hull_wall(const PosedHull& A, const Wall& w, HullContacts& out, HullStats& st) {

@@ -64,11 +64,13 @@ struct HullStats {
   std::uint64_t manifolds = 0;  ///< contacts found as a manifold (edge or face on a face)
   std::uint64_t mpr_fallbacks = 0;  ///< contacts from MPR alone (intersecting cores, no single feature)
   std::uint64_t dropped = 0;    ///< touching vertex spheres beyond kHullSlots (hull-wall)
+  std::uint64_t several_features = 0;  ///< the band held no single vertex, edge or face: one contact
   HullStats& operator+=(const HullStats& o) {
     tests += o.tests;
     manifolds += o.manifolds;
     mpr_fallbacks += o.mpr_fallbacks;
     dropped += o.dropped;
+    several_features += o.several_features;
     return *this;
   }
 };

@@ -14,13 +14,14 @@ namespace {
 
 constexpr int K = pairs::kHullSlots;
 
-std::atomic<std::uint64_t> g_tests{0}, g_manifolds{0}, g_mpr{0}, g_dropped{0};
+std::atomic<std::uint64_t> g_tests{0}, g_manifolds{0}, g_mpr{0}, g_dropped{0}, g_epa{0};
 
 void add(const pairs::HullStats& s) {
   g_tests.fetch_add(s.tests, std::memory_order_relaxed);
   g_manifolds.fetch_add(s.manifolds, std::memory_order_relaxed);
   g_mpr.fetch_add(s.mpr_fallbacks, std::memory_order_relaxed);
   g_dropped.fetch_add(s.dropped, std::memory_order_relaxed);
+  g_epa.fetch_add(s.several_features, std::memory_order_relaxed);
 }
 
 const HullGeometry& geometry_of(const NarrowInput& in, std::uint32_t elem) {
@@ -103,6 +104,7 @@ pairs::HullStats hull_counters() {
   s.manifolds = g_manifolds.load();
   s.mpr_fallbacks = g_mpr.load();
   s.dropped = g_dropped.load();
+  s.several_features = g_epa.load();
   return s;
 }
 
@@ -111,6 +113,7 @@ void reset_hull_counters() {
   g_manifolds = 0;
   g_mpr = 0;
   g_dropped = 0;
+  g_epa = 0;
 }
 
 void register_hull_pairs(PairTable& t) {
@@ -134,13 +137,13 @@ void register_hull_pairs(PairTable& t) {
   t.pw_name[kElemHull][kWallCylinder] = "hull-cylinder";
   KernelCounters c;
   c.family = "hull";
-  c.names = {"tests", "manifolds", "mpr_fallbacks", "dropped"};
+  c.names = {"tests", "manifolds", "several_features", "mpr_fallbacks", "dropped"};
   // mpr_fallbacks: cores intersecting (an overlap beyond the rounding) or a band of several
   // features; dropped: corners on a wall beyond the slots. Both worth a look when not 0.
-  c.warn_if_nonzero = {false, false, true, true};
+  c.warn_if_nonzero = {false, false, false, true, true};
   c.read = [] {
     const pairs::HullStats s = hull_counters();
-    return std::vector<std::uint64_t>{s.tests, s.manifolds, s.mpr_fallbacks, s.dropped};
+    return std::vector<std::uint64_t>{s.tests, s.manifolds, s.several_features, s.mpr_fallbacks, s.dropped};
   };
   c.reset = &reset_hull_counters;
   t.counters.push_back(c);

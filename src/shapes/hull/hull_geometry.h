@@ -20,6 +20,7 @@ struct HullGeometry {
   std::vector<std::vector<int>> faces;   ///< vertex loops
   std::vector<Vec3> normals;             ///< unit outward face normals, body frame
   std::vector<std::array<int, 2>> edges; ///< vertex pairs (each edge once)
+  std::vector<double> edge_half_length;  ///< per edge, m
   double r = 0;                          ///< rounding radius, m
   double bound_radius = 0;               ///< max |vertex| + r about the body origin
 };

@@ -28,7 +28,10 @@ ShapeTemplate hull_template(const HullPolytope& core, double r, double rho, doub
   }
   g->faces = core.faces;
   for (const Vec3& n : core.normals) g->normals.push_back(R.transpose() * n);
-  for (const PolytopeEdge& e : polytope_edges(core)) g->edges.push_back(e.v);
+  for (const PolytopeEdge& e : polytope_edges(core)) {
+    g->edges.push_back(e.v);
+    g->edge_half_length.push_back(0.5 * (core.vertices[e.v[0]] - core.vertices[e.v[1]]).norm());
+  }
   t.mass_rel_tolerance = 1e-12;
   std::ostringstream how;
   how.precision(3);
