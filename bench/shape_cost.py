@@ -1,0 +1,43 @@
+#!/usr/bin/python3
+"""Cost per body-step of several representations in their own settled Device II pile, timed
+alternately in one script (clump, hull, potential, clump, ...), one thread, and the median ratio to
+the clump. Each shape's pile is settled once and stored (ss_bench_run --state).
+
+  bench/shape_cost.py [--bench build/release/bench/ss_bench_run] [--particles 500] [--steps 1000]
+                      [--rounds 3] [--shapes clump,hull,potential] [--dir /tmp]
+"""
+import argparse
+import re
+import statistics
+import subprocess
+
+
+def main():
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--bench", default="build/release/bench/ss_bench_run")
+    ap.add_argument("--particles", type=int, default=500)
+    ap.add_argument("--steps", type=int, default=1000)
+    ap.add_argument("--rounds", type=int, default=3)
+    ap.add_argument("--shapes", default="clump,hull,potential")
+    ap.add_argument("--dir", default="/tmp")
+    a = ap.parse_args()
+    shapes = a.shapes.split(",")
+    ms = {s: [] for s in shapes}
+    for r in range(a.rounds):
+        for s in shapes:
+            state = f"{a.dir}/shape_cost_{s}_{a.particles}.ckpt"
+            out = subprocess.run([a.bench, "--device", "II", "--particles", str(a.particles), "--shape", s,
+                                  "--threads", "1", "--steps", str(a.steps), "--state", state],
+                                 capture_output=True, text=True, check=True).stdout
+            m = re.search(r"([0-9.]+) ms/step", out)
+            ms[s].append(float(m.group(1)))
+            print(f"round {r + 1} {s}: {ms[s][-1]:.3f} ms/step", flush=True)
+    base = shapes[0]
+    for s in shapes:
+        ratios = [x / y for x, y in zip(ms[s], ms[base])]
+        print(f"{s}: median {statistics.median(ms[s]):.3f} ms/step, {s} / {base} = "
+              f"{statistics.median(ratios):.2f} (per round {', '.join(f'{x:.2f}' for x in ratios)})")
+
+
+if __name__ == "__main__":
+    main()
