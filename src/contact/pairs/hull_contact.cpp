@@ -194,19 +194,38 @@ Feature face_feature(const PosedHull& h, std::size_t k) {
   return f;
 }
 
-/// Closest points of the two cores (separate), over every vertex-face and edge-edge pair.
-void core_closest(const PosedHull& A, const PosedHull& B, Vec3& pa, Vec3& pb) {
+/// Closest points of one feature pair (FeaturePair in hull_contact.h).
+void pair_points(const PosedHull& A, const PosedHull& B, const FeaturePair& fp, Vec3& pa, Vec3& pb) {
+  if (fp.kind == 0) {
+    pa = A.v[fp.i];
+    pb = B.g ? closest_on_face(B, face_feature(B, static_cast<std::size_t>(fp.j)), pa) : B.v[0];
+  } else if (fp.kind == 1) {
+    pb = B.v[fp.j];
+    pa = closest_on_face(A, face_feature(A, static_cast<std::size_t>(fp.i)), pb);
+  } else {
+    const auto& ea = A.g->edges[static_cast<std::size_t>(fp.i)];
+    const auto& eb = B.g->edges[static_cast<std::size_t>(fp.j)];
+    closest_segments(A.v[ea[0]], A.v[ea[1]], B.v[eb[0]], B.v[eb[1]], pa, pb);
+  }
+}
+
+/// Closest points of the two cores (separate), over every vertex-face and edge-edge pair; the
+/// winning pair in *fp.
+void core_closest(const PosedHull& A, const PosedHull& B, Vec3& pa, Vec3& pb, FeaturePair* fp) {
   double best = 1e300;
-  auto consider = [&](const Vec3& x, const Vec3& y) {
+  FeaturePair win;
+  auto consider = [&](const Vec3& x, const Vec3& y, int kind, int i, int j) {
     const double d = (x - y).squaredNorm();
     if (d < best) {
       best = d;
       pa = x;
       pb = y;
+      win = {kind, i, j};
     }
   };
   if (!A.g && !B.g) {
-    consider(A.v[0], B.v[0]);
+    consider(A.v[0], B.v[0], 0, 0, 0);
+    if (fp) *fp = win;
     return;
   }
   // A vertex behind a face's plane is left out for that face: the closest point of a convex body
@@ -215,13 +234,15 @@ void core_closest(const PosedHull& A, const PosedHull& B, Vec3& pa, Vec3& pb) {
     for (std::size_t k = 0; k < B.g->faces.size(); ++k) {
       const Feature f = face_feature(B, k);
       for (int i = 0; i < A.n; ++i)
-        if ((A.v[i] - B.v[f.idx[0]]).dot(f.fn) > 0) consider(A.v[i], closest_on_face(B, f, A.v[i]));
+        if ((A.v[i] - B.v[f.idx[0]]).dot(f.fn) > 0)
+          consider(A.v[i], closest_on_face(B, f, A.v[i]), 0, i, static_cast<int>(k));
     }
   if (A.g)
     for (std::size_t k = 0; k < A.g->faces.size(); ++k) {
       const Feature f = face_feature(A, k);
       for (int i = 0; i < B.n; ++i)
-        if ((B.v[i] - A.v[f.idx[0]]).dot(f.fn) > 0) consider(closest_on_face(A, f, B.v[i]), B.v[i]);
+        if ((B.v[i] - A.v[f.idx[0]]).dot(f.fn) > 0)
+          consider(closest_on_face(A, f, B.v[i]), B.v[i], 1, static_cast<int>(k), i);
     }
   // Edge pairs whose bounding spheres are farther apart than the best pair so far cannot win.
   if (A.g && B.g) {
@@ -236,10 +257,26 @@ void core_closest(const PosedHull& A, const PosedHull& B, Vec3& pa, Vec3& pb) {
         if ((ma - 0.5 * (B.v[eb[0]] + B.v[eb[1]])).squaredNorm() >= reach * reach) continue;
         Vec3 x, y;
         closest_segments(A.v[ea[0]], A.v[ea[1]], B.v[eb[0]], B.v[eb[1]], x, y);
-        consider(x, y);
+        consider(x, y, 2, static_cast<int>(i), static_cast<int>(j));
       }
     }
   }
+  if (fp) *fp = win;
+}
+
+/// True when pa, pb (points of the two cores) are their closest points: the planes through them
+/// normal to pa - pb support both cores (every vertex of A on pa's side, of B on pb's side), so
+/// the cores are at least |pa - pb| apart. tol: length allowed across each plane.
+bool certified(const PosedHull& A, const PosedHull& B, const Vec3& pa, const Vec3& pb, double tol) {
+  const Vec3 d = pa - pb;
+  const double len = d.norm();
+  if (!(len > 0)) return false;
+  const double ta = pa.dot(d) - tol * len, tb = pb.dot(d) + tol * len;
+  for (int i = 0; i < A.n; ++i)
+    if (A.v[i].dot(d) < ta) return false;
+  for (int i = 0; i < B.n; ++i)
+    if (B.v[i].dot(d) > tb) return false;
+  return true;
 }
 
 /// Twice the area of triangle a b c.
@@ -349,7 +386,8 @@ int manifold(const PosedHull& F, const Feature& ref, const PosedHull& I, const F
 
 }  // namespace
 
-bool hull_hull(const PosedHull& A, const PosedHull& B, HullContacts& out, HullStats& st) {
+bool hull_hull(const PosedHull& A, const PosedHull& B, HullContacts& out, HullStats& st,
+               FeaturePair* warm) {
   out.n = 0;
   ++st.tests;
   const double scale = A.r + B.r;
@@ -360,10 +398,21 @@ bool hull_hull(const PosedHull& A, const PosedHull& B, HullContacts& out, HullSt
     return (A.v[argmax_dot(A, -u)].dot(u) - B.v[argmax_dot(B, u)].dot(u)) >= (A.r + B.r) * u.norm();
   };
   if (separates(A.x - B.x)) return false;
-  // The cores' closest points (every vertex-face and edge-edge pair): exact separation while the
-  // cores are apart, i.e. for any overlap below r_A + r_B.
+  // The cores' closest points: exact separation while the cores are apart, i.e. for any overlap
+  // below r_A + r_B. First the feature pair that held them at the previous step, if the support
+  // planes certify it; else every vertex-face and edge-edge pair.
   Vec3 pa0 = A.x, pb0 = B.x;
-  core_closest(A, B, pa0, pb0);
+  bool have = false;
+  if (warm && warm->kind >= 0) {
+    pair_points(A, B, *warm, pa0, pb0);
+    have = certified(A, B, pa0, pb0, 1e-10 * scale);
+    st.warm_hits += have;
+  }
+  if (!have) {
+    FeaturePair fp;
+    core_closest(A, B, pa0, pb0, &fp);
+    if (warm) *warm = fp;
+  }
   const Vec3 dv0 = pa0 - pb0;
   const double dist0 = dv0.norm();
   if (dist0 >= scale) return false;

@@ -61,12 +61,14 @@ struct HullContacts {
 
 struct HullStats {
   std::uint64_t tests = 0;      ///< candidates past the bounding-sphere test
+  std::uint64_t warm_hits = 0;  ///< closest points from the previous step's feature pair
   std::uint64_t manifolds = 0;  ///< contacts found as a manifold (edge or face on a face)
   std::uint64_t mpr_fallbacks = 0;  ///< contacts from MPR alone (intersecting cores, no single feature)
   std::uint64_t dropped = 0;    ///< touching vertex spheres beyond kHullSlots (hull-wall)
   std::uint64_t several_features = 0;  ///< the band held no single vertex, edge or face: one contact
   HullStats& operator+=(const HullStats& o) {
     tests += o.tests;
+    warm_hits += o.warm_hits;
     manifolds += o.manifolds;
     mpr_fallbacks += o.mpr_fallbacks;
     dropped += o.dropped;
@@ -75,8 +77,17 @@ struct HullStats {
   }
 };
 
-/// A against B, n from B to A; true when they touch (out.n >= 1).
-bool hull_hull(const PosedHull& A, const PosedHull& B, HullContacts& out, HullStats& st);
+/// A pair of core features that holds the cores' closest points: kind 0 vertex i of A and face j
+/// of B, 1 face i of A and vertex j of B, 2 edge i of A and edge j of B; -1 none. Kept from step
+/// to step (a warm start), it is checked before it is used.
+struct FeaturePair {
+  int kind = -1, i = 0, j = 0;
+};
+
+/// A against B, n from B to A; true when they touch (out.n >= 1). warm (optional): the feature
+/// pair of the previous step, tried first and updated.
+bool hull_hull(const PosedHull& A, const PosedHull& B, HullContacts& out, HullStats& st,
+               FeaturePair* warm = nullptr);
 /// A against a wall, n from the wall to A.
 bool hull_wall(const PosedHull& A, const Wall& w, HullContacts& out, HullStats& st);
 

@@ -14,10 +14,11 @@ namespace {
 
 constexpr int K = pairs::kHullSlots;
 
-std::atomic<std::uint64_t> g_tests{0}, g_manifolds{0}, g_mpr{0}, g_dropped{0}, g_epa{0};
+std::atomic<std::uint64_t> g_warm{0}, g_tests{0}, g_manifolds{0}, g_mpr{0}, g_dropped{0}, g_epa{0};
 
 void add(const pairs::HullStats& s) {
   g_tests.fetch_add(s.tests, std::memory_order_relaxed);
+  g_warm.fetch_add(s.warm_hits, std::memory_order_relaxed);
   g_manifolds.fetch_add(s.manifolds, std::memory_order_relaxed);
   g_mpr.fetch_add(s.mpr_fallbacks, std::memory_order_relaxed);
   g_dropped.fetch_add(s.dropped, std::memory_order_relaxed);
@@ -35,6 +36,24 @@ pairs::PosedHull posed(const NarrowInput& in, std::uint32_t elem) {
                            in.body_q[body].toRotationMatrix());
 }
 
+/// The warm feature pair, kept in doubles [off, off + 4) of a row's kernel state: a flag and the
+/// pair (kind, i, j).
+pairs::FeaturePair load_warm(const double* st) {
+  pairs::FeaturePair f;
+  if (st[0] > 0) f = {static_cast<int>(st[1]), static_cast<int>(st[2]), static_cast<int>(st[3])};
+  return f;
+}
+void store_warm(double* st, const pairs::FeaturePair& f) {
+  st[0] = f.kind >= 0 ? 1.0 : 0.0;
+  st[1] = f.kind;
+  st[2] = f.i;
+  st[3] = f.j;
+}
+
+/// Kernel state of a hull-hull row: the slot's (point, flag), then, in the pair's first row, the
+/// warm feature pair.
+constexpr int kPairState = pairs::kSlotState + 4;
+
 /// How far a corner's contact point may move in a step and keep its slot.
 double slot_radius(double ra, double rb) { return 0.5 * std::min(ra, rb); }
 
@@ -44,13 +63,17 @@ void batch_hull_hull(const NarrowInput& in, ContactSet& s, std::size_t begin, st
   for (std::size_t i = begin; i < end; i += K) {
     const std::uint32_t a = s.a[i], b = s.b[i];
     const double rs = in.elem_radius[a] + in.elem_radius[b];
+    double* ws = &s.kernel_state[i * static_cast<std::size_t>(s.kernel_stride) + pairs::kSlotState];
     if ((in.elem_pos[a] - in.elem_pos[b]).squaredNorm() >= rs * rs) {
       pairs::clear_slot_rows<K>(s, i);
+      ws[0] = 0;
       continue;
     }
     const pairs::PosedHull A = posed(in, a), B = posed(in, b);
     pairs::HullContacts hc;
-    pairs::hull_hull(A, B, hc, total);
+    pairs::FeaturePair warm = load_warm(ws);
+    pairs::hull_hull(A, B, hc, total, &warm);
+    store_warm(ws, warm);
     pairs::assign_slots<K>(hc.c, hc.n, s, i, A.x, A.R, slot_radius(A.r, B.r));
   }
   add(total);
@@ -61,14 +84,18 @@ void batch_sphere_hull(const NarrowInput& in, ContactSet& s, std::size_t begin, 
   for (std::size_t i = begin; i < end; ++i) {
     const std::uint32_t a = s.a[i], b = s.b[i];
     const double rs = in.elem_radius[a] + in.elem_radius[b];
+    double* ws = &s.kernel_state[i * static_cast<std::size_t>(s.kernel_stride)];
     if ((in.elem_pos[a] - in.elem_pos[b]).squaredNorm() >= rs * rs) {
       s.touching[i] = 0;
+      ws[0] = 0;
       continue;
     }
     const pairs::PosedHull A = pairs::posed_sphere(in.elem_pos[a], in.elem_radius[a]);
     const pairs::PosedHull B = posed(in, b);
     pairs::HullContacts hc;
-    s.touching[i] = pairs::hull_hull(A, B, hc, total);
+    pairs::FeaturePair warm = load_warm(ws);
+    s.touching[i] = pairs::hull_hull(A, B, hc, total, &warm);
+    store_warm(ws, warm);
     if (s.touching[i]) s.geom[i] = hc.c[0];
   }
   add(total);
@@ -101,6 +128,7 @@ namespace ss {
 pairs::HullStats hull_counters() {
   pairs::HullStats s;
   s.tests = g_tests.load();
+  s.warm_hits = g_warm.load();
   s.manifolds = g_manifolds.load();
   s.mpr_fallbacks = g_mpr.load();
   s.dropped = g_dropped.load();
@@ -110,6 +138,7 @@ pairs::HullStats hull_counters() {
 
 void reset_hull_counters() {
   g_tests = 0;
+  g_warm = 0;
   g_manifolds = 0;
   g_mpr = 0;
   g_dropped = 0;
@@ -121,10 +150,11 @@ void register_hull_pairs(PairTable& t) {
   t.pp[kElemHull][kElemHull] = &batch_hull_hull;
   t.pp_name[kElemHull][kElemHull] = "hull-hull";
   t.pp_slots[kElemHull][kElemHull] = K;
-  t.pp_state[kElemHull][kElemHull] = pairs::kSlotState;
+  t.pp_state[kElemHull][kElemHull] = kPairState;
   t.pp_chunk[kElemHull][kElemHull] = 16 * K;
   t.pp[kElemSphere][kElemHull] = &batch_sphere_hull;
   t.pp_name[kElemSphere][kElemHull] = "sphere-hull";
+  t.pp_state[kElemSphere][kElemHull] = 4;  // the warm feature pair
   t.pp_chunk[kElemSphere][kElemHull] = 64;
   for (int wk = 0; wk < kNumWallKinds; ++wk) {
     t.pw[kElemHull][wk] = &batch_wall;
@@ -137,13 +167,13 @@ void register_hull_pairs(PairTable& t) {
   t.pw_name[kElemHull][kWallCylinder] = "hull-cylinder";
   KernelCounters c;
   c.family = "hull";
-  c.names = {"tests", "manifolds", "several_features", "mpr_fallbacks", "dropped"};
+  c.names = {"tests", "warm_hits", "manifolds", "several_features", "mpr_fallbacks", "dropped"};
   // mpr_fallbacks: cores intersecting (an overlap beyond the rounding) or a band of several
   // features; dropped: corners on a wall beyond the slots. Both worth a look when not 0.
-  c.warn_if_nonzero = {false, false, false, true, true};
+  c.warn_if_nonzero = {false, false, false, false, true, true};
   c.read = [] {
     const pairs::HullStats s = hull_counters();
-    return std::vector<std::uint64_t>{s.tests, s.manifolds, s.several_features, s.mpr_fallbacks, s.dropped};
+    return std::vector<std::uint64_t>{s.tests, s.warm_hits, s.manifolds, s.several_features, s.mpr_fallbacks, s.dropped};
   };
   c.reset = &reset_hull_counters;
   t.counters.push_back(c);
