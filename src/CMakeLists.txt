@@ -56,7 +56,7 @@ ss_library(ss_shapes SOURCES ${SS_SHAPES_SRC} PUBLIC ss_core PRIVATE ss_cgal_hul
            LAYERS core shapes)
 
 file(GLOB_RECURSE SS_CONTACT_SRC CONFIGURE_DEPENDS contact/*.cpp)
-ss_library(ss_contact SOURCES ${SS_CONTACT_SRC} PUBLIC ss_shapes PRIVATE ccd
+ss_library(ss_contact SOURCES ${SS_CONTACT_SRC} PUBLIC ss_shapes PRIVATE ccd fcl
            LAYERS core shapes contact)
 if(NOT SS_ROLLING)
   target_compile_definitions(ss_contact PRIVATE SS_NO_ROLLING)

@@ -40,6 +40,7 @@ const char* wall_kind_name(WallKind k) {
     case kWallPanel: return "panel";
     case kWallDisk: return "disk";
     case kWallCylinder: return "cylinder";
+    case kWallMesh: return "mesh";
     default: return "?";
   }
 }

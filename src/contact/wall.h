@@ -1,12 +1,14 @@
-// Analytic walls: finite rectangular panels, circular plates and cylinder shells. Walls are
+// Walls: finite rectangular panels, circular plates, cylinder shells and triangle meshes. Walls are
 // kinematic: they move by a prescribed velocity and feel no force (the force they take is
 // accumulated for output).
 #pragma once
 
+#include "contact/mesh_wall.h"
 #include "core/types.h"
 #include "shapes/shape.h"
 
 #include <algorithm>
+#include <memory>
 #include <string>
 
 namespace ss {
@@ -21,6 +23,7 @@ struct Wall {
   double half_u = 0, half_v = 0;  ///< panel half extents
   double radius = 0;              ///< disk or cylinder radius
   double axial_min = 0, axial_max = 0;  ///< cylinder extent along the axis from origin
+  std::shared_ptr<const MeshWall> mesh;  ///< mesh walls: the surface, relative to origin
   Vec3 velocity = Vec3::Zero();   ///< current velocity (kinematic)
   Vec3 force = Vec3::Zero();      ///< total force the particles exert on it (last step)
 };
@@ -44,6 +47,8 @@ inline Vec3 wall_closest_point(const Wall& w, const Vec3& c) {
       if (rho > w.radius) inplane *= w.radius / rho;
       return w.origin + inplane;
     }
+    case kWallMesh:
+      return w.origin + mesh_closest_point(*w.mesh, rel);
     case kWallCylinder:
     default: {
       const double s = rel.dot(w.normal);

@@ -54,6 +54,12 @@ void wall_triangles(const Wall& wl, std::vector<double>& v, std::vector<std::int
         t.insert(t.end(), {c, first + k, first + (k + 1) % kSegments});
       break;
     }
+    case kWallMesh: {
+      const auto first = static_cast<std::int64_t>(v.size() / 3);
+      for (const Vec3& p : wl.mesh->v) vertex(wl.origin + p);
+      for (const auto& T : wl.mesh->tri) t.insert(t.end(), {first + T[0], first + T[1], first + T[2]});
+      break;
+    }
     case kWallCylinder:
     default: {
       const auto first = static_cast<std::int64_t>(v.size() / 3);

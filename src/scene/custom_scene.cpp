@@ -4,8 +4,10 @@
 // measure. For small test scenes and studies outside the two devices.
 #include "core/error.h"
 #include "scene/devices.h"
+#include "shapes/mesh_io.h"
 
 #include <cmath>
+#include <filesystem>
 #include <limits>
 #include <sstream>
 
@@ -35,7 +37,7 @@ class CustomScene final : public DeviceScene {
       const std::string k = "scene.walls[" + std::to_string(i) + "]";
       Wall w;
       w.name = cfg.text(k + ".name", "wall " + std::to_string(i));
-      const std::string kind = cfg.choice(k + ".kind", "panel", {"panel", "disk", "cylinder"});
+      const std::string kind = cfg.choice(k + ".kind", "panel", {"panel", "disk", "cylinder", "mesh"});
       auto unit = [&](const std::string& key, const Vec3& def) {
         const Vec3 v = cfg.vec3(key, def);
         if (v.norm() < 1e-12) cfg.fail(key, "[0, 0, 0]", "must be a non-zero direction");
@@ -59,6 +61,39 @@ class CustomScene final : public DeviceScene {
         w.u = any_perpendicular(w.normal);
         w.v = w.normal.cross(w.u);
         w.radius = cfg.number(k + ".radius", Bounds::positive(), "m");
+      } else if (kind == "mesh") {
+        // A triangle mesh from a file (STL, ASCII or binary, OBJ, OFF), in mesh units scaled by
+        // `scale` to metres and placed at `origin`; a relative path is taken from the case file's
+        // folder.
+        w.kind = kWallMesh;
+        w.origin = cfg.vec3(k + ".origin", Vec3::Zero());
+        std::string file = cfg.text(k + ".file", "");
+        if (file.empty()) cfg.fail(k + ".file", "\"\"", "the mesh file (.stl, .obj or .off)");
+        const std::filesystem::path src(cfg.source());
+        if (std::filesystem::path(file).is_relative() && std::filesystem::is_regular_file(src))
+          file = (src.parent_path() / file).string();
+        const double scale = cfg.number(k + ".scale", 1.0, Bounds::positive(), "m per mesh unit");
+        const bool closed = cfg.boolean(k + ".closed", false);
+        try {
+          MeshNeeds needs;
+          needs.closed = closed;
+          const Mesh m = read_mesh(file, needs);
+          const Vec3 ext = scale * (m.hi() - m.lo());
+          // Units: a mesh in millimetres read as metres (or the reverse) is caught here, against
+          // the particle's size, rather than as a wall the particles never meet.
+          const double lo_ext = 0.5 * rb_, hi_ext = 1e4 * rb_;
+          if (!(ext.maxCoeff() >= lo_ext && ext.maxCoeff() <= hi_ext))
+            cfg.fail(k + ".scale", fmt_number(scale),
+                     "a scale that makes the mesh between " + fmt_number(lo_ext) + " and " +
+                         fmt_number(hi_ext) + " m across (0.5 to 1e4 particle radii; it is " +
+                         fmt_number(ext.maxCoeff()) + " m: if its units are mm, scale = 0.001)");
+          w.mesh = make_mesh_wall(m, scale, file);
+        } catch (const RuntimeError& e) {
+          cfg.fail(k + ".file", "\"" + file + "\"", e.what());
+        }
+        w.normal = Vec3::UnitZ();
+        w.u = Vec3::UnitX();
+        w.v = Vec3::UnitY();
       } else {
         w.kind = kWallCylinder;
         w.origin = cfg.vec3(k + ".origin", Vec3::Zero());

@@ -30,7 +30,8 @@ enum WallKind : std::uint8_t {
   kWallPanel = 0,     ///< finite rectangle
   kWallDisk = 1,      ///< finite circular plate
   kWallCylinder = 2,  ///< lateral surface of a finite cylinder (contact from inside or outside)
-  kNumWallKinds = 3,
+  kWallMesh = 3,      ///< triangle mesh from a file (contact/mesh_wall.h)
+  kNumWallKinds = 4,
 };
 
 /// One collision element of a template, in the body (principal) frame.

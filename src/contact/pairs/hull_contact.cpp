@@ -477,17 +477,22 @@ bool hull_hull(const PosedHull& A, const PosedHull& B, HullContacts& out, HullSt
 bool hull_wall(const PosedHull& A, const Wall& w, HullContacts& out, HullStats& st) {
   out.n = 0;
   ++st.tests;
-  ContactGeom c[kMaxHullVertices];
+  constexpr int kPerVertex = 4;  // a vertex sphere in a mesh's corner meets several faces
+  ContactGeom c[kMaxHullVertices * kPerVertex];
   int nc = 0;
   for (int i = 0; i < A.n; ++i) {
-    bool t = false;
     switch (w.kind) {
-      case kWallPanel: t = sphere_panel(A.v[i], A.r, w, c[nc]); break;
-      case kWallDisk: t = sphere_disk(A.v[i], A.r, w, c[nc]); break;
-      case kWallCylinder: t = sphere_cylinder(A.v[i], A.r, w, c[nc]); break;
+      case kWallPanel: nc += sphere_panel(A.v[i], A.r, w, c[nc]); break;
+      case kWallDisk: nc += sphere_disk(A.v[i], A.r, w, c[nc]); break;
+      case kWallCylinder: nc += sphere_cylinder(A.v[i], A.r, w, c[nc]); break;
+      case kWallMesh: {
+        const int k = mesh_sphere_contacts(*w.mesh, A.v[i] - w.origin, A.r, &c[nc], kPerVertex);
+        for (int j = nc; j < nc + k; ++j) c[j].point += w.origin;
+        nc += k;
+        break;
+      }
       default: break;
     }
-    nc += t;
   }
   if (nc == 0) return false;
   if (nc > kHullSlots) {  // keep the deepest (a general hull with many corners on one wall)

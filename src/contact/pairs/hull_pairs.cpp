@@ -165,6 +165,7 @@ void register_hull_pairs(PairTable& t) {
   t.pw_name[kElemHull][kWallPanel] = "hull-panel";
   t.pw_name[kElemHull][kWallDisk] = "hull-disk";
   t.pw_name[kElemHull][kWallCylinder] = "hull-cylinder";
+  t.pw_name[kElemHull][kWallMesh] = "hull-mesh";
   KernelCounters c;
   c.family = "hull";
   c.names = {"tests", "warm_hits", "manifolds", "several_features", "mpr_fallbacks", "dropped"};

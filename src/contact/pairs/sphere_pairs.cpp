@@ -1,6 +1,7 @@
 // Batch kernels of the sphere element: sphere-sphere and sphere against each wall kind.
 #include "contact/pair_table.h"
 #include "contact/pairs/sphere_sphere.h"
+#include "contact/pairs/slots.h"
 #include "contact/pairs/sphere_wall.h"
 
 #include <algorithm>
@@ -57,6 +58,25 @@ void batch_sphere_wall(const NarrowInput& in, ContactSet& s, std::size_t begin, 
   }
 }
 
+/// Sphere against a mesh wall: up to kMeshSlots contacts (a sphere in a valley or a corner meets
+/// several faces), each in its own sub-contact slot.
+constexpr int kMeshSlots = 4;
+
+void batch_sphere_mesh(const NarrowInput& in, ContactSet& s, std::size_t begin, std::size_t end) {
+  pairs::check_slot_batch<kMeshSlots>(s, begin, end, "sphere-mesh");
+  for (std::size_t i = begin; i < end; i += kMeshSlots) {
+    const std::uint32_t a = s.a[i];
+    const Wall& w = in.walls[s.b[i]];
+    ContactGeom c[kMeshSlots];
+    const int n = mesh_sphere_contacts(*w.mesh, in.elem_pos[a] - w.origin, in.elem_radius[a], c, kMeshSlots);
+    for (int k = 0; k < n; ++k) c[k].point += w.origin;
+    // Slots follow the points in the body frame of the sphere's body.
+    const std::uint32_t body = in.elem_body[a];
+    pairs::assign_slots<kMeshSlots>(c, n, s, i, in.body_x[body], in.body_q[body].toRotationMatrix(),
+                                    0.5 * in.elem_radius[a]);
+  }
+}
+
 }  // namespace
 
 void register_sphere_pairs(PairTable& t) {
@@ -69,6 +89,11 @@ void register_sphere_pairs(PairTable& t) {
   t.pw_name[kElemSphere][kWallDisk] = "sphere-disk";
   t.pw[kElemSphere][kWallCylinder] = &batch_sphere_wall<&pairs::sphere_cylinder>;
   t.pw_name[kElemSphere][kWallCylinder] = "sphere-cylinder";
+  t.pw[kElemSphere][kWallMesh] = &batch_sphere_mesh;
+  t.pw_name[kElemSphere][kWallMesh] = "sphere-mesh";
+  t.pw_slots[kElemSphere][kWallMesh] = kMeshSlots;
+  t.pw_state[kElemSphere][kWallMesh] = pairs::kSlotState;
+  t.pw_chunk[kElemSphere][kWallMesh] = 16 * kMeshSlots;
 }
 
 }  // namespace ss
