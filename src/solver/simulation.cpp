@@ -25,7 +25,7 @@ Simulation::Simulation(World& w, const PhysicsOptions& opt) : w_(w), opt_(opt), 
   w_.pp.stride = stride;
   w_.pw.stride = stride;
   // Only a law with rolling resistance has the per-contact couple array.
-  w_.pp.has_couple = w_.pw.has_couple = opt.law.rolling != "none";
+  w_.pp.has_couple = w_.pw.has_couple = opt.law.has_couple();
 
   // Which pair types can occur: element kinds present among templates, wall kinds present.
   std::set<int> ek;

@@ -123,34 +123,74 @@ void run_law(const LawInput& in, const PairParams& p, ContactSet& s, bool wall_s
   }
 }
 
-template <class N, class D, class T>
-LawFn pick_r(const LawChoice& c) {
-  if (c.rolling == "none") return &run_law<N, D, T, law::RollingNone>;
+// The sub-models of each slot: the one list that names them. Selection, allowed values, history
+// sizes and the couple flag all come from it, so they cannot drift apart.
+template <class... Ms>
+struct Models {};
+using NormalModels = Models<law::NormalLinear, law::NormalHertz>;
+using DampingModels = Models<law::DampingNone, law::DampingViscous>;
+using TangentialModels = Models<law::TangentialNone, law::TangentialSpring>;
 #ifndef SS_NO_ROLLING
-  if (c.rolling == "constant_torque") return &run_law<N, D, T, law::RollingConstantTorque>;
-  if (c.rolling == "epsd") return &run_law<N, D, T, law::RollingEpsd>;
+using RollingModels = Models<law::RollingNone, law::RollingConstantTorque, law::RollingEpsd>;
+#else
+using RollingModels = Models<law::RollingNone>;
 #endif
-  throw RuntimeError("unknown rolling model '" + c.rolling + "' (or not compiled in)");
+
+template <class M>
+constexpr int history_of() {
+  if constexpr (requires { M::history; }) return M::history;
+  return 0;
 }
-template <class N, class D>
-LawFn pick_t(const LawChoice& c) {
-  if (c.tangential == "none") return pick_r<N, D, law::TangentialNone>(c);
-  if (c.tangential == "spring") return pick_r<N, D, law::TangentialSpring>(c);
-  throw RuntimeError("unknown tangential model '" + c.tangential + "'");
+template <class M>
+constexpr bool couple_of() {
+  if constexpr (requires { M::has_couple; }) return M::has_couple;
+  return false;
 }
-template <class N>
-LawFn pick_d(const LawChoice& c) {
-  if (c.damping == "none") return pick_t<N, law::DampingNone>(c);
-  if (c.damping == "viscous") return pick_t<N, law::DampingViscous>(c);
-  throw RuntimeError("unknown damping model '" + c.damping + "'");
+
+template <class... Ms>
+const std::vector<SubModelInfo>& infos(Models<Ms...>) {
+  static const std::vector<SubModelInfo> v = {{Ms::name, history_of<Ms>(), couple_of<Ms>()}...};
+  return v;
+}
+
+const SubModelInfo& find_info(const std::vector<SubModelInfo>& v, const std::string& name,
+                              const char* slot) {
+  for (const auto& m : v)
+    if (name == m.name) return m;
+  std::string allowed;
+  for (const auto& m : v) allowed += std::string(allowed.empty() ? "" : ", ") + m.name;
+  throw RuntimeError("unknown " + std::string(slot) + " model '" + name + "' (allowed: " + allowed +
+                     (std::string(slot) == "rolling" ? "; rolling models may be compiled out" : "") + ")");
+}
+
+/// Calls f.template operator()<M>() for the model M of the list named `name`.
+template <class... Ms, class F>
+LawFn pick(Models<Ms...> list, const std::string& name, const char* slot, F&& f) {
+  (void)find_info(infos(list), name, slot);  // the message for an unknown name
+  LawFn out = nullptr;
+  ((out == nullptr && name == Ms::name ? (out = f.template operator()<Ms>(), 0) : 0), ...);
+  return out;
 }
 
 }  // namespace
 
 LawFn select_law(const LawChoice& c) {
-  if (c.normal == "linear") return pick_d<law::NormalLinear>(c);
-  if (c.normal == "hertz") return pick_d<law::NormalHertz>(c);
-  throw RuntimeError("unknown normal model '" + c.normal + "'");
+  return pick(NormalModels{}, c.normal, "normal", [&]<class N>() {
+    return pick(DampingModels{}, c.damping, "damping", [&]<class D>() {
+      return pick(TangentialModels{}, c.tangential, "tangential", [&]<class T>() {
+        return pick(RollingModels{}, c.rolling, "rolling",
+                    [&]<class R>() -> LawFn { return &run_law<N, D, T, R>; });
+      });
+    });
+  });
+}
+
+const std::vector<SubModelInfo>& sub_models(const std::string& slot) {
+  if (slot == "normal") return infos(NormalModels{});
+  if (slot == "damping") return infos(DampingModels{});
+  if (slot == "tangential") return infos(TangentialModels{});
+  if (slot == "rolling") return infos(RollingModels{});
+  throw RuntimeError("no contact-law slot '" + slot + "' (normal, damping, tangential, rolling)");
 }
 
 double elastic_energy(const LawChoice& c, const PairParams& p, double delta, double r_eff) {
@@ -160,35 +200,41 @@ double elastic_energy(const LawChoice& c, const PairParams& p, double delta, dou
 }
 
 int LawChoice::history_size() const {
-  int h = 0;
-  if (tangential == "spring") h += law::TangentialSpring::history;
-  if (rolling == "epsd") h += law::RollingEpsd::history;
-  return h;
+  return find_info(sub_models("normal"), normal, "normal").history +
+         find_info(sub_models("damping"), damping, "damping").history +
+         find_info(sub_models("tangential"), tangential, "tangential").history +
+         find_info(sub_models("rolling"), rolling, "rolling").history;
 }
+
+bool LawChoice::has_couple() const { return find_info(sub_models("rolling"), rolling, "rolling").couple; }
 
 std::string LawChoice::describe() const {
   return "normal=" + normal + " damping=" + damping + " tangential=" + tangential +
          " rolling=" + rolling;
 }
 
+namespace {
+std::vector<std::string> names_of(const std::string& slot) {
+  std::vector<std::string> v;
+  for (const auto& m : sub_models(slot)) v.emplace_back(m.name);
+  return v;
+}
+}  // namespace
+
 const std::vector<std::string>& normal_models() {
-  static const std::vector<std::string> v = {"linear", "hertz"};
+  static const std::vector<std::string> v = names_of("normal");
   return v;
 }
 const std::vector<std::string>& damping_models() {
-  static const std::vector<std::string> v = {"none", "viscous"};
+  static const std::vector<std::string> v = names_of("damping");
   return v;
 }
 const std::vector<std::string>& tangential_models() {
-  static const std::vector<std::string> v = {"none", "spring"};
+  static const std::vector<std::string> v = names_of("tangential");
   return v;
 }
 const std::vector<std::string>& rolling_models() {
-#ifndef SS_NO_ROLLING
-  static const std::vector<std::string> v = {"none", "constant_torque", "epsd"};
-#else
-  static const std::vector<std::string> v = {"none"};
-#endif
+  static const std::vector<std::string> v = names_of("rolling");
   return v;
 }
 

@@ -31,8 +31,11 @@ struct LawChoice {
   std::string damping = "viscous";     ///< none | viscous
   std::string tangential = "spring";   ///< none | spring
   std::string rolling = "none";        ///< none | constant_torque | epsd
-  /// History doubles per contact of this combination.
+  /// History doubles per contact of this combination: the sum of the chosen sub-models' own
+  /// sizes (law.cpp's model lists).
   int history_size() const;
+  /// Whether the chosen rolling model makes a couple per contact (ContactSet::couple).
+  bool has_couple() const;
   /// Printable description, e.g. "normal=linear damping=viscous tangential=spring".
   std::string describe() const;
 };
@@ -49,6 +52,15 @@ LawFn select_law(const LawChoice& c);
 /// Elastic energy stored in a contact of overlap delta: linear k_n delta^2 / 2, Hertz
 /// 8/15 E* sqrt(R*) delta^(5/2) (the energy checks of a run).
 double elastic_energy(const LawChoice& c, const PairParams& p, double delta, double r_eff);
+
+/// A sub-model as the law's model lists declare it: name, history doubles, couple flag.
+struct SubModelInfo {
+  const char* name;
+  int history;
+  bool couple;
+};
+/// The sub-models of a slot ("normal", "damping", "tangential", "rolling").
+const std::vector<SubModelInfo>& sub_models(const std::string& slot);
 
 /// Allowed values per slot, for validation and messages.
 const std::vector<std::string>& normal_models();

@@ -119,6 +119,7 @@ struct TangentialSpring {
 struct RollingNone {
   static constexpr const char* name = "none";
   static constexpr int history = 0;
+  static constexpr bool has_couple = false;  ///< no per-contact couple array
   SS_INLINE static Vec3 couple(const PairParams&, const Vec3&, const Vec3&, double, double, double, double,
                      double, double*) {
     return Vec3::Zero();
@@ -131,6 +132,7 @@ struct RollingNone {
 struct RollingConstantTorque {
   static constexpr const char* name = "constant_torque";
   static constexpr int history = 0;
+  static constexpr bool has_couple = true;
   SS_INLINE static Vec3 couple(const PairParams& p, const Vec3& /*n*/, const Vec3& wr, double fn,
                      double r_eff, double /*kn*/, double i_r, double dt, double*) {
     const double w = wr.norm();
@@ -147,6 +149,7 @@ struct RollingConstantTorque {
 struct RollingEpsd {
   static constexpr const char* name = "epsd";
   static constexpr int history = 3;
+  static constexpr bool has_couple = true;
   SS_INLINE static Vec3 couple(const PairParams& p, const Vec3& n, const Vec3& wr, double fn, double r_eff,
                      double kn, double i_r, double dt, double* h) {
     Vec3 mk(h[0], h[1], h[2]);
