@@ -285,5 +285,46 @@ TEST(HullWall, CornerInsideACylinder) {
   }
 }
 
+// A cube turned 45 deg about x (its lowest edge along x) lying across a panel's edge at x = h_u,
+// the edge's middle over the rim, resting at r - delta: the inner end sphere on the panel's face
+// and the rim in the edge's cylinder at the middle, both of overlap delta; the outer end sphere
+// does not reach the rim.
+TEST(HullWall, EdgeAcrossAPanelRim) {
+  const Wall w = test::floor_panel(0.01);  // half size 0.01 m
+  const double delta = 2e-5, e = a / std::sqrt(2.0);
+  const Vec3 x(0.01, 0.0, e + r - delta);
+  HullContacts c;
+  HullStats st;
+  ASSERT_TRUE(pairs::hull_wall(cube_at(x, rot(kPi / 4, Vec3::UnitX())), w, c, st));
+  ASSERT_EQ(c.n, 2);
+  EXPECT_EQ(st.rim_edges, 1u);
+  const auto v = sorted(c);
+  EXPECT_NEAR(v[0].point.x(), 0.01 - a / 2, 1e-15);  // the inner end sphere
+  EXPECT_NEAR(v[1].point.x(), 0.01, 1e-12);          // the rim, under the edge's middle
+  for (const ContactGeom& g : v) {
+    EXPECT_NEAR(g.overlap, delta, 1e-12);
+    EXPECT_NEAR(g.normal.z(), 1.0, 1e-9);
+  }
+}
+
+// The same edge across a disk's rim (radius 10 mm, the edge radial): the rim contact is found by
+// the search along the edge, at the rim, of overlap delta.
+TEST(HullWall, EdgeAcrossADiskRim) {
+  Wall w;
+  w.kind = kWallDisk;
+  w.normal = Vec3::UnitZ();
+  w.u = Vec3::UnitX();
+  w.v = Vec3::UnitY();
+  w.radius = 0.01;
+  const double delta = 2e-5, e = a / std::sqrt(2.0);
+  HullContacts c;
+  HullStats st;
+  ASSERT_TRUE(pairs::hull_wall(cube_at(Vec3(0.01, 0.0, e + r - delta), rot(kPi / 4, Vec3::UnitX())), w, c, st));
+  ASSERT_EQ(c.n, 2);
+  const auto v = sorted(c);
+  EXPECT_NEAR(v[1].point.x(), 0.01, 1e-9);
+  EXPECT_NEAR(v[1].overlap, delta, 1e-12);
+}
+
 }  // namespace
 }  // namespace ss

@@ -474,13 +474,107 @@ bool hull_hull(const PosedHull& A, const PosedHull& B, HullContacts& out, HullSt
   return single(pa0, pb0);
 }
 
+namespace {
+
+/// A rim of a wall: a segment (panel edge) or a circle (disk rim, cylinder end).
+struct Rim {
+  bool circle = false;
+  Vec3 a = Vec3::Zero(), b = Vec3::Zero();  ///< segment ends; circle: a = centre, b = unit normal
+  double R = 0;
+};
+
+int wall_rims(const Wall& w, Rim* rims) {
+  switch (w.kind) {
+    case kWallPanel: {
+      const Vec3 U = w.half_u * w.u, V = w.half_v * w.v;
+      const Vec3 c[4] = {w.origin - U - V, w.origin + U - V, w.origin + U + V, w.origin - U + V};
+      for (int k = 0; k < 4; ++k) rims[k] = {false, c[k], c[(k + 1) % 4], 0};
+      return 4;
+    }
+    case kWallDisk: rims[0] = {true, w.origin, w.normal, w.radius}; return 1;
+    case kWallCylinder:
+      rims[0] = {true, w.origin + w.axial_min * w.normal, w.normal, w.radius};
+      rims[1] = {true, w.origin + w.axial_max * w.normal, w.normal, w.radius};
+      return 2;
+    default: return 0;
+  }
+}
+
+/// Whether the wall point nearest to c lies on the wall's rim (a vertex sphere meeting an edge).
+bool nearest_on_rim(const Wall& w, const Vec3& c) {
+  const Vec3 rel = c - w.origin;
+  switch (w.kind) {
+    case kWallPanel: return std::abs(rel.dot(w.u)) >= w.half_u || std::abs(rel.dot(w.v)) >= w.half_v;
+    case kWallDisk: return (rel - rel.dot(w.normal) * w.normal).norm() >= w.radius;
+    case kWallCylinder: {
+      const double s = rel.dot(w.normal);
+      return s <= w.axial_min || s >= w.axial_max;
+    }
+    default: return false;
+  }
+}
+
+/// Closest points of segment [p0, p1] (parameter *t) and a rim.
+void closest_to_rim(const Vec3& p0, const Vec3& p1, const Rim& rim, double* t, Vec3& pe, Vec3& pr) {
+  if (!rim.circle) {
+    closest_segments(p0, p1, rim.a, rim.b, pe, pr);
+    const Vec3 d = p1 - p0;
+    *t = d.squaredNorm() > 0 ? (pe - p0).dot(d) / d.squaredNorm() : 0.0;
+    return;
+  }
+  auto on_circle = [&](const Vec3& p) {
+    const Vec3 q = p - rim.a;
+    Vec3 radial = q - q.dot(rim.b) * rim.b;
+    const double rho = radial.norm();
+    radial = rho > 0 ? Vec3(radial / rho) : Vec3(rim.b.unitOrthogonal());
+    return Vec3(rim.a + rim.R * radial);
+  };
+  auto d2 = [&](double u) {
+    const Vec3 p = p0 + u * (p1 - p0);
+    return (p - on_circle(p)).squaredNorm();
+  };
+  // Coarse samples, then golden-section search about the best (the distance to a circle along a
+  // segment much shorter than the circle has one minimum there).
+  constexpr int kS = 16;
+  int best = 0;
+  for (int i = 1; i <= kS; ++i)
+    if (d2(static_cast<double>(i) / kS) < d2(static_cast<double>(best) / kS)) best = i;
+  double lo = std::max(0.0, (best - 1.0) / kS), hi = std::min(1.0, (best + 1.0) / kS);
+  const double g = 0.6180339887498949;
+  double x1 = hi - g * (hi - lo), x2 = lo + g * (hi - lo), f1 = d2(x1), f2 = d2(x2);
+  for (int it = 0; it < 60; ++it) {
+    if (f1 < f2) {
+      hi = x2;
+      x2 = x1;
+      f2 = f1;
+      x1 = hi - g * (hi - lo);
+      f1 = d2(x1);
+    } else {
+      lo = x1;
+      x1 = x2;
+      f1 = f2;
+      x2 = lo + g * (hi - lo);
+      f2 = d2(x2);
+    }
+  }
+  *t = 0.5 * (lo + hi);
+  pe = p0 + *t * (p1 - p0);
+  pr = on_circle(pe);
+}
+
+}  // namespace
+
 bool hull_wall(const PosedHull& A, const Wall& w, HullContacts& out, HullStats& st) {
   out.n = 0;
   ++st.tests;
   constexpr int kPerVertex = 4;  // a vertex sphere in a mesh's corner meets several faces
-  ContactGeom c[kMaxHullVertices * kPerVertex];
+  constexpr int kMax = kMaxHullVertices * kPerVertex + 2 * kMaxHullVertices;
+  ContactGeom c[kMax];
+  int vert[kMax];  // the vertex of each vertex-sphere contact (-1: an edge's rim contact)
+  bool rim[kMax];  // a vertex sphere's contact at the wall's rim
   int nc = 0;
   for (int i = 0; i < A.n; ++i) {
+    const int n0 = nc;
     switch (w.kind) {
       case kWallPanel: nc += sphere_panel(A.v[i], A.r, w, c[nc]); break;
       case kWallDisk: nc += sphere_disk(A.v[i], A.r, w, c[nc]); break;
@@ -493,7 +587,45 @@ bool hull_wall(const PosedHull& A, const Wall& w, HullContacts& out, HullStats& 
       }
       default: break;
     }
+    for (int j = n0; j < nc; ++j) {
+      vert[j] = i;
+      rim[j] = w.kind != kWallMesh && nearest_on_rim(w, A.v[i]);
+    }
   }
+  // An edge crossing a rim between its vertices: the rim sinks into the edge's cylinder where
+  // neither end sphere reaches it. The contact is at the closest points of edge and rim when that
+  // point lies inside the edge and the rim is the wall's nearest part there; it stands for the
+  // rim contacts of the edge's own end spheres, which are dropped.
+  Rim rims[4];
+  const int nr = A.g ? wall_rims(w, rims) : 0;
+  bool superseded[kMax] = {};
+  for (int k = 0; k < nr; ++k)
+    for (const auto& e : A.g->edges) {
+      double t = 0;
+      Vec3 pe, pr;
+      closest_to_rim(A.v[e[0]], A.v[e[1]], rims[k], &t, pe, pr);
+      if (!(t > 1e-9 && t < 1 - 1e-9)) continue;
+      const Vec3 d = pe - pr;
+      const double dist = d.norm();
+      if (!(dist < A.r) || !(dist > 1e-14 * A.r)) continue;
+      // The face is nearer (the search along a circle finds its point to about 1e-8 of the edge).
+      if ((wall_closest_point(w, pe) - pr).norm() > 1e-6 * A.r) continue;
+      ContactGeom& g = c[nc];
+      g.normal = d / dist;
+      g.overlap = A.r - dist;
+      g.point = pr - g.normal * (0.5 * g.overlap);
+      g.r_eff = A.r;
+      vert[nc] = -1;
+      rim[nc] = true;
+      ++nc;
+      ++st.rim_edges;
+      for (int j = 0; j < nc - 1; ++j)
+        if (rim[j] && (vert[j] == e[0] || vert[j] == e[1])) superseded[j] = true;
+    }
+  int m = 0;
+  for (int j = 0; j < nc; ++j)
+    if (!superseded[j]) c[m++] = c[j];
+  nc = m;
   if (nc == 0) return false;
   if (nc > kHullSlots) {  // keep the deepest (a general hull with many corners on one wall)
     std::stable_sort(c, c + nc, [](const ContactGeom& x, const ContactGeom& y) {

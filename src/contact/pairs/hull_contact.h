@@ -23,8 +23,9 @@
 //
 // HULL-WALL. The core's vertex spheres against the wall by the sphere-wall kernels: exact on the
 // wall's faces, where a convex core meets a plane or the inside of a cylinder at a vertex, an edge
-// or a face (its corners). A hull edge crossing a panel edge or a rim between its vertices is met
-// only through its end spheres (docs/models.md).
+// or a face (its corners). A hull edge crossing a panel's edge or a disk's or cylinder's rim
+// between its vertices is met at the closest points of edge and rim (replacing its end spheres'
+// own rim contacts); a panel's corner against a hull face is not looked for (docs/models.md).
 //
 // r_eff = r_A r_B / (r_A + r_B) with the rounding radii (a wall: r_A).
 #pragma once
@@ -65,6 +66,7 @@ struct HullStats {
   std::uint64_t manifolds = 0;  ///< contacts found as a manifold (edge or face on a face)
   std::uint64_t mpr_fallbacks = 0;  ///< contacts from MPR alone (intersecting cores, no single feature)
   std::uint64_t dropped = 0;    ///< touching vertex spheres beyond kHullSlots (hull-wall)
+  std::uint64_t rim_edges = 0;  ///< hull edges meeting a wall's rim between their vertices
   std::uint64_t several_features = 0;  ///< the band held no single vertex, edge or face: one contact
   HullStats& operator+=(const HullStats& o) {
     tests += o.tests;
@@ -72,6 +74,7 @@ struct HullStats {
     manifolds += o.manifolds;
     mpr_fallbacks += o.mpr_fallbacks;
     dropped += o.dropped;
+    rim_edges += o.rim_edges;
     several_features += o.several_features;
     return *this;
   }
