@@ -61,4 +61,15 @@ ReferenceParticle reference_particle(const ReferenceSpec& spec) {
   return p;
 }
 
+void record_reference(ShapeTemplate& t, const ReferenceParticle& ref, bool match_mass) {
+  t.reference_volume = ref.solid.volume;
+  t.reference_radius = ref.radii.front();
+  if (!match_mass) return;
+  const double f = ref.solid.volume / t.volume;
+  t.density *= f;
+  t.mass *= f;
+  t.inertia *= f;
+  t.mass_method += "; density scaled by V_clump / V = " + std::to_string(f) + " (match_clump_mass)";
+}
+
 }  // namespace ss

@@ -36,4 +36,9 @@ ReferenceParticle reference_particle(const ReferenceSpec& spec);
 /// Both in one.
 ReferenceParticle read_reference_particle(Config& cfg);
 
+/// Records the reference particle in t (reference_volume, reference_radius) and, with
+/// match_mass, scales t's density so that its mass is the reference particle's (group 6's
+/// adjustment; the inertia scales with it), saying so in t.mass_method.
+void record_reference(ShapeTemplate& t, const ReferenceParticle& ref, bool match_mass);
+
 }  // namespace ss

@@ -89,15 +89,7 @@ std::function<ShapeTemplate()> prepare_hull(Config& cfg) {
     } catch (const RuntimeError& e) {
       throw ConfigError(where_geom, P + "geometry", "\"" + geom + "\"", e.what());
     }
-    t.reference_volume = ref.solid.volume;
-    t.reference_radius = ref.radii.front();
-    if (match) {  // the density that gives the clump's mass (inertia scales with it)
-      const double f = ref.solid.volume / t.volume;
-      t.density *= f;
-      t.mass *= f;
-      t.inertia *= f;
-      t.mass_method += "; density scaled by V_clump / V = " + std::to_string(f) + " (match_clump_mass)";
-    }
+    record_reference(t, ref, match);
     return t;
   };
 }

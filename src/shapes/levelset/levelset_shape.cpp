@@ -323,8 +323,7 @@ std::function<ShapeTemplate()> prepare_levelset(Config& cfg) {
       if (src == "mesh") throw ConfigError(where_mesh, P + "mesh_file", "", e.what());
       throw ConfigError(where_band, P + "band_width", "", e.what());
     }
-    t.reference_volume = ref.solid.volume;
-    t.reference_radius = ref.radii.front();
+    record_reference(t, ref, false);
     return t;
   };
 }

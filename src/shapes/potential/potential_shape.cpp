@@ -289,16 +289,7 @@ std::function<ShapeTemplate()> prepare_potential(Config& cfg) {
       fail(P + "geometry", "\"" + geom + "\"",
            "the particle has no finite volume (mass " + fmt_number(t.mass) +
                " kg): check the planes and the blend");
-    t.reference_volume = ref.solid.volume;
-    t.reference_radius = ref.radii.front();
-    if (match) {
-      // Group 6's adjustment: the density that gives the clump's mass (inertia scales with it).
-      const double f = ref.solid.volume / t.volume;
-      t.density *= f;
-      t.mass *= f;
-      t.inertia *= f;
-      t.mass_method += "; density scaled by V_clump / V = " + std::to_string(f) + " (match_clump_mass)";
-    }
+    record_reference(t, ref, match);
     return t;
   };
 }
