@@ -106,17 +106,17 @@ void closest_segments(const Vec3& p1, const Vec3& q1, const Vec3& p2, const Vec3
   c2 = p2 + t * d2;
 }
 
-/// A contact feature of a posed hull: kind 1 vertex, 2 edge, 3 face (idx: vertex ids; face: f).
+/// A contact feature of a posed hull: kind 1 vertex, 2 edge, 3 face (idx: its vertex ids).
 struct Feature {
   int kind = 0;
   int nv = 0;
   int idx[kMaxHullVertices];
-  int face = -1;
   Vec3 fn = Vec3::Zero();  ///< face: outward normal, world
 };
 
 /// The feature of h facing direction u (unit): its vertices within `band` of the extreme one.
-/// False when they form no vertex, edge or face of h (then the caller keeps MPR's answer).
+/// False when they form no vertex, edge or face of h (the caller then makes one contact at the
+/// cores' closest points).
 bool feature(const PosedHull& h, const Vec3& u, double band, Feature& f) {
   const double top = h.v[argmax_dot(h, u)].dot(u);
   int in[kMaxHullVertices], m = 0;
@@ -149,7 +149,6 @@ bool feature(const PosedHull& h, const Vec3& u, double band, Feature& f) {
     if (al > best) {
       best = al;
       f.kind = 3;
-      f.face = static_cast<int>(k);
       f.fn = nw;
       f.nv = static_cast<int>(std::min<std::size_t>(loop.size(), kMaxHullVertices));
       for (int j = 0; j < f.nv; ++j) f.idx[j] = loop[static_cast<std::size_t>(j)];
@@ -187,7 +186,6 @@ Feature face_feature(const PosedHull& h, std::size_t k) {
   Feature f;
   const auto& loop = h.g->faces[k];
   f.kind = 3;
-  f.face = static_cast<int>(k);
   f.fn = h.R * h.g->normals[k];
   f.nv = static_cast<int>(std::min<std::size_t>(loop.size(), kMaxHullVertices));
   for (int j = 0; j < f.nv; ++j) f.idx[j] = loop[static_cast<std::size_t>(j)];
@@ -600,7 +598,19 @@ bool hull_wall(const PosedHull& A, const Wall& w, HullContacts& out, HullStats& 
   const int nr = A.g ? wall_rims(w, rims) : 0;
   bool superseded[kMax] = {};
   for (int k = 0; k < nr; ++k)
-    for (const auto& e : A.g->edges) {
+    for (std::size_t ei = 0; ei < A.g->edges.size(); ++ei) {
+      const auto& e = A.g->edges[ei];
+      // Out of reach: the edge's middle farther from the rim than half the edge plus r (the
+      // search along the edge is done only for edges that may touch).
+      const Vec3 mid = 0.5 * (A.v[e[0]] + A.v[e[1]]);
+      const double reach = A.g->edge_half_length[ei] + A.r;
+      if (rims[k].circle) {
+        const Vec3 q = mid - rims[k].a;
+        const double h = q.dot(rims[k].b), rho = (q - h * rims[k].b).norm();
+        if ((rho - rims[k].R) * (rho - rims[k].R) + h * h >= reach * reach) continue;
+      } else if ((mid - closest_on_segment(rims[k].a, rims[k].b, mid)).squaredNorm() >= reach * reach) {
+        continue;
+      }
       double t = 0;
       Vec3 pe, pr;
       closest_to_rim(A.v[e[0]], A.v[e[1]], rims[k], &t, pe, pr);

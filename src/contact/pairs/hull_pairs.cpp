@@ -14,7 +14,7 @@ namespace {
 
 constexpr int K = pairs::kHullSlots;
 
-std::atomic<std::uint64_t> g_warm{0}, g_tests{0}, g_manifolds{0}, g_mpr{0}, g_dropped{0}, g_epa{0}, g_rim{0};
+std::atomic<std::uint64_t> g_warm{0}, g_tests{0}, g_manifolds{0}, g_mpr{0}, g_dropped{0}, g_several{0}, g_rim{0};
 
 void add(const pairs::HullStats& s) {
   g_tests.fetch_add(s.tests, std::memory_order_relaxed);
@@ -22,7 +22,7 @@ void add(const pairs::HullStats& s) {
   g_manifolds.fetch_add(s.manifolds, std::memory_order_relaxed);
   g_mpr.fetch_add(s.mpr_fallbacks, std::memory_order_relaxed);
   g_dropped.fetch_add(s.dropped, std::memory_order_relaxed);
-  g_epa.fetch_add(s.several_features, std::memory_order_relaxed);
+  g_several.fetch_add(s.several_features, std::memory_order_relaxed);
   g_rim.fetch_add(s.rim_edges, std::memory_order_relaxed);
 }
 
@@ -133,7 +133,7 @@ pairs::HullStats hull_counters() {
   s.manifolds = g_manifolds.load();
   s.mpr_fallbacks = g_mpr.load();
   s.dropped = g_dropped.load();
-  s.several_features = g_epa.load();
+  s.several_features = g_several.load();
   s.rim_edges = g_rim.load();
   return s;
 }
@@ -144,7 +144,7 @@ void reset_hull_counters() {
   g_manifolds = 0;
   g_mpr = 0;
   g_dropped = 0;
-  g_epa = 0;
+  g_several = 0;
   g_rim = 0;
 }
 

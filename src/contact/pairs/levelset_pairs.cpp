@@ -130,7 +130,7 @@ void register_levelset_pairs(PairTable& t) {
       pairs::kLevelSetSlotState;
   // A few microseconds per pair: 8 pairs (8 K rows) per unit of parallel work.
   t.pp_chunk[kElemLevelSet][kElemLevelSet] = t.pp_chunk[kElemSphere][kElemLevelSet] = 8 * K;
-  // Not against mesh walls (not implemented: a scene that needs the pair is refused).
+  // No mesh-wall cell: the pair table leaves it empty, so a scene that needs it is refused.
   for (int wk = 0; wk < kNumWallKinds; ++wk) {
     if (wk == kWallMesh) continue;
     t.pw[kElemLevelSet][wk] = &batch_wall;

@@ -160,7 +160,7 @@ void register_potential_pairs(PairTable& t) {
   t.pp_state[kElemSphere][kElemPotential] = 4;
   // About 0.3 us per touching candidate: 64 rows are some tens of microseconds of work.
   t.pp_chunk[kElemPotential][kElemPotential] = t.pp_chunk[kElemSphere][kElemPotential] = 64;
-  // Not against mesh walls (not implemented: a scene that needs the pair is refused).
+  // No mesh-wall cell: the pair table leaves it empty, so a scene that needs it is refused.
   for (int wk = 0; wk < kNumWallKinds; ++wk) {
     if (wk == kWallMesh) continue;
     t.pw[kElemPotential][wk] = &batch_wall;
