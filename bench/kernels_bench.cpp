@@ -144,7 +144,7 @@ void BM_NarrowLevelSet(benchmark::State& st) {
     tab.pp[ss::kElemLevelSet][ss::kElemLevelSet](in, p.w.pp, 0, p.w.pp.size());
     benchmark::ClobberMemory();
   }
-  const auto& g = *static_cast<const ss::LevelSetGeometry*>(p.w.templates[0].geometry.get());
+  const auto& g = p.w.templates[0].geometry.as<ss::LevelSetGeometry>();
   // Candidate pairs (each is kLevelSetSlots rows of the list) and touching patches.
   const auto pairs = static_cast<std::int64_t>(p.w.pp.size()) / ss::pairs::kLevelSetSlots;
   st.counters["candidates"] = static_cast<double>(pairs);
@@ -188,7 +188,7 @@ void BM_StepLevelSetVsClump(benchmark::State& st) {
       benchmark::Counter::kIsRate);
   st.counters["touching"] = static_cast<double>(p.w.pp.touching_count());
   if (!clump) {
-    const auto& g = *static_cast<const ss::LevelSetGeometry*>(p.w.templates[0].geometry.get());
+    const auto& g = p.w.templates[0].geometry.as<ss::LevelSetGeometry>();
     st.counters["dense_MB"] = static_cast<double>(g.grid.bytes()) / 1e6;
     st.counters["vdb_MB"] = static_cast<double>(g.vdb_bytes) / 1e6;
   }

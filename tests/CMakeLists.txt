@@ -21,6 +21,11 @@ add_test(NAME scripts_outputs
                  $<TARGET_FILE:shapestudy> ${CMAKE_SOURCE_DIR})
 set_tests_properties(scripts_outputs PROPERTIES ENVIRONMENT OMP_NUM_THREADS=1 TIMEOUT 900)
 
+add_test(NAME scripts_device_meshes
+         COMMAND /usr/bin/python3 ${CMAKE_SOURCE_DIR}/tests/scripts/test_device_meshes.py
+                 $<TARGET_FILE:shapestudy>)
+set_tests_properties(scripts_device_meshes PROPERTIES ENVIRONMENT OMP_NUM_THREADS=1 TIMEOUT 600)
+
 find_program(SS_MPIRUN mpirun)
 add_test(NAME scripts_sweep
          COMMAND /usr/bin/python3 ${CMAKE_SOURCE_DIR}/tests/scripts/test_sweep.py

@@ -65,4 +65,12 @@ inline double wall_distance(const Wall& w, const Vec3& c) {
   return (c - wall_closest_point(w, c)).norm();
 }
 
+/// Whether the wall surface comes within d of c (for meshes a walk of the hierarchy that stops
+/// at the first triangle within d and skips every box farther than d; the broad phase and the
+/// kernels' reach tests ask only this).
+inline bool wall_within(const Wall& w, const Vec3& c, double d) {
+  if (w.kind == kWallMesh) return mesh_within(*w.mesh, c - w.origin, d);
+  return wall_distance(w, c) < d;
+}
+
 }  // namespace ss

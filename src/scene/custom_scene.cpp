@@ -2,6 +2,7 @@
 // explicitly placed bodies (position, orientation, velocity, angular velocity), random generation
 // in a region, stages with durations or rest conditions, an optional sink and an optional AOR
 // measure. For small test scenes and studies outside the two devices.
+#include "contact/mesh_wall.h"
 #include "core/error.h"
 #include "scene/devices.h"
 #include "shapes/mesh_io.h"
@@ -18,6 +19,20 @@ namespace {
 bool in_rect(double, double, const double*) { return true; }
 bool in_circle(double x, double y, const double* c) {
   return (x - c[0]) * (x - c[0]) + (y - c[1]) * (y - c[1]) <= c[2] * c[2];
+}
+
+// The lowest point of a wall (world z), for the until_clear rule.
+double lowest_z(const Wall& w) {
+  const double s = std::sqrt(std::max(0.0, 1.0 - w.normal.z() * w.normal.z()));
+  switch (w.kind) {
+    case kWallPanel:
+      return w.origin.z() - std::abs(w.u.z()) * w.half_u - std::abs(w.v.z()) * w.half_v;
+    case kWallDisk: return w.origin.z() - w.radius * s;
+    case kWallCylinder:
+      return w.origin.z() + std::min(w.axial_min * w.normal.z(), w.axial_max * w.normal.z()) - w.radius * s;
+    case kWallMesh: return w.origin.z() + w.mesh->lo.z();
+    default: return w.origin.z();
+  }
 }
 
 Vec3 any_perpendicular(const Vec3& n) {
@@ -166,9 +181,25 @@ class CustomScene final : public DeviceScene {
         StageMotion mo;
         mo.wall = idx;
         mo.velocity = cfg.vec3(m + ".velocity", Vec3::Zero());
-        mo.distance = cfg.number(m + ".distance", Bounds::open_closed(0, 1e3), "m");
         if (!(mo.velocity.norm() >= 1e-9))
           cfg.fail(m + ".velocity", "", "a motion needs a velocity of at least 1e-9 m/s");
+        // Either a distance, or (a gate lifted off a pile) until the wall's lowest point is
+        // `clearance` above the top of every element whose centre lies within clear_region
+        // ([x_min, x_max, y_min, y_max], widened by the element's radius).
+        mo.until_clear = cfg.boolean(m + ".until_clear", false);
+        if (mo.until_clear) {
+          if (cfg.has(m + ".distance"))
+            cfg.fail(m + ".distance", "", "not used with until_clear = true (the motion ends when the wall clears clear_region)");
+          const auto r = cfg.number_list(m + ".clear_region", Bounds::any());
+          if (r.size() != 4 || !(r[1] > r[0]) || !(r[3] > r[2]))
+            cfg.fail(m + ".clear_region", "", "expected [x_min, x_max, y_min, y_max] in m with x_max > x_min and y_max > y_min");
+          for (int c = 0; c < 4; ++c) mo.clear_region[c] = r[c];
+          mo.clearance = cfg.number(m + ".clearance", Bounds::nonneg(), "m");
+        } else {
+          for (const char* key : {".clear_region", ".clearance"})
+            if (cfg.has(m + key)) cfg.fail(m + key, "", "only used with until_clear = true");
+          mo.distance = cfg.number(m + ".distance", Bounds::open_closed(0, 1e3), "m");
+        }
         s.motions.push_back(mo);
       }
       stages_.push_back(s);
@@ -185,6 +216,10 @@ class CustomScene final : public DeviceScene {
     sink_z_ = -std::numeric_limits<double>::infinity();
     if (cfg.has("scene.sink_below")) sink_z_ = cfg.number("scene.sink_below", Bounds::any(), "m");
     else cfg.mark_known("scene.sink_below");
+
+    empty_above_ = std::numeric_limits<double>::infinity();
+    if (cfg.has("scene.empty_above")) empty_above_ = cfg.number("scene.empty_above", Bounds::any(), "m");
+    else cfg.mark_known("scene.empty_above");
 
     aor_ = cfg.choice("scene.measure", "none", {"none", "I", "II"});
     if (aor_ == "I") {
@@ -209,6 +244,8 @@ class CustomScene final : public DeviceScene {
     if (bodies_.empty() && gen_count_ == 0)
       cfg.fail("scene.bodies", "", "a custom scene needs [[scene.bodies]] or scene.generate.count > 0");
   }
+
+  std::size_t placed_count() const override { return bodies_.size(); }
 
   std::int64_t particle_count() const override {
     return static_cast<std::int64_t>(bodies_.size()) + gen_count_;
@@ -241,7 +278,31 @@ class CustomScene final : public DeviceScene {
   bool should_sink(const World& w, std::uint32_t b) const override {
     return w.bodies.x[b].z() < sink_z_;
   }
-  bool cleared(const World&, const StageMotion&) const override { return false; }
+  bool cleared(const World& w, const StageMotion& m) const override {
+    const double bottom = lowest_z(w.walls[m.wall]);
+    double top = -std::numeric_limits<double>::infinity();
+    for (std::size_t e = 0; e < w.elems.size(); ++e) {
+      if (!w.elems.alive[e]) continue;
+      const Vec3& x = w.elems.pos[e];
+      const double r = w.elems.radius[e];
+      if (x.x() >= m.clear_region[0] - r && x.x() <= m.clear_region[1] + r && x.y() >= m.clear_region[2] - r &&
+          x.y() <= m.clear_region[3] + r)
+        top = std::max(top, x.z() + r);
+    }
+    return bottom > top + m.clearance;
+  }
+
+  std::string check_after_stage(int k, const World& w) const override {
+    if (k + 1 != static_cast<int>(stages_.size()) || !std::isfinite(empty_above_)) return "";
+    std::size_t above = 0;
+    for (std::uint32_t b = 0; b < w.bodies.size(); ++b)
+      if (w.bodies.alive[b] && w.bodies.x[b].z() > empty_above_) ++above;
+    if (above == 0) return "";
+    std::ostringstream m;
+    m << above << " bodies are still above scene.empty_above (" << empty_above_ * 1e3
+      << " mm) at the end: the fill jammed, so no AOR is measured";
+    throw UnstableError(m.str());
+  }
   bool has_measure() const override { return aor_ != "none"; }
 
   AorMeasure measure(const World& w) const override {
@@ -274,6 +335,7 @@ class CustomScene final : public DeviceScene {
   double gradius_ = 0;
   std::vector<StageDef> stages_;
   double sink_z_ = 0;
+  double empty_above_ = 0;
   std::string aor_;
   measure::DeviceIGeometry g1_;
   measure::DeviceIIGeometry g2_;

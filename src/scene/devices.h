@@ -8,6 +8,7 @@
 #include "measure/aor.h"
 #include "solver/world.h"
 
+#include <array>
 #include <memory>
 #include <string>
 #include <vector>
@@ -21,6 +22,10 @@ struct StageMotion {
   Vec3 velocity = Vec3::Zero();
   double distance = 0;
   bool until_clear = false;
+  /// The until_clear rule of custom scenes: the wall's lowest point `clearance` above the top of
+  /// every element whose centre lies in [x_min, x_max, y_min, y_max] widened by its radius.
+  std::array<double, 4> clear_region{0, 0, 0, 0};
+  double clearance = 0;
 };
 
 /// One stage of a procedure. It ends when every motion has stopped, it has lasted
@@ -64,6 +69,9 @@ class DeviceScene {
   virtual bool has_measure() const { return true; }
   /// Number of particles the scene itself defines (custom scenes), or -1: the case's count.
   virtual std::int64_t particle_count() const { return -1; }
+  /// Bodies placed explicitly (custom scenes: the first ones built); only they are held to the
+  /// initial-overlap rule (generated bodies may touch a wall by the lattice jitter).
+  virtual std::size_t placed_count() const { return 0; }
 };
 
 /// Applies an AOR measure `f(points, body_of)` to the reference points and to the body centres of

@@ -75,16 +75,21 @@ double Trial::mechanical_energy() const {
 }
 
 void Trial::check_initial_state() {
-  // Elastic energy at the start (generated particles do not overlap; placed ones may a little).
+  // Elastic energy at the start (generated particles may touch a wall by the lattice jitter,
+  // placed ones may overlap a little).
   sim_->refresh_forces();
   double elastic = 0, worst = 0;
   std::size_t worst_row = 0;
   bool worst_wall = false;
+  const std::size_t placed = device_->placed_count();
   auto scan = [&](const ContactSet& s, const PairParams& p, bool wall) {
     for (std::size_t i = 0; i < s.size(); ++i) {
       if (!s.touching[i]) continue;
       const ContactGeom& g = s.geom[i];
       elastic += elastic_energy(c_.phys.law, p, g.overlap, g.r_eff);
+      const bool is_placed = world_.elems.body[s.a[i]] < placed ||
+                             (!wall && world_.elems.body[s.b[i]] < placed);
+      if (!is_placed) continue;
       const double f = g.r_eff > 0 ? g.overlap / g.r_eff : 0.0;
       if (f > worst) {
         worst = f;

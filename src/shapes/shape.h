@@ -12,6 +12,9 @@
 #include <cstdint>
 #include <memory>
 #include <string>
+#include <stdexcept>
+#include <type_traits>
+#include <typeinfo>
 #include <vector>
 
 namespace ss {
@@ -42,6 +45,35 @@ struct ElementDef {
 };
 
 /// Immutable shape template: geometry, mass properties and what the kernels need.
+/// A template's representation-specific geometry, stored with its type: `as<T>()` returns it
+/// only as the type it was stored as and throws std::logic_error otherwise (a kernel registered
+/// for the wrong element kind fails at its first access instead of reading foreign memory). The
+/// check is one pointer comparison.
+class TemplateGeometry {
+ public:
+  TemplateGeometry() = default;
+  template <class T>
+  TemplateGeometry(std::shared_ptr<T> p) : ptr_(std::move(p)), tag_(tag<std::remove_const_t<T>>()) {}  // NOLINT
+  template <class T>
+  const T& as() const {
+    if (tag_ != tag<T>() || !ptr_)
+      throw std::logic_error(std::string("template geometry read as the wrong type (") + typeid(T).name() + ")");
+    return *static_cast<const T*>(ptr_.get());
+  }
+  template <class T>
+  bool holds() const { return ptr_ && tag_ == tag<T>(); }
+  explicit operator bool() const { return static_cast<bool>(ptr_); }
+
+ private:
+  template <class T>
+  static const void* tag() {
+    static const char id = 0;
+    return &id;
+  }
+  std::shared_ptr<const void> ptr_;
+  const void* tag_ = nullptr;
+};
+
 struct ShapeTemplate {
   std::string representation;  ///< "clump", "sphere", ...
   double density = 0;          ///< kg/m^3
@@ -61,8 +93,9 @@ struct ShapeTemplate {
   /// clump), when the representation differs from it; 0 when not recorded.
   double reference_volume = 0;
   /// Representation-specific geometry read by the kernels of its element kind (e.g. the planes
-  /// of a potential particle, the grid of a level set); shared by all bodies of the template.
-  std::shared_ptr<const void> geometry;
+  /// of a potential particle, the grid of a level set); shared by all bodies of the template,
+  /// typed: read back only as the type it was stored as (TemplateGeometry::as).
+  TemplateGeometry geometry;
   /// One line on the representation's own parameters, for `info` (optional).
   std::string details;
   /// Effective mass at the largest lever arm, 1 / (1/m + L^2 / I_min) (time-step estimate).

@@ -393,7 +393,7 @@ void BroadPhase::build_walls(World& w, std::vector<std::uint32_t>& na,
                             std::vector<std::uint32_t>& lb) {
     if (!E.alive[i]) return;
     for (std::size_t k = 0; k < w.walls.size(); ++k) {
-      if (wall_distance(w.walls[k], E.pos[i]) < E.radius[i] + skin) {
+      if (wall_within(w.walls[k], E.pos[i], E.radius[i] + skin)) {
         la.push_back(static_cast<std::uint32_t>(i));
         lb.push_back(static_cast<std::uint32_t>(k));
       }

@@ -47,7 +47,7 @@ double total_energy(const World& w, const Vec3& g, double kn) {
 TEST(HullDynamics, FaceDownOnAPanelStandsStill) {
   World w;
   const ShapeTemplate t = test::hull_tc105();
-  const auto& g = *static_cast<const HullGeometry*>(t.geometry.get());
+  const auto& g = t.geometry.as<HullGeometry>();
   const auto ti = w.add_template(t);
   const Quat q(Eigen::AngleAxisd(0.4, Vec3(1, 2, 3).normalized()));
   double low = 1;

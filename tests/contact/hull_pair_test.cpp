@@ -24,7 +24,7 @@ const double a = 2e-3, r = 0.5e-3;
 
 const HullGeometry& cube_geometry() {
   static const ShapeTemplate t = test::hull_cube(a, r);
-  return *static_cast<const HullGeometry*>(t.geometry.get());
+  return t.geometry.as<HullGeometry>();
 }
 
 PosedHull cube_at(const Vec3& x, const Mat3& R = Mat3::Identity()) {
@@ -239,7 +239,7 @@ TEST(HullWall, CubeFaceDownOnAPanel) {
 // same contacts as the clump in the same pose.
 TEST(HullWall, TC105HullOnAPanelIsTheClumpOnAPanel) {
   const ShapeTemplate t = test::hull_tc105();
-  const auto& g = *static_cast<const HullGeometry*>(t.geometry.get());
+  const auto& g = t.geometry.as<HullGeometry>();
   const Wall w = test::floor_panel(0.05);
   const Mat3 R = rot(0.3, Vec3(1, -2, 0.5));
   double low = 1;

@@ -157,7 +157,7 @@ TEST(HullShape, TC105Template) {
   EXPECT_TRUE(t.isotropic);
   ASSERT_EQ(t.elements.size(), 1u);
   EXPECT_EQ(t.elements[0].kind, kElemHull);
-  const auto& g = *static_cast<const HullGeometry*>(t.geometry.get());
+  const auto& g = t.geometry.as<HullGeometry>();
   EXPECT_EQ(g.vertices.size(), 4u);
   EXPECT_EQ(g.faces.size(), 4u);
   EXPECT_EQ(g.edges.size(), 6u);

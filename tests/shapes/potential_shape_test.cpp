@@ -5,6 +5,7 @@
 #include "shapes/potential/cgal_hull.h"
 #include "shapes/potential/potential_mass.h"
 #include "shapes/potential/potential_shape.h"
+#include "shapes/mesh_io.h"
 #include "shapes/reference_particle.h"
 #include "support/potential_util.h"
 #include "support/test_util.h"
@@ -13,6 +14,7 @@
 
 #include <cmath>
 #include <random>
+#include <stdexcept>
 
 namespace ss {
 namespace {
@@ -66,7 +68,12 @@ TEST(PotentialShape, SphereMassPropertiesAreExact) {
   EXPECT_NEAR(t.volume / V, 1.0, 1e-9);
   for (int i = 0; i < 3; ++i) EXPECT_NEAR(t.inertia[i] / (0.4 * 1000 * V * 4e-6), 1.0, 1e-9);
   EXPECT_NEAR(t.bound_radius, 1.01 * 2e-3, 1e-9);
-  EXPECT_NEAR(static_cast<const PotentialGeometry*>(t.geometry.get())->curvature_radius, 2e-3, 1e-15);
+  EXPECT_NEAR(t.geometry.as<PotentialGeometry>().curvature_radius, 2e-3, 1e-15);
+  // The geometry is typed: read as another representation's, it is refused, not reinterpreted.
+  EXPECT_TRUE(t.geometry.holds<PotentialGeometry>());
+  EXPECT_FALSE(t.geometry.holds<Mesh>());
+  EXPECT_THROW((void)t.geometry.as<Mesh>(), std::logic_error);
+  EXPECT_THROW((void)ShapeTemplate{}.geometry.as<PotentialGeometry>(), std::logic_error);
 }
 
 // k = 0 with orthogonal planes is exactly the Minkowski sum of a box and a sphere of radius r:

@@ -40,7 +40,7 @@ ContactGeom wall_contact(const pairs::WorldPotential& A, const Wall& w, bool* to
 /// axes only to round-off).
 pairs::WorldPotential template_cube(const Vec3& x, const Quat& q) {
   const stab::Rep& rep = stab::rep("PotentialCubeK0");
-  return pairs::posed_potential(*static_cast<const PotentialGeometry*>(rep.t.geometry.get()), x,
+  return pairs::posed_potential(rep.t.geometry.as<PotentialGeometry>(), x,
                                 q.toRotationMatrix());
 }
 

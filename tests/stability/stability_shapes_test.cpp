@@ -16,7 +16,7 @@ stab::Rep slab_rep() {
   PotentialSpec s = test::cube_spec(4.8e-3, 0.2e-3, 0);
   s.offsets[4] = s.offsets[5] = 0.5e-3;  // +-z
   r.t = potential_template(s, stab::kRho, 1e-3, 1e-4, {});
-  const auto& g = *static_cast<const PotentialGeometry*>(r.t.geometry.get());
+  const auto& g = r.t.geometry.as<PotentialGeometry>();
   Mat3 M;
   M.col(0) = g.normals[0];
   M.col(1) = g.normals[2];

@@ -117,7 +117,7 @@ inline Rep make_rep(const std::string& name) {
   } else if (name == "PotentialCubeK0" || name == "PotentialCubeK0001") {
     r.t = potential_template(test::cube_spec(2.5e-3, 0.5e-3, name == "PotentialCubeK0" ? 0.0 : 0.001),
                              kRho, 1e-3, 1e-6, {});
-    const auto& g = *static_cast<const PotentialGeometry*>(r.t.geometry.get());
+    const auto& g = r.t.geometry.as<PotentialGeometry>();
     Mat3 M;  // body-frame images of the input axes (planes +x, +y, +z of cube_spec)
     M.col(0) = g.normals[0];
     M.col(1) = g.normals[2];
@@ -153,7 +153,7 @@ inline double lowest(const Rep& r, const Quat& q) {
   } else if (t.representation == "levelset") {
     for (const Vec3& p : test::lsg(t).nodes) low = std::max(low, -(q * p).z());
   } else {
-    const auto& g = *static_cast<const PotentialGeometry*>(t.geometry.get());
+    const auto& g = t.geometry.as<PotentialGeometry>();
     // The surface along many directions (body frame) and straight down, then a pattern search
     // on the direction from the best one.
     auto depth = [&](const Vec3& u) {

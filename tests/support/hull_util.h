@@ -23,7 +23,7 @@ inline std::vector<Vec3> cube_corners(double a) {
 inline ShapeTemplate hull_cube(double a, double r, double rho = 1000.0) {
   const HullPolytope p = convex_hull_polytope(cube_corners(a));
   ShapeTemplate t = hull_template(p, r, rho, 1e-3, {});
-  auto g = std::make_shared<HullGeometry>(*static_cast<const HullGeometry*>(t.geometry.get()));
+  auto g = std::make_shared<HullGeometry>(t.geometry.as<HullGeometry>());
   g->vertices = p.vertices;
   g->normals = p.normals;
   t.geometry = g;

@@ -40,7 +40,7 @@ inline ShapeTemplate levelset_tc105(double frac, int nodes = 0, double band = 4)
 }
 
 inline const LevelSetGeometry& lsg(const ShapeTemplate& t) {
-  return *static_cast<const LevelSetGeometry*>(t.geometry.get());
+  return t.geometry.as<LevelSetGeometry>();
 }
 
 }  // namespace ss::test

@@ -28,7 +28,7 @@ void add(const pairs::HullStats& s) {
 
 const HullGeometry& geometry_of(const NarrowInput& in, std::uint32_t elem) {
   const std::uint32_t body = in.elem_body[elem];
-  return *static_cast<const HullGeometry*>(in.templates[in.body_tmpl[body]].geometry.get());
+  return in.templates[in.body_tmpl[body]].geometry.as<HullGeometry>();
 }
 
 pairs::PosedHull posed(const NarrowInput& in, std::uint32_t elem) {
@@ -108,7 +108,7 @@ void batch_wall(const NarrowInput& in, ContactSet& s, std::size_t begin, std::si
   for (std::size_t i = begin; i < end; i += K) {
     const std::uint32_t a = s.a[i];
     const Wall& w = in.walls[s.b[i]];
-    if (wall_distance(w, in.elem_pos[a]) >= in.elem_radius[a]) {
+    if (!wall_within(w, in.elem_pos[a], in.elem_radius[a])) {
       pairs::clear_slot_rows<K>(s, i);
       continue;
     }

@@ -408,10 +408,78 @@ bool sphere_levelset(const Vec3& c, double r, const PosedLevelSet& B, LevelSetCo
                       B.R.col(0), out, st);
 }
 
+namespace {
+
+/// A wall point q reaching into the body between its nodes (an edge or rim): sampled in the
+/// body's grid, overlap -phi_A(q), normal -grad phi_A (like a sphere at a plate edge).
+bool sample_contact(const PosedLevelSet& A, const Vec3& q, LevelSetContacts& out, LevelSetStats& st) {
+  const LevelSetGeometry& ga = *A.g;
+  const LevelSetSample s = A.sample(q);
+  ++st.node_samples;
+  if (!(s.phi < 0)) return false;
+  double d = -s.phi;
+  if (s.saturated) {
+    ++st.band_limited;
+    d = std::min(d, ga.band_inside);
+  }
+  ContactGeom& g = out.c[0];
+  g.normal = -unit_or(s.grad, unit_or(q - A.x, Vec3::UnitZ()));
+  g.overlap = d;
+  g.point = q - g.normal * (0.5 * d);
+  g.r_eff = ga.curvature_radius;
+  out.n = 1;
+  return true;
+}
+
+/// Level set against a mesh wall (two-sided), the rules of the analytic walls:
+/// - the mesh point nearest the centre on the surface's boundary (the centre beyond an edge of a
+///   plate, pouring over a rim): the wall meets the body at that point, sampled in the body's
+///   grid (overlap -phi, normal -grad phi), as at an analytic panel's edge;
+/// - otherwise a node lies beyond the surface when the segment from the body's centre to it
+///   crosses a triangle; its overlap is its distance to the mesh and its normal points from it
+///   to its closest point there. The nodes make patches as on any wall.
+bool levelset_mesh(const PosedLevelSet& A, const Wall& w, LevelSetContacts& out, LevelSetStats& st) {
+  const LevelSetGeometry& ga = *A.g;
+  const MeshWall& m = *w.mesh;
+  const Vec3 c = A.x - w.origin;  // wall frame
+  bool boundary = false;
+  const Vec3 qc = mesh_closest_point(m, c, &boundary) + w.origin;
+  if (boundary) return sample_contact(A, qc, out, st);
+  Hits& acc = thread_hits();
+  Vec3 deepest_n = Vec3::Zero();
+  double deepest = 0;
+  for (std::size_t ci = 0; ci < ga.clusters.size(); ++ci) {
+    const NodeCluster& cl = ga.clusters[ci];
+    // skipped when clear of the mesh and on the centre's side (a cluster wholly beyond the
+    // surface is farther than its radius from it, and all its nodes count)
+    const Vec3 cc = c + A.R * cl.centre;
+    if (!mesh_within(m, cc, cl.radius) && !mesh_segment_crosses(m, c, cc)) continue;
+    for (std::uint32_t i = cl.begin; i < cl.end; ++i) {
+      const Vec3 p = c + A.R * ga.nodes[i];
+      ++st.node_samples;
+      if (!mesh_segment_crosses(m, c, p)) continue;
+      const Vec3 q = mesh_closest_point(m, p);
+      const double d = (q - p).norm();
+      if (!(d > 0)) continue;
+      const Vec3 n = (q - p) / d;
+      if (d > deepest) {
+        deepest = d;
+        deepest_n = n;
+      }
+      acc.add(n, p + n * (0.5 * d) + w.origin, d, static_cast<std::uint32_t>(ci));
+    }
+  }
+  if (!(deepest > 0)) return false;
+  return make_patches(acc, levelset_link_gap(ga, ga), ga.curvature_radius, deepest_n, A.R.col(0), out, st);
+}
+
+}  // namespace
+
 bool levelset_wall(const PosedLevelSet& A, const Wall& w, LevelSetContacts& out,
                    LevelSetStats& st) {
   ++st.contacts;
   out.n = 0;
+  if (w.kind == kWallMesh) return levelset_mesh(A, w, out, st);
   const LevelSetGeometry& ga = *A.g;
   // Signed height of p above the wall on the centre's side, the normal there, and whether p
   // lies within the wall's extent.
@@ -454,22 +522,7 @@ bool levelset_wall(const PosedLevelSet& A, const Wall& w, LevelSetContacts& out,
     // side is not defined by the centre, and the wall meets the body at its edge. The edge point
     // nearest the centre, q, sampled in A's grid: overlap -phi_A(q), normal -grad phi_A (like a
     // sphere at a plate edge).
-    const Vec3 q = wall_closest_point(w, A.x);
-    const LevelSetSample s = A.sample(q);
-    ++st.node_samples;
-    if (!(s.phi < 0)) return false;
-    double d = -s.phi;
-    if (s.saturated) {
-      ++st.band_limited;
-      d = std::min(d, ga.band_inside);
-    }
-    ContactGeom& g = out.c[0];
-    g.normal = -unit_or(s.grad, unit_or(q - A.x, Vec3::UnitZ()));
-    g.overlap = d;
-    g.point = q - g.normal * (0.5 * d);
-    g.r_eff = ga.curvature_radius;
-    out.n = 1;
-    return true;
+    return sample_contact(A, wall_closest_point(w, A.x), out, st);
   }
   Hits& acc = thread_hits();
   for (std::size_t ci = 0; ci < ga.clusters.size(); ++ci) {

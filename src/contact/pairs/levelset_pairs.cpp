@@ -33,7 +33,7 @@ void add(const pairs::LevelSetStats& s) {
 pairs::PosedLevelSet posed(const NarrowInput& in, std::uint32_t elem) {
   const std::uint32_t body = in.elem_body[elem];
   const auto* g =
-      static_cast<const LevelSetGeometry*>(in.templates[in.body_tmpl[body]].geometry.get());
+      &in.templates[in.body_tmpl[body]].geometry.as<LevelSetGeometry>();
   return pairs::posed_levelset(*g, in.body_x[body], in.body_q[body].toRotationMatrix());
 }
 
@@ -50,8 +50,7 @@ void assign_slots(const pairs::LevelSetContacts& pc, ContactSet& s, std::size_t 
 
 double patch_radius(const NarrowInput& in, std::uint32_t elem) {
   const std::uint32_t body = in.elem_body[elem];
-  return static_cast<const LevelSetGeometry*>(in.templates[in.body_tmpl[body]].geometry.get())
-      ->curvature_radius;
+  return in.templates[in.body_tmpl[body]].geometry.as<LevelSetGeometry>().curvature_radius;
 }
 
 template <bool kSphereA>
@@ -90,7 +89,7 @@ void batch_wall(const NarrowInput& in, ContactSet& s, std::size_t begin, std::si
   for (std::size_t i = begin; i < end; i += K) {
     const std::uint32_t a = s.a[i];
     const Wall& w = in.walls[s.b[i]];
-    if (wall_distance(w, in.elem_pos[a]) >= in.elem_radius[a]) {
+    if (!wall_within(w, in.elem_pos[a], in.elem_radius[a])) {
       clear_rows(s, i);
       continue;
     }
@@ -130,9 +129,7 @@ void register_levelset_pairs(PairTable& t) {
       pairs::kLevelSetSlotState;
   // A few microseconds per pair: 8 pairs (8 K rows) per unit of parallel work.
   t.pp_chunk[kElemLevelSet][kElemLevelSet] = t.pp_chunk[kElemSphere][kElemLevelSet] = 8 * K;
-  // No mesh-wall cell: the pair table leaves it empty, so a scene that needs it is refused.
   for (int wk = 0; wk < kNumWallKinds; ++wk) {
-    if (wk == kWallMesh) continue;
     t.pw[kElemLevelSet][wk] = &batch_wall;
     t.pw_chunk[kElemLevelSet][wk] = 8 * K;
     t.pw_slots[kElemLevelSet][wk] = K;
@@ -141,6 +138,7 @@ void register_levelset_pairs(PairTable& t) {
   t.pw_name[kElemLevelSet][kWallPanel] = "levelset-panel";
   t.pw_name[kElemLevelSet][kWallDisk] = "levelset-disk";
   t.pw_name[kElemLevelSet][kWallCylinder] = "levelset-cylinder";
+  t.pw_name[kElemLevelSet][kWallMesh] = "levelset-mesh";
   KernelCounters c;
   c.family = "levelset";
   c.names = {"contacts", "node_samples", "band_limited", "sphere_fallbacks", "patch_merges"};

@@ -1,5 +1,7 @@
 #include "contact/pairs/potential_contact.h"
 
+#include "contact/mesh_query.h"
+
 #include <Eigen/Cholesky>
 
 #include <algorithm>
@@ -742,14 +744,91 @@ bool vertex_wall_contact(const WorldPotential& A, const Wall& w, const Vec3& ns,
 
 }  // namespace
 
+/// A potential particle against a mesh wall (two-sided), by the plane walls' rules applied to
+/// the triangles within reach:
+/// - k = 0: the vertex spheres, each meeting the mesh as a sphere element does (one contact per
+///   place, its deepest), combined by the soft maximum of the plane walls;
+/// - otherwise, for each triangle, the deepest point p of A below its plane (the support
+///   problem, on the side of A's centre); a face contact when p lies over the triangle. Of
+///   several (a particle on a fold), the deepest: one contact per mesh wall, as per analytic wall;
+/// - with no face contact, an edge or vertex of the mesh may reach into A: the deepest point of
+///   A's potential along the mesh edge nearest the centre (or that vertex), the edge contact of
+///   the plane walls.
+/// The support solves start cold (one warm start per pair and wall, not per triangle).
+bool potential_mesh(const WorldPotential& A, const Wall& w, ContactGeom& g, WallWarm& warm,
+                    PotentialStats& st) {
+  const MeshWall& m = *w.mesh;
+  const double L = A.bound;
+  const Vec3 c = A.centre - w.origin;
+  warm.valid = false;
+  if (A.nv > 0) {
+    SoftMax sm;
+    for (int i = 0; i < A.nv; ++i) {
+      ContactGeom vg[4];
+      if (mesh_sphere_contacts(m, A.vert[i] - w.origin, A.r, vg, 4) > 0)
+        sm.add(vg[0].overlap, 1.0, vg[0].normal, vg[0].point + w.origin);
+    }
+    return sm.finish(g, A.curv);
+  }
+  thread_local std::vector<int> cand;
+  mesh_candidates(m, c, A.bound, cand);
+  double best = 0;
+  for (int t : cand) {
+    const auto& T = m.tri[static_cast<std::size_t>(t)];
+    const Vec3& nt = m.n[static_cast<std::size_t>(t)];
+    const double h = nt.dot(c - m.v[T[0]]);
+    if (std::abs(h) >= A.bound) continue;
+    const Vec3 ns = h >= 0 ? nt : Vec3(-nt);
+    WallWarm tw;
+    Vec3 p;
+    if (!plane_support(A, ns, L, tw, p, st)) ++st.fallbacks;
+    const Vec3 pl = p - w.origin;
+    const double delta = ns.dot(m.v[T[0]] - pl);
+    if (!(delta > best)) continue;
+    // over the triangle: the projection of p inside all three edges
+    bool inside = true;
+    for (int e = 0; e < 3 && inside; ++e) {
+      const Vec3& a = m.v[T[e]];
+      const Vec3& b = m.v[T[(e + 1) % 3]];
+      inside = (b - a).cross(pl - a).dot(nt) >= 0;
+    }
+    if (!inside) continue;
+    best = delta;
+    g.normal = ns;
+    g.overlap = delta;
+    g.point = p + ns * (0.5 * delta);
+    g.r_eff = A.curv;
+  }
+  if (best > 0) return true;
+  const MeshPoint q = mesh_closest_feature(m, c);
+  const Vec3 dq = c - q.p;
+  const Vec3 away = dq.norm() > 0 ? Vec3(dq / dq.norm()) : Vec3::UnitZ();
+  if (q.feat == 0) return false;  // nearest on a face, and no face contact: A is clear of it
+  const auto& T = m.tri[static_cast<std::size_t>(q.tri)];
+  if (q.feat >= 4) return edge_contact(A, m.v[T[q.feat - 4]] + w.origin, away, L, g);
+  const Vec3 a = m.v[T[q.feat - 1]] + w.origin, b = m.v[T[q.feat % 3]] + w.origin;
+  const double len = (b - a).norm();
+  WallMap em;
+  em.o = a;
+  em.e1 = (b - a) / len;
+  em.e2 = any_perpendicular(em.e1);
+  em.lo[0] = 0;
+  em.hi[0] = len;
+  em.lo[1] = em.hi[1] = 0;
+  double pp[2] = {std::clamp((q.p + w.origin - a).dot(em.e1), 0.0, len), 0};
+  const Vec3 qe = wall_min(A, em, pp, L, st.iterations, kEdgeTieBreak * flatness(A), q.p + w.origin);
+  return edge_contact(A, qe, away, L, g);
+}
+
 bool potential_wall(const WorldPotential& A, const Wall& w, ContactGeom& g, WallWarm& warm,
                     PotentialStats& st) {
-  if (wall_distance(w, A.centre) >= A.bound) {
+  if (!wall_within(w, A.centre, A.bound)) {
     warm.valid = false;
     warm.mu = 0;
     return false;
   }
   ++st.solves;
+  if (w.kind == kWallMesh) return potential_mesh(A, w, g, warm, st);
   const double L = A.bound;
   if (w.kind == kWallPanel || w.kind == kWallDisk) {
     // A plane wall: the contact is the deepest point p of A below the wall's plane (on the side

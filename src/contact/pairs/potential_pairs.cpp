@@ -32,7 +32,7 @@ void add(const pairs::PotentialStats& s) {
 
 const PotentialGeometry& geometry_of(const NarrowInput& in, std::uint32_t elem) {
   const std::uint32_t body = in.elem_body[elem];
-  return *static_cast<const PotentialGeometry*>(in.templates[in.body_tmpl[body]].geometry.get());
+  return in.templates[in.body_tmpl[body]].geometry.as<PotentialGeometry>();
 }
 
 pairs::WorldPotential posed(const NarrowInput& in, std::uint32_t elem) {
@@ -86,7 +86,7 @@ void batch_wall(const NarrowInput& in, ContactSet& s, std::size_t begin, std::si
   for (std::size_t i = begin; i < end; ++i) {
     const std::uint32_t a = s.a[i];
     const Wall& w = in.walls[s.b[i]];
-    if (wall_distance(w, in.elem_pos[a]) >= in.elem_radius[a]) {
+    if (!wall_within(w, in.elem_pos[a], in.elem_radius[a])) {
       s.touching[i] = 0;
       if (ks >= kWallState) {
         s.kernel_state[i * ks + 3] = 0;
@@ -160,9 +160,7 @@ void register_potential_pairs(PairTable& t) {
   t.pp_state[kElemSphere][kElemPotential] = 4;
   // About 0.3 us per touching candidate: 64 rows are some tens of microseconds of work.
   t.pp_chunk[kElemPotential][kElemPotential] = t.pp_chunk[kElemSphere][kElemPotential] = 64;
-  // No mesh-wall cell: the pair table leaves it empty, so a scene that needs it is refused.
   for (int wk = 0; wk < kNumWallKinds; ++wk) {
-    if (wk == kWallMesh) continue;
     t.pw[kElemPotential][wk] = &batch_wall;
     t.pw_state[kElemPotential][wk] = kWallState;
     t.pw_chunk[kElemPotential][wk] = 64;
@@ -170,6 +168,7 @@ void register_potential_pairs(PairTable& t) {
   t.pw_name[kElemPotential][kWallPanel] = "potential-panel";
   t.pw_name[kElemPotential][kWallDisk] = "potential-disk";
   t.pw_name[kElemPotential][kWallCylinder] = "potential-cylinder";
+  t.pw_name[kElemPotential][kWallMesh] = "potential-mesh";
   KernelCounters c;
   c.family = "potential";
   c.names = {"solves", "fast", "fallbacks", "wall_fallbacks", "nonconverged", "iterations"};

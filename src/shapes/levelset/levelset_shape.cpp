@@ -329,7 +329,7 @@ std::function<ShapeTemplate()> prepare_levelset(Config& cfg) {
 }
 
 std::string describe_levelset(const ShapeTemplate& t) {
-  const auto& g = *static_cast<const LevelSetGeometry*>(t.geometry.get());
+  const auto& g = t.geometry.as<LevelSetGeometry>();
   const DenseLevelSet& d = g.grid;
   std::ostringstream s;
   s << "levelset    grid " << d.nx << " x " << d.ny << " x " << d.nz << " voxels of " << d.h * 1e3
