@@ -27,6 +27,7 @@
 #include <fstream>
 #include <iostream>
 #include <iterator>
+#include <random>
 
 namespace ss {
 namespace {
@@ -346,6 +347,88 @@ TEST(MeshWall, PotentialOnAMeshPlateIsThePotentialOnAPanel) {
   pairs::WallWarm w;
   pairs::PotentialStats st;
   EXPECT_FALSE(pairs::potential_wall(A, m, g, w, st));
+}
+
+// The potential particle on Device II's plate as meshed for the device cases (a fan of 128
+// wedges meeting at the centre) against the analytic disk: random poses over the plate.
+TEST(MeshWall, PotentialOnTheDevicePlateMeshIsThePotentialOnTheDisk) {
+  const Mesh mesh = read_mesh(std::string(SS_SOURCE_DIR) + "/cases/meshes/device2_bottom_plate.stl");
+  Wall m;
+  m.kind = kWallMesh;
+  m.mesh = make_mesh_wall(mesh, 1e-3, "plate");
+  Wall d;
+  d.kind = kWallDisk;
+  d.normal = Vec3::UnitZ();
+  d.u = Vec3::UnitX();
+  d.v = Vec3::UnitY();
+  d.radius = 0.08;
+  std::mt19937_64 rng(7);
+  std::uniform_real_distribution<double> U(-1, 1);
+  int both = 0;
+  for (int i = 0; i < 300; ++i) {
+    const double rho = 0.07 * std::sqrt(0.5 * (U(rng) + 1)), phi = 3.2 * U(rng);
+    const Vec3 x(rho * std::cos(phi), rho * std::sin(phi), 3.5e-3 + 1e-3 * U(rng));
+    const Mat3 R = Eigen::AngleAxisd(3.0 * U(rng), Vec3(U(rng), U(rng), U(rng)).normalized()).toRotationMatrix();
+    const pairs::WorldPotential A = test::cube(2e-3, 1e-3, 0.5, x, R);
+    ContactGeom a, b;
+    pairs::WallWarm wa, wb;
+    pairs::PotentialStats st;
+    const bool ta = pairs::potential_wall(A, d, a, wa, st);
+    const bool tb = pairs::potential_wall(A, m, b, wb, st);
+    ASSERT_EQ(ta, tb) << i;
+    if (!ta) continue;
+    ++both;
+    EXPECT_NEAR(a.overlap, b.overlap, 1e-12) << i;
+    EXPECT_LT((a.normal - b.normal).norm(), 1e-9) << i;
+    EXPECT_LT((a.point - b.point).norm(), 1e-9) << i;
+  }
+  EXPECT_GT(both, 50);
+}
+
+// And on Device II's cylinder wall as meshed (a 128-gon, chord sag 0.024 mm) against the analytic
+// cylinder, from inside, along the wall and at its top rim: the same contact to the polygon's
+// sag.
+TEST(MeshWall, PotentialOnTheDeviceCylinderMeshIsThePotentialOnTheCylinder) {
+  const Mesh mesh = read_mesh(std::string(SS_SOURCE_DIR) + "/cases/meshes/device2_cylinder_wall.stl");
+  Wall m;
+  m.kind = kWallMesh;
+  m.mesh = make_mesh_wall(mesh, 1e-3, "cylinder");
+  Wall c;
+  c.kind = kWallCylinder;
+  c.normal = Vec3::UnitZ();
+  c.u = Vec3::UnitX();
+  c.v = Vec3::UnitY();
+  c.radius = 0.08;
+  c.axial_min = m.mesh->lo.z();
+  c.axial_max = m.mesh->hi.z();
+  const double sag = 0.08 * (1 - std::cos(kPi / 128));
+  std::mt19937_64 rng(11);
+  std::uniform_real_distribution<double> U(-1, 1);
+  int both = 0, differ = 0;
+  for (int i = 0; i < 300; ++i) {
+    const double rho = 0.08 - 3.5e-3 + 1e-3 * U(rng), phi = 3.2 * U(rng);
+    const double z = i % 3 == 0 ? c.axial_max + 2e-3 * U(rng) : 0.04 + 0.03 * U(rng);
+    const Vec3 x(rho * std::cos(phi), rho * std::sin(phi), z);
+    const Mat3 R = Eigen::AngleAxisd(3.0 * U(rng), Vec3(U(rng), U(rng), U(rng)).normalized()).toRotationMatrix();
+    const pairs::WorldPotential A = test::cube(2e-3, 1e-3, 0.5, x, R);
+    ContactGeom a, b;
+    pairs::WallWarm wa, wb;
+    pairs::PotentialStats st;
+    const bool ta = pairs::potential_wall(A, c, a, wa, st);
+    const bool tb = pairs::potential_wall(A, m, b, wb, st);
+    if (ta != tb) {  // only where the overlap is within the sag
+      ++differ;
+      EXPECT_LT((ta ? a : b).overlap, 2 * sag) << i << (ta ? " analytic only" : " mesh only") << " z " << z << " rho " << rho;
+      continue;
+    }
+    if (!ta) continue;
+    ++both;
+    EXPECT_NEAR(a.overlap, b.overlap, 2 * sag) << i << " z " << z;
+    EXPECT_LT((a.normal - b.normal).norm(), 0.05) << i << " z " << z;
+    EXPECT_LT((a.point - b.point).norm(), 2e-3) << i << " z " << z;
+  }
+  EXPECT_GT(both, 50);
+  std::cout << "potential on the cylinder mesh: " << both << " contacts, " << differ << " within the sag\n";
 }
 
 // The TC105 hull on a mesh plate: the same contacts as on a panel.

@@ -749,11 +749,12 @@ bool vertex_wall_contact(const WorldPotential& A, const Wall& w, const Vec3& ns,
 /// - k = 0: the vertex spheres, each meeting the mesh as a sphere element does (one contact per
 ///   place, its deepest), combined by the soft maximum of the plane walls;
 /// - otherwise, for each triangle, the deepest point p of A below its plane (the support
-///   problem, on the side of A's centre); a face contact when p lies over the triangle. Of
-///   several (a particle on a fold), the deepest: one contact per mesh wall, as per analytic wall;
-/// - with no face contact, an edge or vertex of the mesh may reach into A: the deepest point of
-///   A's potential along the mesh edge nearest the centre (or that vertex), the edge contact of
-///   the plane walls.
+///   problem, on the side of A's centre); a face contact when p lies over the triangle; when p
+///   lies beyond some of its edges, the deepest point of A's potential along each of them (the
+///   edge contact of a panel beyond its side: a rim, a ridge). Of all these, the deepest: one
+///   contact per mesh wall, as per analytic wall;
+/// - with none, a vertex or edge of the mesh may still reach into A: the deepest point of A's
+///   potential along the mesh edge nearest the centre (or at that vertex).
 /// The support solves start cold (one warm start per pair and wall, not per triangle).
 bool potential_mesh(const WorldPotential& A, const Wall& w, ContactGeom& g, WallWarm& warm,
                     PotentialStats& st) {
@@ -784,20 +785,47 @@ bool potential_mesh(const WorldPotential& A, const Wall& w, ContactGeom& g, Wall
     if (!plane_support(A, ns, L, tw, p, st)) ++st.fallbacks;
     const Vec3 pl = p - w.origin;
     const double delta = ns.dot(m.v[T[0]] - pl);
-    if (!(delta > best)) continue;
+    if (!(delta > 0)) continue;
     // over the triangle: the projection of p inside all three edges
+    bool beyond[3];
     bool inside = true;
-    for (int e = 0; e < 3 && inside; ++e) {
+    for (int e = 0; e < 3; ++e) {
       const Vec3& a = m.v[T[e]];
       const Vec3& b = m.v[T[(e + 1) % 3]];
-      inside = (b - a).cross(pl - a).dot(nt) >= 0;
+      beyond[e] = (b - a).cross(pl - a).dot(nt) < 0;
+      inside = inside && !beyond[e];
     }
-    if (!inside) continue;
-    best = delta;
-    g.normal = ns;
-    g.overlap = delta;
-    g.point = p + ns * (0.5 * delta);
-    g.r_eff = A.curv;
+    if (inside) {
+      if (delta > best) {
+        best = delta;
+        g.normal = ns;
+        g.overlap = delta;
+        g.point = p + ns * (0.5 * delta);
+        g.r_eff = A.curv;
+      }
+      continue;
+    }
+    // p lies beyond some edges of the triangle: the triangle meets A along them (a rim, a
+    // ridge), as a panel beyond its side: the deepest point of A's potential on each such edge.
+    for (int e = 0; e < 3; ++e) {
+      if (!beyond[e]) continue;
+      const Vec3 a = m.v[T[e]] + w.origin, b = m.v[T[(e + 1) % 3]] + w.origin;
+      const double len = (b - a).norm();
+      WallMap em;
+      em.o = a;
+      em.e1 = (b - a) / len;
+      em.e2 = any_perpendicular(em.e1);
+      em.lo[0] = 0;
+      em.hi[0] = len;
+      em.lo[1] = em.hi[1] = 0;
+      double pp[2] = {std::clamp((p - a).dot(em.e1), 0.0, len), 0};
+      const Vec3 qe = wall_min(A, em, pp, L, st.iterations, kEdgeTieBreak * flatness(A), em.x(pp));
+      ContactGeom ge;
+      if (edge_contact(A, qe, ns, L, ge) && ge.overlap > best) {
+        best = ge.overlap;
+        g = ge;
+      }
+    }
   }
   if (best > 0) return true;
   const MeshPoint q = mesh_closest_feature(m, c);
