@@ -431,6 +431,97 @@ TEST(MeshWall, PotentialOnTheDeviceCylinderMeshIsThePotentialOnTheCylinder) {
   std::cout << "potential on the cylinder mesh: " << both << " contacts, " << differ << " within the sag\n";
 }
 
+// A TC105 level set against Device II's meshed cylinder wall and the analytic cylinder, from
+// inside, along the wall and near its top rim: the deepest patch the same to the polygon's sag
+// and the grid, and the patches' total overlap likewise.
+TEST(MeshWall, LevelSetOnTheDeviceCylinderMeshIsTheLevelSetOnTheCylinder) {
+  const Mesh mesh = read_mesh(std::string(SS_SOURCE_DIR) + "/cases/meshes/device2_cylinder_wall.stl");
+  Wall m;
+  m.kind = kWallMesh;
+  m.mesh = make_mesh_wall(mesh, 1e-3, "cylinder");
+  Wall c;
+  c.kind = kWallCylinder;
+  c.normal = Vec3::UnitZ();
+  c.u = Vec3::UnitX();
+  c.v = Vec3::UnitY();
+  c.radius = 0.08;
+  c.axial_min = m.mesh->lo.z();
+  c.axial_max = m.mesh->hi.z();
+  const ShapeTemplate t = test::levelset_tc105(0.05, 500);
+  const LevelSetGeometry& g = test::lsg(t);
+  const double sag = 0.08 * (1 - std::cos(kPi / 128)), h = g.grid.h;
+  std::mt19937_64 rng(5);
+  std::uniform_real_distribution<double> U(-1, 1);
+  int both = 0, differ = 0;
+  for (int i = 0; i < 200; ++i) {
+    const double rho = 0.08 - 4.0e-3 + 1.5e-3 * U(rng), phi = 3.2 * U(rng);
+    const double z = i % 3 == 0 ? c.axial_max + 3e-3 * U(rng) : 0.04 + 0.03 * U(rng);
+    const Vec3 x(rho * std::cos(phi), rho * std::sin(phi), z);
+    const Mat3 R = Eigen::AngleAxisd(3.0 * U(rng), Vec3(U(rng), U(rng), U(rng)).normalized()).toRotationMatrix();
+    const auto A = pairs::posed_levelset(g, x, R);
+    pairs::LevelSetContacts a, b;
+    pairs::LevelSetStats st;
+    const bool ta = pairs::levelset_wall(A, c, a, st);
+    const bool tb = pairs::levelset_wall(A, m, b, st);
+    auto deepest = [](const pairs::LevelSetContacts& k) {
+      double d = 0;
+      for (int j = 0; j < k.n; ++j) d = std::max(d, k.c[j].overlap);
+      return d;
+    };
+    if (ta != tb) {
+      ++differ;
+      EXPECT_LT(deepest(ta ? a : b), 2 * sag + 0.5 * h) << i << (ta ? " analytic only" : " mesh only") << " z " << z;
+      continue;
+    }
+    if (!ta) continue;
+    ++both;
+    EXPECT_NEAR(deepest(a), deepest(b), 2 * sag + 0.5 * h) << i << " z " << z << " n " << a.n << " / " << b.n;
+  }
+  EXPECT_GT(both, 30);
+  std::cout << "level set on the cylinder mesh: " << both << " in contact with both, " << differ
+            << " with one (shallow)\n";
+}
+
+// And on the meshed plate (128 wedges meeting at the centre) against the analytic disk, over the
+// plate: the same patches (the plate is flat: no sag), to rounding.
+TEST(MeshWall, LevelSetOnTheDevicePlateMeshIsTheLevelSetOnTheDisk) {
+  const Mesh mesh = read_mesh(std::string(SS_SOURCE_DIR) + "/cases/meshes/device2_bottom_plate.stl");
+  Wall m;
+  m.kind = kWallMesh;
+  m.mesh = make_mesh_wall(mesh, 1e-3, "plate");
+  Wall d;
+  d.kind = kWallDisk;
+  d.normal = Vec3::UnitZ();
+  d.u = Vec3::UnitX();
+  d.v = Vec3::UnitY();
+  d.radius = 0.08;
+  const ShapeTemplate t = test::levelset_tc105(0.05, 500);
+  const LevelSetGeometry& g = test::lsg(t);
+  std::mt19937_64 rng(9);
+  std::uniform_real_distribution<double> U(-1, 1);
+  int both = 0;
+  for (int i = 0; i < 200; ++i) {
+    const double rho = 0.07 * std::sqrt(0.5 * (U(rng) + 1)), phi = 3.2 * U(rng);
+    const Vec3 x(rho * std::cos(phi), rho * std::sin(phi), 4.0e-3 + 1e-3 * U(rng));
+    const Mat3 R = Eigen::AngleAxisd(3.0 * U(rng), Vec3(U(rng), U(rng), U(rng)).normalized()).toRotationMatrix();
+    const auto A = pairs::posed_levelset(g, x, R);
+    pairs::LevelSetContacts a, b;
+    pairs::LevelSetStats st;
+    const bool ta = pairs::levelset_wall(A, d, a, st);
+    const bool tb = pairs::levelset_wall(A, m, b, st);
+    ASSERT_EQ(ta, tb) << i;
+    if (!ta) continue;
+    ++both;
+    ASSERT_EQ(a.n, b.n) << i;
+    for (int j = 0; j < a.n; ++j) {
+      EXPECT_NEAR(a.c[j].overlap, b.c[j].overlap, 1e-15) << i;
+      EXPECT_LT((a.c[j].normal - b.c[j].normal).norm(), 1e-9) << i;  // rounding in the patch sums
+      EXPECT_LT((a.c[j].point - b.c[j].point).norm(), 1e-12) << i;
+    }
+  }
+  EXPECT_GT(both, 30);
+}
+
 // The TC105 hull on a mesh plate: the same contacts as on a panel.
 TEST(MeshWall, HullOnAMeshPlateIsTheHullOnAPanel) {
   const ShapeTemplate t = test::hull_tc105();
