@@ -49,13 +49,43 @@ std::string square_obj(double h) {
          " 0\nf 1 2 3\nf 1 3 4\n";
 }
 
-Wall mesh_wall_of(const Mesh& m, const Vec3& origin = Vec3::Zero()) {
+Wall mesh_wall_of_scaled(const Mesh& m, double scale, const std::string& name,
+                         const Vec3& origin = Vec3::Zero()) {
   Wall w;
   w.kind = kWallMesh;
   w.origin = origin;
-  w.mesh = make_mesh_wall(m, 1.0, "test.obj");
+  w.mesh = make_mesh_wall(m, scale, name);
   return w;
 }
+
+Wall mesh_wall_of(const Mesh& m, const Vec3& origin = Vec3::Zero()) {
+  return mesh_wall_of_scaled(m, 1.0, "test.obj", origin);
+}
+
+/// One of Device II's wall meshes as the device cases use it (cases/meshes, in mm).
+Wall device_mesh(const std::string& file) {
+  return mesh_wall_of_scaled(read_mesh(std::string(SS_SOURCE_DIR) + "/cases/meshes/" + file), 1e-3, file);
+}
+
+/// Device II's analytic plate and cylinder at full size (radius 80 mm), the cylinder spanning
+/// the mesh's height.
+Wall analytic_device_plate() {
+  Wall d;
+  d.kind = kWallDisk;
+  d.normal = Vec3::UnitZ();
+  d.u = Vec3::UnitX();
+  d.v = Vec3::UnitY();
+  d.radius = 0.08;
+  return d;
+}
+Wall analytic_device_cylinder(const Wall& mesh) {
+  Wall c = analytic_device_plate();
+  c.kind = kWallCylinder;
+  c.axial_min = mesh.mesh->lo.z();
+  c.axial_max = mesh.mesh->hi.z();
+  return c;
+}
+
 
 const double r = 1e-3, delta = 2e-5;
 
@@ -352,16 +382,8 @@ TEST(MeshWall, PotentialOnAMeshPlateIsThePotentialOnAPanel) {
 // The potential particle on Device II's plate as meshed for the device cases (a fan of 128
 // wedges meeting at the centre) against the analytic disk: random poses over the plate.
 TEST(MeshWall, PotentialOnTheDevicePlateMeshIsThePotentialOnTheDisk) {
-  const Mesh mesh = read_mesh(std::string(SS_SOURCE_DIR) + "/cases/meshes/device2_bottom_plate.stl");
-  Wall m;
-  m.kind = kWallMesh;
-  m.mesh = make_mesh_wall(mesh, 1e-3, "plate");
-  Wall d;
-  d.kind = kWallDisk;
-  d.normal = Vec3::UnitZ();
-  d.u = Vec3::UnitX();
-  d.v = Vec3::UnitY();
-  d.radius = 0.08;
+  const Wall m = device_mesh("device2_bottom_plate.stl");
+  const Wall d = analytic_device_plate();
   std::mt19937_64 rng(7);
   std::uniform_real_distribution<double> U(-1, 1);
   int both = 0;
@@ -389,18 +411,8 @@ TEST(MeshWall, PotentialOnTheDevicePlateMeshIsThePotentialOnTheDisk) {
 // cylinder, from inside, along the wall and at its top rim: the same contact to the polygon's
 // sag.
 TEST(MeshWall, PotentialOnTheDeviceCylinderMeshIsThePotentialOnTheCylinder) {
-  const Mesh mesh = read_mesh(std::string(SS_SOURCE_DIR) + "/cases/meshes/device2_cylinder_wall.stl");
-  Wall m;
-  m.kind = kWallMesh;
-  m.mesh = make_mesh_wall(mesh, 1e-3, "cylinder");
-  Wall c;
-  c.kind = kWallCylinder;
-  c.normal = Vec3::UnitZ();
-  c.u = Vec3::UnitX();
-  c.v = Vec3::UnitY();
-  c.radius = 0.08;
-  c.axial_min = m.mesh->lo.z();
-  c.axial_max = m.mesh->hi.z();
+  const Wall m = device_mesh("device2_cylinder_wall.stl");
+  const Wall c = analytic_device_cylinder(m);
   const double sag = 0.08 * (1 - std::cos(kPi / 128));
   std::mt19937_64 rng(11);
   std::uniform_real_distribution<double> U(-1, 1);
@@ -435,18 +447,8 @@ TEST(MeshWall, PotentialOnTheDeviceCylinderMeshIsThePotentialOnTheCylinder) {
 // inside, along the wall and near its top rim: the deepest patch the same to the polygon's sag
 // and the grid, and the patches' total overlap likewise.
 TEST(MeshWall, LevelSetOnTheDeviceCylinderMeshIsTheLevelSetOnTheCylinder) {
-  const Mesh mesh = read_mesh(std::string(SS_SOURCE_DIR) + "/cases/meshes/device2_cylinder_wall.stl");
-  Wall m;
-  m.kind = kWallMesh;
-  m.mesh = make_mesh_wall(mesh, 1e-3, "cylinder");
-  Wall c;
-  c.kind = kWallCylinder;
-  c.normal = Vec3::UnitZ();
-  c.u = Vec3::UnitX();
-  c.v = Vec3::UnitY();
-  c.radius = 0.08;
-  c.axial_min = m.mesh->lo.z();
-  c.axial_max = m.mesh->hi.z();
+  const Wall m = device_mesh("device2_cylinder_wall.stl");
+  const Wall c = analytic_device_cylinder(m);
   const ShapeTemplate t = test::levelset_tc105(0.05, 500);
   const LevelSetGeometry& g = test::lsg(t);
   const double sag = 0.08 * (1 - std::cos(kPi / 128)), h = g.grid.h;
@@ -485,16 +487,8 @@ TEST(MeshWall, LevelSetOnTheDeviceCylinderMeshIsTheLevelSetOnTheCylinder) {
 // And on the meshed plate (128 wedges meeting at the centre) against the analytic disk, over the
 // plate: the same patches (the plate is flat: no sag), to rounding.
 TEST(MeshWall, LevelSetOnTheDevicePlateMeshIsTheLevelSetOnTheDisk) {
-  const Mesh mesh = read_mesh(std::string(SS_SOURCE_DIR) + "/cases/meshes/device2_bottom_plate.stl");
-  Wall m;
-  m.kind = kWallMesh;
-  m.mesh = make_mesh_wall(mesh, 1e-3, "plate");
-  Wall d;
-  d.kind = kWallDisk;
-  d.normal = Vec3::UnitZ();
-  d.u = Vec3::UnitX();
-  d.v = Vec3::UnitY();
-  d.radius = 0.08;
+  const Wall m = device_mesh("device2_bottom_plate.stl");
+  const Wall d = analytic_device_plate();
   const ShapeTemplate t = test::levelset_tc105(0.05, 500);
   const LevelSetGeometry& g = test::lsg(t);
   std::mt19937_64 rng(9);

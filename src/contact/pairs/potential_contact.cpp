@@ -744,6 +744,23 @@ bool vertex_wall_contact(const WorldPotential& A, const Wall& w, const Vec3& ns,
 
 }  // namespace
 
+/// The deepest point of A's potential on the segment ab (a mesh edge), from the point of the
+/// segment nearest `start`; the tie-break towards *xref (default: that starting point).
+Vec3 segment_min(const WorldPotential& A, const Vec3& a, const Vec3& b, const Vec3& start,
+                 const Vec3* xref, double L, PotentialStats& st) {
+  const double len = (b - a).norm();
+  WallMap em;
+  em.o = a;
+  em.e1 = (b - a) / len;
+  em.e2 = any_perpendicular(em.e1);
+  em.lo[0] = 0;
+  em.hi[0] = len;
+  em.lo[1] = em.hi[1] = 0;
+  double pp[2] = {std::clamp((start - a).dot(em.e1), 0.0, len), 0};
+  const Vec3 ref = xref ? *xref : em.x(pp);
+  return wall_min(A, em, pp, L, st.iterations, kEdgeTieBreak * flatness(A), ref);
+}
+
 /// A potential particle against a mesh wall (two-sided), by the plane walls' rules applied to
 /// the triangles within reach:
 /// - k = 0: the vertex spheres, each meeting the mesh as a sphere element does (one contact per
@@ -809,17 +826,7 @@ bool potential_mesh(const WorldPotential& A, const Wall& w, ContactGeom& g, Wall
     // ridge), as a panel beyond its side: the deepest point of A's potential on each such edge.
     for (int e = 0; e < 3; ++e) {
       if (!beyond[e]) continue;
-      const Vec3 a = m.v[T[e]] + w.origin, b = m.v[T[(e + 1) % 3]] + w.origin;
-      const double len = (b - a).norm();
-      WallMap em;
-      em.o = a;
-      em.e1 = (b - a) / len;
-      em.e2 = any_perpendicular(em.e1);
-      em.lo[0] = 0;
-      em.hi[0] = len;
-      em.lo[1] = em.hi[1] = 0;
-      double pp[2] = {std::clamp((p - a).dot(em.e1), 0.0, len), 0};
-      const Vec3 qe = wall_min(A, em, pp, L, st.iterations, kEdgeTieBreak * flatness(A), em.x(pp));
+      const Vec3 qe = segment_min(A, m.v[T[e]] + w.origin, m.v[T[(e + 1) % 3]] + w.origin, p, nullptr, L, st);
       ContactGeom ge;
       if (edge_contact(A, qe, ns, L, ge) && ge.overlap > best) {
         best = ge.overlap;
@@ -834,17 +841,8 @@ bool potential_mesh(const WorldPotential& A, const Wall& w, ContactGeom& g, Wall
   if (q.feat == 0) return false;  // nearest on a face, and no face contact: A is clear of it
   const auto& T = m.tri[static_cast<std::size_t>(q.tri)];
   if (q.feat >= 4) return edge_contact(A, m.v[T[q.feat - 4]] + w.origin, away, L, g);
-  const Vec3 a = m.v[T[q.feat - 1]] + w.origin, b = m.v[T[q.feat % 3]] + w.origin;
-  const double len = (b - a).norm();
-  WallMap em;
-  em.o = a;
-  em.e1 = (b - a) / len;
-  em.e2 = any_perpendicular(em.e1);
-  em.lo[0] = 0;
-  em.hi[0] = len;
-  em.lo[1] = em.hi[1] = 0;
-  double pp[2] = {std::clamp((q.p + w.origin - a).dot(em.e1), 0.0, len), 0};
-  const Vec3 qe = wall_min(A, em, pp, L, st.iterations, kEdgeTieBreak * flatness(A), q.p + w.origin);
+  const Vec3 qp = q.p + w.origin;
+  const Vec3 qe = segment_min(A, m.v[T[q.feat - 1]] + w.origin, m.v[T[q.feat % 3]] + w.origin, qp, &qp, L, st);
   return edge_contact(A, qe, away, L, g);
 }
 
