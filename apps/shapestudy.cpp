@@ -14,7 +14,7 @@
 #include "scene/case.h"
 #include "scene/runner.h"
 #include "app.h"
-#include "shapes/registry.h"
+#include "contact/registry.h"
 #include "solver/threads.h"
 
 #include <CLI/CLI.hpp>
@@ -100,8 +100,8 @@ int cmd_info(Options& o) {
             << ", mu " << pp.mu << ", e " << pp.restitution << " (zeta " << pp.zeta << ")\n";
   std::cout << "  particle-wall:     k_n " << pw.kn << " N/m, k_t/k_n " << pw.kt_over_kn
             << ", mu " << pw.mu << ", e " << pw.restitution << " (zeta " << pw.zeta << ")\n";
-  if (c.phys.law.normal == "hertz")
-    std::cout << "  Hertz: E* " << pp.e_star << " Pa, G* " << pp.g_star << " Pa\n";
+  std::cout << "  moduli (contact.normal = hertz reads them): E* " << pp.e_star << " Pa, G* "
+            << pp.g_star << " Pa\n";
   ss::Trial trial(c);
   std::cout << "device      ";
   for (const auto& l : trial.device().describe()) std::cout << l << "\n";

@@ -9,6 +9,7 @@
 #include "core/rng.h"
 #include "scene/case.h"
 #include "shapes/levelset/levelset_geometry.h"
+#include "shapes/potential/potential_geometry.h"
 #include "solver/integrator.h"
 #include "solver/simulation.h"
 

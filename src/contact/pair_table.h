@@ -68,6 +68,9 @@ struct PairTable {
   int pw_chunk_rows(int a, int w) const { return pw_chunk[a][w] > 0 ? pw_chunk[a][w] : kDefaultChunkRows; }
   /// Counter families registered by element kinds.
   std::vector<KernelCounters> counters;
+  /// Claims row/column k for an element kind (its kernels' registration calls it first); a value
+  /// another kind already holds, or one beyond the table, is a std::logic_error.
+  void add_element_kind(ElemKind k, const char* name);
 };
 
 /// Resets every registered kernel counter.
@@ -78,12 +81,6 @@ std::vector<std::pair<std::string, std::int64_t>> read_kernel_counters(std::stri
 
 /// The filled table (built once, thread-safe).
 const PairTable& pair_table();
-
-/// Registration hooks, one per element kind (called from register_all.cpp).
-void register_sphere_pairs(PairTable& t);
-void register_potential_pairs(PairTable& t);
-void register_levelset_pairs(PairTable& t);
-void register_hull_pairs(PairTable& t);
 
 /// Name of a wall kind.
 const char* wall_kind_name(WallKind k);

@@ -2,7 +2,7 @@
 
 #include "core/error.h"
 #include "scene/devices.h"
-#include "shapes/registry.h"
+#include "contact/registry.h"
 
 #include <cmath>
 #include <sstream>
@@ -35,28 +35,20 @@ Config load_case_config(const CaseOverrides& o) {
 
 namespace {
 
-PairParams read_pair(Config& cfg, const std::string& table, double kt_over_kn, double e_star,
-                     double g_star, const std::string& normal, const std::string& rolling,
-                     double eta_r) {
+/// A material pair: the material's facts every law reads (stiffness, friction, restitution),
+/// then what the chosen sub-models read themselves (e.g. a rolling friction), through the law.
+PairParams read_pair(Config& cfg, const std::string& table, const LawChoice& law, double kt_over_kn,
+                     double e_star, double g_star) {
   PairParams p;
-  // Rolling friction only means something with a rolling model: refuse it otherwise, rather than
-  // ignore it silently.
-  if (rolling == "none" && cfg.has(table + ".rolling_friction"))
-    cfg.fail(table + ".rolling_friction", "", "contact.rolling is \"none\": set contact.rolling = "
-             "\"constant_torque\" or \"epsd\" to use a rolling friction");
-  if (rolling != "none") p.mu_r = cfg.number(table + ".rolling_friction", Bounds::closed(0, 10), "");
-  p.eta_r = eta_r;
   p.kn = cfg.number(table + ".kn", Bounds::positive(), "N/m");
   const double phi = cfg.number(table + ".friction_deg", Bounds::closed(0, 89.9), "degrees");
   p.mu = std::tan(deg2rad(phi));
   p.restitution = cfg.number(table + ".restitution", Bounds::open_closed(0, 1), "");
-  // Linear: the damping ratio that gives exactly e with the force-free end of contact; Hertz: the
-  // classic relation (Tsuji's dashpot; restitution then approximate, see docs/models.md).
-  p.zeta = normal == "linear" ? damping_ratio_no_attraction(p.restitution)
-                              : damping_ratio(p.restitution);
+  p.zeta = damping_ratio_for(law, p.restitution);
   p.kt_over_kn = kt_over_kn;
   p.e_star = e_star;
   p.g_star = g_star;
+  read_submodel_params(law, cfg, table, p);
   return p;
 }
 
@@ -122,18 +114,8 @@ CaseSetup resolve_case(const CaseOverrides& o) {
   const double E = 2.0 * G * (1.0 + nu);
   const double e_star = E / (2.0 * (1.0 - nu * nu));  // identical materials
   const double g_star = G / (2.0 * (2.0 - nu));
-  if (law.rolling == "none" && cfg.has("contact.rolling_damping"))
-    cfg.fail("contact.rolling_damping", "", "contact.rolling is \"none\"; only epsd uses it");
-  if (law.rolling == "constant_torque" && cfg.has("contact.rolling_damping"))
-    cfg.fail("contact.rolling_damping", "", "only contact.rolling = \"epsd\" has rolling damping");
-  // Ai et al. (2011) use eta_r = 0.3 for the EPSD model.
-  const double eta_r = law.rolling == "epsd"
-                           ? cfg.number("contact.rolling_damping", 0.3, Bounds::closed(0, 1), "")
-                           : 0.0;
-  c.phys.particle_particle = read_pair(cfg, "contact.particle_particle", kt_over_kn, e_star, g_star,
-                                       law.normal, law.rolling, eta_r);
-  c.phys.particle_wall = read_pair(cfg, "contact.particle_wall", kt_over_kn, e_star, g_star,
-                                   law.normal, law.rolling, eta_r);
+  c.phys.particle_particle = read_pair(cfg, "contact.particle_particle", law, kt_over_kn, e_star, g_star);
+  c.phys.particle_wall = read_pair(cfg, "contact.particle_wall", law, kt_over_kn, e_star, g_star);
 
   c.phys.gravity = cfg.vec3("gravity.g", Vec3(0, 0, -9.81));
   double rmax = 0;

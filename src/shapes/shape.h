@@ -19,14 +19,14 @@
 
 namespace ss {
 
-/// Kinds of collision element. The pair table is indexed by these.
-enum ElemKind : std::uint8_t {
-  kElemSphere = 0,
-  kElemPotential = 1,  ///< rounded convex potential particle (geometry: PotentialGeometry)
-  kElemLevelSet = 2,   ///< level set on a grid with surface nodes (geometry: LevelSetGeometry)
-  kElemHull = 3,       ///< convex point set swept by a sphere (geometry: HullGeometry)
-  kMaxElemKinds = 8,  ///< table size; later representations take the next values
-};
+/// Kind of collision element: a row and column of the pair table. The sphere element is shared
+/// by several representations (clump members, the sphere) and is declared here; every other kind
+/// is declared by its representation's own geometry header (e.g. kElemPotential in
+/// shapes/potential/potential_geometry.h), with the next free value. The pair table refuses two
+/// kinds registered with one value (src/contact/register_all.cpp).
+using ElemKind = std::uint8_t;
+inline constexpr ElemKind kElemSphere = 0;
+inline constexpr int kMaxElemKinds = 8;  ///< table size
 
 /// Kinds of wall (analytic, kinematic). The element-wall table is indexed by these.
 enum WallKind : std::uint8_t {

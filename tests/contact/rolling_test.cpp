@@ -192,6 +192,40 @@ TEST(Rolling, ConfigErrors) {
   m = msg({"contact.rolling=\"epsd\"", "contact.particle_particle.rolling_friction=0.1"});
   EXPECT_NE(m.find("contact.particle_wall.rolling_friction"), std::string::npos) << m;  // required
   EXPECT_NE(m.find("required"), std::string::npos) << m;
+  // A key only another sub-model reads names the models that read it.
+  m = msg({"contact.particle_wall.rolling_friction=0.1"});
+  EXPECT_NE(m.find("only contact.rolling = \"constant_torque\" or \"epsd\" reads it"), std::string::npos) << m;
+  m = msg({"contact.rolling=\"constant_torque\"", "contact.particle_particle.rolling_friction=0.1",
+           "contact.particle_wall.rolling_friction=0.1", "contact.rolling_damping=0.3"});
+  EXPECT_NE(m.find("contact.rolling_damping"), std::string::npos) << m;
+  EXPECT_NE(m.find("contact.rolling is \"constant_torque\": only contact.rolling = \"epsd\" reads it"),
+            std::string::npos) << m;
+  // With the model that reads them, both are taken.
+  m = msg({"contact.rolling=\"epsd\"", "contact.particle_particle.rolling_friction=0.1",
+           "contact.particle_wall.rolling_friction=0.2", "contact.rolling_damping=0.5"});
+  EXPECT_EQ(m, "no error");
+}
+
+// The sub-models read their own parameters: EPSD's rolling friction and damping reach both pairs.
+TEST(Rolling, SubModelsReadTheirOwnParameters) {
+  CaseOverrides o;
+  o.shape = "sphere";
+  o.particles = 300;
+  o.sets = {"contact.rolling=\"epsd\"", "contact.particle_particle.rolling_friction=0.1",
+            "contact.particle_wall.rolling_friction=0.2", "contact.rolling_damping=0.5"};
+  const CaseSetup c = resolve_case(o);
+  EXPECT_DOUBLE_EQ(c.phys.particle_particle.mu_r, 0.1);
+  EXPECT_DOUBLE_EQ(c.phys.particle_wall.mu_r, 0.2);
+  EXPECT_DOUBLE_EQ(c.phys.particle_particle.eta_r, 0.5);
+  EXPECT_DOUBLE_EQ(c.phys.particle_wall.eta_r, 0.5);
+  o.sets = {"contact.rolling=\"constant_torque\"", "contact.particle_particle.rolling_friction=0.1",
+            "contact.particle_wall.rolling_friction=0.2"};
+  const CaseSetup d = resolve_case(o);
+  EXPECT_DOUBLE_EQ(d.phys.particle_wall.mu_r, 0.2);
+  EXPECT_EQ(d.phys.particle_wall.eta_r, 0.0);  // constant torque has no damping
+  o.sets = {};
+  const CaseSetup e = resolve_case(o);
+  EXPECT_EQ(e.phys.particle_particle.mu_r, 0.0);
 }
 
 }  // namespace

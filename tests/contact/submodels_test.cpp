@@ -7,6 +7,8 @@
 
 #include <gtest/gtest.h>
 
+#include <cmath>
+
 namespace ss {
 namespace {
 
@@ -28,6 +30,41 @@ TEST(SubModels, EveryCombinationSelectsALawWithItsHistory) {
         }
   EXPECT_EQ(combos, 2 * 2 * 2 * static_cast<int>(rolling_models().size()));
   EXPECT_EQ(sub_models("tangential").size(), tangential_models().size());
+}
+
+// The normal model answers the energy, the damping relation and the time step's stiffness.
+TEST(SubModels, NormalModelsAnswerTheirOwnQuestions) {
+  PairParams p;
+  p.kn = 6e4;
+  p.e_star = 1e8;
+  LawChoice lin, hz;
+  hz.normal = "hertz";
+  const double d = 1e-5, r = 2e-3, f = 0.1;
+  EXPECT_DOUBLE_EQ(elastic_energy(lin, p, d, r), 0.5 * 6e4 * d * d);
+  EXPECT_DOUBLE_EQ(elastic_energy(hz, p, d, r), 8.0 / 15.0 * 1e8 * std::sqrt(r) * std::pow(d, 2.5));
+  EXPECT_EQ(elastic_energy(lin, p, -d, r), 0.0);
+  EXPECT_DOUBLE_EQ(step_stiffness(lin, p, r, f), 6e4);
+  // Hertz: the overlap that carries f, then the tangent stiffness 2 E* sqrt(R delta) there; the
+  // force of that overlap must be f again.
+  const double k = step_stiffness(hz, p, r, f);
+  const double delta = k * k / (4.0 * 1e8 * 1e8 * r);
+  EXPECT_NEAR(4.0 / 3.0 * 1e8 * std::sqrt(r) * std::pow(delta, 1.5), f, 1e-12);
+  EXPECT_EQ(critical_stiffness(lin, 6e4, 9e4), 6e4);
+  EXPECT_EQ(critical_stiffness(hz, 6e4, 9e4), 9e4);
+  EXPECT_DOUBLE_EQ(damping_ratio_for(lin, 0.8), damping_ratio_no_attraction(0.8));
+  EXPECT_DOUBLE_EQ(damping_ratio_for(hz, 0.8), damping_ratio(0.8));
+  EXPECT_NE(damping_ratio_for(lin, 0.8), damping_ratio_for(hz, 0.8));
+}
+
+TEST(SubModels, OnlyARollingSpringHasARotationalStiffness) {
+  PairParams p;
+  p.mu_r = 0.1;
+  LawChoice c;
+  for (const auto& r : rolling_models()) {
+    c.rolling = r;
+    EXPECT_EQ(has_rolling_spring(c), r == "epsd") << r;
+    EXPECT_DOUBLE_EQ(rotational_stiffness(c, p, 6e4, 2e-3), r == "epsd" ? 2.25 * 6e4 * 0.01 * 4e-6 : 0.0) << r;
+  }
 }
 
 TEST(SubModels, UnknownNameListsTheAllowedOnes) {

@@ -6,7 +6,7 @@
 #include "core/error.h"
 #include "shapes/clump/union_mass.h"
 #include "shapes/levelset/levelset_vdb.h"
-#include "shapes/registry.h"
+#include "contact/registry.h"
 #include "support/levelset_util.h"
 #include "support/test_util.h"
 

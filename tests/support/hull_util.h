@@ -2,7 +2,7 @@
 #pragma once
 
 #include "shapes/hull/hull_shape.h"
-#include "shapes/registry.h"
+#include "contact/registry.h"
 #include "support/test_util.h"
 
 #include <memory>

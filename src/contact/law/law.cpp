@@ -193,10 +193,98 @@ const std::vector<SubModelInfo>& sub_models(const std::string& slot) {
   throw RuntimeError("no contact-law slot '" + slot + "' (normal, damping, tangential, rolling)");
 }
 
+namespace {
+
+/// Calls f.template operator()<M>() for the model M of the list named `name`.
+template <class... Ms, class F>
+void visit(Models<Ms...> list, const std::string& name, const char* slot, F&& f) {
+  (void)find_info(infos(list), name, slot);
+  bool done = false;
+  ((!done && name == Ms::name ? (f.template operator()<Ms>(), done = true) : false), ...);
+}
+
+template <class M>
+constexpr bool reads_params = requires(ModelReader& r, PairParams& p) { M::read(r, p); };
+
+/// The chosen model's keys, then every key only other models of the slot read: refused if given.
+template <class... Ms>
+void read_slot(Models<Ms...> list, const char* slot, const std::string& chosen, Config& cfg,
+               const std::string& table, PairParams& p) {
+  ModelReader r(cfg, table);
+  visit(list, chosen, slot, [&]<class M>() {
+    if constexpr (reads_params<M>) M::read(r, p);
+  });
+  std::vector<std::pair<std::string, std::string>> foreign;  // key, the models that read it
+  auto probe = [&]<class M>() {
+    if constexpr (reads_params<M>) {
+      if (chosen == M::name) return;
+      ModelReader q(table);
+      PairParams scratch;
+      M::read(q, scratch);
+      for (const auto& k : q.keys()) {
+        if (std::find(r.keys().begin(), r.keys().end(), k) != r.keys().end()) continue;
+        auto it = std::find_if(foreign.begin(), foreign.end(), [&](const auto& f) { return f.first == k; });
+        const std::string m = std::string("\"") + M::name + "\"";
+        if (it == foreign.end()) foreign.emplace_back(k, m);
+        else it->second += " or " + m;
+      }
+    }
+  };
+  (probe.template operator()<Ms>(), ...);
+  for (const auto& [k, models] : foreign)
+    if (cfg.has(k))
+      cfg.fail(k, "", std::string("contact.") + slot + " is \"" + chosen + "\": only contact." + slot +
+                          " = " + models + " reads it");
+}
+
+}  // namespace
+
 double elastic_energy(const LawChoice& c, const PairParams& p, double delta, double r_eff) {
   if (!(delta > 0)) return 0.0;
-  if (c.normal == "hertz") return 8.0 / 15.0 * p.e_star * std::sqrt(r_eff) * std::pow(delta, 2.5);
-  return 0.5 * p.kn * delta * delta;
+  double e = 0;
+  visit(NormalModels{}, c.normal, "normal", [&]<class N>() { e = N::energy(p, delta, r_eff); });
+  return e;
+}
+
+double damping_ratio_for(const LawChoice& c, double restitution) {
+  double z = 0;
+  visit(NormalModels{}, c.normal, "normal", [&]<class N>() { z = N::damping_ratio(restitution); });
+  return z;
+}
+
+double step_stiffness(const LawChoice& c, const PairParams& p, double r_eff, double force) {
+  double k = 0;
+  visit(NormalModels{}, c.normal, "normal", [&]<class N>() { k = N::step_stiffness(p, r_eff, force); });
+  return k;
+}
+
+double critical_stiffness(const LawChoice& c, double k_particle, double k_max) {
+  double k = 0;
+  visit(NormalModels{}, c.normal, "normal", [&]<class N>() { k = N::critical_stiffness(k_particle, k_max); });
+  return k;
+}
+
+bool has_rolling_spring(const LawChoice& c) {
+  bool has = false;
+  visit(RollingModels{}, c.rolling, "rolling", [&]<class R>() {
+    has = requires(const PairParams& p) { R::rotational_stiffness(p, 1.0, 1.0); };
+  });
+  return has;
+}
+
+double rotational_stiffness(const LawChoice& c, const PairParams& p, double kn, double r_eff) {
+  double k = 0;
+  visit(RollingModels{}, c.rolling, "rolling", [&]<class R>() {
+    if constexpr (requires { R::rotational_stiffness(p, kn, r_eff); }) k = R::rotational_stiffness(p, kn, r_eff);
+  });
+  return k;
+}
+
+void read_submodel_params(const LawChoice& c, Config& cfg, const std::string& table, PairParams& p) {
+  read_slot(NormalModels{}, "normal", c.normal, cfg, table, p);
+  read_slot(DampingModels{}, "damping", c.damping, cfg, table, p);
+  read_slot(TangentialModels{}, "tangential", c.tangential, cfg, table, p);
+  read_slot(RollingModels{}, "rolling", c.rolling, cfg, table, p);
 }
 
 int LawChoice::history_size() const {

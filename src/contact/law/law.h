@@ -6,6 +6,7 @@
 #include "contact/contact_set.h"
 #include "contact/law/params.h"
 #include "contact/wall.h"
+#include "core/config.h"
 #include "core/types.h"
 
 #include <string>
@@ -49,9 +50,26 @@ using LawFn = void (*)(const LawInput& in, const PairParams& p, ContactSet& s, b
 /// The instantiation for a choice (throws for an unknown combination).
 LawFn select_law(const LawChoice& c);
 
+// What the rest of the program asks of a law, each answered by the chosen sub-model (its hook in
+// submodels.h): no other file compares model names.
+
 /// Elastic energy stored in a contact of overlap delta: linear k_n delta^2 / 2, Hertz
 /// 8/15 E* sqrt(R*) delta^(5/2) (the energy checks of a run).
 double elastic_energy(const LawChoice& c, const PairParams& p, double delta, double r_eff);
+/// Damping ratio of the viscous dashpot for restitution e, by the normal model's relation.
+double damping_ratio_for(const LawChoice& c, double restitution);
+/// Normal stiffness of a contact of effective radius r_eff carrying `force` (the time step's k).
+double step_stiffness(const LawChoice& c, const PairParams& p, double r_eff, double force);
+/// The stiffness of dt_cr = sqrt(M / K) given the particle pair's and the largest stiffness.
+double critical_stiffness(const LawChoice& c, double k_particle, double k_max);
+/// Whether the rolling model has a rotational spring (it limits the time step).
+bool has_rolling_spring(const LawChoice& c);
+/// That spring's stiffness for normal stiffness kn and effective radius r_eff (0 without one).
+double rotational_stiffness(const LawChoice& c, const PairParams& p, double kn, double r_eff);
+/// Reads what the chosen sub-models read of one material pair (`table`, e.g.
+/// "contact.particle_particle") and of [contact] into p, and refuses a key that only a sub-model
+/// the case did not choose reads, naming the models that read it.
+void read_submodel_params(const LawChoice& c, Config& cfg, const std::string& table, PairParams& p);
 
 /// A sub-model as the law's model lists declare it: name, history doubles, couple flag.
 struct SubModelInfo {

@@ -4,9 +4,16 @@
 //
 // Inputs common to all: overlap delta > 0, normal n (B to A), relative velocity of A with
 // respect to B at the contact point, effective mass m*, effective radius R*.
+//
+// Besides the force, a sub-model answers what the rest of the program asks of it, so that no
+// other file compares model names: a normal model its damping ratio for a restitution, its
+// elastic energy and the stiffness the time step is sized by; a rolling model the parameters it
+// reads (`read`, through a ModelReader) and its rotational stiffness. Hooks a model does not
+// declare default to "nothing" (law.cpp).
 #pragma once
 
 #include "contact/law/params.h"
+#include "contact/law/reader.h"
 #include "core/types.h"
 
 #include <cmath>
@@ -36,6 +43,15 @@ struct NormalLinear {
                                      double /*r_eff*/) {
     return p.kt_over_kn * k;
   }
+  /// The damping ratio that gives exactly the restitution e with the force-free end of contact.
+  static double damping_ratio(double e) { return damping_ratio_no_attraction(e); }
+  static double energy(const PairParams& p, double delta, double /*r_eff*/) {
+    return 0.5 * p.kn * delta * delta;
+  }
+  /// Stiffness of a contact carrying the reference force (the time step's k).
+  static double step_stiffness(const PairParams& p, double /*r_eff*/, double /*force*/) { return p.kn; }
+  /// The stiffness of dt_cr = sqrt(M / K): the particle pair's spring (the DESIGN definition).
+  static double critical_stiffness(double k_particle, double /*k_max*/) { return k_particle; }
 };
 
 /// Hertz: F = 4/3 E* sqrt(R*) delta^(3/2), tangent stiffness S_n = 2 E* sqrt(R* delta);
@@ -53,6 +69,18 @@ struct NormalHertz {
                                      double r_eff) {
     return 8.0 * p.g_star * std::sqrt(r_eff * delta);
   }
+  /// The classic relation (Tsuji's dashpot; the restitution is then approximate, docs/models.md).
+  static double damping_ratio(double e) { return ss::damping_ratio(e); }
+  static double energy(const PairParams& p, double delta, double r_eff) {
+    return 8.0 / 15.0 * p.e_star * std::sqrt(r_eff) * std::pow(delta, 2.5);
+  }
+  /// Tangent stiffness at force F: delta = (3F / (4 E* sqrt R))^(2/3), S = 2 E* sqrt(R delta).
+  static double step_stiffness(const PairParams& p, double r_eff, double force) {
+    const double delta = std::pow(3.0 * force / (4.0 * p.e_star * std::sqrt(r_eff)), 2.0 / 3.0);
+    return 2.0 * p.e_star * std::sqrt(r_eff * delta);
+  }
+  /// dt_cr from the stiffest contact at the reference force (there is no single spring).
+  static double critical_stiffness(double /*k_particle*/, double k_max) { return k_max; }
 };
 
 // ---------------------------------------------------------------- damping
@@ -133,6 +161,9 @@ struct RollingConstantTorque {
   static constexpr const char* name = "constant_torque";
   static constexpr int history = 0;
   static constexpr bool has_couple = true;
+  static void read(ModelReader& r, PairParams& p) {
+    p.mu_r = r.pair_number("rolling_friction", Bounds::closed(0, 10));
+  }
   SS_INLINE static Vec3 couple(const PairParams& p, const Vec3& /*n*/, const Vec3& wr, double fn,
                      double r_eff, double /*kn*/, double i_r, double dt, double*) {
     const double w = wr.norm();
@@ -150,6 +181,15 @@ struct RollingEpsd {
   static constexpr const char* name = "epsd";
   static constexpr int history = 3;
   static constexpr bool has_couple = true;
+  /// Ai et al. (2011) use eta_r = 0.3.
+  static void read(ModelReader& r, PairParams& p) {
+    p.mu_r = r.pair_number("rolling_friction", Bounds::closed(0, 10));
+    p.eta_r = r.law_number("rolling_damping", 0.3, Bounds::closed(0, 1));
+  }
+  /// k_r, the spring that limits the time step with the pair's rolling inertia.
+  static double rotational_stiffness(const PairParams& p, double kn, double r_eff) {
+    return 2.25 * kn * p.mu_r * p.mu_r * r_eff * r_eff;
+  }
   SS_INLINE static Vec3 couple(const PairParams& p, const Vec3& n, const Vec3& wr, double fn, double r_eff,
                      double kn, double i_r, double dt, double* h) {
     Vec3 mk(h[0], h[1], h[2]);
@@ -159,7 +199,7 @@ struct RollingEpsd {
       const double l2 = mk.squaredNorm();
       if (l2 > 0) mk *= std::sqrt(len2 / l2);
     }
-    const double kr = 2.25 * kn * p.mu_r * p.mu_r * r_eff * r_eff;
+    const double kr = rotational_stiffness(p, kn, r_eff);
     mk -= kr * dt * wr;
     const double mm = p.mu_r * r_eff * fn;
     Vec3 m;

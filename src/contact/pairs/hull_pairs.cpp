@@ -149,7 +149,7 @@ void reset_hull_counters() {
 }
 
 void register_hull_pairs(PairTable& t) {
-  t.elem_name[kElemHull] = "hull";
+  t.add_element_kind(kElemHull, "hull");
   t.pp[kElemHull][kElemHull] = &batch_hull_hull;
   t.pp_name[kElemHull][kElemHull] = "hull-hull";
   t.pp_slots[kElemHull][kElemHull] = K;

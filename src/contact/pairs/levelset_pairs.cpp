@@ -119,7 +119,7 @@ void reset_levelset_counters() {
 }
 
 void register_levelset_pairs(PairTable& t) {
-  t.elem_name[kElemLevelSet] = "levelset";
+  t.add_element_kind(kElemLevelSet, "levelset");
   t.pp[kElemLevelSet][kElemLevelSet] = &batch_pair<false>;
   t.pp_name[kElemLevelSet][kElemLevelSet] = "levelset-levelset";
   t.pp[kElemSphere][kElemLevelSet] = &batch_pair<true>;

@@ -151,7 +151,7 @@ void reset_potential_counters() {
 }
 
 void register_potential_pairs(PairTable& t) {
-  t.elem_name[kElemPotential] = "potential";
+  t.add_element_kind(kElemPotential, "potential");
   t.pp[kElemPotential][kElemPotential] = &batch_pair<false>;
   t.pp_name[kElemPotential][kElemPotential] = "potential-potential";
   t.pp_state[kElemPotential][kElemPotential] = 4;

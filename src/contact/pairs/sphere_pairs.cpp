@@ -80,7 +80,7 @@ void batch_sphere_mesh(const NarrowInput& in, ContactSet& s, std::size_t begin, 
 }  // namespace
 
 void register_sphere_pairs(PairTable& t) {
-  t.elem_name[kElemSphere] = "sphere";
+  t.add_element_kind(kElemSphere, "sphere");
   t.pp[kElemSphere][kElemSphere] = &batch_sphere_sphere;
   t.pp_name[kElemSphere][kElemSphere] = "sphere-sphere";
   t.pw[kElemSphere][kWallPanel] = &batch_sphere_wall<&pairs::sphere_panel>;

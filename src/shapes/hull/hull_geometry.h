@@ -5,12 +5,16 @@
 // counter-clockwise seen from outside.
 #pragma once
 
+#include "shapes/shape.h"
 #include "core/types.h"
 
 #include <array>
 #include <vector>
 
 namespace ss {
+
+/// The element kind of this representation: convex point set swept by a sphere (HullGeometry).
+inline constexpr ElemKind kElemHull = 3;
 
 /// Most vertices a hull's core may have (the kernels keep a world copy of them on the stack).
 constexpr int kMaxHullVertices = 64;

@@ -14,6 +14,7 @@
 // grouped in clusters (a bounding sphere each) so that a pair tests whole clusters first.
 #pragma once
 
+#include "shapes/shape.h"
 #include "core/types.h"
 
 #include <algorithm>
@@ -23,6 +24,9 @@
 #include <vector>
 
 namespace ss {
+
+/// The element kind of this representation: level set on a grid with surface nodes (LevelSetGeometry).
+inline constexpr ElemKind kElemLevelSet = 2;
 
 struct LevelSetSample {
   double phi = 0;           ///< interpolated signed distance

@@ -12,12 +12,16 @@
 // A sphere element is the same function with no planes and k = 1 (R = its radius).
 #pragma once
 
+#include "shapes/shape.h"
 #include "core/types.h"
 
 #include <array>
 #include <vector>
 
 namespace ss {
+
+/// The element kind of this representation: rounded convex potential particle (PotentialGeometry).
+inline constexpr ElemKind kElemPotential = 1;
 
 /// Most planes a potential particle may have (the kernels keep a world copy on the stack).
 constexpr int kMaxPotentialPlanes = 32;
