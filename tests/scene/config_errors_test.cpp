@@ -167,3 +167,37 @@ TEST(ConfigErrors, InfoShowsOnlyRequestedEffects) {
 
 }  // namespace
 }  // namespace ss
+
+namespace ss {
+namespace {
+
+// A representation's table in a case file is optional: its keys have defaults in the
+// representation's own reader, so adding a representation needs no edit of existing case files.
+// Without the table the template is the one the built-in table's defaults give.
+TEST(ConfigErrors, ARepresentationsTableIsOptional) {
+  const std::string full = builtin_case_text("device2");
+  for (const char* shape : {"hull", "sphere", "clump"}) {
+    const std::string head = std::string("[shape.") + shape + "]";
+    const auto a = full.find(head);
+    ASSERT_NE(a, std::string::npos) << shape;
+    const auto b = full.find("\n[", a + 1);
+    ASSERT_NE(b, std::string::npos);
+    CaseOverrides o;
+    o.case_text = full.substr(0, a) + full.substr(b + 1);
+    o.case_text_source = std::string("device2 without ") + head;
+    o.shape = shape;
+    o.particles = 300;
+    const CaseSetup without = resolve_case(o);
+    CaseOverrides w;
+    w.device = "II";
+    w.shape = shape;
+    w.particles = 300;
+    const CaseSetup with = resolve_case(w);
+    EXPECT_EQ(without.tmpl.mass, with.tmpl.mass) << shape;
+    EXPECT_EQ(without.tmpl.elements.size(), with.tmpl.elements.size()) << shape;
+    EXPECT_EQ(without.dt, with.dt) << shape;
+  }
+}
+
+}  // namespace
+}  // namespace ss
