@@ -2,7 +2,8 @@
 // offset faces (the corners of the overlap), vertex on face, crossed edges, a sphere at a face, an
 // edge and a vertex; A and B swapped; force continuous as a face tilts out of the manifold; a
 // face on a panel, a TC105 hull on a panel (the clump's three sphere contacts), a corner against
-// the inside of a cylinder.
+// the inside of a cylinder; a panel corner and a disk rim pressing into a face, a face on a panel
+// smaller than itself.
 #include "contact/pairs/hull_contact.h"
 #include "contact/pairs/sphere_sphere.h"
 #include "contact/pairs/sphere_wall.h"
@@ -324,6 +325,81 @@ TEST(HullWall, EdgeAcrossADiskRim) {
   const auto v = sorted(c);
   EXPECT_NEAR(v[1].point.x(), 0.01, 1e-9);
   EXPECT_NEAR(v[1].overlap, delta, 1e-12);
+}
+
+// A panel's corner pressing into the middle of a cube's bottom face, the panel inclined (its
+// normal 54.7 deg from z, the corner its highest point): no vertex sphere or edge reaches the
+// corner; the contact is along the face normal (+z, from the wall into the hull), of overlap
+// delta, its point delta / 2 below the corner (the middle of the overlap: the face's surface is
+// delta below the corner).
+TEST(HullWall, PanelCornerIntoAFace) {
+  const double delta = 1e-5;
+  const Vec3 q(0.2e-3, 0.1e-3, -a / 2 - r + delta);  // the corner, under the face's interior
+  Wall w;
+  w.kind = kWallPanel;
+  w.u = Vec3(1, 0, 1).normalized();
+  w.v = Vec3(-1, 2, 1).normalized();
+  w.normal = w.u.cross(w.v);
+  w.half_u = w.half_v = 5e-3;
+  w.origin = q - w.half_u * w.u - w.half_v * w.v;  // the corner +u +v is q
+  HullContacts c;
+  HullStats st;
+  ASSERT_TRUE(pairs::hull_wall(cube_at(Vec3::Zero()), w, c, st));
+  ASSERT_EQ(c.n, 1);
+  EXPECT_EQ(st.rim_faces, 1u);
+  EXPECT_NEAR(c.c[0].overlap, delta, 1e-15);
+  EXPECT_NEAR(c.c[0].normal.z(), 1.0, 1e-15);
+  EXPECT_NEAR((c.c[0].point - (q - Vec3(0, 0, delta / 2))).norm(), 0.0, 1e-15);
+  // Lifted by 2 delta, it is clear.
+  EXPECT_FALSE(pairs::hull_wall(cube_at(Vec3(0, 0, 2 * delta)), w, c, st));
+}
+
+// A cube's face lying on a small panel entirely under it (a post): the panel's four corners are
+// the corners of the overlap, each of overlap delta along +z. Before corners counted, such a face
+// met nothing and fell through the panel.
+TEST(HullWall, FaceOnASmallPanelUnderIt) {
+  const double delta = 1e-5;
+  Wall w = test::floor_panel(0.3e-3);
+  w.origin = Vec3(0.1e-3, -0.2e-3, 0);
+  HullContacts c;
+  HullStats st;
+  ASSERT_TRUE(pairs::hull_wall(cube_at(Vec3(0, 0, a / 2 + r - delta)), w, c, st));
+  ASSERT_EQ(c.n, 4);
+  for (int i = 0; i < 4; ++i) {
+    EXPECT_NEAR(c.c[i].overlap, delta, 1e-15);
+    EXPECT_NEAR(c.c[i].normal.z(), 1.0, 1e-15);
+    const Vec3 rel = c.c[i].point - w.origin;
+    EXPECT_NEAR(std::abs(rel.x()), 0.3e-3, 1e-15);
+    EXPECT_NEAR(std::abs(rel.y()), 0.3e-3, 1e-15);
+  }
+}
+
+// A disk's rim under a cube's bottom face tilted 20 deg about y, the disk beyond the rim lying
+// farther from the face: the rim point lowest below the face, q = C - R t (t: the face normal's
+// part in the disk's plane), is the contact, along the face normal, of overlap delta. No vertex
+// sphere or edge reaches the rim.
+TEST(HullWall, DiskRimIntoATiltedFace) {
+  const double delta = 1e-5, R = 0.01;
+  const Mat3 Rot = rot(20.0 * kPi / 180.0, Vec3::UnitY());
+  const Vec3 n = Rot * Vec3(0, 0, -1);                // the face's outward normal
+  const Vec3 fc = Rot * Vec3(0.1e-3, 0.2e-3, -a / 2);  // a point of the face's interior (core)
+  const Vec3 q = fc + (r - delta) * n;
+  const Vec3 t = Vec3(n.x(), n.y(), 0).normalized();
+  Wall w;
+  w.kind = kWallDisk;
+  w.normal = Vec3::UnitZ();
+  w.u = Vec3::UnitX();
+  w.v = Vec3::UnitY();
+  w.radius = R;
+  w.origin = q + R * t;
+  HullContacts c;
+  HullStats st;
+  ASSERT_TRUE(pairs::hull_wall(cube_at(Vec3::Zero(), Rot), w, c, st));
+  ASSERT_EQ(c.n, 1);
+  EXPECT_EQ(st.rim_faces, 1u);
+  EXPECT_NEAR(c.c[0].overlap, delta, 1e-15);
+  EXPECT_NEAR((c.c[0].normal + n).norm(), 0.0, 1e-14);
+  EXPECT_NEAR((c.c[0].point - (q + n * (delta / 2))).norm(), 0.0, 1e-15);
 }
 
 }  // namespace

@@ -560,13 +560,82 @@ void closest_to_rim(const Vec3& p0, const Vec3& p1, const Rim& rim, double* t, V
   pr = on_circle(pe);
 }
 
+/// Whether p lies strictly inside the prism over face f of A's core (its Voronoi region when p
+/// is outside the face's plane).
+bool over_face(const PosedHull& A, std::size_t f, const Vec3& n, const Vec3& p) {
+  const auto& loop = A.g->faces[f];
+  const std::size_t k = loop.size();
+  const Vec3& v0 = A.v[loop[0]];
+  const double orient = (A.v[loop[1]] - v0).cross(A.v[loop[2]] - v0).dot(n) > 0 ? 1.0 : -1.0;
+  for (std::size_t i = 0; i < k; ++i) {
+    const Vec3& a = A.v[loop[i]];
+    const Vec3& b = A.v[loop[(i + 1) % k]];
+    const Vec3 e = b - a;
+    if (!(orient * e.cross(p - a).dot(n) > 1e-12 * e.squaredNorm())) return false;
+  }
+  return true;
+}
+
+/// A wall's corner or rim pressing into a hull face between its vertices and edges, where neither
+/// the vertex spheres nor the edges' cylinders reach it (a panel's corner under a face, a disk's
+/// rim under a face tilted over it). The candidates are the rim points lowest below a face's
+/// plane: a panel's corners (over the panel the height above a plane is linear, so its lowest
+/// point is a corner) and, for a circle, its point in the direction of -n. Such a point gives a
+/// contact along the face normal when it lies over the face (in its Voronoi region) within r of
+/// the core. For a face lying on a panel these are the panel's corners under the face: with the
+/// face's vertices over the panel (vertex spheres) and the edges crossing the rim, the corners of
+/// the overlap, as in the hull-hull manifold. The contact stands for the rim contacts of that
+/// face's own vertex spheres, which are dropped.
+int rim_into_faces(const PosedHull& A, const Rim* rims, int nr, ContactGeom* c,
+                   int* vert, bool* rim, bool* superseded, int nc, HullStats& st) {
+  Vec3 cand[4];
+  int ncand = 0;
+  for (int k = 0; k < nr; ++k)
+    if (!rims[k].circle) cand[ncand++] = rims[k].a;  // each corner once: the segments run a -> b around it
+  const Vec3 reach_c = A.x;
+  const double reach = A.g->bound_radius;  // max |vertex| + r
+  for (std::size_t f = 0; f < A.g->faces.size(); ++f) {
+    const Vec3 n = A.R * A.g->normals[f];
+    const Vec3& v0 = A.v[A.g->faces[f][0]];
+    auto consider = [&](const Vec3& q) {
+      if ((q - reach_c).squaredNorm() >= reach * reach) return;
+      const double h = (q - v0).dot(n);
+      if (!(h > 1e-14 * A.r && h < A.r)) return;
+      if (!over_face(A, f, n, q)) return;
+      ContactGeom& g = c[nc];
+      g.normal = -n;  // from the wall into the hull
+      g.overlap = A.r - h;
+      g.point = q - g.normal * (0.5 * g.overlap);
+      g.r_eff = A.r;
+      vert[nc] = -1;
+      rim[nc] = true;
+      for (int j = 0; j < nc; ++j)
+        if (rim[j] && vert[j] >= 0 &&
+            std::find(A.g->faces[f].begin(), A.g->faces[f].end(), vert[j]) != A.g->faces[f].end())
+          superseded[j] = true;
+      ++nc;
+      ++st.rim_faces;
+    };
+    for (int i = 0; i < ncand; ++i) consider(cand[i]);
+    for (int k = 0; k < nr; ++k) {
+      if (!rims[k].circle) continue;
+      const Vec3& b = rims[k].b;
+      const Vec3 t = n - n.dot(b) * b;
+      const double tn = t.norm();
+      if (!(tn > 1e-9)) continue;  // the circle's plane parallel to the face: no lowest point
+      consider(rims[k].a - rims[k].R * (t / tn));
+    }
+  }
+  return nc;
+}
+
 }  // namespace
 
 bool hull_wall(const PosedHull& A, const Wall& w, HullContacts& out, HullStats& st) {
   out.n = 0;
   ++st.tests;
   constexpr int kPerVertex = 4;  // a vertex sphere in a mesh's corner meets several faces
-  constexpr int kMax = kMaxHullVertices * kPerVertex + 2 * kMaxHullVertices;
+  constexpr int kMax = kMaxHullVertices * kPerVertex + 2 * kMaxHullVertices + 4;
   ContactGeom c[kMax];
   int vert[kMax];  // the vertex of each vertex-sphere contact (-1: an edge's rim contact)
   bool rim[kMax];  // a vertex sphere's contact at the wall's rim
@@ -632,6 +701,7 @@ bool hull_wall(const PosedHull& A, const Wall& w, HullContacts& out, HullStats& 
       for (int j = 0; j < nc - 1; ++j)
         if (rim[j] && (vert[j] == e[0] || vert[j] == e[1])) superseded[j] = true;
     }
+  if (A.g && nr > 0) nc = rim_into_faces(A, rims, nr, c, vert, rim, superseded, nc, st);
   int m = 0;
   for (int j = 0; j < nc; ++j)
     if (!superseded[j]) c[m++] = c[j];

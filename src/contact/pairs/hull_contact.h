@@ -67,6 +67,7 @@ struct HullStats {
   std::uint64_t mpr_fallbacks = 0;  ///< contacts from MPR alone (intersecting cores, no single feature)
   std::uint64_t dropped = 0;    ///< touching vertex spheres beyond kHullSlots (hull-wall)
   std::uint64_t rim_edges = 0;  ///< hull edges meeting a wall's rim between their vertices
+  std::uint64_t rim_faces = 0;  ///< a wall's corner or rim pressing into a hull face
   std::uint64_t several_features = 0;  ///< the band held no single vertex, edge or face: one contact
   HullStats& operator+=(const HullStats& o) {
     tests += o.tests;
@@ -75,6 +76,7 @@ struct HullStats {
     mpr_fallbacks += o.mpr_fallbacks;
     dropped += o.dropped;
     rim_edges += o.rim_edges;
+    rim_faces += o.rim_faces;
     several_features += o.several_features;
     return *this;
   }

@@ -14,7 +14,7 @@ namespace {
 
 constexpr int K = pairs::kHullSlots;
 
-std::atomic<std::uint64_t> g_warm{0}, g_tests{0}, g_manifolds{0}, g_mpr{0}, g_dropped{0}, g_several{0}, g_rim{0};
+std::atomic<std::uint64_t> g_warm{0}, g_tests{0}, g_manifolds{0}, g_mpr{0}, g_dropped{0}, g_several{0}, g_rim{0}, g_rim_faces{0};
 
 void add(const pairs::HullStats& s) {
   g_tests.fetch_add(s.tests, std::memory_order_relaxed);
@@ -24,6 +24,7 @@ void add(const pairs::HullStats& s) {
   g_dropped.fetch_add(s.dropped, std::memory_order_relaxed);
   g_several.fetch_add(s.several_features, std::memory_order_relaxed);
   g_rim.fetch_add(s.rim_edges, std::memory_order_relaxed);
+  g_rim_faces.fetch_add(s.rim_faces, std::memory_order_relaxed);
 }
 
 const HullGeometry& geometry_of(const NarrowInput& in, std::uint32_t elem) {
@@ -135,6 +136,7 @@ pairs::HullStats hull_counters() {
   s.dropped = g_dropped.load();
   s.several_features = g_several.load();
   s.rim_edges = g_rim.load();
+  s.rim_faces = g_rim_faces.load();
   return s;
 }
 
@@ -146,6 +148,7 @@ void reset_hull_counters() {
   g_dropped = 0;
   g_several = 0;
   g_rim = 0;
+  g_rim_faces = 0;
 }
 
 void register_hull_pairs(PairTable& t) {
@@ -171,13 +174,13 @@ void register_hull_pairs(PairTable& t) {
   t.pw_name[kElemHull][kWallMesh] = "hull-mesh";
   KernelCounters c;
   c.family = "hull";
-  c.names = {"tests", "warm_hits", "manifolds", "several_features", "mpr_fallbacks", "dropped", "rim_edges"};
+  c.names = {"tests", "warm_hits", "manifolds", "several_features", "mpr_fallbacks", "dropped", "rim_edges", "rim_faces"};
   // mpr_fallbacks: cores intersecting (an overlap beyond the rounding) or a band of several
   // features; dropped: corners on a wall beyond the slots. Both worth a look when not 0.
-  c.warn_if_nonzero = {false, false, false, false, true, true, false};
+  c.warn_if_nonzero = {false, false, false, false, true, true, false, false};
   c.read = [] {
     const pairs::HullStats s = hull_counters();
-    return std::vector<std::uint64_t>{s.tests, s.warm_hits, s.manifolds, s.several_features, s.mpr_fallbacks, s.dropped, s.rim_edges};
+    return std::vector<std::uint64_t>{s.tests, s.warm_hits, s.manifolds, s.several_features, s.mpr_fallbacks, s.dropped, s.rim_edges, s.rim_faces};
   };
   c.reset = &reset_hull_counters;
   t.counters.push_back(c);
