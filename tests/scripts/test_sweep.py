@@ -127,6 +127,25 @@ class Sweep(unittest.TestCase):
         self.assertIn("3 finished trials", r.stdout)
         self.assertIn("| wall 20 mm/s | 1 (0) |", r.stdout)
 
+    def test_size_effect_groups_by_particle_count(self):
+        # scripts/size_effect.py groups trials by device and the number generated, whatever the
+        # variations are called: both variations here have 60 particles, so one group of four
+        # whose mean is that of the CSV summary.
+        script = Path(__file__).resolve().parents[2] / "scripts" / "size_effect.py"
+        rows = list(csv.DictReader(open(self.ref.with_suffix(".csv"))))
+        mean = statistics.mean(float(r["theta_deg"]) for r in rows)
+        with h5py.File(self.ref, "r") as f:
+            n = int(f["trials/000/run"].attrs["n_generated"])
+        out, png = self.tmp / "size.csv", self.tmp / "size.png"
+        r = subprocess.run(["/usr/bin/python3", str(script), str(self.ref), "--csv", str(out), "--png", str(png)],
+                           capture_output=True, text=True)
+        self.assertEqual(r.returncode, 0, r.stdout + r.stderr)
+        got = list(csv.DictReader(open(out)))
+        self.assertEqual(len(got), 1)
+        self.assertEqual((got[0]["device"], int(got[0]["particles"]), int(got[0]["completed"])), ("II", n, 4))
+        self.assertAlmostEqual(float(got[0]["mean_deg"]), mean, places=6)
+        self.assertEqual(png.read_bytes()[:8], b"\x89PNG\r\n\x1a\n")
+
     def test_a_trial_is_what_run_gives_alone(self):
         one = self.tmp / "one.h5"
         subprocess.run([APP, "--device", "II", "--particles", "60", "--seed", "2", "--threads", "1", "--quiet",
