@@ -7,6 +7,7 @@
 #include "solver/simulation.h"
 #include "solver/world.h"
 #include "support/hull_util.h"
+#include "support/dynamics_util.h"
 #include "support/test_util.h"
 
 #include <gtest/gtest.h>
@@ -17,27 +18,6 @@
 
 namespace ss {
 namespace {
-
-PhysicsOptions options(double kn, double mu, double e) {
-  PhysicsOptions o;
-  o.law.normal = "linear";
-  o.law.damping = e < 1 ? "viscous" : "none";
-  o.law.tangential = mu > 0 ? "spring" : "none";
-  o.law.rolling = "none";
-  o.particle_particle = test::params(kn, mu, e);
-  o.particle_wall = test::params(kn, mu, e);
-  return o;
-}
-
-/// Kinetic + gravitational + elastic energy (linear springs, k_n delta^2 / 2 per contact).
-double total_energy(const World& w, const Vec3& g, double kn) {
-  double e = w.kinetic_energy();
-  for (std::size_t i = 0; i < w.bodies.size(); ++i) e -= w.bodies.mass[i] * g.dot(w.bodies.x[i]);
-  for (const ContactSet* s : {&w.pp, &w.pw})
-    for (std::size_t i = 0; i < s->size(); ++i)
-      if (s->touching[i]) e += 0.5 * kn * s->geom[i].overlap * s->geom[i].overlap;
-  return e;
-}
 
 // The TC105 hull dropped tilted onto a panel, TC105-like law (damped, friction): after 0.9 s it
 // lies on a face, three contacts (its lower corners, each its own spring); over the next 1e5
@@ -54,7 +34,7 @@ TEST(HullDynamics, FaceDownOnAPanelStandsStill) {
   for (const Vec3& v : g.vertices) low = std::min(low, (q * v).z());
   w.add_body(ti, Vec3(0, 0, g.r - low + 1e-4), q, Vec3::Zero(), Vec3::Zero());
   w.walls.push_back(test::floor_panel(0.05));
-  PhysicsOptions o = options(6e4, 0.3, 0.5);
+  PhysicsOptions o = test::linear_law(6e4, 0.3, 0.5);
   o.gravity = Vec3(0, 0, -9.81);
   o.skin = 0.25 * t.bound_radius;
   w.dt = 1.5e-5;
@@ -87,20 +67,20 @@ TEST(HullDynamics, SpinningCubeOnAPanelKeepsItsEnergy) {
              Vec3(0.02, 0, -0.05), Vec3(300, 50, 20));
   w.walls.push_back(test::floor_panel(0.05));
   const double kn = 6e4;
-  PhysicsOptions o = options(kn, 0, 1);
+  PhysicsOptions o = test::linear_law(kn, 0, 1);
   o.gravity = Vec3(0, 0, -9.81);
   o.skin = 0.25 * t.bound_radius;
   w.dt = 0.02 * std::sqrt(t.effective_mass() / kn);
   Simulation sim(w, o);
   sim.refresh_forces();
-  const double e0 = total_energy(w, o.gravity, kn);
+  const double e0 = test::linear_total_energy(w, o.gravity, kn);
   double emax = e0;
   std::size_t touched = 0;
   for (int i = 0; i < 40000; ++i) {
     sim.step();
     ASSERT_TRUE(w.bodies.x[0].allFinite() && w.bodies.w[0].allFinite()) << i;
     touched += w.pw.touching_count();
-    emax = std::max(emax, total_energy(w, o.gravity, kn));
+    emax = std::max(emax, test::linear_total_energy(w, o.gravity, kn));
   }
   EXPECT_GT(touched, 100u);
   EXPECT_LT(emax, e0 * 1.01);
@@ -117,7 +97,7 @@ TEST(HullDynamics, UndampedCollisionConservesEnergyAndMomentum) {
   w.add_body(ti, Vec3(0.001, 0.0005, 1.9 * t.bound_radius),
              Quat(Eigen::AngleAxisd(0.9, Vec3(1, 2, 0.3).normalized())), Vec3(0, 0, -0.1), Vec3(5, 0, -30));
   const double kn = 6e4;
-  PhysicsOptions o = options(kn, 0, 1);
+  PhysicsOptions o = test::linear_law(kn, 0, 1);
   o.skin = 0.25 * t.bound_radius;
   w.dt = 0.02 * std::sqrt(t.effective_mass() / kn);
   Simulation sim(w, o);
@@ -138,23 +118,13 @@ TEST(HullDynamics, UndampedCollisionConservesEnergyAndMomentum) {
 }
 
 void run_device(const std::string& dev, int particles) {
-  const std::string dir = test::temp_dir("hull" + dev);
-  const std::string out = dir + "/r.h5";
-  std::string log;
-  const std::string cmd = std::string(SS_APP) + " --shape hull --device " + dev +
-                          " --particles " + std::to_string(particles) +
-                          " --seed 2 --quiet --threads 1 --set stages.settle_max_time=0.4 --set rest.speed=0.02 --out " + out +
-                          (dev == "II" ? " --set device.hopper_diameter=0.16" : "");
-  ASSERT_EQ(test::run_command(cmd, &log), 0) << log;
-  io::H5Reader r(out);
-  const std::int64_t gen = r.attr_int("/run", "n_generated");
-  EXPECT_EQ(gen, particles);
-  EXPECT_EQ(gen, r.attr_int("/run", "n_left") + r.attr_int("/run", "n_sunk"));
-  EXPECT_EQ(r.attr_string("/run", "shape"), "hull");
-  EXPECT_TRUE(std::isfinite(r.attr_double("/measure/aor", "theta_deg")));
+  const test::SmallRun run = test::small_device_run(
+      "hull", dev, particles, "--set stages.settle_max_time=0.4 --set rest.speed=0.02");
+  if (!run.ok) return;
+  io::H5Reader r(run.out);
   EXPECT_GT(r.attr_int("/run", "hull_tests"), 0);
   EXPECT_GT(r.attr_int("/run", "hull_manifolds"), 0);
-  std::filesystem::remove_all(dir);
+  std::filesystem::remove_all(run.dir);
 }
 
 TEST(HullDevices, DeviceIISmallRun) { run_device("II", 40); }

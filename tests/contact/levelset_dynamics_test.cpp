@@ -7,6 +7,7 @@
 #include "solver/simulation.h"
 #include "solver/world.h"
 #include "support/levelset_util.h"
+#include "support/dynamics_util.h"
 #include "support/test_util.h"
 
 #include <gtest/gtest.h>
@@ -21,17 +22,6 @@
 namespace ss {
 namespace {
 
-PhysicsOptions options(double kn, double mu, double e) {
-  PhysicsOptions o;
-  o.law.normal = "linear";
-  o.law.damping = e < 1 ? "viscous" : "none";
-  o.law.tangential = mu > 0 ? "spring" : "none";
-  o.law.rolling = "none";
-  o.particle_particle = test::params(kn, mu, e);
-  o.particle_wall = test::params(kn, mu, e);
-  return o;
-}
-
 // A 2 mm level-set sphere at 5 m/s onto a panel, undamped and frictionless: it rebounds at
 // 5 m/s within 1 %, the largest overlap v sqrt(m/k) is inside the band (no band-limited sample).
 TEST(LevelSetDynamics, FastImpactRebounds) {
@@ -42,7 +32,7 @@ TEST(LevelSetDynamics, FastImpactRebounds) {
   const auto ti = w.add_template(t);
   w.add_body(ti, Vec3(0, 0, R + 2e-4), Quat::Identity(), Vec3(0, 0, -5.0), Vec3::Zero());
   w.walls.push_back(test::floor_panel(0.05));
-  PhysicsOptions o = options(kn, 0, 1);
+  PhysicsOptions o = test::linear_law(kn, 0, 1);
   o.skin = 0.25 * t.bound_radius;
   w.dt = 0.02 * std::sqrt(t.mass / kn);
   Simulation sim(w, o);
@@ -72,7 +62,7 @@ TEST(LevelSetDynamics, RestingParticleHasNoEnergyGrowth) {
   w.add_body(ti, Vec3(0, 0, t.bound_radius), Quat(Eigen::AngleAxisd(0.4, Vec3(1, 2, 3).normalized())),
              Vec3::Zero(), Vec3::Zero());
   w.walls.push_back(test::floor_panel(0.05));
-  PhysicsOptions o = options(6e4, 0.3, 0.5);
+  PhysicsOptions o = test::linear_law(6e4, 0.3, 0.5);
   o.gravity = Vec3(0, 0, -9.81);
   o.skin = 0.25 * t.bound_radius;
   w.dt = 1.5e-5;
@@ -131,7 +121,7 @@ TEST(LevelSetDynamics, PatchesKeepTheirSlotsAndSprings) {
   const Vec3 xb0 = 2 * m + u * (2 * r - delta);
   w.add_body(ti, Vec3::Zero(), Quat::Identity(), Vec3::Zero(), Vec3::Zero());
   w.add_body(ti, xb0, qb, Vec3::Zero(), Vec3::Zero());
-  PhysicsOptions o = options(6e4, 0.5, 0.5);
+  PhysicsOptions o = test::linear_law(6e4, 0.5, 0.5);
   o.skin = 0.25 * t.bound_radius;
   w.dt = 1e-5;
   const double dx = 2e-7;
@@ -188,7 +178,7 @@ TEST(LevelSetDynamics, ThreeLobesOnAPanelAreThreeWallRows) {
   const Vec3 x(0, 0, r - 5e-5 - (q * P[0]).z());
   w.add_body(ti, x, q, Vec3::Zero(), Vec3::Zero());
   w.walls.push_back(test::floor_panel(0.05));
-  PhysicsOptions o = options(6e4, 0.3, 0.5);
+  PhysicsOptions o = test::linear_law(6e4, 0.3, 0.5);
   o.skin = 0.25 * t.bound_radius;
   w.dt = 1e-5;
   Simulation sim(w, o);
@@ -221,7 +211,7 @@ std::vector<double> levelset_block_state(int threads) {
                    Vec3(0.01 * (k % 5), 0, 0), Vec3::Zero());
   Wall floor = test::floor_panel(0.1);
   w.walls.push_back(floor);
-  PhysicsOptions o = options(6e4, 0.5, 0.5);
+  PhysicsOptions o = test::linear_law(6e4, 0.5, 0.5);
   o.gravity = Vec3(0, 0, -9.81);
   o.skin = 0.25 * t.bound_radius;
   w.dt = 1e-5;
@@ -258,28 +248,16 @@ TEST(LevelSetDynamics, SlotsAreBitIdenticalWithOneAndTwoThreads) {
 
 void run_device(const std::string& dev, int particles) {
   reset_levelset_counters();
-  const std::string dir = test::temp_dir("ls" + dev);
-  const std::string out = dir + "/r.h5";
-  std::string log;
-  const std::string cmd = std::string(SS_APP) + " --shape levelset --device " + dev +
-                          " --particles " + std::to_string(particles) +
-                          " --seed 2 --quiet --threads 1 --set stages.settle_max_time=0.3"
-                          " --set rest.speed=0.03 --set shape.levelset.voxel_fraction=0.06"
-                          " --set shape.levelset.node_count=250 --out " + out +
-                          // a 40-particle hopper is three particles wide and may arch: the
-                          // widest hopper the plate allows keeps this run about the shape
-                          (dev == "II" ? " --set device.hopper_diameter=0.16" : "");
-  ASSERT_EQ(test::run_command(cmd, &log), 0) << log;
-  io::H5Reader r(out);
-  const std::int64_t gen = r.attr_int("/run", "n_generated");
-  EXPECT_EQ(gen, particles);
-  EXPECT_EQ(gen, r.attr_int("/run", "n_left") + r.attr_int("/run", "n_sunk"));
+  const test::SmallRun run = test::small_device_run(
+      "levelset", dev, particles,
+      "--set stages.settle_max_time=0.3 --set rest.speed=0.03 --set shape.levelset.voxel_fraction=0.06"
+      " --set shape.levelset.node_count=250");
+  if (!run.ok) return;
+  io::H5Reader r(run.out);
   EXPECT_GT(r.attr_int("/run", "n_left"), 0);
-  EXPECT_EQ(r.attr_string("/run", "shape"), "levelset");
-  EXPECT_TRUE(std::isfinite(r.attr_double("/measure/aor", "theta_deg")));
   EXPECT_GT(r.attr_int("/run", "levelset_node_samples"), 0);
   EXPECT_EQ(r.attr_int("/run", "levelset_band_limited"), 0);
-  std::filesystem::remove_all(dir);
+  std::filesystem::remove_all(run.dir);
 }
 
 TEST(LevelSetDevices, DeviceIISmallRun) { run_device("II", 40); }  // 30 leave no room

@@ -19,6 +19,7 @@
 #include "shapes/reference_particle.h"
 #include "solver/simulation.h"
 #include "solver/world.h"
+#include "support/dynamics_util.h"
 #include "support/levelset_util.h"
 #include "support/potential_util.h"
 #include "support/test_util.h"
@@ -221,14 +222,7 @@ inline double max_overlap(const World& w) {
 }
 
 /// Kinetic + gravitational + linear-spring energy (k_n delta^2 / 2 per touching row).
-inline double total_energy(const World& w, const Vec3& g) {
-  double e = w.kinetic_energy();
-  for (std::size_t i = 0; i < w.bodies.size(); ++i) e -= w.bodies.mass[i] * g.dot(w.bodies.x[i]);
-  for (const ContactSet* s : {&w.pp, &w.pw})
-    for (std::size_t i = 0; i < s->size(); ++i)
-      if (s->touching[i]) e += 0.5 * kKn * s->geom[i].overlap * s->geom[i].overlap;
-  return e;
-}
+inline double total_energy(const World& w, const Vec3& g) { return test::linear_total_energy(w, g, kKn); }
 
 /// Sum of the wall contact forces on the particles and their torque about body b's centre.
 inline void wall_wrench(const World& w, std::uint32_t b, Vec3& f, Vec3& tq) {
