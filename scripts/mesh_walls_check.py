@@ -35,6 +35,8 @@ def main():
     ap.add_argument("--seeds", type=int, default=5)
     ap.add_argument("--devices", default="II,I")
     ap.add_argument("--shape", default="clump")
+    ap.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
+                    help="an override for both runs of every seed (repeatable), e.g. shape.levelset.node_count=500")
     ap.add_argument("--work", default="runs/mesh-check")
     ap.add_argument("--shapestudy", default=os.path.join(ROOT, "build", "release", "apps", "shapestudy"))
     a = ap.parse_args()
@@ -54,6 +56,8 @@ def main():
                 else:
                     cmd = [a.shapestudy, "--case", os.path.join(a.work, f"device{num}_mesh.toml")]
                 cmd += ["--shape", a.shape, "--seed", str(seed), "--threads", "1", "--quiet", "--out", out]
+                for kv in a.set:
+                    cmd += ["--set", kv]
                 t0 = time.time()
                 if not os.path.exists(out):
                     r = subprocess.run(cmd, capture_output=True, text=True)
