@@ -587,7 +587,7 @@ bool over_face(const PosedHull& A, std::size_t f, const Vec3& n, const Vec3& p) 
 /// the overlap, as in the hull-hull manifold. The contact stands for the rim contacts of that
 /// face's own vertex spheres, which are dropped.
 int rim_into_faces(const PosedHull& A, const Rim* rims, int nr, ContactGeom* c,
-                   int* vert, bool* rim, bool* superseded, int nc, HullStats& st) {
+                   int* vert, bool* rim, bool* superseded, int nc, int capacity, HullStats& st) {
   Vec3 cand[4];
   int ncand = 0;
   for (int k = 0; k < nr; ++k)
@@ -598,6 +598,7 @@ int rim_into_faces(const PosedHull& A, const Rim* rims, int nr, ContactGeom* c,
     const Vec3 n = A.R * A.g->normals[f];
     const Vec3& v0 = A.v[A.g->faces[f][0]];
     auto consider = [&](const Vec3& q) {
+      if (nc >= capacity) return;
       if ((q - reach_c).squaredNorm() >= reach * reach) return;
       const double h = (q - v0).dot(n);
       if (!(h > 1e-14 * A.r && h < A.r)) return;
@@ -635,7 +636,9 @@ bool hull_wall(const PosedHull& A, const Wall& w, HullContacts& out, HullStats& 
   out.n = 0;
   ++st.tests;
   constexpr int kPerVertex = 4;  // a vertex sphere in a mesh's corner meets several faces
-  constexpr int kMax = kMaxHullVertices * kPerVertex + 2 * kMaxHullVertices + 4;
+  // Vertex spheres, edge-rim contacts, and rim points in faces (a panel's four corners, one face
+  // each; a circle one point per face).
+  constexpr int kMax = kMaxHullVertices * kPerVertex + 2 * kMaxHullVertices + 8;
   ContactGeom c[kMax];
   int vert[kMax];  // the vertex of each vertex-sphere contact (-1: an edge's rim contact)
   bool rim[kMax];  // a vertex sphere's contact at the wall's rim
@@ -667,7 +670,7 @@ bool hull_wall(const PosedHull& A, const Wall& w, HullContacts& out, HullStats& 
   const int nr = A.g ? wall_rims(w, rims) : 0;
   bool superseded[kMax] = {};
   for (int k = 0; k < nr; ++k)
-    for (std::size_t ei = 0; ei < A.g->edges.size(); ++ei) {
+    for (std::size_t ei = 0; ei < A.g->edges.size() && nc < kMax; ++ei) {
       const auto& e = A.g->edges[ei];
       // Out of reach: the edge's middle farther from the rim than half the edge plus r (the
       // search along the edge is done only for edges that may touch).
@@ -701,7 +704,7 @@ bool hull_wall(const PosedHull& A, const Wall& w, HullContacts& out, HullStats& 
       for (int j = 0; j < nc - 1; ++j)
         if (rim[j] && (vert[j] == e[0] || vert[j] == e[1])) superseded[j] = true;
     }
-  if (A.g && nr > 0) nc = rim_into_faces(A, rims, nr, c, vert, rim, superseded, nc, st);
+  if (A.g && nr > 0) nc = rim_into_faces(A, rims, nr, c, vert, rim, superseded, nc, kMax, st);
   int m = 0;
   for (int j = 0; j < nc; ++j)
     if (!superseded[j]) c[m++] = c[j];
