@@ -2,8 +2,8 @@
 // offset faces (the corners of the overlap), vertex on face, crossed edges, a sphere at a face, an
 // edge and a vertex; A and B swapped; force continuous as a face tilts out of the manifold; a
 // face on a panel, a TC105 hull on a panel (the clump's three sphere contacts), a corner against
-// the inside of a cylinder; a panel corner and a disk rim pressing into a face, a face on a panel
-// smaller than itself.
+// the inside of a cylinder; a panel corner pressing into a face and sliding out over its edge, a
+// face on a panel smaller than itself.
 #include "contact/pairs/hull_contact.h"
 #include "contact/pairs/sphere_sphere.h"
 #include "contact/pairs/sphere_wall.h"
@@ -374,32 +374,39 @@ TEST(HullWall, FaceOnASmallPanelUnderIt) {
   }
 }
 
-// A disk's rim under a cube's bottom face tilted 20 deg about y, the disk beyond the rim lying
-// farther from the face: the rim point lowest below the face, q = C - R t (t: the face normal's
-// part in the disk's plane), is the contact, along the face normal, of overlap delta. No vertex
-// sphere or edge reaches the rim.
-TEST(HullWall, DiskRimIntoATiltedFace) {
-  const double delta = 1e-5, R = 0.01;
-  const Mat3 Rot = rot(20.0 * kPi / 180.0, Vec3::UnitY());
-  const Vec3 n = Rot * Vec3(0, 0, -1);                // the face's outward normal
-  const Vec3 fc = Rot * Vec3(0.1e-3, 0.2e-3, -a / 2);  // a point of the face's interior (core)
-  const Vec3 q = fc + (r - delta) * n;
-  const Vec3 t = Vec3(n.x(), n.y(), 0).normalized();
+// The inclined panel's corner slid out of the face across its edge x = a/2: the corner's contact
+// hands over from the face to the edge's cylinder with the same overlap (one contact throughout,
+// its overlap and normal continuous: no double contact at the edge, no jump).
+TEST(HullWall, PanelCornerCrossesAFaceEdgeSmoothly) {
+  const double delta = 1e-5;
   Wall w;
-  w.kind = kWallDisk;
-  w.normal = Vec3::UnitZ();
-  w.u = Vec3::UnitX();
-  w.v = Vec3::UnitY();
-  w.radius = R;
-  w.origin = q + R * t;
-  HullContacts c;
-  HullStats st;
-  ASSERT_TRUE(pairs::hull_wall(cube_at(Vec3::Zero(), Rot), w, c, st));
-  ASSERT_EQ(c.n, 1);
-  EXPECT_EQ(st.rim_faces, 1u);
-  EXPECT_NEAR(c.c[0].overlap, delta, 1e-15);
-  EXPECT_NEAR((c.c[0].normal + n).norm(), 0.0, 1e-14);
-  EXPECT_NEAR((c.c[0].point - (q + n * (delta / 2))).norm(), 0.0, 1e-15);
+  w.kind = kWallPanel;
+  w.u = Vec3(1, 0, 1).normalized();
+  w.v = Vec3(-1, 2, 1).normalized();
+  w.normal = w.u.cross(w.v);
+  w.half_u = w.half_v = 5e-3;
+  double prev_overlap = -1;
+  Vec3 prev_n = Vec3::Zero();
+  const int steps = 40;
+  for (int i = 0; i <= steps; ++i) {
+    const double qx = a / 2 - 4e-6 + 8e-6 * i / steps;  // from inside the face to beyond its edge
+    const Vec3 q(qx, 0.1e-3, -a / 2 - r + delta);
+    w.origin = q - w.half_u * w.u - w.half_v * w.v;
+    HullContacts c;
+    HullStats st;
+    ASSERT_TRUE(pairs::hull_wall(cube_at(Vec3::Zero()), w, c, st)) << i;
+    std::string got;
+    for (int j = 0; j < c.n; ++j)
+      got += " [overlap " + std::to_string(c.c[j].overlap) + ", n (" + std::to_string(c.c[j].normal.x()) + ", " +
+             std::to_string(c.c[j].normal.z()) + "), x " + std::to_string(c.c[j].point.x()) + "]";
+    ASSERT_EQ(c.n, 1) << "at x = " << qx << ":" << got;
+    if (prev_overlap >= 0) {
+      EXPECT_LT(std::abs(c.c[0].overlap - prev_overlap), 1e-8) << i;
+      EXPECT_LT((c.c[0].normal - prev_n).norm(), 0.01) << i;
+    }
+    prev_overlap = c.c[0].overlap;
+    prev_n = c.c[0].normal;
+  }
 }
 
 }  // namespace

@@ -576,55 +576,55 @@ bool over_face(const PosedHull& A, std::size_t f, const Vec3& n, const Vec3& p) 
   return true;
 }
 
-/// A wall's corner or rim pressing into a hull face between its vertices and edges, where neither
-/// the vertex spheres nor the edges' cylinders reach it (a panel's corner under a face, a disk's
-/// rim under a face tilted over it). The candidates are the rim points lowest below a face's
-/// plane: a panel's corners (over the panel the height above a plane is linear, so its lowest
-/// point is a corner) and, for a circle, its point in the direction of -n. Such a point gives a
-/// contact along the face normal when it lies over the face (in its Voronoi region) within r of
-/// the core. For a face lying on a panel these are the panel's corners under the face: with the
-/// face's vertices over the panel (vertex spheres) and the edges crossing the rim, the corners of
-/// the overlap, as in the hull-hull manifold. The contact stands for the rim contacts of that
-/// face's own vertex spheres, which are dropped.
-int rim_into_faces(const PosedHull& A, const Rim* rims, int nr, ContactGeom* c,
-                   int* vert, bool* rim, bool* superseded, int nc, int capacity, HullStats& st) {
-  Vec3 cand[4];
-  int ncand = 0;
-  for (int k = 0; k < nr; ++k)
-    if (!rims[k].circle) cand[ncand++] = rims[k].a;  // each corner once: the segments run a -> b around it
+/// A panel's corner pressing into a hull face between its vertices and edges, where neither the
+/// vertex spheres nor the edges' cylinders reach it (a corner under a face; a face lying on a
+/// panel smaller than itself, a post). Over a panel the height above a face's plane is linear, so
+/// the panel's point nearest a face is a corner (or an edge, which the edge-rim contacts meet). A
+/// corner gives a contact along the face normal when it lies over the face (in its Voronoi
+/// region) within r of the core; for a face lying on a panel the corners under it are, with the
+/// face's vertices over the panel and the edges crossing the rim, the corners of the overlap, as
+/// in the hull-hull manifold. The contact stands for the contacts of the same corner through that
+/// face's own vertices and edges (their wall point is the corner), which are dropped: as the corner
+/// moves from the face onto an edge or a vertex, one contact hands over to the other with the same
+/// overlap.
+///
+/// Not done for a circle (a disk's rim, a cylinder's end): its point nearest the face moves along
+/// the rim as the face turns, and a single point there would double the rim contacts of the
+/// face's edges as it enters the face, a jump in the force; a circle's rim under a face's interior
+/// is met where it crosses the face's edges.
+int rim_into_faces(const PosedHull& A, const Rim* rims, int nr, ContactGeom* c, int* vert,
+                   int* edge_of, bool* rim, bool* superseded, int nc, int capacity, HullStats& st) {
   const Vec3 reach_c = A.x;
   const double reach = A.g->bound_radius;  // max |vertex| + r
-  for (std::size_t f = 0; f < A.g->faces.size(); ++f) {
-    const Vec3 n = A.R * A.g->normals[f];
-    const Vec3& v0 = A.v[A.g->faces[f][0]];
-    auto consider = [&](const Vec3& q) {
-      if (nc >= capacity) return;
-      if ((q - reach_c).squaredNorm() >= reach * reach) return;
-      const double h = (q - v0).dot(n);
-      if (!(h > 1e-14 * A.r && h < A.r)) return;
-      if (!over_face(A, f, n, q)) return;
+  for (int k = 0; k < nr; ++k) {
+    if (rims[k].circle) continue;
+    const Vec3 q = rims[k].a;  // each corner once: the segments run a -> b around the panel
+    if ((q - reach_c).squaredNorm() >= reach * reach) continue;
+    for (std::size_t f = 0; f < A.g->faces.size() && nc < capacity; ++f) {
+      const Vec3 n = A.R * A.g->normals[f];
+      const auto& loop = A.g->faces[f];
+      const double h = (q - A.v[loop[0]]).dot(n);
+      if (!(h > 1e-14 * A.r && h < A.r)) continue;
+      if (!over_face(A, f, n, q)) continue;
+      auto in_face = [&](int v) { return std::find(loop.begin(), loop.end(), v) != loop.end(); };
+      for (int j = 0; j < nc; ++j) {
+        if (!rim[j]) continue;
+        const bool of_face = vert[j] >= 0 ? in_face(vert[j])
+                                          : edge_of[j] >= 0 && in_face(A.g->edges[edge_of[j]][0]) &&
+                                                in_face(A.g->edges[edge_of[j]][1]);
+        const Vec3 wall_point = c[j].point + c[j].normal * (0.5 * c[j].overlap);
+        if (of_face && (wall_point - q).norm() <= 1e-9 * A.r) superseded[j] = true;
+      }
       ContactGeom& g = c[nc];
       g.normal = -n;  // from the wall into the hull
       g.overlap = A.r - h;
       g.point = q - g.normal * (0.5 * g.overlap);
       g.r_eff = A.r;
-      vert[nc] = -1;
+      vert[nc] = edge_of[nc] = -1;
       rim[nc] = true;
-      for (int j = 0; j < nc; ++j)
-        if (rim[j] && vert[j] >= 0 &&
-            std::find(A.g->faces[f].begin(), A.g->faces[f].end(), vert[j]) != A.g->faces[f].end())
-          superseded[j] = true;
       ++nc;
       ++st.rim_faces;
-    };
-    for (int i = 0; i < ncand; ++i) consider(cand[i]);
-    for (int k = 0; k < nr; ++k) {
-      if (!rims[k].circle) continue;
-      const Vec3& b = rims[k].b;
-      const Vec3 t = n - n.dot(b) * b;
-      const double tn = t.norm();
-      if (!(tn > 1e-9)) continue;  // the circle's plane parallel to the face: no lowest point
-      consider(rims[k].a - rims[k].R * (t / tn));
+      break;  // a corner outside the core lies over one face at most
     }
   }
   return nc;
@@ -636,11 +636,11 @@ bool hull_wall(const PosedHull& A, const Wall& w, HullContacts& out, HullStats& 
   out.n = 0;
   ++st.tests;
   constexpr int kPerVertex = 4;  // a vertex sphere in a mesh's corner meets several faces
-  // Vertex spheres, edge-rim contacts, and rim points in faces (a panel's four corners, one face
-  // each; a circle one point per face).
-  constexpr int kMax = kMaxHullVertices * kPerVertex + 2 * kMaxHullVertices + 8;
+  // Vertex spheres, edge-rim contacts, and a panel's corners in faces (one face each).
+  constexpr int kMax = kMaxHullVertices * kPerVertex + 2 * kMaxHullVertices + 4;
   ContactGeom c[kMax];
   int vert[kMax];  // the vertex of each vertex-sphere contact (-1: an edge's rim contact)
+  int edge_of[kMax];  // the edge of each edge-rim contact (-1: a vertex sphere's)
   bool rim[kMax];  // a vertex sphere's contact at the wall's rim
   int nc = 0;
   for (int i = 0; i < A.n; ++i) {
@@ -659,6 +659,7 @@ bool hull_wall(const PosedHull& A, const Wall& w, HullContacts& out, HullStats& 
     }
     for (int j = n0; j < nc; ++j) {
       vert[j] = i;
+      edge_of[j] = -1;
       rim[j] = w.kind != kWallMesh && nearest_on_rim(w, A.v[i]);
     }
   }
@@ -692,19 +693,26 @@ bool hull_wall(const PosedHull& A, const Wall& w, HullContacts& out, HullStats& 
       if (!(dist < A.r) || !(dist > 1e-14 * A.r)) continue;
       // The face is nearer (the search along a circle finds its point to about 1e-8 of the edge).
       if ((wall_closest_point(w, pe) - pr).norm() > 1e-6 * A.r) continue;
+      // A panel's corner ends two of its rims: the edge meets it once.
+      bool seen = false;
+      for (int j = 0; j < nc && !seen; ++j)
+        seen = edge_of[j] == static_cast<int>(ei) &&
+               (c[j].point + c[j].normal * (0.5 * c[j].overlap) - pr).norm() <= 1e-9 * A.r;
+      if (seen) continue;
       ContactGeom& g = c[nc];
       g.normal = d / dist;
       g.overlap = A.r - dist;
       g.point = pr - g.normal * (0.5 * g.overlap);
       g.r_eff = A.r;
       vert[nc] = -1;
+      edge_of[nc] = static_cast<int>(ei);
       rim[nc] = true;
       ++nc;
       ++st.rim_edges;
       for (int j = 0; j < nc - 1; ++j)
         if (rim[j] && (vert[j] == e[0] || vert[j] == e[1])) superseded[j] = true;
     }
-  if (A.g && nr > 0) nc = rim_into_faces(A, rims, nr, c, vert, rim, superseded, nc, kMax, st);
+  if (A.g && nr > 0) nc = rim_into_faces(A, rims, nr, c, vert, edge_of, rim, superseded, nc, kMax, st);
   int m = 0;
   for (int j = 0; j < nc; ++j)
     if (!superseded[j]) c[m++] = c[j];
