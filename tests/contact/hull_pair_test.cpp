@@ -374,9 +374,10 @@ TEST(HullWall, FaceOnASmallPanelUnderIt) {
   }
 }
 
-// The inclined panel's corner slid out of the face across its edge x = a/2: the corner's contact
-// hands over from the face to the edge's cylinder with the same overlap (one contact throughout,
-// its overlap and normal continuous: no double contact at the edge, no jump).
+// The inclined panel's corner slid out of the face across its edge x = a/2, from 0.1 mm inside
+// to where it leaves the edge's cylinder: inside, the face contact (overlap delta along +z);
+// beyond, the edge's (overlap r - |corner - edge|, along the perpendicular from the corner to the
+// edge). One contact throughout, no double contact at the edge and no jump: both agree there.
 TEST(HullWall, PanelCornerCrossesAFaceEdgeSmoothly) {
   const double delta = 1e-5;
   Wall w;
@@ -385,28 +386,32 @@ TEST(HullWall, PanelCornerCrossesAFaceEdgeSmoothly) {
   w.v = Vec3(-1, 2, 1).normalized();
   w.normal = w.u.cross(w.v);
   w.half_u = w.half_v = 5e-3;
-  double prev_overlap = -1;
-  Vec3 prev_n = Vec3::Zero();
-  const int steps = 40;
+  int inside = 0, beyond = 0;
+  const int steps = 90;
   for (int i = 0; i <= steps; ++i) {
-    const double qx = a / 2 - 4e-6 + 8e-6 * i / steps;  // from inside the face to beyond its edge
+    const double qx = a / 2 - 0.1e-3 + 0.18e-3 * i / steps;
     const Vec3 q(qx, 0.1e-3, -a / 2 - r + delta);
     w.origin = q - w.half_u * w.u - w.half_v * w.v;
     HullContacts c;
     HullStats st;
-    ASSERT_TRUE(pairs::hull_wall(cube_at(Vec3::Zero()), w, c, st)) << i;
-    std::string got;
-    for (int j = 0; j < c.n; ++j)
-      got += " [overlap " + std::to_string(c.c[j].overlap) + ", n (" + std::to_string(c.c[j].normal.x()) + ", " +
-             std::to_string(c.c[j].normal.z()) + "), x " + std::to_string(c.c[j].point.x()) + "]";
-    ASSERT_EQ(c.n, 1) << "at x = " << qx << ":" << got;
-    if (prev_overlap >= 0) {
-      EXPECT_LT(std::abs(c.c[0].overlap - prev_overlap), 1e-8) << i;
-      EXPECT_LT((c.c[0].normal - prev_n).norm(), 0.01) << i;
+    ASSERT_TRUE(pairs::hull_wall(cube_at(Vec3::Zero()), w, c, st)) << "at x = " << qx;
+    ASSERT_EQ(c.n, 1) << "at x = " << qx;
+    if (qx < a / 2 - 1e-12) {
+      ++inside;
+      EXPECT_EQ(st.rim_faces, 1u);
+      EXPECT_NEAR(c.c[0].overlap, delta, 1e-15);
+      EXPECT_NEAR(c.c[0].normal.z(), 1.0, 1e-15);
+    } else if (qx > a / 2 + 1e-12) {
+      ++beyond;
+      EXPECT_EQ(st.rim_faces, 0u);
+      EXPECT_EQ(st.rim_edges, 1u);
+      const Vec3 d(a / 2 - qx, 0, r - delta);  // corner to the edge, perpendicular to it
+      EXPECT_NEAR(c.c[0].overlap, r - d.norm(), 1e-15) << "at x = " << qx;
+      EXPECT_NEAR((c.c[0].normal - d.normalized()).norm(), 0.0, 1e-12) << "at x = " << qx;
     }
-    prev_overlap = c.c[0].overlap;
-    prev_n = c.c[0].normal;
   }
+  EXPECT_GT(inside, 40);
+  EXPECT_GT(beyond, 30);
 }
 
 }  // namespace

@@ -129,21 +129,33 @@ class Sweep(unittest.TestCase):
 
     def test_size_effect_groups_by_particle_count(self):
         # scripts/size_effect.py groups trials by device and the number generated, whatever the
-        # variations are called: both variations here have 60 particles, so one group of four
-        # whose mean is that of the CSV summary.
+        # variations are called, and gives each group's difference from the largest count. Here
+        # the sweep's four trials (60 particles each) as a folder of parts, two of them relabelled
+        # as 120 particles: two groups of two, their means and difference those of the trials.
         script = Path(__file__).resolve().parents[2] / "scripts" / "size_effect.py"
-        rows = list(csv.DictReader(open(self.ref.with_suffix(".csv"))))
-        mean = statistics.mean(float(r["theta_deg"]) for r in rows)
+        parts = self.tmp / "size.parts"
+        parts.mkdir()
+        theta = {}
         with h5py.File(self.ref, "r") as f:
-            n = int(f["trials/000/run"].attrs["n_generated"])
+            for i, k in enumerate(sorted(f["trials"])):
+                with h5py.File(parts / f"trial-{k}.h5", "w") as g:
+                    for name in ("run", "measure"):
+                        f.copy(f["trials"][k][name], g, name)
+                    n = 120 if i % 2 else 60
+                    g["run"].attrs["n_generated"] = n
+                    theta.setdefault(n, []).append(float(g["measure/aor"].attrs["theta_deg"]))
         out, png = self.tmp / "size.csv", self.tmp / "size.png"
-        r = subprocess.run(["/usr/bin/python3", str(script), str(self.ref), "--csv", str(out), "--png", str(png)],
+        r = subprocess.run(["/usr/bin/python3", str(script), str(parts), "--csv", str(out), "--png", str(png)],
                            capture_output=True, text=True)
         self.assertEqual(r.returncode, 0, r.stdout + r.stderr)
-        got = list(csv.DictReader(open(out)))
-        self.assertEqual(len(got), 1)
-        self.assertEqual((got[0]["device"], int(got[0]["particles"]), int(got[0]["completed"])), ("II", n, 4))
-        self.assertAlmostEqual(float(got[0]["mean_deg"]), mean, places=6)
+        got = {int(x["particles"]): x for x in csv.DictReader(open(out))}
+        self.assertEqual(sorted(got), [60, 120])
+        for n in (60, 120):
+            self.assertEqual((got[n]["device"], int(got[n]["completed"])), ("II", 2))
+            self.assertAlmostEqual(float(got[n]["mean_deg"]), statistics.mean(theta[n]), places=9)
+        self.assertAlmostEqual(float(got[60]["minus_largest_deg"]),
+                               statistics.mean(theta[60]) - statistics.mean(theta[120]), places=9)
+        self.assertEqual(float(got[120]["minus_largest_deg"]), 0.0)
         self.assertEqual(png.read_bytes()[:8], b"\x89PNG\r\n\x1a\n")
 
     def test_a_trial_is_what_run_gives_alone(self):

@@ -50,6 +50,8 @@ struct SmallRun {
 inline SmallRun small_device_run(const std::string& shape, const std::string& dev, int particles,
                                  const std::string& extra = "") {
   SmallRun run;
+  const ::testing::TestResult* result = ::testing::UnitTest::GetInstance()->current_test_info()->result();
+  const int parts_before = result->total_part_count();
   run.dir = temp_dir(shape + dev);
   run.out = run.dir + "/r.h5";
   std::string log;
@@ -68,7 +70,10 @@ inline SmallRun small_device_run(const std::string& shape, const std::string& de
   EXPECT_EQ(gen, r.attr_int("/run", "n_left") + r.attr_int("/run", "n_sunk"));
   EXPECT_EQ(r.attr_string("/run", "shape"), shape);
   EXPECT_TRUE(std::isfinite(r.attr_double("/measure/aor", "theta_deg")));
-  run.ok = !::testing::Test::HasFailure();
+  // ok: none of this function's own checks failed (an earlier failure of the test does not count)
+  run.ok = true;
+  for (int i = parts_before; i < result->total_part_count(); ++i)
+    if (result->GetTestPartResult(i).failed()) run.ok = false;
   return run;
 }
 

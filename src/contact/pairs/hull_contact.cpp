@@ -600,12 +600,16 @@ int rim_into_faces(const PosedHull& A, const Rim* rims, int nr, ContactGeom* c, 
     if (rims[k].circle) continue;
     const Vec3 q = rims[k].a;  // each corner once: the segments run a -> b around the panel
     if ((q - reach_c).squaredNorm() >= reach * reach) continue;
-    for (std::size_t f = 0; f < A.g->faces.size() && nc < capacity; ++f) {
+    for (std::size_t f = 0; f < A.g->faces.size(); ++f) {
       const Vec3 n = A.R * A.g->normals[f];
       const auto& loop = A.g->faces[f];
       const double h = (q - A.v[loop[0]]).dot(n);
       if (!(h > 1e-14 * A.r && h < A.r)) continue;
       if (!over_face(A, f, n, q)) continue;
+      if (nc >= capacity) {  // not reached by a hull of kMaxHullVertices; counted if it were
+        ++st.dropped;
+        break;
+      }
       auto in_face = [&](int v) { return std::find(loop.begin(), loop.end(), v) != loop.end(); };
       for (int j = 0; j < nc; ++j) {
         if (!rim[j]) continue;
@@ -671,7 +675,7 @@ bool hull_wall(const PosedHull& A, const Wall& w, HullContacts& out, HullStats& 
   const int nr = A.g ? wall_rims(w, rims) : 0;
   bool superseded[kMax] = {};
   for (int k = 0; k < nr; ++k)
-    for (std::size_t ei = 0; ei < A.g->edges.size() && nc < kMax; ++ei) {
+    for (std::size_t ei = 0; ei < A.g->edges.size(); ++ei) {
       const auto& e = A.g->edges[ei];
       // Out of reach: the edge's middle farther from the rim than half the edge plus r (the
       // search along the edge is done only for edges that may touch).
@@ -699,6 +703,10 @@ bool hull_wall(const PosedHull& A, const Wall& w, HullContacts& out, HullStats& 
         seen = edge_of[j] == static_cast<int>(ei) &&
                (c[j].point + c[j].normal * (0.5 * c[j].overlap) - pr).norm() <= 1e-9 * A.r;
       if (seen) continue;
+      if (nc >= kMax) {  // not reached by a hull of kMaxHullVertices; counted if it were
+        ++st.dropped;
+        continue;
+      }
       ContactGeom& g = c[nc];
       g.normal = d / dist;
       g.overlap = A.r - dist;

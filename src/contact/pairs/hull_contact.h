@@ -67,7 +67,7 @@ struct HullStats {
   std::uint64_t mpr_fallbacks = 0;  ///< contacts from MPR alone (intersecting cores, no single feature)
   std::uint64_t dropped = 0;    ///< touching vertex spheres beyond kHullSlots (hull-wall)
   std::uint64_t rim_edges = 0;  ///< hull edges meeting a wall's rim between their vertices
-  std::uint64_t rim_faces = 0;  ///< a wall's corner or rim pressing into a hull face
+  std::uint64_t rim_faces = 0;  ///< a panel's corner pressing into a hull face
   std::uint64_t several_features = 0;  ///< the band held no single vertex, edge or face: one contact
   HullStats& operator+=(const HullStats& o) {
     tests += o.tests;
