@@ -99,6 +99,7 @@ def main():
         import matplotlib
         matplotlib.use("Agg")
         import matplotlib.pyplot as plt
+        import matplotlib.ticker
         facts = tomllib.loads(BENCHMARK.read_text())
         devs = sorted({r["device"] for r in rows})
         fig, axes = plt.subplots(1, len(devs), figsize=(5.2 * len(devs), 4.2), squeeze=False)
@@ -119,6 +120,7 @@ def main():
             ax.axhline(dm, color="tab:orange", lw=1, ls="--", label=f"round-robin DEM {dm} +- {ds}")
             ax.set_xscale("log")
             ax.set_xticks([r["particles"] for r in rs], [str(r["particles"]) for r in rs])
+            ax.xaxis.set_minor_formatter(matplotlib.ticker.NullFormatter())
             ax.set_xlabel("particles (device scaled by (N / N_full)^(1/3))")
             ax.set_ylabel(f"AOR, apex sphere {a.reading} (deg)")
             ax.set_title(f"Device {dev}")
