@@ -181,7 +181,7 @@ def tornado(rows, baseline, reading, device, png):
     except (OSError, KeyError):
         pass
     ax.set_xlabel(f"AOR, apex sphere {'centre' if reading == 'centre' else 'top'} (deg): mean, "
-                  "standard error (thick), Welch 95 % interval of the difference (thin)")
+                  "standard error (thick),\nWelch 95 % interval of the difference (thin)")
     ax.set_title(f"Device {device}: effect of each knob on the AOR")
     ax.set_ylim(-0.6, len(others) - 0.1)
     fig.tight_layout()
