@@ -38,6 +38,7 @@ def trial_record(g, variation):
     run = g["run"].attrs
     rec = {"variation": variation, "seed": int(run["seed"]), "status": text(run["status"]),
            "device": text(run["device"]), "wall_time_s": float(run.get("wall_time_s", float("nan"))),
+           "particles": int(run["n_generated"]) if "n_generated" in run else None,
            "theta": None, "theta_top": None}
     if "measure/aor" in g:
         a = g["measure/aor"].attrs

@@ -19,26 +19,10 @@ import sys
 import tomllib
 from pathlib import Path
 
-import h5py
 
 HERE = Path(__file__).resolve().parent
 sys.path.insert(0, str(HERE))
-from sensitivity import BENCHMARK, fmt, read_trials, stats, t_quantile, text, welch  # noqa: E402
-
-
-def counts_of(path):
-    """n_generated per trial, in the order read_trials returns them."""
-    p = Path(path)
-    out = []
-    if p.is_dir():
-        for f in sorted(p.glob("trial-*.h5")):
-            with h5py.File(f, "r") as h:
-                out.append(int(h["run"].attrs["n_generated"]))
-    else:
-        with h5py.File(p, "r") as h:
-            for k in sorted(h["trials"]):
-                out.append(int(h["trials"][k]["run"].attrs["n_generated"]))
-    return out
+from sensitivity import BENCHMARK, fmt, read_trials, stats, t_quantile, welch  # noqa: E402
 
 
 def main():
@@ -53,11 +37,8 @@ def main():
     groups = {}  # (device, n) -> trials
     for s in a.sweeps:
         trials, _ = read_trials(s)
-        ns = counts_of(s)
-        if len(ns) != len(trials):
-            sys.exit(f"size_effect.py: {s}: the trials changed while reading; run it again")
-        for t, n in zip(trials, ns):
-            groups.setdefault((t["device"], n), []).append(t)
+        for t in trials:
+            groups.setdefault((t["device"], t["particles"]), []).append(t)
     if not groups:
         sys.exit("size_effect.py: no trials")
 

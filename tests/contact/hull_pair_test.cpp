@@ -220,6 +220,28 @@ TEST(HullPair, ForceContinuousAsAFaceTilts) {
   EXPECT_GE(transitions, 1);  // it did go from four corners to fewer
 }
 
+/// Expects n contacts of overlap delta along +z (a face lying on a horizontal wall).
+void expect_flat_contacts(const HullContacts& c, int n, double delta) {
+  ASSERT_EQ(c.n, n);
+  for (int i = 0; i < n; ++i) {
+    EXPECT_NEAR(c.c[i].overlap, delta, 1e-15);
+    EXPECT_NEAR(c.c[i].normal.z(), 1.0, 1e-15);
+  }
+}
+
+/// A 10 mm square panel inclined so that its corner q is its highest point (normal 54.7 deg from
+/// z), for a corner pressing up into a face.
+Wall inclined_panel_with_corner(const Vec3& q) {
+  Wall w;
+  w.kind = kWallPanel;
+  w.u = Vec3(1, 0, 1).normalized();
+  w.v = Vec3(-1, 2, 1).normalized();
+  w.normal = w.u.cross(w.v);
+  w.half_u = w.half_v = 5e-3;
+  w.origin = q - w.half_u * w.u - w.half_v * w.v;  // the corner +u +v is q
+  return w;
+}
+
 // A cube face-down on a panel: its four lower corners, each the vertex sphere's contact.
 TEST(HullWall, CubeFaceDownOnAPanel) {
   const double delta = 1e-5;
@@ -227,10 +249,8 @@ TEST(HullWall, CubeFaceDownOnAPanel) {
   HullContacts c;
   HullStats st;
   ASSERT_TRUE(pairs::hull_wall(cube_at(Vec3(0, 0, a / 2 + r - delta)), w, c, st));
-  ASSERT_EQ(c.n, 4);
-  for (int i = 0; i < 4; ++i) {
-    EXPECT_NEAR(c.c[i].overlap, delta, 1e-15);
-    EXPECT_NEAR(c.c[i].normal.z(), 1.0, 1e-15);
+  expect_flat_contacts(c, 4, delta);
+  for (int i = 0; i < c.n; ++i) {
     EXPECT_NEAR(c.c[i].point.z(), -delta / 2, 1e-15);
     EXPECT_NEAR(std::abs(c.c[i].point.x()), a / 2, 1e-15);
   }
@@ -311,12 +331,7 @@ TEST(HullWall, EdgeAcrossAPanelRim) {
 // The same edge across a disk's rim (radius 10 mm, the edge radial): the rim contact is found by
 // the search along the edge, at the rim, of overlap delta.
 TEST(HullWall, EdgeAcrossADiskRim) {
-  Wall w;
-  w.kind = kWallDisk;
-  w.normal = Vec3::UnitZ();
-  w.u = Vec3::UnitX();
-  w.v = Vec3::UnitY();
-  w.radius = 0.01;
+  const Wall w = test::floor_disk(0.01);
   const double delta = 2e-5, e = a / std::sqrt(2.0);
   HullContacts c;
   HullStats st;
@@ -335,13 +350,7 @@ TEST(HullWall, EdgeAcrossADiskRim) {
 TEST(HullWall, PanelCornerIntoAFace) {
   const double delta = 1e-5;
   const Vec3 q(0.2e-3, 0.1e-3, -a / 2 - r + delta);  // the corner, under the face's interior
-  Wall w;
-  w.kind = kWallPanel;
-  w.u = Vec3(1, 0, 1).normalized();
-  w.v = Vec3(-1, 2, 1).normalized();
-  w.normal = w.u.cross(w.v);
-  w.half_u = w.half_v = 5e-3;
-  w.origin = q - w.half_u * w.u - w.half_v * w.v;  // the corner +u +v is q
+  const Wall w = inclined_panel_with_corner(q);
   HullContacts c;
   HullStats st;
   ASSERT_TRUE(pairs::hull_wall(cube_at(Vec3::Zero()), w, c, st));
@@ -364,10 +373,8 @@ TEST(HullWall, FaceOnASmallPanelUnderIt) {
   HullContacts c;
   HullStats st;
   ASSERT_TRUE(pairs::hull_wall(cube_at(Vec3(0, 0, a / 2 + r - delta)), w, c, st));
-  ASSERT_EQ(c.n, 4);
-  for (int i = 0; i < 4; ++i) {
-    EXPECT_NEAR(c.c[i].overlap, delta, 1e-15);
-    EXPECT_NEAR(c.c[i].normal.z(), 1.0, 1e-15);
+  expect_flat_contacts(c, 4, delta);
+  for (int i = 0; i < c.n; ++i) {
     const Vec3 rel = c.c[i].point - w.origin;
     EXPECT_NEAR(std::abs(rel.x()), 0.3e-3, 1e-15);
     EXPECT_NEAR(std::abs(rel.y()), 0.3e-3, 1e-15);
@@ -380,18 +387,11 @@ TEST(HullWall, FaceOnASmallPanelUnderIt) {
 // edge). One contact throughout, no double contact at the edge and no jump: both agree there.
 TEST(HullWall, PanelCornerCrossesAFaceEdgeSmoothly) {
   const double delta = 1e-5;
-  Wall w;
-  w.kind = kWallPanel;
-  w.u = Vec3(1, 0, 1).normalized();
-  w.v = Vec3(-1, 2, 1).normalized();
-  w.normal = w.u.cross(w.v);
-  w.half_u = w.half_v = 5e-3;
   int inside = 0, beyond = 0;
   const int steps = 90;
   for (int i = 0; i <= steps; ++i) {
     const double qx = a / 2 - 0.1e-3 + 0.18e-3 * i / steps;
-    const Vec3 q(qx, 0.1e-3, -a / 2 - r + delta);
-    w.origin = q - w.half_u * w.u - w.half_v * w.v;
+    const Wall w = inclined_panel_with_corner(Vec3(qx, 0.1e-3, -a / 2 - r + delta));
     HullContacts c;
     HullStats st;
     ASSERT_TRUE(pairs::hull_wall(cube_at(Vec3::Zero()), w, c, st)) << "at x = " << qx;

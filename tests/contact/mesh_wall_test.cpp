@@ -69,15 +69,7 @@ Wall device_mesh(const std::string& file) {
 
 /// Device II's analytic plate and cylinder at full size (radius 80 mm), the cylinder spanning
 /// the mesh's height.
-Wall analytic_device_plate() {
-  Wall d;
-  d.kind = kWallDisk;
-  d.normal = Vec3::UnitZ();
-  d.u = Vec3::UnitX();
-  d.v = Vec3::UnitY();
-  d.radius = 0.08;
-  return d;
-}
+Wall analytic_device_plate() { return test::floor_disk(0.08); }
 Wall analytic_device_cylinder(const Wall& mesh) {
   Wall c = analytic_device_plate();
   c.kind = kWallCylinder;

@@ -54,6 +54,18 @@ Wall floor_panel(double half) {
   return w;
 }
 
+Wall floor_disk(double radius) {
+  Wall w;
+  w.name = "floor";
+  w.kind = kWallDisk;
+  w.origin = Vec3::Zero();
+  w.normal = Vec3::UnitZ();
+  w.u = Vec3::UnitX();
+  w.v = Vec3::UnitY();
+  w.radius = radius;
+  return w;
+}
+
 Config tc105_case(const std::string& device) {
   return Config::from_string(builtin_case_text(device == "I" ? "device1" : "device2"), "test case");
 }

@@ -33,6 +33,8 @@ ShapeTemplate clump_template(const std::vector<Vec3>& centres, const std::vector
                              double rho);
 /// A horizontal square panel of half width `half` at z = 0.
 Wall floor_panel(double half = 0.2);
+/// A horizontal disk of the given radius centred at the origin (normal +z, axes x and y).
+Wall floor_disk(double radius);
 /// The built-in case of a device with overrides, as a Config.
 Config tc105_case(const std::string& device = "II");
 /// Pair parameters with given k_n, friction coefficient, restitution (e = 1: no damping).

@@ -560,6 +560,10 @@ void closest_to_rim(const Vec3& p0, const Vec3& p1, const Rim& rim, double* t, V
   pr = on_circle(pe);
 }
 
+/// The wall's point of a wall contact (its point is the middle of the overlap, the wall's surface
+/// half the overlap along the normal from it, as the sphere-wall kernels place it).
+Vec3 wall_point_of(const ContactGeom& g) { return g.point + g.normal * (0.5 * g.overlap); }
+
 /// Whether p lies strictly inside the prism over face f of A's core (its Voronoi region when p
 /// is outside the face's plane).
 bool over_face(const PosedHull& A, std::size_t f, const Vec3& n, const Vec3& p) {
@@ -616,8 +620,7 @@ int rim_into_faces(const PosedHull& A, const Rim* rims, int nr, ContactGeom* c, 
         const bool of_face = vert[j] >= 0 ? in_face(vert[j])
                                           : edge_of[j] >= 0 && in_face(A.g->edges[edge_of[j]][0]) &&
                                                 in_face(A.g->edges[edge_of[j]][1]);
-        const Vec3 wall_point = c[j].point + c[j].normal * (0.5 * c[j].overlap);
-        if (of_face && (wall_point - q).norm() <= 1e-9 * A.r) superseded[j] = true;
+        if (of_face && (wall_point_of(c[j]) - q).norm() <= 1e-9 * A.r) superseded[j] = true;
       }
       ContactGeom& g = c[nc];
       g.normal = -n;  // from the wall into the hull
@@ -701,7 +704,7 @@ bool hull_wall(const PosedHull& A, const Wall& w, HullContacts& out, HullStats& 
       bool seen = false;
       for (int j = 0; j < nc && !seen; ++j)
         seen = edge_of[j] == static_cast<int>(ei) &&
-               (c[j].point + c[j].normal * (0.5 * c[j].overlap) - pr).norm() <= 1e-9 * A.r;
+               (wall_point_of(c[j]) - pr).norm() <= 1e-9 * A.r;
       if (seen) continue;
       if (nc >= kMax) {  // not reached by a hull of kMaxHullVertices; counted if it were
         ++st.dropped;
