@@ -87,6 +87,8 @@ std::string part_file(const std::string& dir, std::int64_t k);
 std::vector<std::string> write_xdmf_files(const std::string& out, std::int64_t trials, bool many);
 
 /// `shapestudy sweep FILE` (apps/sweep.cpp).
-int cmd_sweep(const std::string& file, int workers, bool quiet, bool dry_run, char** argv);
+/// `only`: run just these variations (the merge waits until every trial is done).
+int cmd_sweep(const std::string& file, int workers, bool quiet, bool dry_run,
+              const std::vector<std::string>& only, char** argv);
 
 }  // namespace app

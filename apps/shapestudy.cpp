@@ -526,6 +526,10 @@ int main(int argc, char** argv) {
       ->check(CLI::Range(0, 4096));
   sweep->add_flag("--quiet", sweep_quiet, "Print progress only at the end.");
   sweep->add_flag("--dry-run", sweep_dry, "List the trials and their commands, run nothing.");
+  std::vector<std::string> sweep_only;
+  sweep->add_option("--only", sweep_only,
+                    "Run only the trials of this variation (by name; repeat for several). The "
+                    "others stay for a later run of the same sweep, which merges once all are done.");
   app.require_subcommand(0, 1);
 
   try {
@@ -537,7 +541,7 @@ int main(int argc, char** argv) {
   try {
     if (*info) return cmd_info(io);
     if (*plot) return cmd_plot(plot_in, plot_out, plot_trial);
-    if (*sweep) return cmd_sweep(sweep_file, sweep_workers, sweep_quiet, sweep_dry, argv);
+    if (*sweep) return cmd_sweep(sweep_file, sweep_workers, sweep_quiet, sweep_dry, sweep_only, argv);
     if (*report) {
       if (!rep_dir.empty()) {
         std::cout << ss::io::write_submission(rep_in, rep_dir);

@@ -19,6 +19,7 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
@@ -245,14 +246,25 @@ void merge(const ss::SweepPlan& plan, const std::string& parts) {
 
 }  // namespace
 
-int cmd_sweep(const std::string& file, int workers, bool quiet, bool dry_run, char** argv) {
+int cmd_sweep(const std::string& file, int workers, bool quiet, bool dry_run,
+              const std::vector<std::string>& only, char** argv) {
   ss::SweepPlan plan = ss::read_sweep(file);
   if (workers > 0) plan.workers = workers;
+  for (const auto& v : only)
+    if (std::find(plan.variations.begin(), plan.variations.end(), v) == plan.variations.end()) {
+      std::string names;
+      for (const auto& n : plan.variations) names += (names.empty() ? "'" : ", '") + n + "'";
+      throw ss::ConfigError(file, "--only", "'" + v + "'", "not a variation of this sweep; its variations: " + names);
+    }
+  auto selected = [&](const ss::SweepTrial& t) {
+    return only.empty() || std::find(only.begin(), only.end(), t.variation) != only.end();
+  };
   const Ranks& R = g_ranks;
   if (dry_run) {
     if (R.rank == 0)
       for (const auto& t : plan.trials) {
-        std::cout << "trial " << t.index << " [" << t.variation << "] shapestudy run";
+        std::cout << "trial " << t.index << " [" << t.variation << "]"
+                  << (selected(t) ? "" : " (not selected)") << " shapestudy run";
         for (const auto& a : t.args) std::cout << " '" << a << "'";
         std::cout << "\n";
       }
@@ -269,18 +281,23 @@ int cmd_sweep(const std::string& file, int workers, bool quiet, bool dry_run, ch
   Progress pr;
   pr.total = plan.trials.size();
   std::deque<std::int64_t> queue;
+  std::size_t left_out = 0;  // trials of variations --only did not select, not done yet
   for (const auto& t : plan.trials) {
     if (already_done(parts, t)) {
       ++pr.done;
       ++pr.kept;
-    } else {
+    } else if (selected(t)) {
       queue.push_back(t.index);
+    } else {
+      ++left_out;
     }
   }
+  pr.total -= left_out;
   if (R.rank == 0) {
     std::cout << "sweep       " << plan.trials.size() << " trials (" << plan.variations.size()
               << " variations x " << plan.trials.size() / plan.variations.size() << " seeds)";
     if (pr.kept) std::cout << ", " << pr.kept << " done in an earlier run and kept";
+    if (left_out) std::cout << ", " << left_out << " of variations not selected by --only left for later";
     std::cout << "; " << plan.threads << " thread(s) per trial\n" << std::flush;
   }
   int code = 0;
@@ -297,6 +314,12 @@ int cmd_sweep(const std::string& file, int workers, bool quiet, bool dry_run, ch
     std::cout << "sweep       some trials did not run (see above); the finished ones are kept in "
               << parts << ": run the same sweep again\n";
     return 1;
+  }
+  if (left_out) {
+    std::cout << "sweep       " << left_out << " trials of the variations not selected are still to run: "
+              << "the finished ones are kept in " << parts
+              << "; the same sweep without --only runs the rest and merges\n";
+    return code;
   }
   merge(plan, parts);
   std::filesystem::remove_all(parts);

@@ -143,6 +143,8 @@ def main():
     p.add_argument("--threads", type=int, default=0)
     p.add_argument("--set", action="append", help="extra --set for every run")
     p.add_argument("--reuse", action="store_true", help="reuse result files already in --out")
+    p.add_argument("--calibrate-only", action="store_true",
+                   help="stop after the calibration (the other device is run elsewhere, e.g. a sweep)")
     p.add_argument("--out", default="runs/calibrate")
     p.add_argument("--app", default=str(ROOT / "build" / "release" / "apps" / "shapestudy"))
     a = p.parse_args()
@@ -164,6 +166,13 @@ def main():
     print(f"target: AOR {target:.2f} deg on device {a.device}", flush=True)
     mu, bracketed = calibrate(r, a.device, target, a.lo, a.hi, a.iters, a.tol)
     print(f"calibrated mu_r = {mu:.4f} on device {a.device}" + ("" if bracketed else " (not bracketed)"), flush=True)
+    summary = dict(calibration_device=a.device, target_model=a.target, target_aor=target, mu_r=mu,
+                   bracketed=bracketed, model=a.model, particles=a.particles or "full",
+                   trials=a.trials, runs=r.log)
+    if a.calibrate_only:
+        (r.out / "calibration.json").write_text(json.dumps(summary, indent=2))
+        print(f"summary: {r.out / 'calibration.json'}")
+        return
     sphere_other = r.run(other, "sphere", mu)
     clump_other = r.run(other, a.target)
     summary = dict(calibration_device=a.device, validation_device=other, target_model=a.target,

@@ -19,6 +19,14 @@ into DIR (default runs/compare):
     aor_cost.png                                    case mean +- sd against the mean wall
                                                     time per trial (log): what accuracy costs
     aor_summary.csv                                 the table printed on stdout
+    aor_differences.csv                             with --baseline CASE: every other case
+                                                    minus CASE per device, its standard error
+                                                    and Welch 95 % interval
+
+The summary gives per case n, mean, sd, median, the 95 % confidence interval of the mean
+(Student's t, mean +- t sd / sqrt(n)), min, max and the mean wall time per trial. The
+figures draw the experiment's mean and mean +- sd band and the round-robin DEM's mean and
+mean +- sd band (data/tc105.toml).
 
 A device's figure is drawn only if it has trials.  sd is the sample standard
 deviation (ddof = 1; empty for a case with one trial).  diff_to_exp_deg is the
@@ -46,6 +54,9 @@ from pathlib import Path
 import h5py
 import numpy as np
 
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+from sensitivity import t_quantile  # noqa: E402  (Student's t without SciPy)
+
 PROG = "compare.py"
 DEVICES = ("I", "II")
 DEFAULT_TC105 = Path(__file__).resolve().parent.parent / "data" / "tc105.toml"
@@ -53,8 +64,11 @@ DEFAULT_OUT = Path("runs/compare")
 CSV_NAME = "aor_summary.csv"
 BOX_NAME = "aor_box.png"
 COST_NAME = "aor_cost.png"
-CSV_COLUMNS = ["device", "case", "n", "mean_deg", "sd_deg", "min_deg", "max_deg",
-               "wall_time_mean_s", "diff_to_exp_deg"]
+CSV_COLUMNS = ["device", "case", "n", "mean_deg", "sd_deg", "median_deg", "mean_ci95_lo_deg",
+               "mean_ci95_hi_deg", "min_deg", "max_deg", "wall_time_mean_s", "diff_to_exp_deg"]
+DIFF_NAME = "aor_differences.csv"
+DIFF_COLUMNS = ["device", "case", "baseline", "n", "n_baseline", "diff_deg", "se_deg",
+                "welch_df", "ci95_lo_deg", "ci95_hi_deg"]
 
 
 def hist_name(device: str) -> str:
@@ -250,12 +264,17 @@ class Case:
         wall = np.asarray(self.walls, dtype=float)
         wall = wall[np.isfinite(wall)]
         mean = float(np.mean(th))
+        sd = float(np.std(th, ddof=1)) if self.n > 1 else math.nan
+        half = t_quantile(0.975, self.n - 1) * sd / math.sqrt(self.n) if self.n > 1 else math.nan
         return {
             "device": self.device,
             "case": self.name,
             "n": self.n,
             "mean_deg": mean,
-            "sd_deg": float(np.std(th, ddof=1)) if self.n > 1 else math.nan,
+            "sd_deg": sd,
+            "median_deg": float(np.median(th)),
+            "mean_ci95_lo_deg": mean - half,
+            "mean_ci95_hi_deg": mean + half,
             "min_deg": float(np.min(th)),
             "max_deg": float(np.max(th)),
             "wall_time_mean_s": float(np.mean(wall)) if wall.size else math.nan,
@@ -290,21 +309,66 @@ def _fmt(x, digits: int) -> str:
     return str(x)
 
 
-def write_csv(path: Path, rows: list[dict]) -> None:
-    digits = {"mean_deg": 4, "sd_deg": 4, "min_deg": 4, "max_deg": 4,
-              "wall_time_mean_s": 3, "diff_to_exp_deg": 4}
+def write_csv(path: Path, rows: list[dict], columns: list[str] = CSV_COLUMNS) -> None:
     with open(path, "w", newline="") as fh:
         w = csv.writer(fh)
-        w.writerow(CSV_COLUMNS)
+        w.writerow(columns)
         for r in rows:
-            w.writerow([_fmt(r[c], digits.get(c, 0)) for c in CSV_COLUMNS])
+            w.writerow([_fmt(r[c], 3 if c in ("wall_time_mean_s", "welch_df") else 4)
+                        for c in columns])
+
+
+def differences(by_dev: dict[str, list[Case]], baseline: str) -> list[dict]:
+    """Every case minus the baseline case of the same device: difference of the means, its
+    standard error sqrt(sd_a^2/n_a + sd_b^2/n_b), the Welch-Satterthwaite degrees of freedom and
+    the 95 % interval."""
+    if not any(c.name == baseline for cases in by_dev.values() for c in cases):
+        names = sorted({c.name for cases in by_dev.values() for c in cases})
+        raise InputError(f"--baseline {baseline!r} is not a case (cases: {', '.join(names)})")
+    out = []
+    for dev, cases in by_dev.items():
+        base = next((c for c in cases if c.name == baseline), None)
+        if base is None:
+            warn(f"device {dev} has no case {baseline!r}: no differences for it")
+            continue
+        b = np.asarray(base.thetas, dtype=float)
+        for c in cases:
+            if c is base:
+                continue
+            a = np.asarray(c.thetas, dtype=float)
+            row = {"device": dev, "case": c.name, "baseline": baseline, "n": a.size,
+                   "n_baseline": b.size, "diff_deg": float(a.mean() - b.mean()),
+                   "se_deg": math.nan, "welch_df": math.nan,
+                   "ci95_lo_deg": math.nan, "ci95_hi_deg": math.nan}
+            if a.size > 1 and b.size > 1:
+                ea, eb = a.var(ddof=1) / a.size, b.var(ddof=1) / b.size
+                se = math.sqrt(ea + eb)
+                row["se_deg"] = se
+                if se > 0:
+                    df = (ea + eb) ** 2 / (ea ** 2 / (a.size - 1) + eb ** 2 / (b.size - 1))
+                    half = t_quantile(0.975, df) * se
+                    row.update(welch_df=df, ci95_lo_deg=row["diff_deg"] - half,
+                               ci95_hi_deg=row["diff_deg"] + half)
+            out.append(row)
+    return out
+
+
+def print_differences(rows: list[dict]) -> None:
+    print("\ncase minus baseline, per device (Welch: se = sqrt(sd_a^2/n_a + sd_b^2/n_b))")
+    for r in rows:
+        ci = ("" if not math.isfinite(r["ci95_lo_deg"])
+              else f", 95 % [{r['ci95_lo_deg']:+.2f}, {r['ci95_hi_deg']:+.2f}]")
+        se = "" if not math.isfinite(r["se_deg"]) else f" +- {r['se_deg']:.2f}"
+        print(f"device {r['device']}: {r['case']} - {r['baseline']}: {r['diff_deg']:+.2f}{se} deg"
+              f"{ci} (n {r['n']} / {r['n_baseline']})")
 
 
 def print_table(rows: list[dict], ref: Reference) -> None:
-    heads = ["device", "case", "n", "mean", "sd", "min", "max", "wall/trial [s]", "mean-exp"]
+    heads = ["device", "case", "n", "mean", "sd", "median", "95% lo", "95% hi", "min", "max",
+             "wall/trial [s]", "mean-exp"]
     keys = CSV_COLUMNS
-    digits = {"mean_deg": 2, "sd_deg": 2, "min_deg": 2, "max_deg": 2,
-              "wall_time_mean_s": 1, "diff_to_exp_deg": 2}
+    digits = {k: 2 for k in keys}
+    digits["wall_time_mean_s"] = 1
     body = []
     for r in rows:
         cells = []
@@ -323,7 +387,8 @@ def print_table(rows: list[dict], ref: Reference) -> None:
         return "  ".join(c.ljust(widths[i]) if i in left else c.rjust(widths[i])
                          for i, c in enumerate(cells))
 
-    print("AOR theta [deg] per case (sd: sample sd; mean-exp: case mean minus experiment)")
+    print("AOR theta [deg] per case (sd: sample sd; 95%: interval of the mean, Student's t; "
+          "mean-exp: case mean minus experiment)")
     print(line(heads))
     print("  ".join("-" * w for w in widths))
     for b in body:
@@ -340,6 +405,8 @@ def _reference_artists(ax, ref: Reference, dev: str, vertical: bool) -> None:
     span(m - s, m + s, color="0.6", alpha=0.3, zorder=0,
          label=f"experiment mean $\\pm$ sd ({m:.1f} $\\pm$ {s:.1f}$^\\circ$)")
     line(m, color="black", lw=1.8, zorder=3, label="experiment mean")
+    span(rr - ref.rr_sd[dev], rr + ref.rr_sd[dev], facecolor="none", edgecolor="tab:red",
+         hatch="//", alpha=0.35, lw=0, zorder=0, label="round-robin DEM mean $\\pm$ sd")
     line(rr, color="tab:red", lw=1.5, ls="--", zorder=3,
          label=f"round-robin DEM mean ({rr:.1f}$^\\circ$, sd {ref.rr_sd[dev]:.1f})")
 
@@ -468,6 +535,9 @@ def parse_args(argv: list[str] | None) -> argparse.Namespace:
                    help="show case OLD as NEW (repeatable); cases that end up with the same "
                         "name on one device are pooled, e.g. --rename deviceI-clump=clump "
                         "--rename deviceII-clump=clump")
+    p.add_argument("--baseline", metavar="CASE",
+                   help="also give every other case minus CASE per device, with its standard "
+                        f"error and Welch 95 %% interval (printed and in {DIFF_NAME})")
     args = p.parse_args(argv)
     args.rename_map = {}
     for item in args.rename:
@@ -487,6 +557,7 @@ def run(args: argparse.Namespace) -> None:
     if not trials:
         raise InputError(f"no usable trial (with /measure/aor) in {len(files)} file(s)")
     by_dev = group_cases(trials, args.by, args.rename_map)
+    diffs = differences(by_dev, args.baseline) if args.baseline else None
 
     try:
         args.out.mkdir(parents=True, exist_ok=True)
@@ -512,7 +583,13 @@ def run(args: argparse.Namespace) -> None:
     if plot_cost(args.out / COST_NAME, by_dev, ref):
         written.append(args.out / COST_NAME)
 
+    if diffs is not None:
+        write_csv(args.out / DIFF_NAME, diffs, DIFF_COLUMNS)
+        written.append(args.out / DIFF_NAME)
+
     print_table(rows, ref)
+    if diffs:
+        print_differences(diffs)
     print(f"{len(trials)} trial(s) from {len(files)} file(s); wrote "
           + ", ".join(str(w) for w in written))
 

@@ -242,6 +242,54 @@ class CompareTest(unittest.TestCase):
         self.assertFalse((out / "aor_hist_device_II.png").exists())
         self.assertEqual({k[0] for k in self.read_csv(out / "aor_summary.csv")}, {"I"})
 
+    def test_median_and_interval_of_the_mean(self):
+        rows = self.read_csv(self.out / "aor_summary.csv")
+        # Student's t, 97.5 % quantile, from a printed table: df = 4 (n = 5) and df = 3 (n = 4).
+        t975 = {4: 2.776445, 3: 3.182446}
+        for key, th in ((("I", "clump"), SINGLE[("I", "clump", "")]),
+                        (("I", "potential"), SINGLE[("I", "potential", "")])):
+            th = np.asarray(th)
+            half = t975[th.size - 1] * np.std(th, ddof=1) / np.sqrt(th.size)
+            with self.subTest(case=key):
+                self.assertAlmostEqual(float(rows[key]["median_deg"]), np.median(th), places=3)
+                self.assertAlmostEqual(float(rows[key]["mean_ci95_lo_deg"]), th.mean() - half,
+                                       places=3)
+                self.assertAlmostEqual(float(rows[key]["mean_ci95_hi_deg"]), th.mean() + half,
+                                       places=3)
+
+    def test_baseline_differences_welch(self):
+        # Two cases of equal size and equal spread: the Welch degrees of freedom are then
+        # exactly 2 (n - 1) = 8, whose t quantile is tabled (2.306004); se = sqrt(2 var / n).
+        data = self.tmp / "welch"
+        data.mkdir(exist_ok=True)
+        base = np.array([40.0, 41.0, 42.0, 43.0, 44.0])
+        shifted = np.array([47.0, 43.0, 46.0, 44.0, 45.0])   # the same values + 3, reordered
+        for label, vals in (("clump", base), ("potential", shifted)):
+            for i, th in enumerate(vals):
+                with h5py.File(data / f"{label}_{i}.h5", "w") as fh:
+                    write_trial(fh, device="I", shape=label, label=label, seed=i + 1, theta=th,
+                                wall=10.0)
+        out = self.tmp / "out_welch"
+        res = self.run_compare("--out", str(out), "--baseline", "clump", str(data / "*.h5"))
+        self.assertEqual(res.returncode, 0, res.stderr)
+        with open(out / "aor_differences.csv", newline="") as fh:
+            rows = list(csv.DictReader(fh))
+        self.assertEqual(len(rows), 1)
+        r = rows[0]
+        self.assertEqual((r["device"], r["case"], r["baseline"]), ("I", "potential", "clump"))
+        se = np.sqrt(2 * 2.5 / 5)   # var of 40..44 is 2.5
+        self.assertAlmostEqual(float(r["diff_deg"]), 3.0, places=4)
+        self.assertAlmostEqual(float(r["se_deg"]), se, places=4)
+        self.assertAlmostEqual(float(r["welch_df"]), 8.0, places=3)
+        self.assertAlmostEqual(float(r["ci95_lo_deg"]), 3.0 - 2.306004 * se, places=3)
+        self.assertAlmostEqual(float(r["ci95_hi_deg"]), 3.0 + 2.306004 * se, places=3)
+        self.assertIn("potential - clump: +3.00", res.stdout)
+
+    def test_baseline_must_be_a_case(self):
+        res = self.run_compare("--out", str(self.tmp / "out_bad"), "--baseline", "cube",
+                               str(self.data / "*.h5"))
+        self.assert_bad(res, "--baseline", "cube", "clump")
+
     # ------------------------------------------------------------------ bad input
 
     def assert_bad(self, res: subprocess.CompletedProcess, *fragments: str) -> None:

@@ -204,6 +204,31 @@ class Sweep(unittest.TestCase):
         for g, ref in zip(got, self.reference):
             self.assertEqual(g[1:], ref[1:])
 
+    def test_only_runs_one_variation_and_the_rest_later(self):
+        out = self.tmp / "only.h5"
+        sf = self.tmp / "only.toml"
+        sf.write_text(SWEEP.format(out=out))
+        parts = Path(str(out) + ".parts")
+        r = subprocess.run([APP, "sweep", str(sf), "--only", "wall 20 mm/s"], capture_output=True,
+                           text=True, env=ENV)
+        self.assertEqual(r.returncode, 0, r.stdout + r.stderr)
+        self.assertIn("2 of variations not selected by --only left for later", r.stdout)
+        self.assertFalse(out.exists(), "merged before every trial ran")
+        with h5py.File(parts / "trial-002.h5", "r") as f:  # variation 2, seed 1
+            self.assertEqual(f["bodies/final/position"][:].tobytes(), self.reference[2][4])
+        self.assertEqual(sorted(x.name for x in parts.glob("*.spec")), ["trial-002.spec", "trial-003.spec"])
+        r = subprocess.run([APP, "sweep", str(sf)], capture_output=True, text=True, env=ENV)
+        self.assertEqual(r.returncode, 0, r.stdout + r.stderr)
+        self.assertIn("2 done in an earlier run and kept", r.stdout)
+        self.assertEqual(results(out), self.reference)
+
+    def test_only_names_a_variation(self):
+        r = subprocess.run([APP, "sweep", str(self.file), "--only", "wall 30 mm/s"], capture_output=True,
+                           text=True, env=ENV)
+        self.assertEqual(r.returncode, 2, r.stdout + r.stderr)
+        for frag in ("--only", "wall 30 mm/s", "'wall 43 mm/s', 'wall 20 mm/s'"):
+            self.assertIn(frag, r.stderr)
+
     def test_bad_variation_is_refused_before_running(self):
         sf = self.tmp / "bad.toml"
         sf.write_text(SWEEP.format(out=self.tmp / "bad.h5").replace("device.wall_speed=0.02", "device.wall_sped=0.02"))
