@@ -27,6 +27,9 @@ add_test(NAME scripts_device_meshes
 set_tests_properties(scripts_device_meshes PROPERTIES ENVIRONMENT OMP_NUM_THREADS=1 TIMEOUT 600)
 
 find_program(SS_MPIRUN mpirun)
+add_test(NAME scripts_accuracy_front
+         COMMAND /usr/bin/python3 ${CMAKE_SOURCE_DIR}/tests/scripts/test_accuracy_front.py
+                 $<TARGET_FILE:shapestudy>)
 add_test(NAME scripts_sweep
          COMMAND /usr/bin/python3 ${CMAKE_SOURCE_DIR}/tests/scripts/test_sweep.py
                  $<TARGET_FILE:shapestudy> ${SS_MPIRUN})
