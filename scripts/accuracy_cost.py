@@ -32,7 +32,10 @@ import numpy as np
 
 ROOT = Path(__file__).resolve().parent.parent
 
-IMPACT_CASE = """
+# A custom scene of the TC105 particle without gravity, the normal spring and dashpot alone (no
+# tangential force): a plate and a body are appended for the impact; scripts/accuracy_front.py
+# appends its own still bodies.
+FREE_CASE = """
 [run]
 device = "custom"
 shape = "{shape}"
@@ -41,7 +44,7 @@ sphere_radius = "tc105:particle.sphere_radius"
 sphere_centres = "tc105:particle.sphere_centres"
 density = "tc105:particle.density"
 [contact]
-tangential = "none"           # normal restitution only
+tangential = "none"
 kt_over_kn = 0.8235
 shear_modulus = "tc105:material.resin_stiffness.shear_modulus"
 [contact.particle_particle]
@@ -57,7 +60,11 @@ g = [0.0, 0.0, 0.0]
 [rest]
 speed = 0.005
 [scene]
-duration = 0.01
+duration = {duration}
+"""
+
+IMPACT_SPEED = 0.5  # m/s, onto the plate
+IMPACT_CASE = FREE_CASE.replace("{duration}", "0.01") + f"""
 [[scene.walls]]
 name = "plate"
 kind = "panel"
@@ -66,7 +73,7 @@ normal = [0.0, 0.0, 1.0]
 half_size = [0.05, 0.05]
 [[scene.bodies]]
 position = [0.0, 0.0, 0.0045]
-velocity = [0.0, 0.0, -0.5]
+velocity = [0.0, 0.0, {-IMPACT_SPEED}]
 """
 
 
@@ -138,7 +145,7 @@ def main():
             with h5py.File(imp, "r") as f:
                 vz = float(f["bodies/final/velocity"][0, 2])
                 e_case = tomllib.loads((ROOT / "data" / "tc105.toml").read_text())["material"]["acrylic_resin"]["restitution"]
-                e_err = abs(vz / 0.5 - e_case) / e_case
+                e_err = abs(vz / IMPACT_SPEED - e_case) / e_case
             # device runs
             res = out / f"device{a.device}-{a.shape}-{v}.h5"
             run([a.app, "--device", a.device, "--shape", a.shape, "--particles", str(a.particles),

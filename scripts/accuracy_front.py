@@ -54,41 +54,13 @@ import numpy as np
 HERE = Path(__file__).resolve().parent
 ROOT = HERE.parent
 sys.path.insert(0, str(HERE))
-from accuracy_cost import IMPACT_CASE  # noqa: E402
+from accuracy_cost import FREE_CASE, IMPACT_CASE, IMPACT_SPEED  # noqa: E402
 from sensitivity import read_trials, stats, welch  # noqa: E402
 
 BENCHMARK = ROOT / "data" / "tc105.toml"
 
-# A still scene without gravity; bodies and walls are appended.
-STILL_CASE = """
-[run]
-device = "custom"
-shape = "{shape}"
-[particle]
-sphere_radius = "tc105:particle.sphere_radius"
-sphere_centres = "tc105:particle.sphere_centres"
-density = "tc105:particle.density"
-[contact]
-tangential = "none"           # the normal spring alone (a still step has no tangential force anyway)
-kt_over_kn = 0.8235
-shear_modulus = "tc105:material.resin_stiffness.shear_modulus"
-[contact.particle_particle]
-kn = "tc105:material.resin_stiffness.normal_spring"
-friction_deg = "tc105:material.resin_resin.static_friction_deg"
-restitution = "tc105:material.resin_resin.restitution"
-[contact.particle_wall]
-kn = "tc105:material.resin_stiffness.normal_spring"
-friction_deg = "tc105:material.acrylic_resin.static_friction_deg"
-restitution = "tc105:material.acrylic_resin.restitution"
-[gravity]
-g = [0.0, 0.0, 0.0]
-[rest]
-speed = 0.005
-[scene]
-duration = 1e-12              # one step
-"""
+STILL_CASE = FREE_CASE.replace("{duration}", "1e-12")  # one step
 
-IMPACT_SPEED = 0.5  # m/s, the speed of scripts/accuracy_cost.py's impact scene
 SPACING = 0.03  # m between the pairs (or bodies over the plate): far beyond a particle's size
 
 
