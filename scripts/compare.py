@@ -65,7 +65,7 @@ CSV_NAME = "aor_summary.csv"
 BOX_NAME = "aor_box.png"
 COST_NAME = "aor_cost.png"
 CSV_COLUMNS = ["device", "case", "n", "mean_deg", "sd_deg", "median_deg", "mean_ci95_lo_deg",
-               "mean_ci95_hi_deg", "min_deg", "max_deg", "wall_time_mean_s", "diff_to_exp_deg"]
+               "mean_ci95_hi_deg", "mean_top_deg", "min_deg", "max_deg", "wall_time_mean_s", "diff_to_exp_deg"]
 DIFF_NAME = "aor_differences.csv"
 DIFF_COLUMNS = ["device", "case", "baseline", "n", "n_baseline", "diff_deg", "se_deg",
                 "welch_df", "ci95_lo_deg", "ci95_hi_deg"]
@@ -128,6 +128,7 @@ class Trial:
     seed: int | None
     theta: float
     wall_time: float
+    theta_top: float = math.nan  # to the top of the apex sphere (theta_top_deg), where stored
 
     def where(self) -> str:
         return f"{self.file} (trial {self.trial})" if self.trial else self.file
@@ -193,7 +194,8 @@ def _read_trial(grp, file: str, trial: str) -> Trial | None:
         warn(f"{where}: /measure/aor theta_deg is not a finite number, skipped")
         return None
     return Trial(file=file, trial=trial, device=device, shape=shape, label=label, seed=seed,
-                 theta=theta, wall_time=_float_attr(attrs, "wall_time_s"))
+                 theta=theta, wall_time=_float_attr(attrs, "wall_time_s"),
+                 theta_top=_float_attr(aor.attrs, "theta_top_deg"))
 
 
 def read_file(path: str) -> list[Trial]:
@@ -254,6 +256,7 @@ class Case:
     name: str
     thetas: list[float] = field(default_factory=list)
     walls: list[float] = field(default_factory=list)
+    tops: list[float] = field(default_factory=list)
 
     @property
     def n(self) -> int:
@@ -263,6 +266,8 @@ class Case:
         th = np.asarray(self.thetas, dtype=float)
         wall = np.asarray(self.walls, dtype=float)
         wall = wall[np.isfinite(wall)]
+        top = np.asarray(self.tops, dtype=float)
+        top = top[np.isfinite(top)]
         mean = float(np.mean(th))
         sd = float(np.std(th, ddof=1)) if self.n > 1 else math.nan
         half = t_quantile(0.975, self.n - 1) * sd / math.sqrt(self.n) if self.n > 1 else math.nan
@@ -275,6 +280,7 @@ class Case:
             "median_deg": float(np.median(th)),
             "mean_ci95_lo_deg": mean - half,
             "mean_ci95_hi_deg": mean + half,
+            "mean_top_deg": float(np.mean(top)) if top.size == self.n else math.nan,
             "min_deg": float(np.min(th)),
             "max_deg": float(np.max(th)),
             "wall_time_mean_s": float(np.mean(wall)) if wall.size else math.nan,
@@ -293,6 +299,7 @@ def group_cases(trials: list[Trial], by: str,
         case = cases.setdefault((t.device, name), Case(t.device, name))
         case.thetas.append(t.theta)
         case.walls.append(t.wall_time)
+        case.tops.append(t.theta_top)
     out: dict[str, list[Case]] = {}
     for dev in DEVICES:
         lst = sorted((c for (d, _), c in cases.items() if d == dev), key=lambda c: c.name)
@@ -364,7 +371,7 @@ def print_differences(rows: list[dict]) -> None:
 
 
 def print_table(rows: list[dict], ref: Reference) -> None:
-    heads = ["device", "case", "n", "mean", "sd", "median", "95% lo", "95% hi", "min", "max",
+    heads = ["device", "case", "n", "mean", "sd", "median", "95% lo", "95% hi", "top", "min", "max",
              "wall/trial [s]", "mean-exp"]
     keys = CSV_COLUMNS
     digits = {k: 2 for k in keys}
@@ -387,8 +394,9 @@ def print_table(rows: list[dict], ref: Reference) -> None:
         return "  ".join(c.ljust(widths[i]) if i in left else c.rjust(widths[i])
                          for i, c in enumerate(cells))
 
-    print("AOR theta [deg] per case (sd: sample sd; 95%: interval of the mean, Student's t; "
-          "mean-exp: case mean minus experiment)")
+    print("AOR theta [deg] per case, apex sphere centre (sd: sample sd; 95%: interval of the mean, "
+          "Student's t; top: mean to the top of the apex sphere; mean-exp: case mean minus "
+          "experiment)")
     print(line(heads))
     print("  ".join("-" * w for w in widths))
     for b in body:

@@ -33,6 +33,7 @@ SINGLE = {
 SWEEP = {  # all in one sweep file, each trial with label "clump dt=0.2"
     ("II", "clump", "clump dt=0.2"): [33.1, 34.9, 35.5, 32.8, 36.2, 34.0],
 }
+TOP_OFFSET = 1.5   # theta_top_deg - theta_deg of every fixture trial
 SWEEP_FAILED_TRIAL = "006"   # a trial of the sweep without /measure/aor
 FAILED_SINGLE = "single_failed.h5"
 
@@ -64,6 +65,7 @@ def write_trial(grp: h5py.Group, *, device: str, shape: str, label: str, seed: i
     aor = grp.create_group("measure/aor")
     aor.attrs["theta_deg"] = float(theta)
     aor.attrs["theta_body_deg"] = float(theta) - 1.0
+    aor.attrs["theta_top_deg"] = float(theta) + TOP_OFFSET
     aor.attrs["apex"] = np.array([0.0, 0.0, 0.05])
     if device == "II":
         ti = theta + np.sin(np.deg2rad(np.arange(360.0)))
@@ -152,6 +154,7 @@ class CompareTest(unittest.TestCase):
                 self.assertAlmostEqual(float(r["mean_deg"]), np.mean(th), places=3)
                 self.assertAlmostEqual(float(r["sd_deg"]), np.std(th, ddof=1), places=3)
                 self.assertAlmostEqual(float(r["min_deg"]), np.min(th), places=3)
+                self.assertAlmostEqual(float(r["mean_top_deg"]), np.mean(th) + TOP_OFFSET, places=3)
                 self.assertAlmostEqual(float(r["max_deg"]), np.max(th), places=3)
                 self.assertAlmostEqual(float(r["wall_time_mean_s"]), np.mean(wl), places=2)
                 exp_mean = self.tc105["experiment"][f"device_{key[0]}_mean_deg"]
