@@ -264,7 +264,7 @@ def plot(rows, baseline, png, title):
                 continue
             if v < 0:  # a lower bound: open marker, arrow up
                 ax[0].scatter(x, -v, marker=mk, facecolors="none", edgecolors=c, s=40, zorder=4)
-                ax[0].annotate("", xy=(x, -v * 6), xytext=(x, -v),
+                ax[0].annotate("", xy=(x, -v * 3), xytext=(x, -v),
                                arrowprops={"arrowstyle": "->", "color": c}, zorder=4)
             else:
                 ax[0].scatter(x, max(v, floor), marker=mk, color=c, s=40, zorder=4)
@@ -273,6 +273,8 @@ def plot(rows, baseline, png, title):
         front = pareto(pts)
         ax[0].step([pts[i][0] for i in front], [pts[i][1] for i in front], where="post",
                    color="k", lw=1.2, zorder=3, label="Pareto front (largest of the three)")
+    ax[0].axhline(floor, color="0.5", ls=":", lw=1, zorder=1,
+                  label=f"exact to rounding (drawn at {floor:g})")
     ax[0].set_yscale("log")
     ax[0].set_ylabel("single-contact error, relative (o pair, s plate, ^ impact; open: at least)")
     pts = []
