@@ -47,6 +47,7 @@ import glob
 import math
 import os
 import sys
+import textwrap
 import tomllib
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -470,8 +471,8 @@ def plot_box(path: Path, by_dev: dict[str, list[Case]], ref: Reference) -> None:
         for p, c in zip(pos, cases):
             jitter = rng.uniform(-0.12, 0.12, size=c.n)
             ax.plot(p + jitter, c.thetas, "o", ms=3.5, color="tab:blue", alpha=0.6, zorder=5)
-        ax.set_xticks(pos, [f"{c.name}\n(n={c.n})" for c in cases],
-                      rotation=20 if len(cases) > 3 else 0, fontsize="small")
+        ax.set_xticks(pos, [textwrap.fill(c.name, 16) + f"\n(n={c.n})" for c in cases],
+                      rotation=20 if len(cases) > 4 else 0, fontsize="small")
         ax.set_xlim(0.4, len(cases) + 0.6)
         ax.set_xlabel("case")
         ax.set_ylabel("angle of repose $\\theta$ [deg]")
