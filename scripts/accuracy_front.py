@@ -273,6 +273,8 @@ def plot(rows, baseline, png, title):
         front = pareto(pts)
         ax[0].step([pts[i][0] for i in front], [pts[i][1] for i in front], where="post",
                    color="k", lw=1.2, zorder=3, label="Pareto front (largest of the three)")
+        ax[0].scatter([pts[i][0] for i in front], [pts[i][1] for i in front], s=160,
+                      facecolors="none", edgecolors="k", lw=1.2, zorder=5)
     ax[0].axhline(floor, color="0.5", ls=":", lw=1, zorder=1,
                   label=f"exact to rounding (drawn at {floor:g})")
     ax[0].set_yscale("log")
@@ -287,7 +289,9 @@ def plot(rows, baseline, png, title):
     if pts:
         front = pareto(pts)
         ax[1].step([pts[i][0] for i in front], [pts[i][1] for i in front], where="post",
-                   color="k", lw=1.2, zorder=3, label="Pareto front")
+                   color="k", lw=1.2, zorder=3)
+        ax[1].scatter([pts[i][0] for i in front], [pts[i][1] for i in front], s=160,
+                      facecolors="none", edgecolors="k", lw=1.2, zorder=5, label="on the Pareto front")
     ax[1].set_ylabel(f"|AOR - AOR of {baseline}| (deg), bar: standard error")
     for a in ax:
         a.set_xscale("log")
