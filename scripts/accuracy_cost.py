@@ -19,7 +19,6 @@ import csv
 import math
 import subprocess
 import sys
-import tempfile
 import tomllib
 from pathlib import Path
 
@@ -88,6 +87,23 @@ def run(cmd):
         fail(f"{' '.join(cmd)} failed:\n{r.stdout}{r.stderr}")
 
 
+def impact_restitution_error(app, shape, sets, result, extra=()):
+    """Relative error of the normal restitution of IMPACT_CASE's particle (representation
+    `shape`, `--set` overrides `sets`) against the case's particle-wall restitution
+    (data/tc105.toml); the run's result is written to `result`."""
+    case = Path(str(result) + ".toml")
+    case.write_text(IMPACT_CASE.format(shape=shape))
+    cmd = [app, "--case", str(case), "--quiet", "--threads", "1", "--out", str(result), *extra]
+    for s in sets:
+        cmd += ["--set", s]
+    run(cmd)
+    case.unlink()
+    with h5py.File(result, "r") as f:
+        vz = float(f["bodies/final/velocity"][0, 2])
+    e_case = tomllib.loads((ROOT / "data" / "tc105.toml").read_text())["material"]["acrylic_resin"]["restitution"]
+    return abs(vz / IMPACT_SPEED - e_case) / e_case
+
+
 def plot(rows, a, out):
     fig, ax = plt.subplots(1, 2, figsize=(10, 4))
     for r in rows:
@@ -134,36 +150,28 @@ def main():
     ref_value = a.reference or a.values[0]
     extra = ["--force"] if a.force else []
     rows = []
-    with tempfile.TemporaryDirectory() as d:
-        case = Path(d) / "impact.toml"
-        case.write_text(IMPACT_CASE.format(shape=a.impact_shape))
-        for v in a.values:
-            # single contact
-            imp = out / f"impact-{a.impact_shape}-{v}.h5"
-            run([a.app, "--case", str(case), "--set", f"{a.knob}={v}", "--quiet", "--threads", "1",
-                 "--out", str(imp), *extra])
-            with h5py.File(imp, "r") as f:
-                vz = float(f["bodies/final/velocity"][0, 2])
-                e_case = tomllib.loads((ROOT / "data" / "tc105.toml").read_text())["material"]["acrylic_resin"]["restitution"]
-                e_err = abs(vz / IMPACT_SPEED - e_case) / e_case
-            # device runs
-            res = out / f"device{a.device}-{a.shape}-{v}.h5"
-            run([a.app, "--device", a.device, "--shape", a.shape, "--particles", str(a.particles),
-                 "--trials", str(a.trials), "--threads", str(a.threads), "--quiet",
-                 "--set", f"{a.knob}={v}", "--set", f'run.label="{a.knob}={v}"', "--out", str(res), *extra])
-            th, wall, steps = [], [], []
-            with h5py.File(res, "r") as f:
-                groups = [f] if "run" in f else [f["trials"][k] for k in sorted(f["trials"])]
-                for g in groups:
-                    if "measure/aor" in g:
-                        th.append(float(g["measure/aor"].attrs["theta_deg"]))
-                    wall.append(float(g["run"].attrs["wall_time_s"]))
-                    steps.append(int(g["run"].attrs["steps"]))
-            rows.append(dict(value=v, restitution_rel_error=e_err, aor_mean=float(np.mean(th)),
-                             aor_sd=float(np.std(th, ddof=1)) if len(th) > 1 else float("nan"),
-                             wall_per_trial_s=float(np.mean(wall)),
-                             wall_per_step_ms=1e3 * float(np.sum(wall)) / float(np.sum(steps))))
-            print(rows[-1], flush=True)
+    for v in a.values:
+        # single contact
+        e_err = impact_restitution_error(a.app, a.impact_shape, [f"{a.knob}={v}"],
+                                         out / f"impact-{a.impact_shape}-{v}.h5", extra)
+        # device runs
+        res = out / f"device{a.device}-{a.shape}-{v}.h5"
+        run([a.app, "--device", a.device, "--shape", a.shape, "--particles", str(a.particles),
+             "--trials", str(a.trials), "--threads", str(a.threads), "--quiet",
+             "--set", f"{a.knob}={v}", "--set", f'run.label="{a.knob}={v}"', "--out", str(res), *extra])
+        th, wall, steps = [], [], []
+        with h5py.File(res, "r") as f:
+            groups = [f] if "run" in f else [f["trials"][k] for k in sorted(f["trials"])]
+            for g in groups:
+                if "measure/aor" in g:
+                    th.append(float(g["measure/aor"].attrs["theta_deg"]))
+                wall.append(float(g["run"].attrs["wall_time_s"]))
+                steps.append(int(g["run"].attrs["steps"]))
+        rows.append(dict(value=v, restitution_rel_error=e_err, aor_mean=float(np.mean(th)),
+                         aor_sd=float(np.std(th, ddof=1)) if len(th) > 1 else float("nan"),
+                         wall_per_trial_s=float(np.mean(wall)),
+                         wall_per_step_ms=1e3 * float(np.sum(wall)) / float(np.sum(steps))))
+        print(rows[-1], flush=True)
     ref = next(r for r in rows if r["value"] == ref_value)
     for r in rows:
         r["aor_error_deg"] = abs(r["aor_mean"] - ref["aor_mean"])

@@ -54,7 +54,7 @@ import numpy as np
 HERE = Path(__file__).resolve().parent
 ROOT = HERE.parent
 sys.path.insert(0, str(HERE))
-from accuracy_cost import FREE_CASE, IMPACT_CASE, IMPACT_SPEED  # noqa: E402
+from accuracy_cost import FREE_CASE, IMPACT_SPEED, impact_restitution_error  # noqa: E402
 from sensitivity import read_trials, stats, welch  # noqa: E402
 
 BENCHMARK = ROOT / "data" / "tc105.toml"
@@ -122,6 +122,7 @@ class Still:
             owner = f["spheres/body"][:]
             m = float(f["run"].attrs["particle_mass"])
             dt = float(f["run"].attrs["dt"])
+        self.mass = m
         rel = [sph[owner == b] - pos[b] for b in range(len(bodies))]
         return rel, m * vel / dt
 
@@ -141,6 +142,19 @@ def pair_overlaps(ca, cb, r):
 def rms_relative(force, want):
     return math.sqrt(np.mean([np.square(np.linalg.norm(f - w) / np.linalg.norm(w))
                               for f, w in zip(force, want)]))
+
+
+def error_or_bound(forces, want, delta, what):
+    """RMS relative error of the forces a still step gives against `want`; where the program
+    refuses the start (a convex representation in a concave pose overlaps far deeper than the
+    spheres), minus the bound (overlap - delta) / delta from the overlap it names: reported as a
+    bound, not hidden."""
+    try:
+        return rms_relative(forces(), want)
+    except Refused as e:
+        b = bound_from(e, delta)
+        print(f"  {what} poses refused ({e}): worst pose error at least {b:.3g}", flush=True)
+        return -b
 
 
 def contact_errors(app, shape, sets, poses, seed, r, kn, deltas, work):
@@ -165,14 +179,8 @@ def contact_errors(app, shape, sets, poses, seed, r, kn, deltas, work):
             bodies_a.append((xa, q[2 * k]))
             bodies_b.append((xb, q[2 * k + 1]))
             want.append(sum(kn * ov * n for ov, n in pair_overlaps(rel[k] + xa, rel[poses + k] + xb, r)))
-        try:
-            pair = rms_relative(still.step(bodies_a + bodies_b)[1][:poses], want)
-        except Refused as e:
-            # A convex representation overlaps far deeper than the spheres where they meet in a
-            # concave pose, and the program refuses such a start: the worst pose's error is at
-            # least (its overlap - delta) / delta. Reported as a bound, not hidden.
-            pair = -bound_from(e, delta)
-            print(f"  {shape}: pair poses refused ({e}): worst pose error at least {-pair:.3g}", flush=True)
+        pair = error_or_bound(lambda: still.step(bodies_a + bodies_b)[1][:poses], want, delta,
+                              f"{shape}: pair")
         # Particle against a plate at z = 0: the lowest sphere delta below its surface.
         bodies, want = [], []
         for k in range(poses):
@@ -180,11 +188,8 @@ def contact_errors(app, shape, sets, poses, seed, r, kn, deltas, work):
             bodies.append(((0.0, SPACING * k, z), q[2 * k]))
             depth = np.clip(r - (z + rel[k][:, 2]), 0.0, None)
             want.append(np.array([0.0, 0.0, kn * depth.sum()]))
-        try:
-            plate = rms_relative(still.step(bodies, plate_toml(poses))[1], want)
-        except Refused as e:
-            plate = -bound_from(e, delta)
-            print(f"  {shape}: plate poses refused ({e}): worst pose error at least {-plate:.3g}", flush=True)
+        plate = error_or_bound(lambda: still.step(bodies, plate_toml(poses))[1], want, delta,
+                               f"{shape}: plate")
         out[delta] = (pair, plate)
     return out
 
@@ -192,8 +197,7 @@ def contact_errors(app, shape, sets, poses, seed, r, kn, deltas, work):
 def particle_mass(app, shape, sets, work):
     still = Still(app, shape, sets, work)
     still.step([((0.0, 0.0, 0.0), (1.0, 0.0, 0.0, 0.0))])
-    with h5py.File(work / f"still{still.k}.h5", "r") as f:
-        return float(f["run"].attrs["particle_mass"])
+    return still.mass
 
 
 def bound_from(refusal, delta0):
@@ -214,19 +218,6 @@ def pair_separations(rel, poses, s):
         out.append(max(dx + math.sqrt(s * s - dy * dy - dz * dz)
                        for dx, dy, dz in (a - b for a in ra for b in rb) if dy * dy + dz * dz < s * s))
     return out
-
-
-def restitution_error(app, sets, e_case, work):
-    case = work / "impact.toml"
-    case.write_text(IMPACT_CASE.format(shape="sphere"))
-    out = work / "impact.h5"
-    cmd = [app, "--case", str(case), "--quiet", "--threads", "1", "--out", str(out)]
-    for s in sets:
-        cmd += ["--set", s]
-    run(cmd)
-    with h5py.File(out, "r") as f:
-        vz = float(f["bodies/final/velocity"][0, 2])
-    return abs(vz / IMPACT_SPEED - e_case) / e_case
 
 
 def fmt_err(v):
@@ -344,7 +335,6 @@ def main():
     r_s = float(bench["particle"]["sphere_radius"])
     kn = float(bench["material"]["resin_stiffness"]["normal_spring"])
     delta_rest = float(bench["material"]["resin_stiffness"]["representative_force"]) / kn
-    e_case = float(bench["material"]["acrylic_resin"]["restitution"])
     base_shape = top.get("shape", "clump")
 
     def resolve(v):
@@ -377,7 +367,7 @@ def main():
         with tempfile.TemporaryDirectory() as d:
             ce = contact_errors(a.app, shape, geom_sets, a.poses, a.seed, r_s, kn,
                                 (delta_rest, delta_imp), Path(d))
-            e_imp = restitution_error(a.app, time_sets, e_case, Path(d))
+            e_imp = impact_restitution_error(a.app, "sphere", time_sets, Path(d) / "impact.h5")
         (pair_r, plate_r), (pair, plate) = (ce[delta_rest], ce[delta_imp]) if ce else ((None, None),) * 2
         mine = [t for t in ok if t["variation"] == v["name"]]
         st = stats([t["theta"] for t in mine])

@@ -56,7 +56,7 @@ import h5py
 import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
-from sensitivity import t_quantile  # noqa: E402  (Student's t without SciPy)
+from sensitivity import stats, t_quantile, welch, welch_df  # noqa: E402  (Student's t without SciPy)
 
 PROG = "compare.py"
 DEVICES = ("I", "II")
@@ -339,24 +339,15 @@ def differences(by_dev: dict[str, list[Case]], baseline: str) -> list[dict]:
         if base is None:
             warn(f"device {dev} has no case {baseline!r}: no differences for it")
             continue
-        b = np.asarray(base.thetas, dtype=float)
+        b = stats(base.thetas)
         for c in cases:
             if c is base:
                 continue
-            a = np.asarray(c.thetas, dtype=float)
-            row = {"device": dev, "case": c.name, "baseline": baseline, "n": a.size,
-                   "n_baseline": b.size, "diff_deg": float(a.mean() - b.mean()),
-                   "se_deg": math.nan, "welch_df": math.nan,
-                   "ci95_lo_deg": math.nan, "ci95_hi_deg": math.nan}
-            if a.size > 1 and b.size > 1:
-                ea, eb = a.var(ddof=1) / a.size, b.var(ddof=1) / b.size
-                se = math.sqrt(ea + eb)
-                row["se_deg"] = se
-                if se > 0:
-                    df = (ea + eb) ** 2 / (ea ** 2 / (a.size - 1) + eb ** 2 / (b.size - 1))
-                    half = t_quantile(0.975, df) * se
-                    row.update(welch_df=df, ci95_lo_deg=row["diff_deg"] - half,
-                               ci95_hi_deg=row["diff_deg"] + half)
+            a = stats(c.thetas)
+            d, se, half = welch(b, a)
+            row = {"device": dev, "case": c.name, "baseline": baseline, "n": a[0],
+                   "n_baseline": b[0], "diff_deg": d, "se_deg": se, "welch_df": welch_df(b, a),
+                   "ci95_lo_deg": d - half, "ci95_hi_deg": d + half}
             out.append(row)
     return out
 

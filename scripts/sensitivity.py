@@ -94,16 +94,21 @@ def stats(values):
     return n, mean, sd, sd / math.sqrt(n) if n > 1 else float("nan")
 
 
+def welch_df(a, b):
+    """Welch-Satterthwaite degrees of freedom of two stats() tuples (nan when undefined)."""
+    na, _, _, ea = a
+    nb, _, _, eb = b
+    if not (na > 1 and nb > 1) or ea * ea + eb * eb == 0:
+        return float("nan")
+    return (ea ** 2 + eb ** 2) ** 2 / (ea ** 4 / (na - 1) + eb ** 4 / (nb - 1))
+
+
 def welch(a, b):
     """Difference of means b - a, its standard error and the Welch 95 % half-width."""
-    na, ma, sa, ea = a
-    nb, mb, sb, eb = b
-    d = mb - ma
-    se = math.sqrt(ea * ea + eb * eb)
-    if not (na > 1 and nb > 1) or se == 0:
-        return d, se, float("nan")
-    df = (ea ** 2 + eb ** 2) ** 2 / (ea ** 4 / (na - 1) + eb ** 4 / (nb - 1))
-    return d, se, t_quantile(0.975, df) * se
+    d = b[1] - a[1]
+    se = math.sqrt(a[3] ** 2 + b[3] ** 2)
+    df = welch_df(a, b)
+    return d, se, t_quantile(0.975, df) * se if math.isfinite(df) else float("nan")
 
 
 def analyse(trials, baseline=None, reading="centre"):

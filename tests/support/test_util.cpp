@@ -42,26 +42,28 @@ ShapeTemplate clump_template(const std::vector<Vec3>& centres, const std::vector
   return t;
 }
 
-Wall floor_panel(double half) {
+namespace {
+/// A horizontal wall named "floor" at the origin (normal +z, axes x and y).
+Wall horizontal_floor(WallKind kind) {
   Wall w;
   w.name = "floor";
-  w.kind = kWallPanel;
+  w.kind = kind;
   w.origin = Vec3::Zero();
   w.normal = Vec3::UnitZ();
   w.u = Vec3::UnitX();
   w.v = Vec3::UnitY();
+  return w;
+}
+}  // namespace
+
+Wall floor_panel(double half) {
+  Wall w = horizontal_floor(kWallPanel);
   w.half_u = w.half_v = half;
   return w;
 }
 
 Wall floor_disk(double radius) {
-  Wall w;
-  w.name = "floor";
-  w.kind = kWallDisk;
-  w.origin = Vec3::Zero();
-  w.normal = Vec3::UnitZ();
-  w.u = Vec3::UnitX();
-  w.v = Vec3::UnitY();
+  Wall w = horizontal_floor(kWallDisk);
   w.radius = radius;
   return w;
 }
