@@ -1,11 +1,14 @@
 #!/usr/bin/python3
 """The effect of each knob of a sweep on the angle of repose: a table and a tornado plot.
 
-  scripts/sensitivity.py SWEEP [--baseline NAME] [--reading centre|top] [--png FILE] [--csv FILE]
+  scripts/sensitivity.py SWEEP [SWEEP ...] [--baseline NAME] [--reading centre|top] [--png FILE]
+                         [--csv FILE]
 
 SWEEP is a merged sweep result (`shapestudy sweep` writes it when every trial has run) or the
 folder of finished trials of a sweep still running or interrupted (OUT.parts/): then only the
-trials done so far are counted, and the table says how many.
+trials done so far are counted, and the table says how many. Several sweeps are read as one: a
+knob swept in its own file is compared with the baseline of another (the variations keep their
+names; trials of one name from several files are pooled). They must be of one device.
 
 Per variation: the trials that completed with an AOR, their mean, standard deviation and standard
 error, and the difference from the baseline variation with its standard error
@@ -197,13 +200,23 @@ def tornado(rows, baseline, reading, device, png):
 
 def main():
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    ap.add_argument("sweep", help="merged sweep result (.h5) or its folder of parts (OUT.parts/)")
+    ap.add_argument("sweep", nargs="+",
+                    help="merged sweep result (.h5) or its folder of parts (OUT.parts/); several are read as one")
     ap.add_argument("--baseline", help="variation the others are compared with")
     ap.add_argument("--reading", choices=["centre", "top"], default="centre")
     ap.add_argument("--png", help="tornado plot to write")
     ap.add_argument("--csv", help="the table as CSV")
     a = ap.parse_args()
-    trials, source = read_trials(a.sweep)
+    trials, sources = [], []
+    for path in a.sweep:
+        t, src = read_trials(path)
+        trials += t
+        sources.append(src)
+    source = "; ".join(sources)
+    devices = sorted({t["device"] for t in trials})
+    if len(devices) > 1:
+        sys.exit(f"sensitivity.py: the sweeps are of more than one device ({', '.join(devices)}): "
+                 "compare one device at a time")
     rows, baseline = analyse(trials, a.baseline, a.reading)
     print(table(rows, baseline, a.reading, source))
     if a.csv:
@@ -216,8 +229,7 @@ def main():
                 w.writerow([r["variation"], r["trials"], r["failed"], r["s"][0], r["s"][1], r["s"][2],
                             r["s"][3], r["top"][1], r["top"][2], r["d"], r["se"], r["ci"], r["wall"]])
     if a.png:
-        devices = {t["device"] for t in trials}
-        tornado(rows, baseline, a.reading, devices.pop() if len(devices) == 1 else "?", a.png)
+        tornado(rows, baseline, a.reading, devices[0], a.png)
         print(f"\ntornado     {a.png}")
 
 

@@ -126,6 +126,23 @@ class Sweep(unittest.TestCase):
         self.assertEqual(r.returncode, 0, r.stdout + r.stderr)
         self.assertIn("3 finished trials", r.stdout)
         self.assertIn("| wall 20 mm/s | 1 (0) |", r.stdout)
+        # A knob swept in a file of its own, read with the baseline's file: the same difference.
+        split = {v: self.tmp / f"split-{i}.parts" for i, v in enumerate(("wall 43 mm/s", "wall 20 mm/s"))}
+        for d in split.values():
+            d.mkdir()
+        with h5py.File(self.ref, "r") as f:
+            for k in sorted(f["trials"]):
+                with h5py.File(split[f["trials"][k].attrs["variation"]] / f"trial-{k}.h5", "w") as g:
+                    for name in ("run", "measure"):
+                        f.copy(f["trials"][k][name], g, name)
+        out2 = self.tmp / "sens2.csv"
+        r = subprocess.run(["/usr/bin/python3", str(script), str(split["wall 20 mm/s"]),
+                            str(split["wall 43 mm/s"]), "--baseline", "wall 43 mm/s", "--csv", str(out2)],
+                           capture_output=True, text=True)
+        self.assertEqual(r.returncode, 0, r.stdout + r.stderr)
+        got2 = {x["variation"]: x for x in csv.DictReader(open(out2))}
+        self.assertAlmostEqual(float(got2["wall 20 mm/s"]["diff_deg"]), diff, places=6)
+        self.assertAlmostEqual(float(got2["wall 20 mm/s"]["diff_se_deg"]), diff_se, places=6)
 
     def test_size_effect_groups_by_particle_count(self):
         # scripts/size_effect.py groups trials by device and the number generated, whatever the
