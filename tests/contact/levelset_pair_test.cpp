@@ -235,6 +235,104 @@ TEST(LevelSetPair, Tc105LevelSetConvergesToTheClump) {
   EXPECT_LT(ef[2], 0.1);
 }
 
+// The kernel's culling (the distance bound that skips clusters far from the other body, the
+// per-cell bit that skips nodes whose cell has no negative corner) changes no result: the same
+// pairs with both culls switched off give the same contacts bit for bit, in poses from deep
+// overlap to apart by more than the stored band; and the culls skip most of the work.
+TEST(LevelSetPair, CullingChangesNoResult) {
+  const ShapeTemplate t = test::levelset_tc105(0.05, 500);
+  const LevelSetGeometry& g = test::lsg(t);
+  LevelSetGeometry plain = g;  // the same geometry without either cull
+  plain.bound = DistanceBound{};
+  plain.grid.cell_negative.clear();
+  ASSERT_FALSE(g.bound.D.empty());
+  ASSERT_FALSE(g.grid.cell_negative.empty());
+  std::mt19937_64 rng(23);
+  std::uniform_real_distribution<double> U(0, 1);
+  int touching = 0, apart = 0;
+  std::uint64_t samples_culled = 0, samples_plain = 0;
+  for (int trial = 0; trial < 400; ++trial) {
+    const Mat3 Ra = random_quat(rng).toRotationMatrix(), Rb = random_quat(rng).toRotationMatrix();
+    // Centre distance from deep overlap (5 mm) to beyond the bounding spheres (11 mm).
+    const Vec3 xb = random_unit(rng) * (5e-3 + 6e-3 * U(rng));
+    pairs::LevelSetContacts c1, c2;
+    pairs::LevelSetStats s1, s2;
+    const bool t1 = pairs::levelset_levelset(pairs::posed_levelset(g, Vec3::Zero(), Ra),
+                                             pairs::posed_levelset(g, xb, Rb), c1, s1);
+    const bool t2 = pairs::levelset_levelset(pairs::posed_levelset(plain, Vec3::Zero(), Ra),
+                                             pairs::posed_levelset(plain, xb, Rb), c2, s2);
+    ASSERT_EQ(t1, t2) << trial;
+    ASSERT_EQ(c1.n, c2.n) << trial;
+    for (int k = 0; k < c1.n; ++k) {
+      EXPECT_EQ(c1.c[k].overlap, c2.c[k].overlap) << trial;
+      for (int i = 0; i < 3; ++i) {
+        EXPECT_EQ(c1.c[k].normal[i], c2.c[k].normal[i]) << trial;
+        EXPECT_EQ(c1.c[k].point[i], c2.c[k].point[i]) << trial;
+      }
+    }
+    EXPECT_EQ(s1.band_limited, s2.band_limited);
+    EXPECT_EQ(s1.patch_merges, s2.patch_merges);
+    if (!t1) {  // the poses a settled pile has most of: near but apart
+      samples_culled += s1.node_samples;
+      samples_plain += s2.node_samples;
+    }
+    (t1 ? touching : apart) += 1;
+  }
+  std::cout << "culling: " << touching << " touching and " << apart << " apart poses; node samples "
+            << "of those apart " << samples_culled << " against " << samples_plain << " without the culls\n";
+  EXPECT_GT(touching, 100);
+  EXPECT_GT(apart, 50);
+  EXPECT_LT(samples_culled * 4, samples_plain);
+}
+
+// The culls' two bounds against brute force: a point whose sample is negative always has its
+// cell's bit set; the distance bound never exceeds the distance to the nearest of a fine set of
+// points where the sample is negative (a subset of the region the bound is to), and is within
+// the stated slack of it (one voxel diagonal, half a lattice diagonal, one storage unit, the
+// fine set's own spacing) where it is below its cap.
+TEST(LevelSetPair, CullingBoundsAgainstBruteForce) {
+  const ShapeTemplate t = test::levelset_tc105(0.05, 500);
+  const LevelSetGeometry& g = test::lsg(t);
+  const DenseLevelSet& d = g.grid;
+  const DistanceBound& b = g.bound;
+  std::vector<Vec3> neg;  // negative samples on a lattice of h / 3 (grid frame)
+  const double fs = d.h / 3;
+  for (double z = d.origin.z(); z < d.origin.z() + (d.nz - 1) * d.h; z += fs)
+    for (double y = d.origin.y(); y < d.origin.y() + (d.ny - 1) * d.h; y += fs)
+      for (double x = d.origin.x(); x < d.origin.x() + (d.nx - 1) * d.h; x += fs) {
+        const Vec3 p(x, y, z);
+        const LevelSetSample s = d.sample(p, false);
+        if (s.phi < 0) {
+          EXPECT_TRUE(d.maybe_negative(p));
+          // Only the points near the surface can be nearest to an outside point.
+          if (s.phi > -2 * d.h) neg.push_back(p);
+        }
+      }
+  ASSERT_GT(neg.size(), 1000u);
+  std::mt19937_64 rng(29);
+  std::uniform_real_distribution<double> U(-1, 1);
+  const double reach = g.bound_radius + 4e-3, cap = 255 * b.unit;
+  const double slack = std::sqrt(3.0) * d.h + 0.5 * std::sqrt(3.0) * b.s + b.unit + std::sqrt(3.0) * fs;
+  int below_cap = 0, culled_cells = 0, outside = 0;
+  for (int k = 0; k < 3000; ++k) {
+    const Vec3 x = g.off + reach * Vec3(U(rng), U(rng), U(rng));
+    double dn = 1e300;
+    for (const Vec3& p : neg) dn = std::min(dn, (x - p).norm());
+    const double lo = b.lower(x);
+    EXPECT_LE(lo, dn + 1e-15) << k;
+    if (d.sample(x, false).phi > 0) {
+      ++outside;
+      if (dn + slack < cap - b.unit) {
+        ++below_cap;
+        EXPECT_GE(lo, dn - slack) << k;
+      }
+      if (!d.maybe_negative(x)) ++culled_cells;
+    }
+  }
+  EXPECT_GT(below_cap, 200);
+  EXPECT_GT(culled_cells, outside * 9 / 10);  // most outside points need no sample at all
+}
+
 // Two TC105 bodies facing each other edge to edge: A's lobes 0 and 1 touch B's lobes 0 and 1
 // (B = A turned half a turn about the edge direction e, moved out along u, the direction from the
 // centre to the edge's middle), each pair with overlap delta, the other lobes apart. Q turns the

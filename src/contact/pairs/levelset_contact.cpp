@@ -312,22 +312,47 @@ void nodes_inside(const PosedLevelSet& A, const PosedLevelSet& B, double sign, H
   const LevelSetGeometry& gb = *B.g;
   const Mat3 M = B.G * A.R;          // A body -> B grid
   const Vec3 u = B.G * A.x + B.t;
-  const Vec3 ob = gb.off;            // B's centre of mass in B's grid frame
-  const double RB = gb.bound_radius, RB2 = RB * RB, hB = gb.grid.h;
+  const double RB = gb.bound_radius, RB2 = RB * RB;
   const Vec3 fallback = unit_or(sign * (A.x - B.x), Vec3::UnitZ());
-  for (std::size_t ci = 0; ci < ga.clusters.size(); ++ci) {
+  // B's centre in A's body frame: the bounding-sphere tests of A's clusters and nodes run there,
+  // over the coordinate arrays without a branch, and keep the indices that pass.
+  const Vec3 pb = A.R.transpose() * (B.x - A.x);
+  const double bx = pb.x(), by = pb.y(), bz = pb.z();
+  const std::size_t ncl = ga.clusters.size();
+  thread_local std::vector<std::uint32_t> near_cl, near_nd;
+  near_cl.resize(ncl);
+  std::size_t nnear = 0;
+  {
+    const double *cx = ga.cl_x.data(), *cy = ga.cl_y.data(), *cz = ga.cl_z.data(), *cr = ga.cl_r.data();
+    std::uint32_t* out = near_cl.data();
+    for (std::size_t ci = 0; ci < ncl; ++ci) {
+      const double dx = cx[ci] - bx, dy = cy[ci] - by, dz = cz[ci] - bz, reach = RB + cr[ci];
+      out[nnear] = static_cast<std::uint32_t>(ci);
+      nnear += dx * dx + dy * dy + dz * dz <= reach * reach ? 1 : 0;
+    }
+  }
+  for (std::size_t c = 0; c < nnear; ++c) {
+    const std::uint32_t ci = near_cl[c];
     const NodeCluster& cl = ga.clusters[ci];
     const Vec3 qc = M * cl.centre + u;
-    if ((qc - ob).norm() > RB + cl.radius) continue;
-    const LevelSetSample sc = gb.grid.sample(qc, false);
-    ++st.node_samples;
-    // A lower bound of the distance from the cluster centre to B (phi is a distance).
-    const double lower =
-        sc.saturated ? (sc.phi > 0 ? gb.band_outside - 2 * hB : -1e300) : sc.phi - 0.5 * hB;
-    if (lower > cl.radius) continue;
-    for (std::uint32_t i = cl.begin; i < cl.end; ++i) {
+    // No node of the cluster reaches the cells where phi_B can be negative (exact: no result
+    // changes), also where the cluster lies beyond B's stored band.
+    if (gb.bound.lower(qc) > cl.radius) continue;
+    near_nd.resize(cl.end - cl.begin);
+    std::size_t nn = 0;
+    {
+      const double *px = ga.nd_x.data(), *py = ga.nd_y.data(), *pz = ga.nd_z.data();
+      std::uint32_t* out = near_nd.data();
+      for (std::uint32_t i = cl.begin; i < cl.end; ++i) {
+        const double dx = px[i] - bx, dy = py[i] - by, dz = pz[i] - bz;
+        out[nn] = i;
+        nn += dx * dx + dy * dy + dz * dz <= RB2 ? 1 : 0;
+      }
+    }
+    for (std::size_t k = 0; k < nn; ++k) {
+      const std::uint32_t i = near_nd[k];
       const Vec3 q = M * ga.nodes[i] + u;
-      if ((q - ob).squaredNorm() > RB2) continue;
+      if (!gb.grid.maybe_negative(q)) continue;  // every corner of its cell >= 0: not inside
       // One sample: the gradient only for a node inside (the same values as a second sample).
       const LevelSetSample s = gb.grid.sample(q, false, true);
       ++st.node_samples;

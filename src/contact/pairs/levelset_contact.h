@@ -25,8 +25,13 @@
 // tangential spring follows it); patches beyond that are merged into the nearest kept patch
 // (counted as levelset_counters().patch_merges). See docs/models.md.
 //
-// Nodes are tested by clusters: a cluster is skipped when its bounding sphere misses the other
-// body's bounding sphere or when phi at its centre exceeds its radius (phi is a distance).
+// Nodes are tested by clusters, and every cull is exact (it skips only work whose answer is "not
+// inside"; tests/contact/levelset_pair_test.cpp, CullingChangesNoResult): a cluster is skipped
+// when its bounding sphere misses the other body's bounding sphere (tested in the body frame over
+// coordinate arrays, without a branch) or when the other body's distance bound
+// (LevelSetGeometry::bound, a lower bound of the distance to the cells where phi can be negative,
+// also beyond the stored band) exceeds its radius; a node is sampled only when its cell of the
+// other grid has a negative corner (DenseLevelSet::maybe_negative, one bit per cell).
 // A sample whose trilinear cell touches a voxel outside the stored band is "band-limited": its
 // depth is taken as min(-phi, band depth) (never a silent zero) and counted
 // (levelset_counters().band_limited); the runner warns when any occurred.

@@ -41,7 +41,40 @@ struct DenseLevelSet {
   int nx = 0, ny = 0, nz = 0;
   float background = 0;        ///< saturated |phi| outside the band (= band half width)
   std::vector<float> phi;      ///< x fastest: index i + nx (j + ny k)
+  /// Per cell (i, j, k) of the sampling box, one bit: some corner < 0. Index
+  /// i + (nx - 1) (j + (ny - 1) k) (finish_cells; empty: not made). A bit per cell keeps the test
+  /// in the first-level cache.
+  std::vector<std::uint64_t> cell_negative;
 
+  /// Fills cell_negative from phi.
+  void finish_cells() {
+    const std::size_t n = static_cast<std::size_t>(std::max(nx - 1, 0)) * static_cast<std::size_t>(std::max(ny - 1, 0)) *
+                          static_cast<std::size_t>(std::max(nz - 1, 0));
+    cell_negative.assign((n + 63) / 64, 0);
+    std::size_t c = 0;
+    for (int k = 0; k + 1 < nz; ++k)
+      for (int j = 0; j + 1 < ny; ++j)
+        for (int i = 0; i + 1 < nx; ++i, ++c) {
+          bool neg = false;
+          for (int q = 0; q < 8; ++q) neg = neg || at(i + (q & 1), j + ((q >> 1) & 1), k + ((q >> 2) & 1)) < 0;
+          if (neg) cell_negative[c >> 6] |= std::uint64_t{1} << (c & 63);
+        }
+  }
+
+  /// False when sample(x).phi cannot be negative: x outside the sampling box (the sample is
+  /// +background) or every corner of its cell >= 0 (the interpolant, a convex combination of
+  /// the corners, is then >= 0 also in floating point). One bit instead of eight loads.
+  bool maybe_negative(const Vec3& x) const {
+    if (cell_negative.empty()) return true;
+    const double u = (x.x() - origin.x()) * inv_h, v = (x.y() - origin.y()) * inv_h,
+                 w = (x.z() - origin.z()) * inv_h;
+    if (!(u >= 0 && v >= 0 && w >= 0 && u < nx - 1 && v < ny - 1 && w < nz - 1)) return false;
+    const std::size_t c = static_cast<std::size_t>(static_cast<int>(u)) +
+                          static_cast<std::size_t>(nx - 1) *
+                              (static_cast<std::size_t>(static_cast<int>(v)) +
+                               static_cast<std::size_t>(ny - 1) * static_cast<std::size_t>(static_cast<int>(w)));
+    return (cell_negative[c >> 6] >> (c & 63)) & 1;
+  }
   float at(int i, int j, int k) const {
     return phi[static_cast<std::size_t>(i) +
                static_cast<std::size_t>(nx) * (static_cast<std::size_t>(j) +
@@ -89,6 +122,40 @@ struct DenseLevelSet {
   std::size_t bytes() const { return phi.size() * sizeof(float); }
 };
 
+/// A lower bound of the distance from a point (grid frame) to the region where the interpolated phi
+/// can be negative: the union S of the dense cells with a negative corner (trilinear
+/// interpolation is negative only there). Stored at the nodes p of a coarse lattice around the
+/// body as D(p) = dist(p, S) rounded down (0 inside S); since a distance to a set is
+/// 1-Lipschitz, dist(x, S) >= D(p) - |x - p| for the nearest node p, also beyond the stored band
+/// and beyond the lattice. A node cluster whose sphere (c, rho) has lower(c) > rho holds no node
+/// with phi < 0: the contact kernels skip it without changing any result.
+struct DistanceBound {
+  Vec3 origin = Vec3::Zero();  ///< lattice node (0, 0, 0), grid frame
+  double s = 0, inv_s = 0;     ///< lattice spacing
+  int nx = 0, ny = 0, nz = 0;
+  double unit = 0;                 ///< D(p) >= D[p] unit (rounded down to a byte: 64 KB in all)
+  std::vector<std::uint8_t> D;     ///< x fastest
+  double lower(const Vec3& x) const {
+    if (D.empty()) return -1e300;
+    // The nearest lattice node (any node gives a valid bound; clamped to the lattice).
+    const Vec3 u = (x - origin) * inv_s;
+    const int i = static_cast<int>(std::clamp(u.x(), 0.0, nx - 1.0) + 0.5);
+    const int j = static_cast<int>(std::clamp(u.y(), 0.0, ny - 1.0) + 0.5);
+    const int k = static_cast<int>(std::clamp(u.z(), 0.0, nz - 1.0) + 0.5);
+    const Vec3 p = origin + s * Vec3(i, j, k);
+    return unit * D[static_cast<std::size_t>(i) +
+                                 static_cast<std::size_t>(nx) *
+                                     (static_cast<std::size_t>(j) +
+                                      static_cast<std::size_t>(ny) * static_cast<std::size_t>(k))] -
+           (x - p).norm();
+  }
+};
+
+/// The bound of `grid` on a lattice of spacing s covering the cube of half-width `half` about
+/// `centre` (grid frame); distances beyond `cap` are stored as cap.
+DistanceBound make_distance_bound(const DenseLevelSet& grid, const Vec3& centre, double half, double s,
+                                  double cap);
+
 /// A group of surface nodes [begin, end) with a bounding sphere (body frame).
 struct NodeCluster {
   Vec3 centre = Vec3::Zero();
@@ -102,6 +169,20 @@ struct LevelSetGeometry {
   Vec3 off = Vec3::Zero();
   std::vector<Vec3> nodes;       ///< surface nodes, body frame, ordered by cluster
   std::vector<NodeCluster> clusters;
+  DistanceBound bound;           ///< culls clusters far from the body (grid frame)
+  /// The clusters' centres and radii and the nodes again, one array per coordinate (body frame),
+  /// for the kernels' branch-free bounding-sphere loops (finish_arrays).
+  std::vector<double> cl_x, cl_y, cl_z, cl_r, nd_x, nd_y, nd_z;
+  void finish_arrays() {
+    cl_x.clear(); cl_y.clear(); cl_z.clear(); cl_r.clear(); nd_x.clear(); nd_y.clear(); nd_z.clear();
+    for (const NodeCluster& c : clusters) {
+      cl_x.push_back(c.centre.x()); cl_y.push_back(c.centre.y()); cl_z.push_back(c.centre.z());
+      cl_r.push_back(c.radius);
+    }
+    for (const Vec3& p : nodes) {
+      nd_x.push_back(p.x()); nd_y.push_back(p.y()); nd_z.push_back(p.z());
+    }
+  }
   double bound_radius = 0;       ///< encloses the body and its nodes about the centre of mass
   double curvature_radius = 0;   ///< R* used by the contact law for this particle
   double node_spacing = 0;       ///< mean distance from a node to its nearest neighbour

@@ -7,6 +7,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <map>
 #include <sstream>
 #include <tuple>
@@ -78,6 +79,78 @@ LevelSetMass levelset_mass(const DenseLevelSet& g) {
   const double di = (sc.inertia - sf.inertia).cwiseAbs().maxCoeff() / (sf.inertia.trace() / 3.0);
   m.rel_error = std::max(dv, di) / 3.0;
   return m;
+}
+
+DistanceBound make_distance_bound(const DenseLevelSet& g, const Vec3& centre, double half, double s,
+                                  double cap) {
+  DistanceBound b;
+  if (!(s > 0) || !(half > 0) || !(cap > 0) || g.nx < 2 || g.ny < 2 || g.nz < 2) return b;
+  const int n = static_cast<int>(std::ceil(2 * half / s)) + 1;
+  b.s = s;
+  b.inv_s = 1 / s;
+  b.nx = b.ny = b.nz = n;
+  b.origin = centre - Vec3::Constant(0.5 * s * (n - 1));
+  // Distances beyond `cap` are stored as cap (still a lower bound); only nearer cells are visited.
+  // The distances are found in double, then stored as bytes in units of cap / 255, rounded down.
+  std::vector<double> D(static_cast<std::size_t>(n) * n * n, cap);
+  auto idx = [n](int i, int j, int k) {
+    return static_cast<std::size_t>(i) + static_cast<std::size_t>(n) * (static_cast<std::size_t>(j) + static_cast<std::size_t>(n) * static_cast<std::size_t>(k));
+  };
+  const double h = g.h;
+  auto negative_corner = [&g](int i, int j, int k, bool& all_negative) {
+    bool any = false;
+    all_negative = true;
+    for (int c = 0; c < 8; ++c) {
+      const bool neg = g.at(i + (c & 1), j + ((c >> 1) & 1), k + ((c >> 2) & 1)) < 0;
+      any = any || neg;
+      all_negative = all_negative && neg;
+    }
+    return any;
+  };
+  // Cells of S on its boundary (a corner >= 0, or the grid's edge): the nearest point of S from
+  // a lattice node outside S lies in one of them. Each updates the lattice nodes within cap.
+  for (int k = 0; k + 1 < g.nz; ++k)
+    for (int j = 0; j + 1 < g.ny; ++j)
+      for (int i = 0; i + 1 < g.nx; ++i) {
+        bool all_neg = false;
+        if (!negative_corner(i, j, k, all_neg)) continue;
+        const bool edge = i == 0 || j == 0 || k == 0 || i + 2 == g.nx || j + 2 == g.ny || k + 2 == g.nz;
+        if (all_neg && !edge) continue;
+        const Vec3 lo = g.origin + h * Vec3(i, j, k), hi = lo + Vec3::Constant(h);
+        int a0[3], a1[3];
+        for (int ax = 0; ax < 3; ++ax) {
+          a0[ax] = std::max(0, static_cast<int>(std::floor((lo[ax] - cap - b.origin[ax]) * b.inv_s)));
+          a1[ax] = std::min(n - 1, static_cast<int>(std::ceil((hi[ax] + cap - b.origin[ax]) * b.inv_s)));
+        }
+        for (int kk = a0[2]; kk <= a1[2]; ++kk)
+          for (int jj = a0[1]; jj <= a1[1]; ++jj)
+            for (int ii = a0[0]; ii <= a1[0]; ++ii) {
+              const Vec3 p = b.origin + s * Vec3(ii, jj, kk);
+              const Vec3 d = (lo - p).cwiseMax(p - hi).cwiseMax(Vec3::Zero());
+              double& Dp = D[idx(ii, jj, kk)];
+              Dp = std::min(Dp, d.norm());
+            }
+      }
+  // Lattice nodes inside S.
+  for (int kk = 0; kk < n; ++kk)
+    for (int jj = 0; jj < n; ++jj)
+      for (int ii = 0; ii < n; ++ii) {
+        const Vec3 u = (b.origin + s * Vec3(ii, jj, kk) - g.origin) * g.inv_h;
+        if (!(u.x() >= 0 && u.y() >= 0 && u.z() >= 0 && u.x() < g.nx - 1 && u.y() < g.ny - 1 && u.z() < g.nz - 1))
+          continue;
+        bool all_neg = false;
+        if (negative_corner(static_cast<int>(u.x()), static_cast<int>(u.y()), static_cast<int>(u.z()), all_neg))
+          D[idx(ii, jj, kk)] = 0;
+      }
+  b.unit = cap / 255;
+  b.D.resize(D.size());
+  for (std::size_t i = 0; i < D.size(); ++i) {
+    // floor(D / unit), one less where unit times it would round above D.
+    double q = std::floor(std::min(D[i], cap) / b.unit);
+    while (q > 0 && q * b.unit > D[i]) q -= 1;
+    b.D[i] = static_cast<std::uint8_t>(std::clamp(q, 0.0, 255.0));
+  }
+  return b;
 }
 
 std::vector<Vec3> levelset_surface_nodes(const DenseLevelSet& g, const Vec3& c, int n) {
@@ -238,6 +311,16 @@ ShapeTemplate levelset_template(const LevelSetSpec& sp, double rho, double iso_t
   g->bound_radius = br * 1.001;
   make_clusters(*g, g->bound_radius, sp.nodes);
   g->node_spacing = mean_node_spacing(*g);
+  g->finish_arrays();
+  // The culling bound: about 16 lattice spacings per bounding radius (at least a voxel), over
+  // the cube that holds every cluster centre which passes the bounding-sphere test.
+  {
+    double rmax = 0;
+    for (const NodeCluster& cl : g->clusters) rmax = std::max(rmax, cl.radius);
+    const double s = std::max(h, g->bound_radius / 16);
+    // Distances are kept up to rmax + 2 s: a larger one culls no more clusters.
+    g->bound = make_distance_bound(g->grid, cm, g->bound_radius + rmax + s, s, rmax + 2 * s);
+  }
   t.mass_rel_tolerance = std::max(m.rel_error, 1e-12);
   std::ostringstream how;
   how << "grid integration of {phi <= 0} (" << source << ", smoothed Heaviside at h and 2 h, Richardson, voxel "

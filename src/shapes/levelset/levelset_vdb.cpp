@@ -44,6 +44,7 @@ VdbLevelSet finish(openvdb::FloatGrid::Ptr grid, const openvdb::Coord& lo,
         d.phi[n++] = acc.isValueOn(c) ? std::clamp(v, -d.background, d.background)
                                       : (v < 0 ? -d.background : d.background);
       }
+  d.finish_cells();
   out.active_voxels = static_cast<std::size_t>(grid->activeVoxelCount());
   out.bytes = static_cast<std::size_t>(grid->memUsage());
   out.grid = std::shared_ptr<const void>(grid, grid.get());
