@@ -5,6 +5,12 @@ the clump. Each shape's pile is settled once and stored (ss_bench_run --state).
 
   bench/shape_cost.py [--bench build/release/bench/ss_bench_run] [--particles 500] [--steps 1000]
                       [--rounds 3] [--shapes clump,hull,potential] [--dir /tmp]
+                      [--variant LABEL=SHAPE[,KEY=VALUE...]]...
+
+A --variant is a representation with case settings of its own (ss_bench_run --set), timed in the
+same rotation after the --shapes, e.g. the level set at d/20 with 500 nodes:
+  --variant "ls20=levelset,shape.levelset.voxel_fraction=0.05,shape.levelset.node_count=500"
+The first of the --shapes is the reference of the ratios.
 """
 import argparse
 import re
@@ -20,15 +26,26 @@ def main():
     ap.add_argument("--rounds", type=int, default=3)
     ap.add_argument("--shapes", default="clump,hull,potential")
     ap.add_argument("--dir", default="/tmp")
+    ap.add_argument("--variant", action="append", default=[], help="LABEL=SHAPE[,KEY=VALUE...]")
     a = ap.parse_args()
-    shapes = a.shapes.split(",")
+    runs = {s: (s, []) for s in a.shapes.split(",")}
+    for v in a.variant:
+        label, sep, spec = v.partition("=")
+        if not sep or not label or label in runs:
+            ap.error(f"--variant {v!r}: give LABEL=SHAPE[,KEY=VALUE...] with a label of its own")
+        shape, *sets = spec.split(",")
+        runs[label] = (shape, sets)
+    shapes = list(runs)
     ms = {s: [] for s in shapes}
     for r in range(a.rounds):
         for s in shapes:
+            shape, sets = runs[s]
             state = f"{a.dir}/shape_cost_{s}_{a.particles}.ckpt"
-            out = subprocess.run([a.bench, "--device", "II", "--particles", str(a.particles), "--shape", s,
-                                  "--threads", "1", "--steps", str(a.steps), "--state", state],
-                                 capture_output=True, text=True, check=True).stdout
+            cmd = [a.bench, "--device", "II", "--particles", str(a.particles), "--shape", shape,
+                   "--threads", "1", "--steps", str(a.steps), "--state", state]
+            for kv in sets:
+                cmd += ["--set", kv]
+            out = subprocess.run(cmd, capture_output=True, text=True, check=True).stdout
             m = re.search(r"([0-9.]+) ms/step", out)
             ms[s].append(float(m.group(1)))
             print(f"round {r + 1} {s}: {ms[s][-1]:.3f} ms/step", flush=True)
