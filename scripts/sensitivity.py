@@ -2,11 +2,14 @@
 """The effect of each knob of a sweep on the angle of repose: a table and a tornado plot.
 
   scripts/sensitivity.py SWEEP [SWEEP ...] [--baseline NAME] [--reading centre|top] [--png FILE]
-                         [--csv FILE]
+                         [--csv FILE] [--records FILE]
 
-SWEEP is a merged sweep result (`shapestudy sweep` writes it when every trial has run) or the
+SWEEP is a merged sweep result (`shapestudy sweep` writes it when every trial has run), the
 folder of finished trials of a sweep still running or interrupted (OUT.parts/): then only the
-trials done so far are counted, and the table says how many. Several sweeps are read as one: a
+trials done so far are counted, and the table says how many; or a records file (.csv) that
+--records wrote: one line per trial (variation, seed, status, device, particles, both AOR readings
+to full precision, wall time, code version, source file), small enough to keep with the study
+(results/) when the result files are not kept. Several sweeps are read as one: a
 knob swept in its own file is compared with the baseline of another (the variations keep their
 names; trials of one name from several files are pooled). They must be of one device.
 
@@ -42,7 +45,7 @@ def trial_record(g, variation):
     rec = {"variation": variation, "seed": int(run["seed"]), "status": text(run["status"]),
            "device": text(run["device"]), "wall_time_s": float(run.get("wall_time_s", float("nan"))),
            "particles": int(run["n_generated"]) if "n_generated" in run else None,
-           "theta": None, "theta_top": None}
+           "theta": None, "theta_top": None, "code_version": text(run.get("code_version", ""))}
     if "measure/aor" in g:
         a = g["measure/aor"].attrs
         rec["theta"] = float(a["theta_deg"])
@@ -50,14 +53,59 @@ def trial_record(g, variation):
     return rec
 
 
+RECORD_FIELDS = ["variation", "seed", "status", "device", "particles", "theta_deg", "theta_top_deg",
+                 "wall_time_s", "code_version", "source"]
+
+
+def read_records(p):
+    """Trials from a records file (--records): the fields of RECORD_FIELDS."""
+    out = []
+    with open(p, newline="") as f:
+        r = csv.DictReader(f)
+        missing = [k for k in RECORD_FIELDS if k not in (r.fieldnames or [])]
+        if missing:
+            sys.exit(f"sensitivity.py: {p}: not a records file (--records): no column {', '.join(missing)}")
+
+        def num(v):
+            return float(v) if v not in ("", None) else None
+
+        for line, row in enumerate(r, start=2):
+            try:
+                out.append({"variation": row["variation"], "seed": int(row["seed"]), "status": row["status"],
+                            "device": row["device"], "wall_time_s": float(row["wall_time_s"] or "nan"),
+                            "particles": int(row["particles"]) if row["particles"] else None,
+                            "theta": num(row["theta_deg"]), "theta_top": num(row["theta_top_deg"]),
+                            "code_version": row["code_version"], "source": row["source"]})
+            except ValueError as e:
+                sys.exit(f"sensitivity.py: {p}, line {line}: {e}")
+    if not out:
+        sys.exit(f"sensitivity.py: {p}: no trial")
+    return out
+
+
+def write_records(trials, path):
+    with open(path, "w", newline="") as f:
+        w = csv.writer(f)
+        w.writerow(RECORD_FIELDS)
+        for t in trials:
+            w.writerow([t["variation"], t["seed"], t["status"], t["device"],
+                        "" if t["particles"] is None else t["particles"],
+                        "" if t["theta"] is None else repr(t["theta"]),
+                        "" if t["theta_top"] is None else repr(t["theta_top"]),
+                        repr(t["wall_time_s"]), t.get("code_version", ""), t.get("source", "")])
+
+
 def read_trials(path):
-    """Every trial of a merged sweep file or of a folder of finished parts."""
+    """Every trial of a merged sweep file, of a folder of finished parts, or of a records file."""
     p = Path(path)
     out = []
+    if p.suffix == ".csv" and p.is_file():
+        out = read_records(p)
+        return out, f"{len(out)} trials recorded in {p}"
     if p.is_dir():
         for f in sorted(p.glob("trial-*.h5")):
             with h5py.File(f, "r") as h:
-                out.append(trial_record(h, text(h["run"].attrs["label"])))
+                out.append(dict(trial_record(h, text(h["run"].attrs["label"])), source=f"{p.name}/{f.name}"))
         if not out:
             sys.exit(f"sensitivity.py: {p}: no finished trial (trial-*.h5) yet")
         return out, f"{len(out)} finished trials in {p}"
@@ -66,7 +114,7 @@ def read_trials(path):
             sys.exit(f"sensitivity.py: {p}: not a merged sweep result (no /trials)")
         for k in sorted(h["trials"]):
             g = h["trials"][k]
-            out.append(trial_record(g, text(g.attrs["variation"])))
+            out.append(dict(trial_record(g, text(g.attrs["variation"])), source=f"{p.name}:/trials/{k}"))
     return out, f"{len(out)} trials in {p}"
 
 
@@ -206,6 +254,7 @@ def main():
     ap.add_argument("--reading", choices=["centre", "top"], default="centre")
     ap.add_argument("--png", help="tornado plot to write")
     ap.add_argument("--csv", help="the table as CSV")
+    ap.add_argument("--records", help="every trial read, one line each, as CSV (read back as a SWEEP)")
     a = ap.parse_args()
     trials, sources = [], []
     for path in a.sweep:
@@ -213,10 +262,19 @@ def main():
         trials += t
         sources.append(src)
     source = "; ".join(sources)
+    seen = {}
+    for t in trials:
+        k = (t["variation"], t["seed"])
+        if k in seen:
+            sys.exit(f"sensitivity.py: variation '{k[0]}' seed {k[1]} is read twice ({seen[k]} and "
+                     f"{t.get('source', '?')}): give each trial once")
+        seen[k] = t.get("source", "?")
     devices = sorted({t["device"] for t in trials})
     if len(devices) > 1:
         sys.exit(f"sensitivity.py: the sweeps are of more than one device ({', '.join(devices)}): "
                  "compare one device at a time")
+    if a.records:
+        write_records(trials, a.records)
     rows, baseline = analyse(trials, a.baseline, a.reading)
     print(table(rows, baseline, a.reading, source))
     if a.csv:

@@ -143,6 +143,40 @@ class Sweep(unittest.TestCase):
         got2 = {x["variation"]: x for x in csv.DictReader(open(out2))}
         self.assertAlmostEqual(float(got2["wall 20 mm/s"]["diff_deg"]), diff, places=6)
         self.assertAlmostEqual(float(got2["wall 20 mm/s"]["diff_se_deg"]), diff_se, places=6)
+        # The records of a sweep (one line per trial, full precision) read back as a sweep give
+        # the table of the result file to the last digit, also pooled with a folder of parts.
+        rec = self.tmp / "records.csv"
+        r = subprocess.run(["/usr/bin/python3", str(script), str(self.ref), "--baseline", "wall 43 mm/s",
+                            "--records", str(rec)], capture_output=True, text=True)
+        self.assertEqual(r.returncode, 0, r.stdout + r.stderr)
+        lines = list(csv.DictReader(open(rec)))
+        self.assertEqual(len(lines), 4)
+        self.assertEqual({x["device"] for x in lines}, {"II"})
+        self.assertTrue(all(x["code_version"] and x["source"].startswith("ref.h5:/trials/") for x in lines))
+        out3 = self.tmp / "sens3.csv"
+        r = subprocess.run(["/usr/bin/python3", str(script), str(rec), "--baseline", "wall 43 mm/s",
+                            "--csv", str(out3)], capture_output=True, text=True)
+        self.assertEqual(r.returncode, 0, r.stdout + r.stderr)
+        self.assertIn("4 trials recorded in", r.stdout)
+        self.assertEqual(open(out3).read(), open(out).read())
+        base_rec = self.tmp / "records_base.csv"
+        r = subprocess.run(["/usr/bin/python3", str(script), str(split["wall 43 mm/s"]),
+                            "--records", str(base_rec)], capture_output=True, text=True)
+        self.assertEqual(r.returncode, 0, r.stdout + r.stderr)
+        out4 = self.tmp / "sens4.csv"
+        r = subprocess.run(["/usr/bin/python3", str(script), str(split["wall 20 mm/s"]), str(base_rec),
+                            "--baseline", "wall 43 mm/s", "--csv", str(out4)], capture_output=True, text=True)
+        self.assertEqual(r.returncode, 0, r.stdout + r.stderr)
+        self.assertEqual(open(out4).read(), open(out2).read())
+        # A trial given twice (its records and its result file) is refused, not counted twice.
+        r = subprocess.run(["/usr/bin/python3", str(script), str(rec), str(self.ref)], capture_output=True,
+                           text=True)
+        self.assertNotEqual(r.returncode, 0)
+        self.assertIn("seed 1 is read twice", r.stderr)
+        # A CSV that is not a records file (the table of --csv) is refused with the missing columns.
+        r = subprocess.run(["/usr/bin/python3", str(script), str(out)], capture_output=True, text=True)
+        self.assertNotEqual(r.returncode, 0)
+        self.assertIn("not a records file", r.stderr)
 
     def test_size_effect_groups_by_particle_count(self):
         # scripts/size_effect.py groups trials by device and the number generated, whatever the
