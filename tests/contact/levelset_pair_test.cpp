@@ -285,6 +285,67 @@ TEST(LevelSetPair, CullingChangesNoResult) {
   EXPECT_LT(samples_culled * 4, samples_plain);
 }
 
+// The node lists a pair keeps between steps change no result: along random relative motions
+// (small steps that reuse a list, larger ones that leave its margin, rotations, from apart into
+// deep overlap) the kept lists give the contacts of the full test bit for bit, with the same
+// grid samples, and are made again only when the motion leaves the margin. A pair in deep overlap,
+// whose list would be too long, keeps none and takes the full test.
+TEST(LevelSetPair, NodeListsChangeNoResult) {
+  const ShapeTemplate t = test::levelset_tc105(0.05, 500);
+  const LevelSetGeometry& g = test::lsg(t);
+  std::mt19937_64 rng(31);
+  std::uniform_real_distribution<double> U(0, 1);
+  constexpr int K = pairs::kLevelSetSlots;
+  int steps = 0, touching = 0, reused = 0, full = 0;
+  std::uint64_t builds = 0;
+  for (int walk = 0; walk < 40; ++walk) {
+    std::vector<double> state(K * pairs::kLevelSetListState, 0.0);  // a new candidate's zeros
+    pairs::LevelSetLists lists;
+    for (int k = 0; k < K; ++k) lists.row[k] = &state[static_cast<std::size_t>(k) * pairs::kLevelSetListState];
+    Quat qa = random_quat(rng), qb = random_quat(rng);
+    Vec3 xb = random_unit(rng) * (6e-3 + 4e-3 * U(rng));
+    const Vec3 to_a = -xb.normalized();
+    // Steps of 1 um to 0.3 mm and small rotations, drifting towards the other body.
+    const double step = std::pow(10.0, -6.0 + 2.5 * U(rng));
+    for (int i = 0; i < 60; ++i, ++steps) {
+      xb += step * (0.5 * to_a + random_unit(rng));
+      const Vec3 w = random_unit(rng) * (step / 4e-3);
+      qb = (Quat(Eigen::AngleAxisd(w.norm(), w.normalized())) * qb).normalized();
+      qa = (Quat(Eigen::AngleAxisd(0.5 * w.norm(), random_unit(rng))) * qa).normalized();
+      const pairs::PosedLevelSet A = pairs::posed_levelset(g, Vec3::Zero(), qa.toRotationMatrix());
+      const pairs::PosedLevelSet B = pairs::posed_levelset(g, xb, qb.toRotationMatrix());
+      pairs::LevelSetContacts c1, c2;
+      pairs::LevelSetStats s1, s2;
+      const bool t1 = pairs::levelset_levelset(A, B, c1, s1, &lists);
+      const bool t2 = pairs::levelset_levelset(A, B, c2, s2);
+      ASSERT_EQ(t1, t2) << walk << " " << i;
+      ASSERT_EQ(c1.n, c2.n) << walk << " " << i;
+      for (int k = 0; k < c1.n; ++k) {
+        ASSERT_EQ(c1.c[k].overlap, c2.c[k].overlap) << walk << " " << i;
+        for (int j = 0; j < 3; ++j) {
+          ASSERT_EQ(c1.c[k].normal[j], c2.c[k].normal[j]) << walk << " " << i;
+          ASSERT_EQ(c1.c[k].point[j], c2.c[k].point[j]) << walk << " " << i;
+        }
+      }
+      EXPECT_EQ(s1.node_samples, s2.node_samples);
+      EXPECT_EQ(s1.band_limited, s2.band_limited);
+      EXPECT_EQ(s1.patch_merges, s2.patch_merges);
+      builds += s1.list_builds;
+      reused += s1.list_builds == 0 ? 1 : 0;
+      full += (state[15] < 0 ? 1 : 0) + (state[2 * pairs::kLevelSetListState + 15] < 0 ? 1 : 0);
+      touching += t1 ? 1 : 0;
+    }
+  }
+  std::cout << "node lists: " << steps << " steps (" << touching << " touching), " << builds
+            << " lists made, " << reused << " steps on kept lists, " << full
+            << " directions on the full test (list too long)\n";
+  EXPECT_GT(touching, 300);
+  EXPECT_GT(reused, 600);             // the small steps keep their lists
+  EXPECT_GT(builds, 200u);            // the large ones make them again
+  EXPECT_LT(builds, 2u * steps);
+  EXPECT_GT(full, 0);                 // deep overlaps go to the full test
+}
+
 // The culls' two bounds against brute force: a point whose sample is negative always has its
 // cell's bit set; the distance bound never exceeds the distance to the nearest of a fine set of
 // points where the sample is negative (a subset of the region the bound is to), and is within

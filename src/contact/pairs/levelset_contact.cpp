@@ -369,6 +369,122 @@ void nodes_inside(const PosedLevelSet& A, const PosedLevelSet& B, double sign, H
   }
 }
 
+/// nodes_inside over the listed nodes only (ascending indices): the same node test, so the same
+/// hits in the same order when the list holds every node that can be inside (NODE LISTS).
+void nodes_inside_listed(const PosedLevelSet& A, const PosedLevelSet& B, double sign, Hits& acc,
+                         std::uint32_t unit0, LevelSetStats& st, const std::uint16_t* list,
+                         std::size_t n_list) {
+  const LevelSetGeometry& ga = *A.g;
+  const LevelSetGeometry& gb = *B.g;
+  const Mat3 M = B.G * A.R;
+  const Vec3 u = B.G * A.x + B.t;
+  const double RB = gb.bound_radius, RB2 = RB * RB;
+  const Vec3 fallback = unit_or(sign * (A.x - B.x), Vec3::UnitZ());
+  const Vec3 pb = A.R.transpose() * (B.x - A.x);
+  const double bx = pb.x(), by = pb.y(), bz = pb.z();
+  const double *px = ga.nd_x.data(), *py = ga.nd_y.data(), *pz = ga.nd_z.data();
+  for (std::size_t k = 0; k < n_list; ++k) {
+    const std::uint32_t i = list[k];
+    const double dx = px[i] - bx, dy = py[i] - by, dz = pz[i] - bz;
+    if (!(dx * dx + dy * dy + dz * dz <= RB2)) continue;
+    const Vec3 q = M * ga.nodes[i] + u;
+    if (!gb.grid.maybe_negative(q)) continue;
+    const LevelSetSample s = gb.grid.sample(q, false, true);
+    ++st.node_samples;
+    if (!(s.phi < 0)) continue;
+    double d = -s.phi;
+    if (s.saturated) {
+      ++st.band_limited;
+      d = std::min(d, gb.band_inside);
+    }
+    const Vec3 n = unit_or(B.G.transpose() * s.grad, sign * fallback);
+    const Vec3 x = A.x + A.R * ga.nodes[i];
+    acc.add(sign * n, x + n * (0.5 * d), d, unit0 + ga.node_cluster[i]);
+  }
+}
+
+/// The nodes of A that can come inside B within a relative motion of delta (NODE LISTS), in
+/// ascending order; false when there are more than `cap`.
+bool make_node_list(const PosedLevelSet& A, const PosedLevelSet& B, double delta,
+                    std::vector<std::uint16_t>& list, std::size_t cap) {
+  const LevelSetGeometry& ga = *A.g;
+  const LevelSetGeometry& gb = *B.g;
+  const Mat3 M = B.G * A.R;
+  const Vec3 u = B.G * A.x + B.t;
+  const double RBd = gb.bound_radius + delta, RBd2 = RBd * RBd;
+  const Vec3 pb = A.R.transpose() * (B.x - A.x);
+  list.clear();
+  for (std::size_t ci = 0; ci < ga.clusters.size(); ++ci) {
+    const NodeCluster& cl = ga.clusters[ci];
+    const double reach = RBd + cl.radius;
+    if ((cl.centre - pb).squaredNorm() > reach * reach) continue;
+    if (gb.bound.lower(M * cl.centre + u) > cl.radius + delta) continue;
+    for (std::uint32_t i = cl.begin; i < cl.end; ++i) {
+      if ((ga.nodes[i] - pb).squaredNorm() > RBd2) continue;
+      if (gb.bound.lower(M * ga.nodes[i] + u) > delta) continue;
+      if (list.size() == cap) return false;
+      list.push_back(static_cast<std::uint16_t>(i));
+    }
+  }
+  return true;
+}
+
+/// nodes_inside through the direction's kept list (h0: its first row, with the 16-double header;
+/// h1: the second row), made again when the motion since it was made reaches the margin.
+void nodes_inside_kept(const PosedLevelSet& A, const PosedLevelSet& B, double sign, Hits& acc,
+                       std::uint32_t unit0, LevelSetStats& st, double* h0, double* h1) {
+  const LevelSetGeometry& ga = *A.g;
+  const LevelSetGeometry& gb = *B.g;
+  const double delta = 0.5 * gb.grid.h;
+  const Mat3 M = B.G * A.R;
+  const Vec3 u = B.G * A.x + B.t;
+  const Vec3 pb = A.R.transpose() * (B.x - A.x);
+  bool valid = h0[15] != 0.0;
+  if (valid) {
+    double dm = 0;
+    for (int r = 0; r < 3; ++r)
+      for (int c = 0; c < 3; ++c) {
+        const double e = M(r, c) - h0[3 * r + c];
+        dm += e * e;
+      }
+    const double moved = std::sqrt(dm) * ga.bound_radius + (u - Vec3(h0[9], h0[10], h0[11])).norm();
+    const double shifted = (pb - Vec3(h0[12], h0[13], h0[14])).norm();
+    valid = std::max(moved, shifted) < 0.999 * delta;  // the factor covers the rounding
+  }
+  thread_local std::vector<std::uint16_t> list;
+  constexpr std::size_t kPerRow0 = 3 * (kLevelSetListState - 16);  // indices in the first row
+  if (!valid) {
+    ++st.list_builds;
+    const bool fits = ga.nodes.size() <= 65536 && make_node_list(A, B, delta, list, kLevelSetListNodes);
+    for (int r = 0; r < 3; ++r)
+      for (int c = 0; c < 3; ++c) h0[3 * r + c] = M(r, c);
+    for (int k = 0; k < 3; ++k) {
+      h0[9 + k] = u[k];
+      h0[12 + k] = pb[k];
+    }
+    h0[15] = fits ? static_cast<double>(list.size() + 1) : -1.0;
+    if (fits)
+      for (std::size_t j = 0; j < list.size(); j += 3) {
+        std::uint64_t v = 0;
+        for (std::size_t l = 0; l < 3 && j + l < list.size(); ++l) v |= std::uint64_t{list[j + l]} << (16 * l);
+        const std::size_t w = j / 3;
+        (w < kPerRow0 / 3 ? h0[16 + w] : h1[w - kPerRow0 / 3]) = static_cast<double>(v);
+      }
+  } else if (h0[15] > 0) {
+    list.resize(static_cast<std::size_t>(h0[15]) - 1);
+    for (std::size_t j = 0; j < list.size(); j += 3) {
+      const std::size_t w = j / 3;
+      const auto v = static_cast<std::uint64_t>(w < kPerRow0 / 3 ? h0[16 + w] : h1[w - kPerRow0 / 3]);
+      for (std::size_t l = 0; l < 3 && j + l < list.size(); ++l)
+        list[j + l] = static_cast<std::uint16_t>(v >> (16 * l));
+    }
+  }
+  if (h0[15] < 0)
+    nodes_inside(A, B, sign, acc, unit0, st);  // too many nodes near: the full test
+  else
+    nodes_inside_listed(A, B, sign, acc, unit0, st, list.data(), list.size());
+}
+
 }  // namespace
 
 PosedLevelSet posed_levelset(const LevelSetGeometry& g, const Vec3& x, const Mat3& R) {
@@ -383,11 +499,17 @@ PosedLevelSet posed_levelset(const LevelSetGeometry& g, const Vec3& x, const Mat
 }
 
 bool levelset_levelset(const PosedLevelSet& A, const PosedLevelSet& B, LevelSetContacts& out,
-                       LevelSetStats& st) {
+                       LevelSetStats& st, const LevelSetLists* lists) {
   ++st.contacts;
   Hits& acc = thread_hits();
-  nodes_inside(A, B, 1.0, acc, 0, st);
-  nodes_inside(B, A, -1.0, acc, static_cast<std::uint32_t>(A.g->clusters.size()), st);
+  const auto nca = static_cast<std::uint32_t>(A.g->clusters.size());
+  if (lists) {
+    nodes_inside_kept(A, B, 1.0, acc, 0, st, lists->row[0], lists->row[1]);
+    nodes_inside_kept(B, A, -1.0, acc, nca, st, lists->row[2], lists->row[3]);
+  } else {
+    nodes_inside(A, B, 1.0, acc, 0, st);
+    nodes_inside(B, A, -1.0, acc, nca, st);
+  }
   const double ra = A.g->curvature_radius, rb = B.g->curvature_radius;
   return make_patches(acc, levelset_link_gap(*A.g, *B.g), ra * rb / (ra + rb),
                       unit_or(A.x - B.x, Vec3::UnitZ()), A.R.col(0), out, st);

@@ -32,6 +32,15 @@
 // (LevelSetGeometry::bound, a lower bound of the distance to the cells where phi can be negative,
 // also beyond the stored band) exceeds its radius; a node is sampled only when its cell of the
 // other grid has a negative corner (DenseLevelSet::maybe_negative, one bit per cell).
+// NODE LISTS. Between steps a pair keeps, per direction, the list of the nodes that could come
+// inside within a margin delta of relative motion (half the other grid's voxel): those whose
+// bounding-sphere test passes with delta to spare and whose distance bound is at most delta. While
+// the nodes have moved by less than delta in the other body's grid since the list was made (bound:
+// |dM|_F R + |du| for the map x_grid = M x_body + u, and the other centre's shift in the body frame)
+// only the listed nodes are tested, in the same order: every node left out is still provably not
+// inside, so the hits, their order and every result are those of the full test (tests:
+// LevelSetPair.NodeListsChangeNoResult). A list longer than kLevelSetListNodes is not kept: the
+// full test runs until the motion leaves the margin.
 // A sample whose trilinear cell touches a voxel outside the stored band is "band-limited": its
 // depth is taken as min(-phi, band depth) (never a silent zero) and counted
 // (levelset_counters().band_limited); the runner warns when any occurred.
@@ -67,6 +76,19 @@ constexpr int kLevelSetSlots = 4;
 /// body a (3 doubles) and a flag, 1 when the slot held a contact at the previous step.
 constexpr int kLevelSetSlotState = 4;  // = kSlotState (slots.h)
 
+/// Kernel state per slot row after the slot state, for the pair's node lists (NODE LISTS above):
+/// rows 0-1 hold the list of the first body's nodes in the second, rows 2-3 the other way; per
+/// direction a header of 16 doubles (the map and centre it was made at, its length) and 48
+/// doubles of node indices, three 16-bit indices per double held as an exact integer (so that the
+/// state stays finite numbers).
+constexpr int kLevelSetListState = 32;
+constexpr int kLevelSetListNodes = 3 * (2 * kLevelSetListState - 16);
+
+/// A candidate's node-list state: per slot row, kLevelSetListState doubles (zero: no list yet).
+struct LevelSetLists {
+  double* row[kLevelSetSlots] = {nullptr, nullptr, nullptr, nullptr};
+};
+
 /// The contacts of one candidate: n patches, deepest first.
 struct LevelSetContacts {
   int n = 0;
@@ -96,12 +118,14 @@ struct LevelSetStats {
   std::uint64_t band_limited = 0;     ///< samples whose cell left the stored band
   std::uint64_t sphere_fallbacks = 0; ///< sphere centre outside the band: nodes used instead
   std::uint64_t patch_merges = 0;     ///< patches beyond kLevelSetSlots merged into a kept one
+  std::uint64_t list_builds = 0;      ///< node lists made (NODE LISTS), both directions counted
   LevelSetStats& operator+=(const LevelSetStats& o) {
     contacts += o.contacts;
     node_samples += o.node_samples;
     band_limited += o.band_limited;
     sphere_fallbacks += o.sphere_fallbacks;
     patch_merges += o.patch_merges;
+    list_builds += o.list_builds;
     return *this;
   }
 };
@@ -115,9 +139,10 @@ inline double levelset_link_gap(const LevelSetGeometry& a, const LevelSetGeometr
 }
 
 /// Level set A against level set B (n from B to A). True and out filled (out.n >= 1 patches)
-/// when any node penetrates.
+/// when any node penetrates. With `lists` (the candidate's state, kept from step to step) the
+/// node lists are used and kept; the result is the same bit for bit.
 bool levelset_levelset(const PosedLevelSet& A, const PosedLevelSet& B, LevelSetContacts& out,
-                       LevelSetStats& st);
+                       LevelSetStats& st, const LevelSetLists* lists = nullptr);
 /// Sphere (c, r) as A against level set B (one patch from the centre; the node fallback groups).
 bool sphere_levelset(const Vec3& c, double r, const PosedLevelSet& B, LevelSetContacts& out,
                      LevelSetStats& st);

@@ -20,7 +20,7 @@ namespace {
 
 constexpr int K = pairs::kLevelSetSlots;
 
-std::atomic<std::uint64_t> g_contacts{0}, g_samples{0}, g_band{0}, g_fallbacks{0}, g_merges{0};
+std::atomic<std::uint64_t> g_contacts{0}, g_samples{0}, g_band{0}, g_fallbacks{0}, g_merges{0}, g_lists{0};
 
 void add(const pairs::LevelSetStats& s) {
   g_contacts.fetch_add(s.contacts, std::memory_order_relaxed);
@@ -28,6 +28,7 @@ void add(const pairs::LevelSetStats& s) {
   g_band.fetch_add(s.band_limited, std::memory_order_relaxed);
   g_fallbacks.fetch_add(s.sphere_fallbacks, std::memory_order_relaxed);
   g_merges.fetch_add(s.patch_merges, std::memory_order_relaxed);
+  g_lists.fetch_add(s.list_builds, std::memory_order_relaxed);
 }
 
 pairs::PosedLevelSet posed(const NarrowInput& in, std::uint32_t elem) {
@@ -73,7 +74,14 @@ void batch_pair(const NarrowInput& in, ContactSet& s, std::size_t begin, std::si
       pairs::sphere_levelset(in.elem_pos[a], in.elem_radius[a], B, pc, st);
       rho = pairs::levelset_patch_radius(in.elem_radius[a], B.g->curvature_radius);
     } else {
-      pairs::levelset_levelset(posed(in, a), B, pc, st);
+      // The pair's node lists live in its rows' kernel state after the slot state.
+      pairs::LevelSetLists lists;
+      const bool keep = s.kernel_stride >= pairs::kLevelSetSlotState + pairs::kLevelSetListState;
+      if (keep)
+        for (int k = 0; k < K; ++k)
+          lists.row[k] = &s.kernel_state[(i + static_cast<std::size_t>(k)) * static_cast<std::size_t>(s.kernel_stride) +
+                                         pairs::kLevelSetSlotState];
+      pairs::levelset_levelset(posed(in, a), B, pc, st, keep ? &lists : nullptr);
       rho = pairs::levelset_patch_radius(patch_radius(in, a), B.g->curvature_radius);
     }
     const std::uint32_t ba = in.elem_body[a];
@@ -107,7 +115,7 @@ void batch_wall(const NarrowInput& in, ContactSet& s, std::size_t begin, std::si
 }  // namespace
 
 pairs::LevelSetStats levelset_counters() {
-  return {g_contacts.load(), g_samples.load(), g_band.load(), g_fallbacks.load(), g_merges.load()};
+  return {g_contacts.load(), g_samples.load(), g_band.load(), g_fallbacks.load(), g_merges.load(), g_lists.load()};
 }
 
 void reset_levelset_counters() {
@@ -116,6 +124,7 @@ void reset_levelset_counters() {
   g_band = 0;
   g_fallbacks = 0;
   g_merges = 0;
+  g_lists = 0;
 }
 
 void register_levelset_pairs(PairTable& t) {
@@ -125,8 +134,8 @@ void register_levelset_pairs(PairTable& t) {
   t.pp[kElemSphere][kElemLevelSet] = &batch_pair<true>;
   t.pp_name[kElemSphere][kElemLevelSet] = "sphere-levelset";
   t.pp_slots[kElemLevelSet][kElemLevelSet] = t.pp_slots[kElemSphere][kElemLevelSet] = K;
-  t.pp_state[kElemLevelSet][kElemLevelSet] = t.pp_state[kElemSphere][kElemLevelSet] =
-      pairs::kLevelSetSlotState;
+  t.pp_state[kElemLevelSet][kElemLevelSet] = pairs::kLevelSetSlotState + pairs::kLevelSetListState;
+  t.pp_state[kElemSphere][kElemLevelSet] = pairs::kLevelSetSlotState;
   // A few microseconds per pair: 8 pairs (8 K rows) per unit of parallel work.
   t.pp_chunk[kElemLevelSet][kElemLevelSet] = t.pp_chunk[kElemSphere][kElemLevelSet] = 8 * K;
   for (int wk = 0; wk < kNumWallKinds; ++wk) {
@@ -141,14 +150,15 @@ void register_levelset_pairs(PairTable& t) {
   t.pw_name[kElemLevelSet][kWallMesh] = "levelset-mesh";
   KernelCounters c;
   c.family = "levelset";
-  c.names = {"contacts", "node_samples", "band_limited", "sphere_fallbacks", "patch_merges"};
+  c.names = {"contacts", "node_samples", "band_limited", "sphere_fallbacks", "patch_merges", "list_builds"};
   // band_limited: an overlap deeper than the stored band (depth clamped): increase
   // shape.levelset.band_width. patch_merges: more separate contacts than slots (information).
-  c.warn_if_nonzero = {false, false, true, false, false};
+  // list_builds: node lists made (information: how often the relative motion left the margin).
+  c.warn_if_nonzero = {false, false, true, false, false, false};
   c.read = [] {
     const pairs::LevelSetStats s = levelset_counters();
     return std::vector<std::uint64_t>{s.contacts, s.node_samples, s.band_limited,
-                                      s.sphere_fallbacks, s.patch_merges};
+                                      s.sphere_fallbacks, s.patch_merges, s.list_builds};
   };
   c.reset = &reset_levelset_counters;
   t.counters.push_back(c);

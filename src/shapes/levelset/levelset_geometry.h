@@ -173,8 +173,13 @@ struct LevelSetGeometry {
   /// The clusters' centres and radii and the nodes again, one array per coordinate (body frame),
   /// for the kernels' branch-free bounding-sphere loops (finish_arrays).
   std::vector<double> cl_x, cl_y, cl_z, cl_r, nd_x, nd_y, nd_z;
+  std::vector<std::uint32_t> node_cluster;  ///< the cluster of each node
   void finish_arrays() {
     cl_x.clear(); cl_y.clear(); cl_z.clear(); cl_r.clear(); nd_x.clear(); nd_y.clear(); nd_z.clear();
+    node_cluster.assign(nodes.size(), 0);
+    for (std::size_t ci = 0; ci < clusters.size(); ++ci)
+      for (std::uint32_t i = clusters[ci].begin; i < clusters[ci].end; ++i)
+        node_cluster[i] = static_cast<std::uint32_t>(ci);
     for (const NodeCluster& c : clusters) {
       cl_x.push_back(c.centre.x()); cl_y.push_back(c.centre.y()); cl_z.push_back(c.centre.z());
       cl_r.push_back(c.radius);
