@@ -610,5 +610,68 @@ TEST(LevelSetPair, WallsMatchTheSphereKernels) {
   }
 }
 
+// The walls' prefilter in the body frame (clusters and nodes farther than 1e-9 m above the wall
+// are not tested) changes no result: a TC105 level set against an inclined panel, a disk and a
+// cylinder from inside and outside, in random poses from apart to deep, gives the contacts of
+// the same geometry without the prefilter (its coordinate arrays removed) bit for bit.
+TEST(LevelSetPair, WallPrefilterChangesNoResult) {
+  const ShapeTemplate t = test::levelset_tc105(0.05, 500);
+  const LevelSetGeometry& g = test::lsg(t);
+  LevelSetGeometry plain = g;
+  plain.cl_x.clear();
+  plain.nd_x.clear();
+  Wall panel = test::floor_panel(0.02);
+  panel.origin = Vec3(0.001, -0.002, 0.003);
+  panel.normal = Vec3(0.3, -0.2, 1.0).normalized();
+  panel.u = panel.normal.unitOrthogonal();
+  panel.v = panel.normal.cross(panel.u);
+  Wall disk = test::floor_disk(0.02);
+  Wall cyl;
+  cyl.kind = kWallCylinder;
+  cyl.radius = 0.03;
+  cyl.axial_min = -0.02;
+  cyl.axial_max = 0.02;
+  std::mt19937_64 rng(41);
+  std::uniform_real_distribution<double> U(-1, 1);
+  int touching = 0, poses = 0;
+  std::uint64_t tested = 0, tested_plain = 0;
+  for (const Wall* w : {&panel, &disk, &cyl}) {
+    for (int trial = 0; trial < 150; ++trial, ++poses) {
+      // Centre within 8 mm of the surface (either side; the cylinder from inside and outside).
+      const double off = 8e-3 * U(rng);
+      Vec3 x;
+      if (w->kind == kWallCylinder) {
+        const double phi = 3.14159 * U(rng);
+        x = (cyl.radius + off) * Vec3(std::cos(phi), std::sin(phi), 0) + Vec3(0, 0, 0.01 * U(rng));
+      } else {
+        x = w->origin + w->normal * off + 0.01 * U(rng) * (w->kind == kWallPanel ? w->u : Vec3::UnitX()) +
+            0.01 * U(rng) * (w->kind == kWallPanel ? w->v : Vec3::UnitY());
+      }
+      const Mat3 R = random_quat(rng).toRotationMatrix();
+      pairs::LevelSetContacts c1, c2;
+      pairs::LevelSetStats s1, s2;
+      const bool t1 = pairs::levelset_wall(pairs::posed_levelset(g, x, R), *w, c1, s1);
+      const bool t2 = pairs::levelset_wall(pairs::posed_levelset(plain, x, R), *w, c2, s2);
+      ASSERT_EQ(t1, t2) << poses;
+      ASSERT_EQ(c1.n, c2.n) << poses;
+      for (int k = 0; k < c1.n; ++k) {
+        EXPECT_EQ(c1.c[k].overlap, c2.c[k].overlap) << poses;
+        for (int i = 0; i < 3; ++i) {
+          EXPECT_EQ(c1.c[k].normal[i], c2.c[k].normal[i]) << poses;
+          EXPECT_EQ(c1.c[k].point[i], c2.c[k].point[i]) << poses;
+        }
+      }
+      touching += t1 ? 1 : 0;
+      tested += s1.node_samples;
+      tested_plain += s2.node_samples;
+    }
+  }
+  std::cout << "wall prefilter: " << touching << " of " << poses << " poses touching; nodes tested "
+            << tested << " against " << tested_plain << " without it\n";
+  EXPECT_GT(touching, 150);
+  EXPECT_LT(touching, poses);
+  EXPECT_LT(tested * 3, tested_plain * 2);  // measured: 30,140 against 54,527
+}
+
 }  // namespace
 }  // namespace ss

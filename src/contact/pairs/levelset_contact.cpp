@@ -421,7 +421,11 @@ bool make_node_list(const PosedLevelSet& A, const PosedLevelSet& B, double delta
     if (gb.bound.lower(M * cl.centre + u) > cl.radius + delta) continue;
     for (std::uint32_t i = cl.begin; i < cl.end; ++i) {
       if ((ga.nodes[i] - pb).squaredNorm() > RBd2) continue;
-      if (gb.bound.lower(M * ga.nodes[i] + u) > delta) continue;
+      const Vec3 q = M * ga.nodes[i] + u;
+      if (gb.bound.lower(q) > delta) continue;
+      // No cell within delta (a little more, for the rounding) has a negative corner (the
+      // lattice is coarser than the grid).
+      if (!gb.grid.maybe_negative_near(q, 1.001 * delta)) continue;
       if (list.size() == cap) return false;
       list.push_back(static_cast<std::uint16_t>(i));
     }
@@ -671,11 +675,42 @@ bool levelset_wall(const PosedLevelSet& A, const Wall& w, LevelSetContacts& out,
     // sphere at a plate edge).
     return sample_contact(A, wall_closest_point(w, A.x), out, st);
   }
+  // A prefilter in the body frame over the coordinate arrays: the same height, computed another
+  // way (rounding apart), rules out the clusters and nodes farther than kWallTol above the wall;
+  // what it passes takes the test above, so no result changes.
+  constexpr double kWallTol = 1e-9;  // m, far above the rounding of either computation
+  const Vec3 dd = A.R.transpose() * (A.x - w.origin), nb = A.R.transpose() * w.normal;
+  const bool cyl = w.kind != kWallPanel && w.kind != kWallDisk;  // as in height()
+  const double h0 = side * dd.dot(nb);  // plane: side (x - o).n = side (R^T (x - o)).(R^T n)
+  const double sgn = side > 0 ? 1.0 : -1.0;
+  auto body_height = [&](double x, double y, double z) {
+    if (!cyl) return h0 + side * (x * nb.x() + y * nb.y() + z * nb.z());
+    const double rx = dd.x() + x, ry = dd.y() + y, rz = dd.z() + z;
+    const double a = rx * nb.x() + ry * nb.y() + rz * nb.z();
+    return sgn * (std::sqrt(std::max(0.0, rx * rx + ry * ry + rz * rz - a * a)) - w.radius);
+  };
+  const std::size_t ncl = ga.clusters.size();
+  thread_local std::vector<std::uint32_t> near_cl;
+  near_cl.resize(ncl);
+  std::size_t nnear = 0;
+  const bool pre = ga.cl_x.size() == ncl && ga.nd_x.size() == ga.nodes.size();  // arrays made
+  if (pre) {
+    const double *cx = ga.cl_x.data(), *cy = ga.cl_y.data(), *cz = ga.cl_z.data(), *cr = ga.cl_r.data();
+    for (std::size_t ci = 0; ci < ncl; ++ci) {
+      near_cl[nnear] = static_cast<std::uint32_t>(ci);
+      nnear += body_height(cx[ci], cy[ci], cz[ci]) - cr[ci] <= kWallTol ? 1 : 0;
+    }
+  } else {
+    for (std::size_t ci = 0; ci < ncl; ++ci) near_cl[nnear++] = static_cast<std::uint32_t>(ci);
+  }
   Hits& acc = thread_hits();
-  for (std::size_t ci = 0; ci < ga.clusters.size(); ++ci) {
+  const double *px = ga.nd_x.data(), *py = ga.nd_y.data(), *pz = ga.nd_z.data();
+  for (std::size_t c = 0; c < nnear; ++c) {
+    const std::uint32_t ci = near_cl[c];
     const NodeCluster& cl = ga.clusters[ci];
     if (height(A.x + A.R * cl.centre, nullptr, nullptr) > cl.radius) continue;
     for (std::uint32_t i = cl.begin; i < cl.end; ++i) {
+      if (pre && body_height(px[i], py[i], pz[i]) > kWallTol) continue;
       const Vec3 p = A.x + A.R * ga.nodes[i];
       Vec3 n;
       bool within = false;

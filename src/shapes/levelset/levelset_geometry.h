@@ -75,6 +75,31 @@ struct DenseLevelSet {
                                static_cast<std::size_t>(ny - 1) * static_cast<std::size_t>(static_cast<int>(w)));
     return (cell_negative[c >> 6] >> (c & 63)) & 1;
   }
+  /// False when no point within `r` of x can have a negative sample: every cell that the box
+  /// [x - r, x + r] meets has no negative corner or lies outside the sampling box.
+  bool maybe_negative_near(const Vec3& x, double r) const {
+    if (cell_negative.empty()) return true;
+    const double cu[3] = {(x.x() - origin.x()) * inv_h, (x.y() - origin.y()) * inv_h, (x.z() - origin.z()) * inv_h};
+    const int n[3] = {nx - 1, ny - 1, nz - 1};
+    int lo[3], hi[3];
+    const double rc = r * inv_h;
+    for (int a = 0; a < 3; ++a) {
+      // floor of both ends, clamped to the cells of the box (cells beyond it are never negative)
+      const double l = std::floor(cu[a] - rc), u = std::floor(cu[a] + rc);
+      if (!(u >= 0 && l <= n[a] - 1)) return false;
+      lo[a] = static_cast<int>(std::max(l, 0.0));
+      hi[a] = static_cast<int>(std::min(u, n[a] - 1.0));
+    }
+    for (int k = lo[2]; k <= hi[2]; ++k)
+      for (int j = lo[1]; j <= hi[1]; ++j)
+        for (int i = lo[0]; i <= hi[0]; ++i) {
+          const std::size_t c = static_cast<std::size_t>(i) +
+                                static_cast<std::size_t>(n[0]) *
+                                    (static_cast<std::size_t>(j) + static_cast<std::size_t>(n[1]) * static_cast<std::size_t>(k));
+          if ((cell_negative[c >> 6] >> (c & 63)) & 1) return true;
+        }
+    return false;
+  }
   float at(int i, int j, int k) const {
     return phi[static_cast<std::size_t>(i) +
                static_cast<std::size_t>(nx) * (static_cast<std::size_t>(j) +
