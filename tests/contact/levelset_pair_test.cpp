@@ -392,6 +392,19 @@ TEST(LevelSetPair, CullingBoundsAgainstBruteForce) {
   }
   EXPECT_GT(below_cap, 200);
   EXPECT_GT(culled_cells, outside * 9 / 10);  // most outside points need no sample at all
+  // maybe_negative_near(x, r) false: no point of the box about x of half-width r is in a cell
+  // with a negative corner (corners and random points of the box, near the surface).
+  int near_false = 0;
+  for (int k = 0; k < 4000; ++k) {
+    const Vec3 x = neg[static_cast<std::size_t>(k * 7919) % neg.size()] + 2 * d.h * Vec3(U(rng), U(rng), U(rng));
+    const double r = d.h * (0.5 + 0.25 * U(rng));  // 0.25 h to 0.75 h
+    if (d.maybe_negative_near(x, r)) continue;
+    ++near_false;
+    for (int c = 0; c < 8; ++c)
+      EXPECT_FALSE(d.maybe_negative(x + r * Vec3(c & 1 ? 1 : -1, c & 2 ? 1 : -1, c & 4 ? 1 : -1))) << k;
+    for (int j = 0; j < 20; ++j) EXPECT_FALSE(d.maybe_negative(x + r * Vec3(U(rng), U(rng), U(rng)))) << k;
+  }
+  EXPECT_GT(near_false, 100);  // measured: 167 of the 4000 points
 }
 
 // Two TC105 bodies facing each other edge to edge: A's lobes 0 and 1 touch B's lobes 0 and 1
