@@ -344,6 +344,34 @@ TEST(LevelSetPair, NodeListsChangeNoResult) {
   EXPECT_GT(builds, 200u);            // the large ones make them again
   EXPECT_LT(builds, 2u * steps);
   EXPECT_GT(full, 0);                 // deep overlaps go to the full test
+  // A state this code did not write (a checkpoint of another case): indices beyond the node
+  // set, a NaN header, a length beyond the capacity; each is made again, with the full result.
+  std::vector<double> state(K * pairs::kLevelSetListState, 0.0);
+  pairs::LevelSetLists lists;
+  for (int k = 0; k < K; ++k) lists.row[k] = &state[static_cast<std::size_t>(k) * pairs::kLevelSetListState];
+  const pairs::PosedLevelSet A = pairs::posed_levelset(g, Vec3::Zero(), random_quat(rng).toRotationMatrix());
+  const pairs::PosedLevelSet B = pairs::posed_levelset(g, Vec3(6.5e-3, 1e-3, 0), random_quat(rng).toRotationMatrix());
+  pairs::LevelSetContacts ref;
+  pairs::LevelSetStats sref;
+  ASSERT_TRUE(pairs::levelset_levelset(A, B, ref, sref));
+  for (int bad = 0; bad < 4; ++bad) {
+    pairs::LevelSetContacts c;
+    pairs::LevelSetStats st;
+    ASSERT_TRUE(pairs::levelset_levelset(A, B, c, st, &lists));  // a valid list first
+    ASSERT_GT(state[15], 1.0);
+    if (bad == 0) state[16] = 65535.0 * (1 + 65536.0 + 65536.0 * 65536.0);  // indices 65535
+    if (bad == 1) state[0] = std::nan("");
+    if (bad == 2) state[15] = pairs::kLevelSetListNodes + 5.0;
+    if (bad == 3) state[16] = -1.0;
+    pairs::LevelSetStats s2;
+    ASSERT_TRUE(pairs::levelset_levelset(A, B, c, s2, &lists));
+    EXPECT_GE(s2.list_builds, 1u) << bad;
+    ASSERT_EQ(c.n, ref.n) << bad;
+    for (int k = 0; k < c.n; ++k) {
+      EXPECT_EQ(c.c[k].overlap, ref.c[k].overlap) << bad;
+      EXPECT_EQ(c.c[k].point, ref.c[k].point) << bad;
+    }
+  }
 }
 
 // The culls' two bounds against brute force: a point whose sample is negative always has its

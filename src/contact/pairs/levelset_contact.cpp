@@ -443,7 +443,11 @@ void nodes_inside_kept(const PosedLevelSet& A, const PosedLevelSet& B, double si
   const Mat3 M = B.G * A.R;
   const Vec3 u = B.G * A.x + B.t;
   const Vec3 pb = A.R.transpose() * (B.x - A.x);
-  bool valid = h0[15] != 0.0;
+  // A list is used only when its header is one this code wrote (a length within the capacity,
+  // or -1: too long) and the motion since is within the margin.
+  const double code = h0[15];
+  bool valid = code == -1.0 ||
+               (code >= 1.0 && code <= kLevelSetListNodes + 1.0 && code == std::floor(code));
   if (valid) {
     double dm = 0;
     for (int r = 0; r < 3; ++r)
@@ -453,10 +457,23 @@ void nodes_inside_kept(const PosedLevelSet& A, const PosedLevelSet& B, double si
       }
     const double moved = std::sqrt(dm) * ga.bound_radius + (u - Vec3(h0[9], h0[10], h0[11])).norm();
     const double shifted = (pb - Vec3(h0[12], h0[13], h0[14])).norm();
-    valid = std::max(moved, shifted) < 0.999 * delta;  // the factor covers the rounding
+    valid = std::max(moved, shifted) < 0.999 * delta;  // the factor covers the rounding; NaN: false
   }
   thread_local std::vector<std::uint16_t> list;
   constexpr std::size_t kPerRow0 = 3 * (kLevelSetListState - 16);  // indices in the first row
+  if (valid && code > 0) {
+    list.resize(static_cast<std::size_t>(code) - 1);
+    for (std::size_t j = 0; j < list.size() && valid; j += 3) {
+      const std::size_t w = j / 3;
+      const double dv = w < kPerRow0 / 3 ? h0[16 + w] : h1[w - kPerRow0 / 3];
+      valid = dv >= 0 && dv < 281474976710656.0;  // 2^48: three 16-bit indices
+      const auto v = valid ? static_cast<std::uint64_t>(dv) : 0;
+      for (std::size_t l = 0; l < 3 && j + l < list.size(); ++l) {
+        list[j + l] = static_cast<std::uint16_t>(v >> (16 * l));
+        valid = valid && list[j + l] < ga.nodes.size();
+      }
+    }
+  }
   if (!valid) {
     ++st.list_builds;
     const bool fits = ga.nodes.size() <= 65536 && make_node_list(A, B, delta, list, kLevelSetListNodes);
@@ -474,14 +491,6 @@ void nodes_inside_kept(const PosedLevelSet& A, const PosedLevelSet& B, double si
         const std::size_t w = j / 3;
         (w < kPerRow0 / 3 ? h0[16 + w] : h1[w - kPerRow0 / 3]) = static_cast<double>(v);
       }
-  } else if (h0[15] > 0) {
-    list.resize(static_cast<std::size_t>(h0[15]) - 1);
-    for (std::size_t j = 0; j < list.size(); j += 3) {
-      const std::size_t w = j / 3;
-      const auto v = static_cast<std::uint64_t>(w < kPerRow0 / 3 ? h0[16 + w] : h1[w - kPerRow0 / 3]);
-      for (std::size_t l = 0; l < 3 && j + l < list.size(); ++l)
-        list[j + l] = static_cast<std::uint16_t>(v >> (16 * l));
-    }
   }
   if (h0[15] < 0)
     nodes_inside(A, B, sign, acc, unit0, st);  // too many nodes near: the full test
