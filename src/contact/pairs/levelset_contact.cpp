@@ -304,6 +304,28 @@ Vec3 unit_or(const Vec3& v, const Vec3& fallback) {
   return n > 0 ? Vec3(v / n) : fallback;
 }
 
+/// Node i of A in B's grid (q = M x_i + u), the test of both node loops: a hit when phi_B < 0.
+inline void test_node(const PosedLevelSet& A, const PosedLevelSet& B, std::uint32_t i, const Mat3& M,
+                      const Vec3& u, double sign, const Vec3& fallback, Hits& acc, std::uint32_t unit,
+                      LevelSetStats& st) {
+  const LevelSetGeometry& ga = *A.g;
+  const LevelSetGeometry& gb = *B.g;
+  const Vec3 q = M * ga.nodes[i] + u;
+  if (!gb.grid.maybe_negative(q)) return;  // every corner of its cell >= 0: not inside
+  // One sample: the gradient only for a node inside (the same values as a second sample).
+  const LevelSetSample s = gb.grid.sample(q, false, true);
+  ++st.node_samples;
+  if (!(s.phi < 0)) return;
+  double d = -s.phi;
+  if (s.saturated) {
+    ++st.band_limited;
+    d = std::min(d, gb.band_inside);
+  }
+  const Vec3 n = unit_or(B.G.transpose() * s.grad, sign * fallback);  // out of B, world
+  const Vec3 x = A.x + A.R * ga.nodes[i];
+  acc.add(sign * n, x + n * (0.5 * d), d, unit);
+}
+
 /// Nodes of A inside B. `sign` +1: the contact normal (B to A) is B's outward normal; -1: the
 /// roles are swapped (A is the candidate's b), so the normal is flipped.
 void nodes_inside(const PosedLevelSet& A, const PosedLevelSet& B, double sign, Hits& acc,
@@ -350,21 +372,7 @@ void nodes_inside(const PosedLevelSet& A, const PosedLevelSet& B, double sign, H
       }
     }
     for (std::size_t k = 0; k < nn; ++k) {
-      const std::uint32_t i = near_nd[k];
-      const Vec3 q = M * ga.nodes[i] + u;
-      if (!gb.grid.maybe_negative(q)) continue;  // every corner of its cell >= 0: not inside
-      // One sample: the gradient only for a node inside (the same values as a second sample).
-      const LevelSetSample s = gb.grid.sample(q, false, true);
-      ++st.node_samples;
-      if (!(s.phi < 0)) continue;
-      double d = -s.phi;
-      if (s.saturated) {
-        ++st.band_limited;
-        d = std::min(d, gb.band_inside);
-      }
-      const Vec3 n = unit_or(B.G.transpose() * s.grad, sign * fallback);  // out of B, world
-      const Vec3 x = A.x + A.R * ga.nodes[i];
-      acc.add(sign * n, x + n * (0.5 * d), d, unit0 + static_cast<std::uint32_t>(ci));
+      test_node(A, B, near_nd[k], M, u, sign, fallback, acc, unit0 + static_cast<std::uint32_t>(ci), st);
     }
   }
 }
@@ -387,19 +395,7 @@ void nodes_inside_listed(const PosedLevelSet& A, const PosedLevelSet& B, double 
     const std::uint32_t i = list[k];
     const double dx = px[i] - bx, dy = py[i] - by, dz = pz[i] - bz;
     if (!(dx * dx + dy * dy + dz * dz <= RB2)) continue;
-    const Vec3 q = M * ga.nodes[i] + u;
-    if (!gb.grid.maybe_negative(q)) continue;
-    const LevelSetSample s = gb.grid.sample(q, false, true);
-    ++st.node_samples;
-    if (!(s.phi < 0)) continue;
-    double d = -s.phi;
-    if (s.saturated) {
-      ++st.band_limited;
-      d = std::min(d, gb.band_inside);
-    }
-    const Vec3 n = unit_or(B.G.transpose() * s.grad, sign * fallback);
-    const Vec3 x = A.x + A.R * ga.nodes[i];
-    acc.add(sign * n, x + n * (0.5 * d), d, unit0 + ga.node_cluster[i]);
+    test_node(A, B, i, M, u, sign, fallback, acc, unit0 + ga.node_cluster[i], st);
   }
 }
 
