@@ -34,7 +34,8 @@
 // other grid has a negative corner (DenseLevelSet::maybe_negative, one bit per cell).
 // NODE LISTS. Between steps a pair keeps, per direction, the list of the nodes that could come
 // inside within a margin delta of relative motion (half the other grid's voxel): those whose
-// bounding-sphere test passes with delta to spare and whose distance bound is at most delta. While
+// bounding-sphere test passes with delta to spare, whose distance bound is at most delta and
+// that have a cell with a negative corner within delta (DenseLevelSet::maybe_negative_near). While
 // the nodes have moved by less than delta in the other body's grid since the list was made (bound:
 // |dM|_F R + |du| for the map x_grid = M x_body + u, and the other centre's shift in the body frame)
 // only the listed nodes are tested, in the same order: every node left out is still provably not
@@ -50,7 +51,8 @@
 // the stored exterior band (the band is thinner than the sphere radius), B's nodes are tested
 // against the analytic sphere instead (counted as sphere_fallbacks).
 //
-// Walls: A's nodes against the analytic wall. The particle's centre fixes the side of the
+// Walls: A's nodes against the analytic wall (clusters and nodes more than 1e-9 m above it are
+// ruled out first in the body frame, without a branch; the rest take the exact test). The particle's centre fixes the side of the
 // (two-sided, zero-thickness) wall; a node beyond the wall plane (cylinder: beyond its radius)
 // and within the wall's extent penetrates by its distance to the wall surface, normal = the wall
 // normal towards the centre's side. When the centre itself is beyond the wall's extent (past a
