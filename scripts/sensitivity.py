@@ -83,16 +83,19 @@ def read_records(p):
     return out
 
 
+def cell(v):
+    """A records field: empty for None, repr for a float (every digit, read back exactly)."""
+    return "" if v is None else repr(v) if isinstance(v, float) else v
+
+
 def write_records(trials, path):
     with open(path, "w", newline="") as f:
         w = csv.writer(f)
         w.writerow(RECORD_FIELDS)
         for t in trials:
-            w.writerow([t["variation"], t["seed"], t["status"], t["device"],
-                        "" if t["particles"] is None else t["particles"],
-                        "" if t["theta"] is None else repr(t["theta"]),
-                        "" if t["theta_top"] is None else repr(t["theta_top"]),
-                        repr(t["wall_time_s"]), t.get("code_version", ""), t.get("source", "")])
+            w.writerow([t["variation"], t["seed"], t["status"], t["device"], cell(t["particles"]),
+                        cell(t["theta"]), cell(t["theta_top"]), cell(t["wall_time_s"]),
+                        t.get("code_version", ""), t.get("source", "")])
 
 
 def read_trials(path):

@@ -235,6 +235,18 @@ TEST(LevelSetPair, Tc105LevelSetConvergesToTheClump) {
   EXPECT_LT(ef[2], 0.1);
 }
 
+// Every contact of two results equal to the last bit (overlap, normal, point); the counts are
+// asserted by the caller.
+void expect_same_contacts(const pairs::LevelSetContacts& c1, const pairs::LevelSetContacts& c2, int tag) {
+  for (int k = 0; k < std::min(c1.n, c2.n); ++k) {
+    EXPECT_EQ(c1.c[k].overlap, c2.c[k].overlap) << tag;
+    for (int i = 0; i < 3; ++i) {
+      EXPECT_EQ(c1.c[k].normal[i], c2.c[k].normal[i]) << tag;
+      EXPECT_EQ(c1.c[k].point[i], c2.c[k].point[i]) << tag;
+    }
+  }
+}
+
 // The kernel's culling (the distance bound that skips clusters far from the other body, the
 // per-cell bit that skips nodes whose cell has no negative corner) changes no result: the same
 // pairs with both culls switched off give the same contacts bit for bit, in poses from deep
@@ -263,13 +275,7 @@ TEST(LevelSetPair, CullingChangesNoResult) {
                                              pairs::posed_levelset(plain, xb, Rb), c2, s2);
     ASSERT_EQ(t1, t2) << trial;
     ASSERT_EQ(c1.n, c2.n) << trial;
-    for (int k = 0; k < c1.n; ++k) {
-      EXPECT_EQ(c1.c[k].overlap, c2.c[k].overlap) << trial;
-      for (int i = 0; i < 3; ++i) {
-        EXPECT_EQ(c1.c[k].normal[i], c2.c[k].normal[i]) << trial;
-        EXPECT_EQ(c1.c[k].point[i], c2.c[k].point[i]) << trial;
-      }
-    }
+    expect_same_contacts(c1, c2, trial);
     EXPECT_EQ(s1.band_limited, s2.band_limited);
     EXPECT_EQ(s1.patch_merges, s2.patch_merges);
     if (!t1) {  // the poses a settled pile has most of: near but apart
@@ -695,13 +701,7 @@ TEST(LevelSetPair, WallPrefilterChangesNoResult) {
       const bool t2 = pairs::levelset_wall(pairs::posed_levelset(plain, x, R), *w, c2, s2);
       ASSERT_EQ(t1, t2) << poses;
       ASSERT_EQ(c1.n, c2.n) << poses;
-      for (int k = 0; k < c1.n; ++k) {
-        EXPECT_EQ(c1.c[k].overlap, c2.c[k].overlap) << poses;
-        for (int i = 0; i < 3; ++i) {
-          EXPECT_EQ(c1.c[k].normal[i], c2.c[k].normal[i]) << poses;
-          EXPECT_EQ(c1.c[k].point[i], c2.c[k].point[i]) << poses;
-        }
-      }
+      expect_same_contacts(c1, c2, poses);
       touching += t1 ? 1 : 0;
       tested += s1.node_samples;
       tested_plain += s2.node_samples;

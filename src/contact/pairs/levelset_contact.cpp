@@ -304,13 +304,25 @@ Vec3 unit_or(const Vec3& v, const Vec3& fallback) {
   return n > 0 ? Vec3(v / n) : fallback;
 }
 
-/// Node i of A in B's grid (q = M x_i + u), the test of both node loops: a hit when phi_B < 0.
-inline void test_node(const PosedLevelSet& A, const PosedLevelSet& B, std::uint32_t i, const Mat3& M,
-                      const Vec3& u, double sign, const Vec3& fallback, Hits& acc, std::uint32_t unit,
-                      LevelSetStats& st) {
+/// A's nodes as B sees them, made once per pair and direction: x_grid(B) = M x_body(A) + u, B's
+/// centre pb in A's body frame, the normal for a zero gradient and the sign of the normals.
+struct NodeMap {
+  Mat3 M;
+  Vec3 u, pb, fallback;
+  double sign;
+  NodeMap(const PosedLevelSet& A, const PosedLevelSet& B, double sign_)
+      : M(B.G * A.R), u(B.G * A.x + B.t), pb(A.R.transpose() * (B.x - A.x)),
+        fallback(unit_or(sign_ * (A.x - B.x), Vec3::UnitZ())), sign(sign_) {}
+};
+
+/// Node i of A in B's grid, the test of both node loops: a hit when phi_B < 0.
+inline void test_node(const PosedLevelSet& A, const PosedLevelSet& B, const NodeMap& m, std::uint32_t i,
+                      Hits& acc, std::uint32_t unit, LevelSetStats& st) {
   const LevelSetGeometry& ga = *A.g;
   const LevelSetGeometry& gb = *B.g;
-  const Vec3 q = M * ga.nodes[i] + u;
+  const double sign = m.sign;
+  const Vec3& fallback = m.fallback;
+  const Vec3 q = m.M * ga.nodes[i] + m.u;
   if (!gb.grid.maybe_negative(q)) return;  // every corner of its cell >= 0: not inside
   // One sample: the gradient only for a node inside (the same values as a second sample).
   const LevelSetSample s = gb.grid.sample(q, false, true);
@@ -328,18 +340,14 @@ inline void test_node(const PosedLevelSet& A, const PosedLevelSet& B, std::uint3
 
 /// Nodes of A inside B. `sign` +1: the contact normal (B to A) is B's outward normal; -1: the
 /// roles are swapped (A is the candidate's b), so the normal is flipped.
-void nodes_inside(const PosedLevelSet& A, const PosedLevelSet& B, double sign, Hits& acc,
+void nodes_inside(const PosedLevelSet& A, const PosedLevelSet& B, const NodeMap& m, Hits& acc,
                   std::uint32_t unit0, LevelSetStats& st) {
   const LevelSetGeometry& ga = *A.g;
   const LevelSetGeometry& gb = *B.g;
-  const Mat3 M = B.G * A.R;          // A body -> B grid
-  const Vec3 u = B.G * A.x + B.t;
   const double RB = gb.bound_radius, RB2 = RB * RB;
-  const Vec3 fallback = unit_or(sign * (A.x - B.x), Vec3::UnitZ());
-  // B's centre in A's body frame: the bounding-sphere tests of A's clusters and nodes run there,
-  // over the coordinate arrays without a branch, and keep the indices that pass.
-  const Vec3 pb = A.R.transpose() * (B.x - A.x);
-  const double bx = pb.x(), by = pb.y(), bz = pb.z();
+  // B's centre in A's body frame (m.pb): the bounding-sphere tests of A's clusters and nodes run
+  // there, over the coordinate arrays without a branch, and keep the indices that pass.
+  const double bx = m.pb.x(), by = m.pb.y(), bz = m.pb.z();
   const std::size_t ncl = ga.clusters.size();
   thread_local std::vector<std::uint32_t> near_cl, near_nd;
   near_cl.resize(ncl);
@@ -356,7 +364,7 @@ void nodes_inside(const PosedLevelSet& A, const PosedLevelSet& B, double sign, H
   for (std::size_t c = 0; c < nnear; ++c) {
     const std::uint32_t ci = near_cl[c];
     const NodeCluster& cl = ga.clusters[ci];
-    const Vec3 qc = M * cl.centre + u;
+    const Vec3 qc = m.M * cl.centre + m.u;
     // No node of the cluster reaches the cells where phi_B can be negative (exact: no result
     // changes), also where the cluster lies beyond B's stored band.
     if (gb.bound.lower(qc) > cl.radius) continue;
@@ -372,43 +380,35 @@ void nodes_inside(const PosedLevelSet& A, const PosedLevelSet& B, double sign, H
       }
     }
     for (std::size_t k = 0; k < nn; ++k) {
-      test_node(A, B, near_nd[k], M, u, sign, fallback, acc, unit0 + static_cast<std::uint32_t>(ci), st);
+      test_node(A, B, m, near_nd[k], acc, unit0 + static_cast<std::uint32_t>(ci), st);
     }
   }
 }
 
 /// nodes_inside over the listed nodes only (ascending indices): the same node test, so the same
 /// hits in the same order when the list holds every node that can be inside (NODE LISTS).
-void nodes_inside_listed(const PosedLevelSet& A, const PosedLevelSet& B, double sign, Hits& acc,
-                         std::uint32_t unit0, LevelSetStats& st, const std::uint16_t* list,
-                         std::size_t n_list) {
+void nodes_inside_listed(const PosedLevelSet& A, const PosedLevelSet& B, const NodeMap& m, Hits& acc,
+                         std::uint32_t unit0, LevelSetStats& st, const std::vector<std::uint16_t>& list) {
   const LevelSetGeometry& ga = *A.g;
-  const LevelSetGeometry& gb = *B.g;
-  const Mat3 M = B.G * A.R;
-  const Vec3 u = B.G * A.x + B.t;
-  const double RB = gb.bound_radius, RB2 = RB * RB;
-  const Vec3 fallback = unit_or(sign * (A.x - B.x), Vec3::UnitZ());
-  const Vec3 pb = A.R.transpose() * (B.x - A.x);
-  const double bx = pb.x(), by = pb.y(), bz = pb.z();
+  const double RB = B.g->bound_radius, RB2 = RB * RB;
+  const double bx = m.pb.x(), by = m.pb.y(), bz = m.pb.z();
   const double *px = ga.nd_x.data(), *py = ga.nd_y.data(), *pz = ga.nd_z.data();
-  for (std::size_t k = 0; k < n_list; ++k) {
-    const std::uint32_t i = list[k];
+  for (const std::uint32_t i : list) {
     const double dx = px[i] - bx, dy = py[i] - by, dz = pz[i] - bz;
     if (!(dx * dx + dy * dy + dz * dz <= RB2)) continue;
-    test_node(A, B, i, M, u, sign, fallback, acc, unit0 + ga.node_cluster[i], st);
+    test_node(A, B, m, i, acc, unit0 + ga.node_cluster[i], st);
   }
 }
 
 /// The nodes of A that can come inside B within a relative motion of delta (NODE LISTS), in
 /// ascending order; false when there are more than `cap`.
-bool make_node_list(const PosedLevelSet& A, const PosedLevelSet& B, double delta,
+bool make_node_list(const PosedLevelSet& A, const PosedLevelSet& B, const NodeMap& m, double delta,
                     std::vector<std::uint16_t>& list, std::size_t cap) {
   const LevelSetGeometry& ga = *A.g;
   const LevelSetGeometry& gb = *B.g;
-  const Mat3 M = B.G * A.R;
-  const Vec3 u = B.G * A.x + B.t;
+  const Mat3& M = m.M;
+  const Vec3 &u = m.u, &pb = m.pb;
   const double RBd = gb.bound_radius + delta, RBd2 = RBd * RBd;
-  const Vec3 pb = A.R.transpose() * (B.x - A.x);
   list.clear();
   for (std::size_t ci = 0; ci < ga.clusters.size(); ++ci) {
     const NodeCluster& cl = ga.clusters[ci];
@@ -434,11 +434,10 @@ bool make_node_list(const PosedLevelSet& A, const PosedLevelSet& B, double delta
 void nodes_inside_kept(const PosedLevelSet& A, const PosedLevelSet& B, double sign, Hits& acc,
                        std::uint32_t unit0, LevelSetStats& st, double* h0, double* h1) {
   const LevelSetGeometry& ga = *A.g;
-  const LevelSetGeometry& gb = *B.g;
-  const double delta = 0.5 * gb.grid.h;
-  const Mat3 M = B.G * A.R;
-  const Vec3 u = B.G * A.x + B.t;
-  const Vec3 pb = A.R.transpose() * (B.x - A.x);
+  const double delta = 0.5 * B.g->grid.h;
+  const NodeMap m(A, B, sign);
+  const Mat3& M = m.M;
+  const Vec3 &u = m.u, &pb = m.pb;
   // A list is used only when its header is one this code wrote (a length within the capacity,
   // or -1: too long) and the motion since is within the margin.
   const double code = h0[15];
@@ -456,12 +455,12 @@ void nodes_inside_kept(const PosedLevelSet& A, const PosedLevelSet& B, double si
     valid = std::max(moved, shifted) < 0.999 * delta;  // the factor covers the rounding; NaN: false
   }
   thread_local std::vector<std::uint16_t> list;
-  constexpr std::size_t kPerRow0 = 3 * (kLevelSetListState - 16);  // indices in the first row
+  // Word w of the indices: 16 in the first row after the header, then the second row.
+  auto word = [&](std::size_t w) -> double& { return w < kLevelSetListState - 16 ? h0[16 + w] : h1[w - (kLevelSetListState - 16)]; };
   if (valid && code > 0) {
     list.resize(static_cast<std::size_t>(code) - 1);
     for (std::size_t j = 0; j < list.size() && valid; j += 3) {
-      const std::size_t w = j / 3;
-      const double dv = w < kPerRow0 / 3 ? h0[16 + w] : h1[w - kPerRow0 / 3];
+      const double dv = word(j / 3);
       valid = dv >= 0 && dv < 281474976710656.0;  // 2^48: three 16-bit indices
       const auto v = valid ? static_cast<std::uint64_t>(dv) : 0;
       for (std::size_t l = 0; l < 3 && j + l < list.size(); ++l) {
@@ -472,7 +471,7 @@ void nodes_inside_kept(const PosedLevelSet& A, const PosedLevelSet& B, double si
   }
   if (!valid) {
     ++st.list_builds;
-    const bool fits = ga.nodes.size() <= 65536 && make_node_list(A, B, delta, list, kLevelSetListNodes);
+    const bool fits = ga.nodes.size() <= 65536 && make_node_list(A, B, m, delta, list, kLevelSetListNodes);
     for (int r = 0; r < 3; ++r)
       for (int c = 0; c < 3; ++c) h0[3 * r + c] = M(r, c);
     for (int k = 0; k < 3; ++k) {
@@ -484,14 +483,13 @@ void nodes_inside_kept(const PosedLevelSet& A, const PosedLevelSet& B, double si
       for (std::size_t j = 0; j < list.size(); j += 3) {
         std::uint64_t v = 0;
         for (std::size_t l = 0; l < 3 && j + l < list.size(); ++l) v |= std::uint64_t{list[j + l]} << (16 * l);
-        const std::size_t w = j / 3;
-        (w < kPerRow0 / 3 ? h0[16 + w] : h1[w - kPerRow0 / 3]) = static_cast<double>(v);
+        word(j / 3) = static_cast<double>(v);
       }
   }
   if (h0[15] < 0)
-    nodes_inside(A, B, sign, acc, unit0, st);  // too many nodes near: the full test
+    nodes_inside(A, B, m, acc, unit0, st);  // too many nodes near: the full test
   else
-    nodes_inside_listed(A, B, sign, acc, unit0, st, list.data(), list.size());
+    nodes_inside_listed(A, B, m, acc, unit0, st, list);
 }
 
 }  // namespace
@@ -516,8 +514,8 @@ bool levelset_levelset(const PosedLevelSet& A, const PosedLevelSet& B, LevelSetC
     nodes_inside_kept(A, B, 1.0, acc, 0, st, lists->row[0], lists->row[1]);
     nodes_inside_kept(B, A, -1.0, acc, nca, st, lists->row[2], lists->row[3]);
   } else {
-    nodes_inside(A, B, 1.0, acc, 0, st);
-    nodes_inside(B, A, -1.0, acc, nca, st);
+    nodes_inside(A, B, NodeMap(A, B, 1.0), acc, 0, st);
+    nodes_inside(B, A, NodeMap(B, A, -1.0), acc, nca, st);
   }
   const double ra = A.g->curvature_radius, rb = B.g->curvature_radius;
   return make_patches(acc, levelset_link_gap(*A.g, *B.g), ra * rb / (ra + rb),

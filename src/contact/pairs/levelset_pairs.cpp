@@ -58,6 +58,9 @@ template <bool kSphereA>
 void batch_pair(const NarrowInput& in, ContactSet& s, std::size_t begin, std::size_t end) {
   check_batch(s, begin, end);
   pairs::LevelSetStats total;
+  // The pair's node lists live in its rows' kernel state after the slot state.
+  const auto ks = static_cast<std::size_t>(s.kernel_stride);
+  const bool keep = !kSphereA && ks >= pairs::kLevelSetSlotState + pairs::kLevelSetListState;
   for (std::size_t i = begin; i < end; i += K) {
     const std::uint32_t a = s.a[i], b = s.b[i];
     // Bounding-sphere rejection before any pose is built.
@@ -74,13 +77,10 @@ void batch_pair(const NarrowInput& in, ContactSet& s, std::size_t begin, std::si
       pairs::sphere_levelset(in.elem_pos[a], in.elem_radius[a], B, pc, st);
       rho = pairs::levelset_patch_radius(in.elem_radius[a], B.g->curvature_radius);
     } else {
-      // The pair's node lists live in its rows' kernel state after the slot state.
       pairs::LevelSetLists lists;
-      const bool keep = s.kernel_stride >= pairs::kLevelSetSlotState + pairs::kLevelSetListState;
       if (keep)
         for (int k = 0; k < K; ++k)
-          lists.row[k] = &s.kernel_state[(i + static_cast<std::size_t>(k)) * static_cast<std::size_t>(s.kernel_stride) +
-                                         pairs::kLevelSetSlotState];
+          lists.row[k] = &s.kernel_state[(i + static_cast<std::size_t>(k)) * ks + pairs::kLevelSetSlotState];
       pairs::levelset_levelset(posed(in, a), B, pc, st, keep ? &lists : nullptr);
       rho = pairs::levelset_patch_radius(patch_radius(in, a), B.g->curvature_radius);
     }

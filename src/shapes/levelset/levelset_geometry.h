@@ -69,10 +69,13 @@ struct DenseLevelSet {
     const double u = (x.x() - origin.x()) * inv_h, v = (x.y() - origin.y()) * inv_h,
                  w = (x.z() - origin.z()) * inv_h;
     if (!(u >= 0 && v >= 0 && w >= 0 && u < nx - 1 && v < ny - 1 && w < nz - 1)) return false;
-    const std::size_t c = static_cast<std::size_t>(static_cast<int>(u)) +
+    return cell_bit(static_cast<int>(u), static_cast<int>(v), static_cast<int>(w));
+  }
+  /// The bit of cell (i, j, k) (inside the sampling box).
+  bool cell_bit(int i, int j, int k) const {
+    const std::size_t c = static_cast<std::size_t>(i) +
                           static_cast<std::size_t>(nx - 1) *
-                              (static_cast<std::size_t>(static_cast<int>(v)) +
-                               static_cast<std::size_t>(ny - 1) * static_cast<std::size_t>(static_cast<int>(w)));
+                              (static_cast<std::size_t>(j) + static_cast<std::size_t>(ny - 1) * static_cast<std::size_t>(k));
     return (cell_negative[c >> 6] >> (c & 63)) & 1;
   }
   /// False when no point within `r` of x can have a negative sample: every cell that the box
@@ -92,12 +95,8 @@ struct DenseLevelSet {
     }
     for (int k = lo[2]; k <= hi[2]; ++k)
       for (int j = lo[1]; j <= hi[1]; ++j)
-        for (int i = lo[0]; i <= hi[0]; ++i) {
-          const std::size_t c = static_cast<std::size_t>(i) +
-                                static_cast<std::size_t>(n[0]) *
-                                    (static_cast<std::size_t>(j) + static_cast<std::size_t>(n[1]) * static_cast<std::size_t>(k));
-          if ((cell_negative[c >> 6] >> (c & 63)) & 1) return true;
-        }
+        for (int i = lo[0]; i <= hi[0]; ++i)
+          if (cell_bit(i, j, k)) return true;
     return false;
   }
   float at(int i, int j, int k) const {
