@@ -1,6 +1,7 @@
 #include "contact/pairs/potential_contact.h"
 
 #include "contact/mesh_query.h"
+#include "core/chol3.h"
 
 #include <Eigen/Cholesky>
 
@@ -72,8 +73,9 @@ double potential_line_root(const WorldPotential& P, const Vec3& x0, const Vec3& 
     if (!(fp > 0)) break;
     const double ds = f / fp;
     s -= ds;
+    if (std::abs(ds) <= 1e-15 * (s + P.bound)) break;  // converged: f at s is not needed
     f = P.eval(x0 + s * u, &g);
-    if (std::abs(ds) <= 1e-15 * (s + P.bound) || f <= 0) break;
+    if (f <= 0) break;
   }
   return std::max(s, 0.0);
 }
@@ -213,8 +215,8 @@ Solve kkt_newton(const WorldPotential& A, const WorldPotential& B, double L, Inn
       if (lower > 1e-12 * L * L) return Solve::kApart;
     }
     const Vec3 u = in.gB - in.gA;
-    Eigen::LLT<Mat3> llt(in.H);
-    if (llt.info() != Eigen::Success) return Solve::kFailed;
+    const Chol3 llt(in.H);  // Eigen's LLT, inline (core/chol3.h)
+    if (!llt.ok) return Solve::kFailed;
     const Vec3 hF = llt.solve(F1), hu = llt.solve(u);
     const double s = u.dot(hu);
     if (!(s > 0) || !std::isfinite(s)) return Solve::kFailed;
@@ -625,8 +627,8 @@ bool support_newton(const WorldPotential& A, const SupportObj& o, double L, Vec3
     const double f = A.eval(x, &g, &H);
     const Vec3 a = o.grad(x);
     const Vec3 r1 = g + mu * a;
-    Eigen::LLT<Mat3> llt(H + mu * Ho);
-    if (llt.info() != Eigen::Success) return false;
+    const Chol3 llt(H + mu * Ho);
+    if (!llt.ok) return false;
     const Vec3 hr = llt.solve(r1), ha = llt.solve(a);
     const double s = g.dot(ha);
     if (!(s < 0) || !std::isfinite(s)) return false;
