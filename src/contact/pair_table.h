@@ -22,6 +22,8 @@ struct NarrowInput {
   const std::uint32_t* elem_body = nullptr;
   const Vec3* body_x = nullptr;
   const Quat* body_q = nullptr;
+  /// body_q's rotation matrices (BodyArrays::R: NaN for a body that is one sphere at its centre).
+  const Mat3* body_R = nullptr;
   const std::uint16_t* body_tmpl = nullptr;
   const ShapeTemplate* templates = nullptr;
   const Wall* walls = nullptr;

@@ -133,6 +133,8 @@ void read_world_state(BinReader& in, World& w, BroadPhase& bp) {
   }
   B.x = std::move(x);
   B.q = std::move(q);
+  for (std::size_t i = 0; i < nb; ++i)
+    if (keeps_rotation(B, w.elems.local, w.elems.kind, i)) B.R[i] = B.q[i].toRotationMatrix();
   B.v = std::move(v);
   B.L = std::move(L);
   B.w = std::move(wv);

@@ -63,18 +63,22 @@ inline void orient_body(BodyArrays& B, ElementArrays& E, std::size_t i, double d
   if (B.isotropic[i]) {
     B.q[i] = rot * B.q[i];
     B.q[i].normalize();
-    // A single element at the centre of mass (a sphere) needs no rotation matrix.
+    // A single element at the centre of mass needs no rotation matrix for its position; only
+    // the kernels of a non-sphere element (a potential, level set or hull body) read it.
     if (ne == 1 && E.local[e0].isZero(0.0)) {
       E.pos[e0] = B.x[i];
+      if (E.kind[e0] != kElemSphere) B.R[i] = B.q[i].toRotationMatrix();
       return;
     }
     const Mat3 R = B.q[i].toRotationMatrix();
+    B.R[i] = R;
     for (std::uint32_t k = 0; k < ne; ++k) E.pos[e0 + k] = B.x[i] + R * E.local[e0 + k];
   } else {
     const Mat3 R0 = B.q[i].toRotationMatrix();
     Vec3 Lb = R0.transpose() * B.L[i];
     dlm_free_rotation(B.q[i], Lb, B.inv_inertia[i], dt);
     const Mat3 R = B.q[i].toRotationMatrix();
+    B.R[i] = R;
     B.w[i] = R * B.inv_inertia[i].cwiseProduct(Lb);
     for (std::uint32_t k = 0; k < ne; ++k) E.pos[e0 + k] = B.x[i] + R * E.local[e0 + k];
   }

@@ -98,6 +98,7 @@ NarrowInput narrow_input(const World& w) {
   in.elem_body = w.elems.body.data();
   in.body_x = w.bodies.x.data();
   in.body_q = w.bodies.q.data();
+  in.body_R = w.bodies.R.data();
   in.body_tmpl = w.bodies.tmpl.data();
   in.templates = w.templates.data();
   in.walls = w.walls.data();

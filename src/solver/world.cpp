@@ -2,6 +2,8 @@
 
 #include "core/error.h"
 
+#include <limits>
+
 namespace ss {
 
 std::uint16_t World::add_template(ShapeTemplate t) {
@@ -17,6 +19,7 @@ std::uint32_t World::add_body(std::uint16_t tmpl, const Vec3& x, const Quat& q, 
   const auto id = static_cast<std::uint32_t>(B.size());
   B.x.push_back(x);
   B.q.push_back(q.normalized());
+  B.R.push_back(Mat3::Constant(std::numeric_limits<double>::quiet_NaN()));  // update_elements
   B.v.push_back(v);
   B.L.push_back(Vec3::Zero());
   B.w.push_back(Vec3::Zero());
@@ -64,6 +67,7 @@ void World::kill_body(std::uint32_t b) {
 void World::update_elements(std::uint32_t b) {
   ++pose_epoch;
   const Mat3 R = bodies.q[b].toRotationMatrix();
+  if (keeps_rotation(bodies, elems.local, elems.kind, b)) bodies.R[b] = R;
   const std::uint32_t e0 = bodies.elem_begin[b], n = bodies.elem_count[b];
   for (std::uint32_t k = 0; k < n; ++k) elems.pos[e0 + k] = bodies.x[b] + R * elems.local[e0 + k];
 }

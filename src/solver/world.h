@@ -17,6 +17,10 @@ namespace ss {
 struct BodyArrays {
   std::vector<Vec3> x;       ///< centre of mass, world
   std::vector<Quat> q;       ///< orientation, body (principal) frame -> world
+  /// q's rotation matrix, made once per pose where q changes (integrator, add_body,
+  /// update_elements, checkpoint reads) so the kernels need not make it per candidate. A body
+  /// that is one sphere at its centre (keeps_rotation() false) has none: NaN.
+  std::vector<Mat3> R;
   std::vector<Vec3> v;       ///< velocity (half step in the leapfrog)
   std::vector<Vec3> L;       ///< angular momentum, world (half step)
   std::vector<Vec3> w;       ///< angular velocity, world (derived from L and q)
@@ -31,6 +35,15 @@ struct BodyArrays {
   std::vector<std::uint32_t> elem_begin, elem_count;
   std::size_t size() const { return x.size(); }
 };
+
+/// Whether body i's rotation matrix is kept in BodyArrays::R: every body but an isotropic one
+/// made of a single sphere element at its centre, which nothing needs it for.
+inline bool keeps_rotation(const BodyArrays& B, const std::vector<Vec3>& elem_local,
+                           const std::vector<ElemKind>& elem_kind, std::size_t i) {
+  const std::uint32_t e0 = B.elem_begin[i];
+  return !(B.isotropic[i] && B.elem_count[i] == 1 && elem_local[e0].isZero(0.0) &&
+           elem_kind[e0] == kElemSphere);
+}
 
 /// Collision elements (clump members, single spheres), one entry per element.
 struct ElementArrays {
@@ -65,7 +78,7 @@ struct World {
                          const Vec3& v = Vec3::Zero(), const Vec3& w = Vec3::Zero());
   /// Removes a body from the simulation (it stays in the arrays, flagged dead).
   void kill_body(std::uint32_t b);
-  /// Sets world positions of the elements of body b from its pose.
+  /// Sets world positions of the elements of body b from its pose (and its rotation matrix R).
   void update_elements(std::uint32_t b);
   /// Number of live bodies.
   std::size_t alive_count() const;

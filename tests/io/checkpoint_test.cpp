@@ -1,4 +1,6 @@
-// A run interrupted at a checkpoint and resumed ends bit-for-bit where the uninterrupted run ends.
+// A run interrupted at a checkpoint and resumed ends bit-for-bit where the uninterrupted run ends:
+// the clump, and the potential particle, whose kernels read the rotation matrices the solver keeps
+// per body (BodyArrays::R, rebuilt from the orientations a checkpoint holds).
 #include "scene/case.h"
 #include "scene/runner.h"
 #include "support/test_util.h"
@@ -11,16 +13,19 @@
 namespace ss {
 namespace {
 
-CaseSetup small_case() {
+CaseSetup small_case(const std::string& shape = "clump") {
   CaseOverrides o;
+  o.shape = shape;
   o.device = "II";
   o.particles = 120;
   o.seed = 5;
   return resolve_case(o);
 }
 
-TEST(Checkpoint, ResumeMatchesUninterruptedRun) {
-  const CaseSetup c = small_case();
+class CheckpointShape : public ::testing::TestWithParam<const char*> {};
+
+TEST_P(CheckpointShape, ResumeMatchesUninterruptedRun) {
+  const CaseSetup c = small_case(GetParam());
   // Cross a stage boundary: the hopper settles in about 0.3 s (2e4 steps at 1.57e-5 s).
   const std::int64_t n_mid = 9000, n_end = 30000;
   Trial a(c);
@@ -28,7 +33,7 @@ TEST(Checkpoint, ResumeMatchesUninterruptedRun) {
   rc.stop_after_steps = n_end;
   ASSERT_FALSE(a.run(rc));
 
-  const std::string dir = test::temp_dir("ckpt");
+  const std::string dir = test::temp_dir(std::string("ckpt_") + GetParam());
   const std::string ck = dir + "/c.ckpt";
   {
     Trial b(c);
@@ -63,6 +68,8 @@ TEST(Checkpoint, ResumeMatchesUninterruptedRun) {
   EXPECT_EQ(a.record().series.time.size(), r.record().series.time.size());
   std::filesystem::remove_all(dir);
 }
+
+INSTANTIATE_TEST_SUITE_P(Checkpoint, CheckpointShape, ::testing::Values("clump", "potential"));
 
 TEST(Checkpoint, CorruptFileIsRefused) {
   const std::string dir = test::temp_dir("ckbad");

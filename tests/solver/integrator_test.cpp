@@ -5,9 +5,11 @@
 // axisymmetric body, the exact discrete trajectory of the leapfrog under a constant force, and the
 // time reversibility of the DLM splitting.
 #include "shapes/clump/clump_shape.h"
+#include "shapes/potential/potential_shape.h"
 #include "solver/integrator.h"
 #include "solver/simulation.h"
 #include "solver/world.h"
+#include "support/potential_util.h"
 #include "support/test_util.h"
 
 #include <gtest/gtest.h>
@@ -249,6 +251,42 @@ TEST(Integrator, DlmSplittingIsTimeReversible) {
   ss::dlm_free_rotation(q, Lb, inv_I, h);
   EXPECT_LT(q.angularDistance(q0), 1e-12);
   EXPECT_LT((Lb + Lb0).norm(), 1e-12 * Lb0.norm());
+}
+
+// The rotation matrix kept per body (BodyArrays::R) is q's, bit for bit, after add_body, every
+// step and update_elements, for each kind of body the integrator treats apart: a point sphere
+// (none kept: NaN), a clump (isotropic, elements off the centre), a potential cube (isotropic, one
+// non-sphere element at the centre: its kernels need the matrix though its element does not) and
+// an anisotropic body.
+TEST(Integrator, KeptRotationMatricesAreTheOrientations) {
+  const OneThread one;
+  ss::World w;
+  const auto ts = w.add_template(ss::test::sphere_template(1e-3, 1000));
+  const auto tc = w.add_template(ss::test::clump_template({Vec3(-5e-4, 0, 0), Vec3(5e-4, 0, 0)},
+                                                          {6e-4, 6e-4}, 1000));
+  const auto tp = w.add_template(
+      ss::potential_template(ss::test::cube_spec(2e-3, 0.5e-3, 0.05), 1000.0, 1e-3, 1e-6, {}));
+  const auto ta = w.add_template(rigid_template(Vec3(1, 2, 3) * 1e-9));
+  std::vector<std::uint32_t> b;
+  for (auto t : {ts, tc, tp, ta})
+    b.push_back(w.add_body(t, Vec3(0.01 * b.size(), 0, 0), kQ0, Vec3::Zero(), Vec3(30, -20, 50)));
+  ASSERT_FALSE(ss::keeps_rotation(w.bodies, w.elems.local, w.elems.kind, b[0]));
+  ASSERT_TRUE(w.bodies.isotropic[b[2]]);  // the cube takes the isotropic one-element path
+  auto check = [&](const char* when) {
+    EXPECT_TRUE(w.bodies.R[b[0]].array().isNaN().all()) << when;
+    for (std::size_t k = 1; k < b.size(); ++k)
+      EXPECT_TRUE(w.bodies.R[b[k]] == w.bodies.q[b[k]].toRotationMatrix()) << when << ", body " << k;
+  };
+  check("after add_body");
+  w.dt = 1e-5;
+  for (int s = 0; s < 200; ++s) ss::step_bodies(w, {}, nullptr);
+  EXPECT_GT(w.bodies.q[b[2]].angularDistance(kQ0), 0.05);  // they did turn
+  check("after 200 steps");
+  for (auto i : b) {
+    w.bodies.q[i] = Quat(Eigen::AngleAxisd(0.4, Vec3(0, 1, 1).normalized()));
+    w.update_elements(i);
+  }
+  check("after update_elements");
 }
 
 }  // namespace

@@ -35,7 +35,7 @@ const HullGeometry& geometry_of(const NarrowInput& in, std::uint32_t elem) {
 pairs::PosedHull posed(const NarrowInput& in, std::uint32_t elem) {
   const std::uint32_t body = in.elem_body[elem];
   return pairs::posed_hull(geometry_of(in, elem), in.body_x[body],
-                           in.body_q[body].toRotationMatrix());
+                           in.body_R[body]);
 }
 
 /// The warm feature pair, kept in doubles [off, off + 4) of a row's kernel state: a flag and the

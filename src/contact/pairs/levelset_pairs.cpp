@@ -35,7 +35,7 @@ pairs::PosedLevelSet posed(const NarrowInput& in, std::uint32_t elem) {
   const std::uint32_t body = in.elem_body[elem];
   const auto* g =
       &in.templates[in.body_tmpl[body]].geometry.as<LevelSetGeometry>();
-  return pairs::posed_levelset(*g, in.body_x[body], in.body_q[body].toRotationMatrix());
+  return pairs::posed_levelset(*g, in.body_x[body], in.body_R[body]);
 }
 
 void check_batch(const ContactSet& s, std::size_t begin, std::size_t end) {
@@ -85,7 +85,7 @@ void batch_pair(const NarrowInput& in, ContactSet& s, std::size_t begin, std::si
       rho = pairs::levelset_patch_radius(patch_radius(in, a), B.g->curvature_radius);
     }
     const std::uint32_t ba = in.elem_body[a];
-    assign_slots(pc, s, i, in.body_x[ba], in.body_q[ba].toRotationMatrix(), rho);
+    assign_slots(pc, s, i, in.body_x[ba], in.body_R[ba], rho);
     total += st;
   }
   add(total);

@@ -38,7 +38,7 @@ const PotentialGeometry& geometry_of(const NarrowInput& in, std::uint32_t elem) 
 pairs::WorldPotential posed(const NarrowInput& in, std::uint32_t elem) {
   const std::uint32_t body = in.elem_body[elem];
   return pairs::posed_potential(geometry_of(in, elem), in.body_x[body],
-                                in.body_q[body].toRotationMatrix());
+                                in.body_R[body]);
 }
 
 template <bool kSphereA>
@@ -58,7 +58,7 @@ void batch_pair(const NarrowInput& in, ContactSet& s, std::size_t begin, std::si
     const pairs::WorldPotential A =
         kSphereA ? pairs::sphere_potential(in.elem_pos[a], in.elem_radius[a]) : posed(in, a);
     const pairs::WorldPotential B = posed(in, b);
-    const Mat3 Rb = in.body_q[body_b].toRotationMatrix();
+    const Mat3& Rb = in.body_R[body_b];
     const Vec3 xb = in.body_x[body_b];
     pairs::PairWarm warm;
     double* st = ks >= 4 ? &s.kernel_state[i * ks] : nullptr;
@@ -95,7 +95,7 @@ void batch_wall(const NarrowInput& in, ContactSet& s, std::size_t begin, std::si
       continue;
     }
     const std::uint32_t body = in.elem_body[a];
-    const Mat3 R = in.body_q[body].toRotationMatrix();
+    const Mat3& R = in.body_R[body];
     const Vec3 x = in.body_x[body];
     const pairs::WorldPotential A = pairs::posed_potential(geometry_of(in, a), x, R);
     double* st = ks >= kWallState ? &s.kernel_state[i * ks] : nullptr;
