@@ -51,7 +51,7 @@ struct WorldPotential {
   Vec3 vert[kMaxPotentialVertices];
   int ne = 0;                                     ///< edges, k = 0 only
   std::array<std::uint8_t, 2> edge[kMaxPotentialEdges];  ///< vertex index pairs
-  double eval(const Vec3& x, Vec3* g = nullptr, Mat3* H = nullptr) const {
+  [[gnu::always_inline]] double eval(const Vec3& x, Vec3* g = nullptr, Mat3* H = nullptr) const {
     return potential_eval(nrm, d, n, r, k, R, o, x, g, H);
   }
 };

@@ -57,8 +57,10 @@ std::vector<std::array<int, 2>> potential_edges(const std::vector<Vec3>& normals
                                                 const std::vector<double>& offsets,
                                                 const std::vector<Vec3>& vertices);
 
-/// f, its gradient and Hessian at y (frame of the given planes).
-inline double potential_eval(const Vec3* n, const double* d, int np, double r, double k, double R,
+/// f, its gradient and Hessian at y (frame of the given planes). Always inlined: at each call
+/// the null or non-null g and H are known, so the branches on them go, and a Newton iteration
+/// of the kernels keeps its values in registers across the evaluations.
+[[gnu::always_inline]] inline double potential_eval(const Vec3* n, const double* d, int np, double r, double k, double R,
                              const Vec3& o, const Vec3& y, Vec3* g, Mat3* H) {
   double s = 0;
   Vec3 gp = Vec3::Zero();
