@@ -10,8 +10,7 @@
 
 namespace ss::pairs {
 
-WorldPotential posed_potential(const PotentialGeometry& g, const Vec3& x, const Mat3& Rm) {
-  WorldPotential P;
+void pose_potential(const PotentialGeometry& g, const Vec3& x, const Mat3& Rm, WorldPotential& P) {
   P.n = static_cast<int>(g.normals.size());
   for (int i = 0; i < P.n; ++i) {
     P.nrm[i] = Rm * g.normals[static_cast<std::size_t>(i)];
@@ -24,6 +23,7 @@ WorldPotential posed_potential(const PotentialGeometry& g, const Vec3& x, const 
   P.centre = x;
   P.bound = g.bound_radius;
   P.curv = g.curvature_radius;
+  P.nv = P.ne = 0;
   if (g.k == 0.0 && P.n > 0) {
     P.nv = static_cast<int>(std::min<std::size_t>(g.vertices.size(), kMaxPotentialVertices));
     for (int i = 0; i < P.nv; ++i) P.vert[i] = x + Rm * g.vertices[static_cast<std::size_t>(i)];
@@ -32,18 +32,29 @@ WorldPotential posed_potential(const PotentialGeometry& g, const Vec3& x, const 
       for (int k = 0; k < 2; ++k)
         P.edge[e][k] = static_cast<std::uint8_t>(g.edges[static_cast<std::size_t>(e)][k]);
   }
+}
+
+WorldPotential posed_potential(const PotentialGeometry& g, const Vec3& x, const Mat3& Rm) {
+  WorldPotential P;
+  pose_potential(g, x, Rm, P);
   return P;
 }
 
-WorldPotential sphere_potential(const Vec3& c, double r) {
-  WorldPotential P;
+void pose_sphere_potential(const Vec3& c, double r, WorldPotential& P) {
   P.n = 0;
+  P.r = 0;
   P.k = 1;
   P.R = r;
   P.o = c;
   P.centre = c;
   P.bound = r;
   P.curv = r;
+  P.nv = P.ne = 0;
+}
+
+WorldPotential sphere_potential(const Vec3& c, double r) {
+  WorldPotential P;
+  pose_sphere_potential(c, r, P);
   return P;
 }
 

@@ -58,8 +58,11 @@ struct WorldPotential {
 
 /// Geometry `g` (body frame) at pose (x, Rm).
 WorldPotential posed_potential(const PotentialGeometry& g, const Vec3& x, const Mat3& Rm);
+/// The same into an existing P (every field its value depends on is set; no 3 KB copy).
+void pose_potential(const PotentialGeometry& g, const Vec3& x, const Mat3& Rm, WorldPotential& P);
 /// A sphere (centre c, radius r) as a potential: f = |x - c|^2 - r^2.
 WorldPotential sphere_potential(const Vec3& c, double r);
+void pose_sphere_potential(const Vec3& c, double r, WorldPotential& P);
 
 struct PotentialStats {
   std::uint64_t solves = 0;        ///< calls that reached the iterative solve

@@ -35,16 +35,18 @@ const PotentialGeometry& geometry_of(const NarrowInput& in, std::uint32_t elem) 
   return in.templates[in.body_tmpl[body]].geometry.as<PotentialGeometry>();
 }
 
-pairs::WorldPotential posed(const NarrowInput& in, std::uint32_t elem) {
+void pose_element(const NarrowInput& in, std::uint32_t elem, pairs::WorldPotential& P) {
   const std::uint32_t body = in.elem_body[elem];
-  return pairs::posed_potential(geometry_of(in, elem), in.body_x[body],
-                                in.body_R[body]);
+  pairs::pose_potential(geometry_of(in, elem), in.body_x[body], in.body_R[body], P);
 }
 
 template <bool kSphereA>
 void batch_pair(const NarrowInput& in, ContactSet& s, std::size_t begin, std::size_t end) {
   const auto ks = static_cast<std::size_t>(s.kernel_stride);
   pairs::PotentialStats total;
+  // Candidates come grouped by a (the broad phase's order): A is posed once per run of rows.
+  pairs::WorldPotential A, B;
+  std::uint32_t posed_a = ~0u;
   for (std::size_t i = begin; i < end; ++i) {
     const std::uint32_t a = s.a[i], b = s.b[i];
     const std::uint32_t body_b = in.elem_body[b];
@@ -55,9 +57,14 @@ void batch_pair(const NarrowInput& in, ContactSet& s, std::size_t begin, std::si
       if (ks >= 4) s.kernel_state[i * ks + 3] = 0;
       continue;
     }
-    const pairs::WorldPotential A =
-        kSphereA ? pairs::sphere_potential(in.elem_pos[a], in.elem_radius[a]) : posed(in, a);
-    const pairs::WorldPotential B = posed(in, b);
+    if (a != posed_a) {
+      if (kSphereA)
+        pairs::pose_sphere_potential(in.elem_pos[a], in.elem_radius[a], A);
+      else
+        pose_element(in, a, A);
+      posed_a = a;
+    }
+    pose_element(in, b, B);
     const Mat3& Rb = in.body_R[body_b];
     const Vec3 xb = in.body_x[body_b];
     pairs::PairWarm warm;
@@ -83,6 +90,8 @@ void batch_pair(const NarrowInput& in, ContactSet& s, std::size_t begin, std::si
 void batch_wall(const NarrowInput& in, ContactSet& s, std::size_t begin, std::size_t end) {
   const auto ks = static_cast<std::size_t>(s.kernel_stride);
   pairs::PotentialStats total;
+  pairs::WorldPotential A;
+  std::uint32_t posed_a = ~0u;  // rows come grouped by particle: one pose per run
   for (std::size_t i = begin; i < end; ++i) {
     const std::uint32_t a = s.a[i];
     const Wall& w = in.walls[s.b[i]];
@@ -97,7 +106,10 @@ void batch_wall(const NarrowInput& in, ContactSet& s, std::size_t begin, std::si
     const std::uint32_t body = in.elem_body[a];
     const Mat3& R = in.body_R[body];
     const Vec3 x = in.body_x[body];
-    const pairs::WorldPotential A = pairs::posed_potential(geometry_of(in, a), x, R);
+    if (a != posed_a) {
+      pairs::pose_potential(geometry_of(in, a), x, R, A);
+      posed_a = a;
+    }
     double* st = ks >= kWallState ? &s.kernel_state[i * ks] : nullptr;
     pairs::WallWarm warm;
     if (st && st[3] > 0) {
