@@ -7,9 +7,12 @@ Usage:
 
 Reads every trial of every HDF5 result file (single-trial files with /run and
 /measure/aor at the root, and sweep files with /trials/<nnn>/run and
-/trials/<nnn>/measure/aor), groups the trials into cases (by the run's `label`
-when it has one, else by its `shape`; always split by device I / II) and writes
-into DIR (default runs/compare):
+/trials/<nnn>/measure/aor) and of every study records file (.csv, one line per
+trial as `sensitivity.py --records` writes them, e.g. results/*.csv: a study run
+over several sessions is drawn without its result files), groups the trials into
+cases (by the run's `label` when it has one, else by its `shape`; a record by its
+variation; always split by device I / II) and writes into DIR (default
+runs/compare):
 
     aor_hist_device_I.png, aor_hist_device_II.png   histogram of theta per case with the
                                                     experiment (mean, mean +- sd band) and
@@ -32,7 +35,10 @@ A device's figure is drawn only if it has trials.  sd is the sample standard
 deviation (ddof = 1; empty for a case with one trial).  diff_to_exp_deg is the
 case mean minus the experimental mean (positive: the DEM pile is steeper).
 
-Trials without /measure/aor (failed runs) are skipped with a warning on stderr.
+Trials without /measure/aor (failed runs) and records of trials that did not
+complete are skipped with a warning on stderr. A trial given twice, as a record
+and again in a result file or another records file (the same device, case, seed
+and particle count), is refused rather than counted twice.
 Exit status: 0 on success, 2 on bad input (no file matched, not HDF5, wrong
 layout, missing or incomplete tc105 file, no usable trial).
 
@@ -56,7 +62,7 @@ import h5py
 import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
-from sensitivity import stats, t_quantile, welch, welch_df  # noqa: E402  (Student's t without SciPy)
+from sensitivity import RECORD_FIELDS, stats, t_quantile, welch, welch_df  # noqa: E402  (Student's t without SciPy)
 
 PROG = "compare.py"
 DEVICES = ("I", "II")
@@ -130,6 +136,8 @@ class Trial:
     theta: float
     wall_time: float
     theta_top: float = math.nan  # to the top of the apex sphere (theta_top_deg), where stored
+    particles: int | None = None  # /run n_generated, where stored
+    recorded: bool = False        # read from a records file
 
     def where(self) -> str:
         return f"{self.file} (trial {self.trial})" if self.trial else self.file
@@ -194,14 +202,72 @@ def _read_trial(grp, file: str, trial: str) -> Trial | None:
     if not math.isfinite(theta):
         warn(f"{where}: /measure/aor theta_deg is not a finite number, skipped")
         return None
+    particles = _scalar(attrs["n_generated"]) if "n_generated" in attrs else None
+    particles = int(particles) if isinstance(particles, (int, float)) and not isinstance(particles, bool) else None
     return Trial(file=file, trial=trial, device=device, shape=shape, label=label, seed=seed,
                  theta=theta, wall_time=_float_attr(attrs, "wall_time_s"),
-                 theta_top=_float_attr(aor.attrs, "theta_top_deg"))
+                 theta_top=_float_attr(aor.attrs, "theta_top_deg"), particles=particles)
+
+
+def read_records_file(path: str) -> list[Trial]:
+    """The trials of a records file (sensitivity.py --records); those that did not complete, or
+    have no finite angle, are skipped with a warning."""
+    try:
+        with open(path, newline="") as fh:
+            rd = csv.DictReader(fh)
+            missing = [k for k in RECORD_FIELDS if k not in (rd.fieldnames or [])]
+            if missing:
+                raise InputError(f"{path}: not a records file (sensitivity.py --records): "
+                                 f"no column {', '.join(missing)}")
+            rows = list(rd)
+    except (OSError, UnicodeDecodeError, csv.Error) as exc:
+        raise InputError(f"{path}: cannot read records: {exc}") from None
+    out: list[Trial] = []
+    for line, row in enumerate(rows, start=2):
+        where = f"{path}, line {line}"
+        if row["device"] not in DEVICES:
+            raise InputError(f"{where}: device is '{row['device']}', expected 'I' or 'II'")
+        if not row["variation"]:
+            raise InputError(f"{where}: the variation is empty")
+        try:
+            seed = int(row["seed"])
+            particles = int(row["particles"]) if row["particles"] else None
+            theta = float(row["theta_deg"]) if row["theta_deg"] else math.nan
+            top = float(row["theta_top_deg"]) if row["theta_top_deg"] else math.nan
+            wall = float(row["wall_time_s"]) if row["wall_time_s"] else math.nan
+        except ValueError as exc:
+            raise InputError(f"{where}: {exc}") from None
+        if row["status"] != "completed" or not math.isfinite(theta):
+            warn(f"{where}: trial {row['variation']!r} seed {seed} has status '{row['status']}' "
+                 "and no angle, skipped")
+            continue
+        out.append(Trial(file=path, trial=row["source"] or f"line {line}", device=row["device"],
+                         shape="", label=row["variation"], seed=seed, theta=theta, wall_time=wall,
+                         theta_top=top, particles=particles, recorded=True))
+    if not out:
+        raise InputError(f"{path}: no completed trial recorded")
+    return out
+
+
+def refuse_twice_read(trials: list[Trial], by: str) -> None:
+    """A recorded trial met again (same device, case, seed, particles) is an error."""
+    seen: dict[tuple, Trial] = {}
+    for t in trials:
+        key = (t.device, t.label or t.shape, t.seed, t.particles)
+        first = seen.get(key)
+        if first is not None and (first.recorded or t.recorded):
+            raise InputError(f"trial {key[1]!r} seed {t.seed} on device {t.device} is read twice: "
+                             f"{first.where()} and {t.where()}")
+        seen[key] = t
+    if by == "shape" and any(t.recorded for t in trials):
+        raise InputError("records carry no shape: group them by variation (--by label)")
 
 
 def read_file(path: str) -> list[Trial]:
     if not os.path.isfile(path):
         raise InputError(f"{path}: not a regular file")
+    if path.endswith(".csv"):
+        return read_records_file(path)
     try:
         is_h5 = h5py.is_hdf5(path)
     except OSError as exc:
@@ -523,7 +589,8 @@ def parse_args(argv: list[str] | None) -> argparse.Namespace:
         description="Compare the angle of repose of shapestudy result files (HDF5) "
                     "with the TC105 experiment and round robin.")
     p.add_argument("inputs", nargs="+", metavar="FILE_OR_GLOB",
-                   help="result files (.h5); quoted globs are expanded (** recursive)")
+                   help="result files (.h5) or study records (.csv, sensitivity.py --records); "
+                        "quoted globs are expanded (** recursive)")
     p.add_argument("--out", type=Path, default=DEFAULT_OUT, metavar="DIR",
                    help=f"output directory (default: {DEFAULT_OUT})")
     p.add_argument("--by", choices=("label", "shape"), default="label",
@@ -556,6 +623,7 @@ def run(args: argparse.Namespace) -> None:
         trials.extend(read_file(f))
     if not trials:
         raise InputError(f"no usable trial (with /measure/aor) in {len(files)} file(s)")
+    refuse_twice_read(trials, args.by)
     by_dev = group_cases(trials, args.by, args.rename_map)
     diffs = differences(by_dev, args.baseline) if args.baseline else None
 

@@ -288,6 +288,81 @@ class CompareTest(unittest.TestCase):
         self.assertAlmostEqual(float(r["ci95_hi_deg"]), 3.0 + 2.306004 * se, places=3)
         self.assertIn("potential - clump: +3.00", res.stdout)
 
+    # ------------------------------------------------------------------ records (.csv)
+
+    RECORD_HEADER = ["variation", "seed", "status", "device", "particles", "theta_deg",
+                     "theta_top_deg", "wall_time_s", "code_version", "source"]
+
+    def write_records(self, path: Path, with_failed: bool = True) -> None:
+        """The fixture's trials as a records file (sensitivity.py --records): the variation is
+        the label, or the shape where a trial has none, as compare.py groups them."""
+        with open(path, "w", newline="") as fh:
+            w = csv.writer(fh)
+            w.writerow(self.RECORD_HEADER)
+            seed = 0
+            for src in (SINGLE, SWEEP):
+                for (dev, shape, label), thetas in src.items():
+                    for i, th in enumerate(thetas):
+                        seed += 1
+                        w.writerow([label or shape, seed, "completed", dev, 2150 if dev == "I" else 2700,
+                                    repr(th), repr(th + TOP_OFFSET), repr(self.walls[(dev, shape, label)][i]),
+                                    "test-0.0", f"fixture {seed}"])
+            if with_failed:
+                w.writerow(["clump", 999, "failed", "I", 2150, "", "", "5.0", "test-0.0", "failed one"])
+
+    def test_records_give_the_result_files_table(self):
+        rec = self.tmp / "records.csv"
+        self.write_records(rec)
+        out = self.tmp / "out_records"
+        res = self.run_compare("--out", str(out), str(rec))
+        self.assertEqual(res.returncode, 0, res.stderr)
+        self.check_csv(out / "aor_summary.csv", "label")
+        self.assertIn("status 'failed'", res.stderr)
+        self.assertTrue((out / "aor_box.png").is_file())
+
+    def test_records_and_result_files_pool(self):
+        # Records of Device II only, with Device I's result files: the union is the whole table.
+        rec = self.tmp / "records_II.csv"
+        self.write_records(rec, with_failed=False)
+        with open(rec, newline="") as fh:
+            rows = list(csv.reader(fh))
+        with open(rec, "w", newline="") as fh:
+            csv.writer(fh).writerows([rows[0]] + [r for r in rows[1:] if r[3] == "II"])
+        out = self.tmp / "out_pooled"
+        res = self.run_compare("--out", str(out), str(rec), str(self.data / "single_I_*.h5"),
+                               str(self.data / FAILED_SINGLE))
+        self.assertEqual(res.returncode, 0, res.stderr)
+        self.check_csv(out / "aor_summary.csv", "label")
+
+    def test_a_trial_read_twice_is_refused(self):
+        rec = self.tmp / "records_dup.csv"
+        with open(rec, "w", newline="") as fh:
+            w = csv.writer(fh)
+            w.writerow(self.RECORD_HEADER)
+            # The first Device I clump fixture file: seed 1, 2150 particles, no label.
+            w.writerow(["clump", 1, "completed", "I", 2150, "40.2", "41.7", "100.0", "t", "copy"])
+        res = self.run_compare("--out", str(self.tmp / "out_dup"), str(rec),
+                               str(self.data / "single_I_clump_0.h5"))
+        self.assert_bad(res, "read twice", "single_I_clump_0.h5")
+        twice = self.run_compare("--out", str(self.tmp / "out_dup2"), str(rec), str(rec))
+        self.assertEqual(twice.returncode, 0, twice.stderr)  # the same file named twice is read once
+
+    def test_records_need_by_label_and_their_columns(self):
+        rec = self.tmp / "records_by.csv"
+        self.write_records(rec, with_failed=False)
+        self.assert_bad(self.run_compare("--by", "shape", "--out", str(self.tmp / "o1"), str(rec)),
+                        "--by label")
+        bad = self.tmp / "not_records.csv"
+        bad.write_text("a,b\n1,2\n")
+        self.assert_bad(self.run_compare("--out", str(self.tmp / "o2"), str(bad)),
+                        "not a records file", "variation")
+        dev = self.tmp / "bad_device.csv"
+        with open(dev, "w", newline="") as fh:
+            w = csv.writer(fh)
+            w.writerow(self.RECORD_HEADER)
+            w.writerow(["clump", 1, "completed", "III", 2150, "40.2", "41.7", "100.0", "t", "x"])
+        self.assert_bad(self.run_compare("--out", str(self.tmp / "o3"), str(dev)), "line 2", "'III'")
+
     def test_baseline_must_be_a_case(self):
         res = self.run_compare("--out", str(self.tmp / "out_bad"), "--baseline", "cube",
                                str(self.data / "*.h5"))
