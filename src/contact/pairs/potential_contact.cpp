@@ -456,18 +456,31 @@ struct WallMap {
   Vec3 o, e1, e2, axis;
   double radius = 0;
   double lo[2] = {-1e300, -1e300}, hi[2] = {1e300, 1e300};
-  Vec3 x(const double* p) const {
-    if (kind == kPlane) return o + p[0] * e1 + p[1] * e2;
-    return o + p[1] * axis + radius * (std::cos(p[0]) * e1 + std::sin(p[0]) * e2);
+  /// A point of the map with the cosine and sine of its angle (cylinder), made once per point.
+  struct At {
+    Vec3 x;
+    double c = 1, s = 0;
+  };
+  At at(const double* p) const {
+    At a;
+    if (kind == kPlane) {
+      a.x = o + p[0] * e1 + p[1] * e2;
+      return a;
+    }
+    a.c = std::cos(p[0]);
+    a.s = std::sin(p[0]);
+    a.x = o + p[1] * axis + radius * (a.c * e1 + a.s * e2);
+    return a;
   }
-  void jac(const double* p, Vec3& j0, Vec3& j1, double& c00, const Vec3& g) const {
+  Vec3 x(const double* p) const { return at(p).x; }
+  void jac(const At& a, Vec3& j0, Vec3& j1, double& c00, const Vec3& g) const {
     if (kind == kPlane) {
       j0 = e1;
       j1 = e2;
       c00 = 0;
       return;
     }
-    const double c = std::cos(p[0]), s = std::sin(p[0]);
+    const double c = a.c, s = a.s;
     j0 = radius * (-s * e1 + c * e2);
     j1 = axis;
     c00 = -radius * (c * e1 + s * e2).dot(g);
@@ -483,8 +496,11 @@ Vec3 wall_min(const WorldPotential& A, const WallMap& m, double* p, double L, st
   for (int i = 0; i < 2; ++i) p[i] = std::clamp(p[i], m.lo[i], m.hi[i]);
   Vec3 g;
   Mat3 H;
-  auto eval = [&](const double* pp, Vec3& gg, Mat3& HH) {
-    const Vec3 x = m.x(pp);
+  // The point at p (and its angle's cosine and sine) is kept with p: the map is made once per
+  // point tried.
+  WallMap::At ap = m.at(p);
+  auto eval = [&](const WallMap::At& a, Vec3& gg, Mat3& HH) {
+    const Vec3& x = a.x;
     double v = A.eval(x, &gg, &HH);
     if (eps > 0) {
       v += 0.5 * eps * (x - xref).squaredNorm();
@@ -493,12 +509,12 @@ Vec3 wall_min(const WorldPotential& A, const WallMap& m, double* p, double L, st
     }
     return v;
   };
-  double f = eval(p, g, H);
+  double f = eval(ap, g, H);
   for (int it = 0; it < 60; ++it) {
     ++iters;
     Vec3 j0, j1;
     double c00;
-    m.jac(p, j0, j1, c00, g);
+    m.jac(ap, j0, j1, c00, g);
     const double g2[2] = {j0.dot(g), j1.dot(g)};
     double h00 = j0.dot(H * j0) + c00, h01 = j0.dot(H * j1), h11 = j1.dot(H * j1);
     bool fixed[2];
@@ -530,10 +546,12 @@ Vec3 wall_min(const WorldPotential& A, const WallMap& m, double* p, double L, st
     double fn = 0;
     Vec3 gn;
     Mat3 Hn;
+    WallMap::At an;
     bool ok = false;
     for (int ls = 0; ls < 40; ++ls) {
       for (int i = 0; i < 2; ++i) pn[i] = std::clamp(p[i] + t * step[i], m.lo[i], m.hi[i]);
-      fn = eval(pn, gn, Hn);
+      an = m.at(pn);
+      fn = eval(an, gn, Hn);
       const double dec = g2[0] * (pn[0] - p[0]) + g2[1] * (pn[1] - p[1]);
       if (fn <= f + 1e-4 * dec) {
         ok = true;
@@ -542,15 +560,16 @@ Vec3 wall_min(const WorldPotential& A, const WallMap& m, double* p, double L, st
       t *= 0.5;
     }
     if (!ok) break;
-    const double move = (m.x(pn) - m.x(p)).norm();
+    const double move = (an.x - ap.x).norm();
     p[0] = pn[0];
     p[1] = pn[1];
+    ap = an;
     f = fn;
     g = gn;
     H = Hn;
     if (move <= 1e-14 * L) break;
   }
-  return m.x(p);
+  return ap.x;
 }
 
 /// Tie-break strengths (docs/models.md): the support problem's tangential term eps = this / L
