@@ -5,12 +5,17 @@ the clump. Each shape's pile is settled once and stored (ss_bench_run --state).
 
   bench/shape_cost.py [--bench build/release/bench/ss_bench_run] [--particles 500] [--steps 1000]
                       [--rounds 3] [--shapes clump,hull,potential] [--dir /tmp]
-                      [--variant LABEL=SHAPE[,KEY=VALUE...]]...
+                      [--variant LABEL=SHAPE[,KEY=VALUE...]]... [--against OTHER_BENCH]
 
 A --variant is a representation with case settings of its own (ss_bench_run --set), timed in the
 same rotation after the --shapes, e.g. the level set at d/20 with 500 nodes:
   --variant "ls20=levelset,shape.levelset.voxel_fraction=0.05,shape.levelset.node_count=500"
 The first of the --shapes is the reference of the ratios.
+
+--against OTHER_BENCH: another build's ss_bench_run (e.g. the commit before a change) runs every
+shape too, in the same rotation (this build, the other, next shape, ...), on the same stored
+piles; printed are both builds' ratios to the reference shape and, per shape, this build's time
+over the other's (a change that makes no difference gives 1 to within the noise).
 """
 import argparse
 import re
@@ -27,6 +32,7 @@ def main():
     ap.add_argument("--shapes", default="clump,hull,potential")
     ap.add_argument("--dir", default="/tmp")
     ap.add_argument("--variant", action="append", default=[], help="LABEL=SHAPE[,KEY=VALUE...]")
+    ap.add_argument("--against", help="another build's ss_bench_run, timed in the same rotation")
     a = ap.parse_args()
     runs = {s: (s, []) for s in a.shapes.split(",")}
     for v in a.variant:
@@ -36,24 +42,32 @@ def main():
         shape, *sets = spec.split(",")
         runs[label] = (shape, sets)
     shapes = list(runs)
-    ms = {s: [] for s in shapes}
+    builds = [("", a.bench)] + ([("other ", a.against)] if a.against else [])
+    ms = {(b, s): [] for b, _ in builds for s in shapes}
     for r in range(a.rounds):
         for s in shapes:
-            shape, sets = runs[s]
-            state = f"{a.dir}/shape_cost_{s}_{a.particles}.ckpt"
-            cmd = [a.bench, "--device", "II", "--particles", str(a.particles), "--shape", shape,
-                   "--threads", "1", "--steps", str(a.steps), "--state", state]
-            for kv in sets:
-                cmd += ["--set", kv]
-            out = subprocess.run(cmd, capture_output=True, text=True, check=True).stdout
-            m = re.search(r"([0-9.]+) ms/step", out)
-            ms[s].append(float(m.group(1)))
-            print(f"round {r + 1} {s}: {ms[s][-1]:.3f} ms/step", flush=True)
+            for b, exe in builds:
+                shape, sets = runs[s]
+                state = f"{a.dir}/shape_cost_{s}_{a.particles}.ckpt"
+                cmd = [exe, "--device", "II", "--particles", str(a.particles), "--shape", shape,
+                       "--threads", "1", "--steps", str(a.steps), "--state", state]
+                for kv in sets:
+                    cmd += ["--set", kv]
+                out = subprocess.run(cmd, capture_output=True, text=True, check=True).stdout
+                m = re.search(r"([0-9.]+) ms/step", out)
+                ms[(b, s)].append(float(m.group(1)))
+                print(f"round {r + 1} {b}{s}: {ms[(b, s)][-1]:.3f} ms/step", flush=True)
     base = shapes[0]
-    for s in shapes:
-        ratios = [x / y for x, y in zip(ms[s], ms[base])]
-        print(f"{s}: median {statistics.median(ms[s]):.3f} ms/step, {s} / {base} = "
-              f"{statistics.median(ratios):.2f} (per round {', '.join(f'{x:.2f}' for x in ratios)})")
+    for b, exe in builds:
+        for s in shapes:
+            ratios = [x / y for x, y in zip(ms[(b, s)], ms[(b, base)])]
+            print(f"{b}{s}: median {statistics.median(ms[(b, s)]):.3f} ms/step, {s} / {base} = "
+                  f"{statistics.median(ratios):.2f} (per round {', '.join(f'{x:.2f}' for x in ratios)})")
+    if a.against:
+        for s in shapes:
+            ratios = [x / y for x, y in zip(ms[("", s)], ms[("other ", s)])]
+            print(f"{s}: this build / the other = {statistics.median(ratios):.3f} "
+                  f"(per round {', '.join(f'{x:.3f}' for x in ratios)})")
 
 
 if __name__ == "__main__":
