@@ -13,6 +13,8 @@
 // --load: time every thread setting twice, on an idle machine and with one busy process (a spin
 //   loop at normal priority) beside it, and print both figures.
 // --repeat R: time the list R times over, alternating (A B A B ...), for ratios.
+// Each timing prints wall ms/step and, in brackets, the CPU time the process used per step (all
+// its threads): on a shared machine the second moves much less with what else runs.
 // --frame FILE: also write one frame of the settled scene (io/frames.h) to FILE, 5 times, and
 //   print its size and the time to write it.
 #include "contact/pair_table.h"
@@ -28,6 +30,7 @@
 #include <unistd.h>
 
 #include <chrono>
+#include <ctime>
 #include <cstdio>
 #include <cstring>
 #include <filesystem>
@@ -36,6 +39,13 @@
 #include <vector>
 
 namespace {
+
+/// CPU time used by the whole process so far (every thread), s.
+double process_cpu_seconds() {
+  timespec ts{};
+  clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &ts);
+  return static_cast<double>(ts.tv_sec) + 1e-9 * static_cast<double>(ts.tv_nsec);
+}
 
 // A busy process beside the benchmark: a spin loop at normal priority, killed on stop().
 struct BusyCore {
@@ -162,8 +172,10 @@ int main(int argc, char** argv) {
           const std::int64_t reb0 = trial.simulation().broad_phase().rebuilds();
           ss::reset_kernel_counters();
           const auto t0 = std::chrono::steady_clock::now();
+          const double c0 = process_cpu_seconds();
           trial.simulation().run_steps(steps);
           const double s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+          const double cpu = process_cpu_seconds() - c0;
           trial.simulation().set_governor(nullptr);
           if (round == 0 && loaded == 0 && t == threads.front())
             std::printf("contacts after the timed steps: %zu touching of %zu candidates "
@@ -177,10 +189,11 @@ int main(int argc, char** argv) {
           if (!counters.empty()) std::printf("kernel counters over the timed steps:%s\n", counters.c_str());
           const std::string label = t > 0 ? std::to_string(t) : "auto";
           std::printf("threads %s%s: %lld steps in %.3f s: %.3g sphere-steps/s, %.3g body-steps/s, "
-                      "%.3f ms/step, %lld neighbour rebuilds%s%s\n",
+                      "%.3f ms/step (%.3f ms CPU), %lld neighbour rebuilds%s%s\n",
                       label.c_str(), loaded ? " (one busy core beside)" : "",
                       static_cast<long long>(steps), s, n_spheres * static_cast<double>(steps) / s,
                       n_bodies * static_cast<double>(steps) / s, 1e3 * s / static_cast<double>(steps),
+                      1e3 * cpu / static_cast<double>(steps),
                       static_cast<long long>(trial.simulation().broad_phase().rebuilds() - reb0),
                       t == 0 ? "; " : "", t == 0 ? gov.summary().c_str() : "");
           std::fflush(stdout);

@@ -5,7 +5,7 @@ the clump. Each shape's pile is settled once and stored (ss_bench_run --state).
 
   bench/shape_cost.py [--bench build/release/bench/ss_bench_run] [--particles 500] [--steps 1000]
                       [--rounds 3] [--shapes clump,hull,potential] [--dir /tmp]
-                      [--variant LABEL=SHAPE[,KEY=VALUE...]]... [--against OTHER_BENCH]
+                      [--variant LABEL=SHAPE[,KEY=VALUE...]]... [--against OTHER_BENCH] [--cpu]
 
 A --variant is a representation with case settings of its own (ss_bench_run --set), timed in the
 same rotation after the --shapes, e.g. the level set at d/20 with 500 nodes:
@@ -16,6 +16,10 @@ The first of the --shapes is the reference of the ratios.
 shape too, in the same rotation (this build, the other, next shape, ...), on the same stored
 piles; printed are both builds' ratios to the reference shape and, per shape, this build's time
 over the other's (a change that makes no difference gives 1 to within the noise).
+
+--cpu: compare the CPU time the process used per step (ss_bench_run prints it in brackets)
+instead of the wall time: on a machine where other work runs, a one-thread timing's CPU time
+moves much less with that work than its wall time does.
 """
 import argparse
 import re
@@ -33,6 +37,7 @@ def main():
     ap.add_argument("--dir", default="/tmp")
     ap.add_argument("--variant", action="append", default=[], help="LABEL=SHAPE[,KEY=VALUE...]")
     ap.add_argument("--against", help="another build's ss_bench_run, timed in the same rotation")
+    ap.add_argument("--cpu", action="store_true", help="CPU ms per step instead of wall ms per step")
     a = ap.parse_args()
     runs = {s: (s, []) for s in a.shapes.split(",")}
     for v in a.variant:
@@ -54,7 +59,7 @@ def main():
                 for kv in sets:
                     cmd += ["--set", kv]
                 out = subprocess.run(cmd, capture_output=True, text=True, check=True).stdout
-                m = re.search(r"([0-9.]+) ms/step", out)
+                m = re.search(r"\(([0-9.]+) ms CPU\)" if a.cpu else r"([0-9.]+) ms/step", out)
                 ms[(b, s)].append(float(m.group(1)))
                 print(f"round {r + 1} {b}{s}: {ms[(b, s)][-1]:.3f} ms/step", flush=True)
     base = shapes[0]
