@@ -164,6 +164,56 @@ TEST(LevelSetDynamics, PatchesKeepTheirSlotsAndSprings) {
   EXPECT_NE(slot_of_side[0], slot_of_side[1]);
 }
 
+// The same for a single sphere against a level set (the sphere-levelset kernel, whose slots are
+// kept in the sphere body's frame: a body that keeps no rotation matrix in BodyArrays::R). A 2 mm
+// sphere overlapping one lobe of a TC105 level set by 0.05 mm slides across it by 0.2 um per step:
+// its one patch keeps its row and the row's tangential spring grows by the slide each step.
+TEST(LevelSetDynamics, SpherePatchKeepsItsSlotAndSpring) {
+  constexpr int K = pairs::kLevelSetSlots;
+  World w;
+  const ShapeTemplate t = test::levelset_tc105(0.04);
+  const auto tl = w.add_template(t);
+  const double rs = 2e-3, delta = 5e-5;
+  const auto ts = w.add_template(test::sphere_template(rs, 1000));
+  Config cfg = Config::tc105();
+  const double r = cfg.number("particle.sphere_radius", Bounds::positive());
+  const Vec3 p0 = t.reference_points[0], u = p0.normalized();
+  const Vec3 e = u.cross(Vec3::UnitZ()).normalized();
+  const Vec3 xs0 = p0 + u * (r + rs - delta);
+  w.add_body(tl, Vec3::Zero(), Quat::Identity(), Vec3::Zero(), Vec3::Zero());
+  const std::uint32_t sb = w.add_body(ts, xs0, Quat(Eigen::AngleAxisd(0.7, Vec3(1, 2, 3).normalized())),
+                                      Vec3::Zero(), Vec3::Zero());
+  ASSERT_FALSE(keeps_rotation(w.bodies, w.elems.local, w.elems.kind, sb));
+  PhysicsOptions o = test::linear_law(6e4, 0.5, 0.5);
+  o.skin = 0.25 * t.bound_radius;
+  w.dt = 1e-5;
+  const double dx = 2e-7;
+  Simulation sim(w, o);
+  int slot = -1;
+  for (int step = 0; step < 8; ++step) {
+    w.bodies.x[0].setZero();
+    w.bodies.v[0].setZero();
+    w.bodies.w[0].setZero();
+    w.bodies.L[0].setZero();
+    w.bodies.q[0] = Quat::Identity();
+    w.bodies.x[sb] = xs0 + step * dx * e;
+    w.bodies.v[sb] = (dx / w.dt) * e;
+    w.bodies.w[sb].setZero();
+    w.bodies.L[sb].setZero();
+    for (std::uint32_t b = 0; b < 2; ++b) w.update_elements(b);
+    sim.step();
+    ASSERT_EQ(w.pp.size(), static_cast<std::size_t>(K));  // one pair, K rows
+    ASSERT_EQ(w.pp.touching_count(), 1u) << "step " << step;
+    for (int k = 0; k < K; ++k) {
+      if (!w.pp.touching[k]) continue;
+      if (slot < 0) slot = k;
+      EXPECT_EQ(k, slot) << "the patch changed slot at step " << step;
+      const double xi = Eigen::Map<const Vec3>(&w.pp.hist[k * w.pp.stride]).norm();
+      EXPECT_NEAR(xi, (step + 1) * dx, 0.2 * dx) << "step " << step << " slot " << k;
+    }
+  }
+}
+
 // A TC105 level set with one face down on a panel: three touching wall rows of its one pair,
 // each with its own contact point (three lobes).
 TEST(LevelSetDynamics, ThreeLobesOnAPanelAreThreeWallRows) {

@@ -85,7 +85,12 @@ void batch_pair(const NarrowInput& in, ContactSet& s, std::size_t begin, std::si
       rho = pairs::levelset_patch_radius(patch_radius(in, a), B.g->curvature_radius);
     }
     const std::uint32_t ba = in.elem_body[a];
-    assign_slots(pc, s, i, in.body_x[ba], in.body_R[ba], rho);
+    // The slots live in a's body frame. A sphere's body may keep no rotation matrix (a lone
+    // sphere: BodyArrays::R is NaN), so its frame is made here.
+    if constexpr (kSphereA)
+      assign_slots(pc, s, i, in.body_x[ba], in.body_q[ba].toRotationMatrix(), rho);
+    else
+      assign_slots(pc, s, i, in.body_x[ba], in.body_R[ba], rho);
     total += st;
   }
   add(total);
