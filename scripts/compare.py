@@ -225,6 +225,9 @@ def read_records_file(path: str) -> list[Trial]:
     out: list[Trial] = []
     for line, row in enumerate(rows, start=2):
         where = f"{path}, line {line}"
+        if None in row.values() or None in row:
+            raise InputError(f"{where}: {len(RECORD_FIELDS)} fields expected "
+                             "(a line cut short or with extra fields)")
         if row["device"] not in DEVICES:
             raise InputError(f"{where}: device is '{row['device']}', expected 'I' or 'II'")
         if not row["variation"]:
@@ -245,20 +248,23 @@ def read_records_file(path: str) -> list[Trial]:
                          shape="", label=row["variation"], seed=seed, theta=theta, wall_time=wall,
                          theta_top=top, particles=particles, recorded=True))
     if not out:
-        raise InputError(f"{path}: no completed trial recorded")
+        warn(f"{path}: no completed trial recorded")
     return out
 
 
-def refuse_twice_read(trials: list[Trial], by: str) -> None:
-    """A recorded trial met again (same device, case, seed, particles) is an error."""
-    seen: dict[tuple, Trial] = {}
+def refuse_twice_read(trials: list[Trial], by: str, rename: dict[str, str] | None = None) -> None:
+    """A recorded trial met again (same device, case after --rename, seed, particles) is an
+    error. A trial whose particle count is not stored matches any count."""
+    seen: dict[tuple, list[Trial]] = {}
     for t in trials:
-        key = (t.device, t.label or t.shape, t.seed, t.particles)
-        first = seen.get(key)
-        if first is not None and (first.recorded or t.recorded):
-            raise InputError(f"trial {key[1]!r} seed {t.seed} on device {t.device} is read twice: "
-                             f"{first.where()} and {t.where()}")
-        seen[key] = t
+        name = t.label or t.shape
+        key = (t.device, (rename or {}).get(name, name), t.seed)
+        for first in seen.get(key, []):
+            same_size = first.particles is None or t.particles is None or first.particles == t.particles
+            if same_size and (first.recorded or t.recorded):
+                raise InputError(f"trial {key[1]!r} seed {t.seed} on device {t.device} is read twice: "
+                                 f"{first.where()} and {t.where()}")
+        seen.setdefault(key, []).append(t)
     if by == "shape" and any(t.recorded for t in trials):
         raise InputError("records carry no shape: group them by variation (--by label)")
 
@@ -623,7 +629,7 @@ def run(args: argparse.Namespace) -> None:
         trials.extend(read_file(f))
     if not trials:
         raise InputError(f"no usable trial (with /measure/aor) in {len(files)} file(s)")
-    refuse_twice_read(trials, args.by)
+    refuse_twice_read(trials, args.by, args.rename_map)
     by_dev = group_cases(trials, args.by, args.rename_map)
     diffs = differences(by_dev, args.baseline) if args.baseline else None
 

@@ -346,6 +346,18 @@ class CompareTest(unittest.TestCase):
         self.assert_bad(res, "read twice", "single_I_clump_0.h5")
         twice = self.run_compare("--out", str(self.tmp / "out_dup2"), str(rec), str(rec))
         self.assertEqual(twice.returncode, 0, twice.stderr)  # the same file named twice is read once
+        # Under another name that --rename makes the same case, it is still the same trial.
+        ren = self.tmp / "records_renamed.csv"
+        with open(ren, "w", newline="") as fh:
+            w = csv.writer(fh)
+            w.writerow(self.RECORD_HEADER)
+            w.writerow(["default", 1, "completed", "I", 2150, "40.2", "41.7", "100.0", "t", "copy"])
+        res = self.run_compare("--out", str(self.tmp / "out_dup3"), "--rename", "default=clump",
+                               str(ren), str(self.data / "single_I_clump_0.h5"))
+        self.assert_bad(res, "read twice")
+        ok = self.run_compare("--out", str(self.tmp / "out_dup4"), str(ren),
+                              str(self.data / "single_I_clump_0.h5"))
+        self.assertEqual(ok.returncode, 0, ok.stderr)  # without the rename: two cases
 
     def test_records_need_by_label_and_their_columns(self):
         rec = self.tmp / "records_by.csv"
@@ -362,6 +374,13 @@ class CompareTest(unittest.TestCase):
             w.writerow(self.RECORD_HEADER)
             w.writerow(["clump", 1, "completed", "III", 2150, "40.2", "41.7", "100.0", "t", "x"])
         self.assert_bad(self.run_compare("--out", str(self.tmp / "o3"), str(dev)), "line 2", "'III'")
+        short = self.tmp / "short_line.csv"
+        with open(short, "w", newline="") as fh:
+            w = csv.writer(fh)
+            w.writerow(self.RECORD_HEADER)
+            w.writerow(["clump", 1, "completed", "I"])
+        self.assert_bad(self.run_compare("--out", str(self.tmp / "o4"), str(short)), "line 2",
+                        "fields expected")
 
     def test_baseline_must_be_a_case(self):
         res = self.run_compare("--out", str(self.tmp / "out_bad"), "--baseline", "cube",
