@@ -62,7 +62,7 @@ import h5py
 import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
-from sensitivity import RECORD_FIELDS, stats, t_quantile, welch, welch_df  # noqa: E402  (Student's t without SciPy)
+from sensitivity import RecordsError, parse_records, stats, t_quantile, welch, welch_df  # noqa: E402  (Student's t without SciPy)
 
 PROG = "compare.py"
 DEVICES = ("I", "II")
@@ -210,43 +210,29 @@ def _read_trial(grp, file: str, trial: str) -> Trial | None:
 
 
 def read_records_file(path: str) -> list[Trial]:
-    """The trials of a records file (sensitivity.py --records); those that did not complete, or
-    have no finite angle, are skipped with a warning."""
+    """The trials of a records file (sensitivity.py --records, read by its parse_records); those
+    that did not complete, or have no finite angle, are skipped with a warning."""
     try:
-        with open(path, newline="") as fh:
-            rd = csv.DictReader(fh)
-            missing = [k for k in RECORD_FIELDS if k not in (rd.fieldnames or [])]
-            if missing:
-                raise InputError(f"{path}: not a records file (sensitivity.py --records): "
-                                 f"no column {', '.join(missing)}")
-            rows = list(rd)
-    except (OSError, UnicodeDecodeError, csv.Error) as exc:
-        raise InputError(f"{path}: cannot read records: {exc}") from None
+        rows = parse_records(path)
+    except RecordsError as exc:
+        raise InputError(str(exc)) from None
     out: list[Trial] = []
-    for line, row in enumerate(rows, start=2):
-        where = f"{path}, line {line}"
-        if None in row.values() or None in row:
-            raise InputError(f"{where}: {len(RECORD_FIELDS)} fields expected "
-                             "(a line cut short or with extra fields)")
+    for row in rows:
+        where = f"{path}, line {row['line']}"
         if row["device"] not in DEVICES:
             raise InputError(f"{where}: device is '{row['device']}', expected 'I' or 'II'")
         if not row["variation"]:
             raise InputError(f"{where}: the variation is empty")
-        try:
-            seed = int(row["seed"])
-            particles = int(row["particles"]) if row["particles"] else None
-            theta = float(row["theta_deg"]) if row["theta_deg"] else math.nan
-            top = float(row["theta_top_deg"]) if row["theta_top_deg"] else math.nan
-            wall = float(row["wall_time_s"]) if row["wall_time_s"] else math.nan
-        except ValueError as exc:
-            raise InputError(f"{where}: {exc}") from None
+        theta = row["theta"] if row["theta"] is not None else math.nan
         if row["status"] != "completed" or not math.isfinite(theta):
-            warn(f"{where}: trial {row['variation']!r} seed {seed} has status '{row['status']}' "
-                 "and no angle, skipped")
+            warn(f"{where}: trial {row['variation']!r} seed {row['seed']} has status "
+                 f"'{row['status']}' and no angle, skipped")
             continue
-        out.append(Trial(file=path, trial=row["source"] or f"line {line}", device=row["device"],
-                         shape="", label=row["variation"], seed=seed, theta=theta, wall_time=wall,
-                         theta_top=top, particles=particles, recorded=True))
+        out.append(Trial(file=path, trial=row["source"] or f"line {row['line']}", device=row["device"],
+                         shape="", label=row["variation"], seed=row["seed"], theta=theta,
+                         wall_time=row["wall_time_s"],
+                         theta_top=row["theta_top"] if row["theta_top"] is not None else math.nan,
+                         particles=row["particles"], recorded=True))
     if not out:
         warn(f"{path}: no completed trial recorded")
     return out

@@ -57,27 +57,48 @@ RECORD_FIELDS = ["variation", "seed", "status", "device", "particles", "theta_de
                  "wall_time_s", "code_version", "source"]
 
 
-def read_records(p):
-    """Trials from a records file (--records): the fields of RECORD_FIELDS."""
+class RecordsError(ValueError):
+    """A records file that cannot be read: the message names the file (and line)."""
+
+
+def parse_records(p):
+    """Trials from a records file (--records): the fields of RECORD_FIELDS, one dict per line (the
+    trials that did not complete too, with theta None). Raises RecordsError."""
     out = []
-    with open(p, newline="") as f:
-        r = csv.DictReader(f)
-        missing = [k for k in RECORD_FIELDS if k not in (r.fieldnames or [])]
-        if missing:
-            sys.exit(f"sensitivity.py: {p}: not a records file (--records): no column {', '.join(missing)}")
+    try:
+        with open(p, newline="") as f:
+            r = csv.DictReader(f)
+            missing = [k for k in RECORD_FIELDS if k not in (r.fieldnames or [])]
+            if missing:
+                raise RecordsError(f"{p}: not a records file (--records): no column {', '.join(missing)}")
+            rows = list(r)
+    except (OSError, UnicodeDecodeError, csv.Error) as e:
+        raise RecordsError(f"{p}: cannot read records: {e}") from None
 
-        def num(v):
-            return float(v) if v not in ("", None) else None
+    def num(v):
+        return float(v) if v not in ("", None) else None
 
-        for line, row in enumerate(r, start=2):
-            try:
-                out.append({"variation": row["variation"], "seed": int(row["seed"]), "status": row["status"],
-                            "device": row["device"], "wall_time_s": float(row["wall_time_s"] or "nan"),
-                            "particles": int(row["particles"]) if row["particles"] else None,
-                            "theta": num(row["theta_deg"]), "theta_top": num(row["theta_top_deg"]),
-                            "code_version": row["code_version"], "source": row["source"]})
-            except ValueError as e:
-                sys.exit(f"sensitivity.py: {p}, line {line}: {e}")
+    for line, row in enumerate(rows, start=2):
+        if None in row.values() or None in row:
+            raise RecordsError(f"{p}, line {line}: {len(RECORD_FIELDS)} fields expected "
+                               "(a line cut short or with extra fields)")
+        try:
+            out.append({"variation": row["variation"], "seed": int(row["seed"]), "status": row["status"],
+                        "device": row["device"], "wall_time_s": float(row["wall_time_s"] or "nan"),
+                        "particles": int(row["particles"]) if row["particles"] else None,
+                        "theta": num(row["theta_deg"]), "theta_top": num(row["theta_top_deg"]),
+                        "code_version": row["code_version"], "source": row["source"], "line": line})
+        except ValueError as e:
+            raise RecordsError(f"{p}, line {line}: {e}") from None
+    return out
+
+
+def read_records(p):
+    """parse_records for this script: a bad file, or one without a trial, ends it with its message."""
+    try:
+        out = parse_records(p)
+    except RecordsError as e:
+        sys.exit(f"sensitivity.py: {e}")
     if not out:
         sys.exit(f"sensitivity.py: {p}: no trial")
     return out

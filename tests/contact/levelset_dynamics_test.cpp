@@ -103,6 +103,22 @@ TEST(LevelSetDynamics, CoarseGridStillGivesAContact) {
   }
 }
 
+// One step of a slide test: body 0 held still at the origin, body `moving` put at x with
+// orientation q and velocity v (no spin), the elements placed.
+void hold_and_place(World& w, std::uint32_t moving, const Vec3& x, const Quat& q, const Vec3& v) {
+  w.bodies.x[0].setZero();
+  w.bodies.v[0].setZero();
+  w.bodies.w[0].setZero();
+  w.bodies.L[0].setZero();
+  w.bodies.q[0] = Quat::Identity();
+  w.bodies.x[moving] = x;
+  w.bodies.v[moving] = v;
+  w.bodies.w[moving].setZero();
+  w.bodies.L[moving].setZero();
+  w.bodies.q[moving] = q;
+  for (std::uint32_t b = 0; b < w.bodies.size(); ++b) w.update_elements(b);
+}
+
 // Sub-contact slots in the solver. Two TC105 level sets edge to edge touch at two lobe pairs
 // (B = A turned half a turn about the edge direction e, moved out along u, overlap 0.1 mm each);
 // B is slid along e by 0.2 um per step for 8 steps. Each patch keeps its row (slot) of the pair,
@@ -129,17 +145,7 @@ TEST(LevelSetDynamics, PatchesKeepTheirSlotsAndSprings) {
   int slot_of_side[2] = {-1, -1};  // side: sign of (point - m) . e
   double last_xi[2] = {0, 0};
   for (int step = 0; step < 8; ++step) {
-    w.bodies.x[0].setZero();
-    w.bodies.v[0].setZero();
-    w.bodies.w[0].setZero();
-    w.bodies.L[0].setZero();
-    w.bodies.q[0] = Quat::Identity();
-    w.bodies.x[1] = xb0 + step * dx * e;
-    w.bodies.v[1] = (dx / w.dt) * e;
-    w.bodies.w[1].setZero();
-    w.bodies.L[1].setZero();
-    w.bodies.q[1] = qb;
-    for (std::uint32_t b = 0; b < 2; ++b) w.update_elements(b);
+    hold_and_place(w, 1, xb0 + step * dx * e, qb, (dx / w.dt) * e);
     sim.step();
     ASSERT_EQ(w.pp.size(), static_cast<std::size_t>(K));  // one pair, K rows
     ASSERT_EQ(w.pp.touching_count(), 2u) << "step " << step;
@@ -181,8 +187,8 @@ TEST(LevelSetDynamics, SpherePatchKeepsItsSlotAndSpring) {
   const Vec3 e = u.cross(Vec3::UnitZ()).normalized();
   const Vec3 xs0 = p0 + u * (r + rs - delta);
   w.add_body(tl, Vec3::Zero(), Quat::Identity(), Vec3::Zero(), Vec3::Zero());
-  const std::uint32_t sb = w.add_body(ts, xs0, Quat(Eigen::AngleAxisd(0.7, Vec3(1, 2, 3).normalized())),
-                                      Vec3::Zero(), Vec3::Zero());
+  const Quat qs(Eigen::AngleAxisd(0.7, Vec3(1, 2, 3).normalized()));
+  const std::uint32_t sb = w.add_body(ts, xs0, qs, Vec3::Zero(), Vec3::Zero());
   ASSERT_FALSE(keeps_rotation(w.bodies, w.elems.local, w.elems.kind, sb));
   PhysicsOptions o = test::linear_law(6e4, 0.5, 0.5);
   o.skin = 0.25 * t.bound_radius;
@@ -191,16 +197,7 @@ TEST(LevelSetDynamics, SpherePatchKeepsItsSlotAndSpring) {
   Simulation sim(w, o);
   int slot = -1;
   for (int step = 0; step < 8; ++step) {
-    w.bodies.x[0].setZero();
-    w.bodies.v[0].setZero();
-    w.bodies.w[0].setZero();
-    w.bodies.L[0].setZero();
-    w.bodies.q[0] = Quat::Identity();
-    w.bodies.x[sb] = xs0 + step * dx * e;
-    w.bodies.v[sb] = (dx / w.dt) * e;
-    w.bodies.w[sb].setZero();
-    w.bodies.L[sb].setZero();
-    for (std::uint32_t b = 0; b < 2; ++b) w.update_elements(b);
+    hold_and_place(w, sb, xs0 + step * dx * e, qs, (dx / w.dt) * e);
     sim.step();
     ASSERT_EQ(w.pp.size(), static_cast<std::size_t>(K));  // one pair, K rows
     ASSERT_EQ(w.pp.touching_count(), 1u) << "step " << step;
