@@ -13,27 +13,43 @@
 namespace ss {
 namespace {
 
-CaseSetup small_case(const std::string& shape = "clump") {
+CaseSetup small_case(const std::string& shape = "clump", int particles = 120) {
   CaseOverrides o;
   o.shape = shape;
   o.device = "II";
-  o.particles = 120;
+  o.particles = particles;
   o.seed = 5;
   return resolve_case(o);
 }
 
-class CheckpointShape : public ::testing::TestWithParam<const char*> {};
+// Sizes per shape: the clump crosses a stage boundary (the hopper settles in about 0.3 s, 2e4
+// steps at 1.57e-5 s); the potential, some 30 times dearer per contact, runs a shorter stretch of
+// the fill, 9000 + 4000 steps, in which its pile starts to form (about 10 touching pairs at the
+// checkpoint, 50 at the end), so that the test stays well inside the sanitizer build's time limit.
+struct CheckpointSize {
+  const char* shape;
+  int particles;
+  std::int64_t n_mid, n_end;
+};
+
+void PrintTo(const CheckpointSize& s, std::ostream* os) {
+  *os << s.shape << ", " << s.particles << " particles, " << s.n_mid << " + " << s.n_end - s.n_mid
+      << " steps";
+}
+
+class CheckpointShape : public ::testing::TestWithParam<CheckpointSize> {};
 
 TEST_P(CheckpointShape, ResumeMatchesUninterruptedRun) {
-  const CaseSetup c = small_case(GetParam());
-  // Cross a stage boundary: the hopper settles in about 0.3 s (2e4 steps at 1.57e-5 s).
-  const std::int64_t n_mid = 9000, n_end = 30000;
+  const CheckpointSize& p = GetParam();
+  const CaseSetup c = small_case(p.shape, p.particles);
+  const std::int64_t n_mid = p.n_mid, n_end = p.n_end;
   Trial a(c);
   RunControl rc;
   rc.stop_after_steps = n_end;
   ASSERT_FALSE(a.run(rc));
+  EXPECT_GT(a.world().pp.touching_count(), 0u) << "no particle contact at the end: test too short";
 
-  const std::string dir = test::temp_dir(std::string("ckpt_") + GetParam());
+  const std::string dir = test::temp_dir(std::string("ckpt_") + p.shape);
   const std::string ck = dir + "/c.ckpt";
   {
     Trial b(c);
@@ -43,6 +59,7 @@ TEST_P(CheckpointShape, ResumeMatchesUninterruptedRun) {
     ASSERT_FALSE(b.run(rb));
     ASSERT_TRUE(std::filesystem::exists(ck));
     EXPECT_FALSE(std::filesystem::exists(ck + ".tmp"));
+    EXPECT_GT(b.world().pp.touching_count(), 0u) << "no particle contact at the checkpoint";
   }
   Trial r(c);
   RunControl rr;
@@ -69,7 +86,10 @@ TEST_P(CheckpointShape, ResumeMatchesUninterruptedRun) {
   std::filesystem::remove_all(dir);
 }
 
-INSTANTIATE_TEST_SUITE_P(Checkpoint, CheckpointShape, ::testing::Values("clump", "potential"));
+INSTANTIATE_TEST_SUITE_P(Checkpoint, CheckpointShape,
+                         ::testing::Values(CheckpointSize{"clump", 120, 9000, 30000},
+                                           CheckpointSize{"potential", 120, 9000, 13000}),
+                         [](const ::testing::TestParamInfo<CheckpointSize>& tp) { return std::string(tp.param.shape); });
 
 TEST(Checkpoint, CorruptFileIsRefused) {
   const std::string dir = test::temp_dir("ckbad");
