@@ -5,12 +5,17 @@
 #include "contact/law/law.h"
 #include "contact/pairs/potential_contact.h"
 #include "contact/pairs/sphere_sphere.h"
+#include "core/config.h"
+#include "core/error.h"
 #include "support/potential_util.h"
 #include "support/test_util.h"
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
+#include <iostream>
+#include <random>
 
 namespace ss {
 namespace {
@@ -240,6 +245,113 @@ TEST(PotentialPair, HardCases) {
   ASSERT_TRUE(contact(test::cube(d, rs, 0, xa, R), test::cube(d, rs, 0, Vec3::Zero()), g));
   EXPECT_NEAR(g.overlap, 0.5 * rs, 1e-11);
   expect_vec_near(g.normal, Vec3::UnitZ(), 1e-6);
+}
+
+// shape.potential.solve_tolerance: the TC105 potential with its contact solves stopping at a
+// step of 3e-6 of the body size gives the contacts of the default 1e-11 to far below what the
+// law can see (overlap and point within 1e-10 of the size, normal within 1e-9), against a copy of
+// itself and against a plane wall, along random walks whose solves start warm from the last step
+// as in a run; it takes fewer iterations. The default leaves the kernels' bits as they were
+// (checked on whole trials, docs/results.md); values outside [1e-14, 1e-4] are refused.
+TEST(PotentialPair, LooserSolveToleranceKeepsTheContact) {
+  Config cfg = test::tc105_case("II");
+  const ShapeTemplate t = build_potential(cfg);
+  PotentialGeometry fine = t.geometry.as<PotentialGeometry>(), loose = fine;
+  ASSERT_EQ(fine.solve_tolerance, 1e-11);
+  loose.solve_tolerance = 3e-6;
+  const double L = fine.bound_radius;
+  std::mt19937_64 rng(41);
+  std::uniform_real_distribution<double> U(-1, 1);
+  auto unit = [&] {
+    Vec3 v;
+    do v = Vec3(U(rng), U(rng), U(rng)); while (v.squaredNorm() > 1 || v.squaredNorm() < 1e-4);
+    return Vec3(v.normalized());
+  };
+  auto rotation = [&](double angle) { return Mat3(Eigen::AngleAxisd(angle, unit())); };
+  double worst_overlap = 0, worst_normal = 0, worst_point = 0;
+  int both = 0;
+  std::uint64_t it_fine = 0, it_loose = 0;
+  for (int walk = 0; walk < 40; ++walk) {
+    const Mat3 Ra = rotation(kPi * U(rng));
+    Mat3 Rb = rotation(kPi * U(rng));
+    // From apart (bounding spheres 10 % clear of each other) inward, with rotations, so that the
+    // walk crosses lobe, edge and face contacts.
+    const Vec3 dir = unit();
+    Vec3 xb = dir * (2.2 * L);
+    const Vec3 drift = -dir * (1.4 * L / 80);
+    pairs::PairWarm wf, wl;
+    for (int step = 0; step < 80; ++step) {
+      xb += drift + unit() * (1e-3 * L);
+      Rb = rotation(2e-3) * Rb;
+      const pairs::WorldPotential A1 = pairs::posed_potential(fine, Vec3::Zero(), Ra),
+                                  B1 = pairs::posed_potential(fine, xb, Rb);
+      const pairs::WorldPotential A2 = pairs::posed_potential(loose, Vec3::Zero(), Ra),
+                                  B2 = pairs::posed_potential(loose, xb, Rb);
+      ContactGeom g1, g2;
+      PotentialStats s1, s2;
+      const bool t1 = pairs::potential_pair(A1, B1, g1, wf, s1);
+      const bool t2 = pairs::potential_pair(A2, B2, g2, wl, s2);
+      EXPECT_EQ(s1.nonconverged + s2.nonconverged, 0u);
+      it_fine += s1.iterations;
+      it_loose += s2.iterations;
+      if (t1 != t2) {  // only where the overlap is at round-off of the tolerance
+        EXPECT_LT(std::max(t1 ? g1.overlap : 0.0, t2 ? g2.overlap : 0.0), 1e-9 * L) << walk << " " << step;
+        continue;
+      }
+      if (!t1) continue;
+      ++both;
+      worst_overlap = std::max(worst_overlap, std::abs(g1.overlap - g2.overlap) / L);
+      worst_normal = std::max(worst_normal, (g1.normal - g2.normal).norm());
+      worst_point = std::max(worst_point, (g1.point - g2.point).norm() / L);
+    }
+  }
+  std::cout << "solve tolerance 3e-6 against 1e-11: " << both << " contacts, worst overlap "
+            << worst_overlap << " L, normal " << worst_normal << ", point " << worst_point
+            << " L; iterations " << it_loose << " against " << it_fine << "\n";
+  EXPECT_GT(both, 1000);
+  // Measured: 1.3e-12 L, 8.2e-12 and 7.2e-12 L over 2,098 contacts, 6,364 iterations against 8,002.
+  EXPECT_LT(worst_overlap, 1e-10);
+  EXPECT_LT(worst_normal, 1e-9);
+  EXPECT_LT(worst_point, 1e-10);
+  EXPECT_LT(it_loose, it_fine);
+
+  // Against a plane wall (the support point's Newton), a walk into the wall and along it.
+  Wall w;
+  w.kind = kWallPanel;
+  w.origin = Vec3::Zero();
+  w.normal = Vec3::UnitZ();
+  w.u = Vec3::UnitX();
+  w.v = Vec3::UnitY();
+  w.half_u = w.half_v = 1.0;
+  double worst_wall = 0;
+  int wall_contacts = 0;
+  for (int walk = 0; walk < 20; ++walk) {
+    Mat3 Ra = rotation(kPi * U(rng));
+    Vec3 xa(0.1 * U(rng), 0.1 * U(rng), 1.1 * L);
+    pairs::WallWarm wf, wl;
+    for (int step = 0; step < 80; ++step) {
+      xa += Vec3(1e-3 * L, 0, -0.6 * L / 80);
+      Ra = rotation(2e-3) * Ra;
+      ContactGeom g1, g2;
+      PotentialStats s1, s2;
+      const bool t1 = pairs::potential_wall(pairs::posed_potential(fine, xa, Ra), w, g1, wf, s1);
+      const bool t2 = pairs::potential_wall(pairs::posed_potential(loose, xa, Ra), w, g2, wl, s2);
+      ASSERT_EQ(t1, t2) << walk << " " << step;
+      if (!t1) continue;
+      ++wall_contacts;
+      worst_wall = std::max({worst_wall, std::abs(g1.overlap - g2.overlap) / L,
+                             (g1.normal - g2.normal).norm(), (g1.point - g2.point).norm() / L});
+    }
+  }
+  std::cout << "wall: " << wall_contacts << " contacts, worst difference " << worst_wall << "\n";
+  EXPECT_GT(wall_contacts, 500);
+  EXPECT_LT(worst_wall, 1e-10);  // measured: 3.9e-15 over 982 contacts
+
+  for (const char* bad : {"0", "1e-3", "-1e-6"}) {
+    Config c = test::tc105_case("II");
+    c.set_override(std::string("shape.potential.solve_tolerance=") + bad);
+    EXPECT_THROW(build_potential(c), ConfigError) << bad;
+  }
 }
 
 }  // namespace

@@ -23,6 +23,7 @@ void pose_potential(const PotentialGeometry& g, const Vec3& x, const Mat3& Rm, W
   P.centre = x;
   P.bound = g.bound_radius;
   P.curv = g.curvature_radius;
+  P.tol = g.solve_tolerance;
   P.nv = P.ne = 0;
   if (g.k == 0.0 && P.n > 0) {
     P.nv = static_cast<int>(std::min<std::size_t>(g.vertices.size(), kMaxPotentialVertices));
@@ -49,6 +50,7 @@ void pose_sphere_potential(const Vec3& c, double r, WorldPotential& P) {
   P.centre = c;
   P.bound = r;
   P.curv = r;
+  P.tol = kPotentialSolveTolerance;
   P.nv = P.ne = 0;
 }
 
@@ -212,6 +214,7 @@ Solve common_point(const WorldPotential& A, const WorldPotential& B, double L, d
 /// definite (k = 0 with fewer than three active planes), or 12 iterations do not converge.
 Solve kkt_newton(const WorldPotential& A, const WorldPotential& B, double L, Inner& in, double& w,
                  std::uint64_t& iters) {
+  const double tol = std::max(A.tol, B.tol), tol_w = std::max(1e-9, 10.0 * tol);
   Mat3 HA, HB;
   for (int it = 0; it < 12; ++it) {
     ++iters;
@@ -237,7 +240,10 @@ Solve kkt_newton(const WorldPotential& A, const WorldPotential& B, double L, Inn
     if (!(wn > 0 && wn < 1) || !p.allFinite()) return Solve::kFailed;
     in.x += p;
     w = wn;
-    if (p.norm() <= 1e-11 * L && std::abs(dw) <= 1e-9) {
+    // Accepted once the step is below tol L: the iteration converges quadratically near the
+    // solution (f is piecewise quadratic, its Hessian piecewise constant), so the error left
+    // after a step p is of order |p|^2 / L.
+    if (p.norm() <= tol * L && std::abs(dw) <= tol_w) {
       // Values and gradients at the final point (the caller needs no Hessian).
       in.fA = A.eval(in.x, &in.gA);
       in.fB = B.eval(in.x, &in.gB);
@@ -668,7 +674,7 @@ bool support_newton(const WorldPotential& A, const SupportObj& o, double L, Vec3
     if (!(mun > 0) || !p.allFinite()) return false;
     x += p;
     mu = mun;
-    if (p.norm() <= 1e-11 * L && std::abs(dmu) <= 1e-9 * mu) return true;
+    if (p.norm() <= A.tol * L && std::abs(dmu) <= std::max(1e-9, 10.0 * A.tol) * mu) return true;
   }
   return false;
 }

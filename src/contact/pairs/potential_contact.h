@@ -46,6 +46,7 @@ struct WorldPotential {
   Vec3 centre = Vec3::Zero();  ///< centre of the bounding sphere
   double bound = 0;            ///< bounding radius
   double curv = 0;             ///< curvature radius for R*
+  double tol = kPotentialSolveTolerance;  ///< PotentialGeometry::solve_tolerance
   /// k = 0 only: the inner polytope's vertices, world (0 otherwise; see potential_wall).
   int nv = 0;
   Vec3 vert[kMaxPotentialVertices];

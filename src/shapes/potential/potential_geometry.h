@@ -30,6 +30,9 @@ constexpr int kMaxPotentialPlanes = 32;
 constexpr int kMaxPotentialVertices = 64;
 /// Most edges of that polytope (3 V / 2 for a simple polytope).
 constexpr int kMaxPotentialEdges = 128;
+/// Default step tolerance of the warm-started Newton solves (pair contact point, wall support
+/// point), relative to the body size: the step after which a solve stops (docs/models.md).
+constexpr double kPotentialSolveTolerance = 1e-11;
 
 struct PotentialGeometry {
   std::vector<Vec3> normals;    ///< unit outward normals n_i, body frame
@@ -40,6 +43,10 @@ struct PotentialGeometry {
   Vec3 o = Vec3::Zero();        ///< blend sphere centre, body frame
   double bound_radius = 0;      ///< encloses the body about the body origin (centre of mass)
   double curvature_radius = 0;  ///< R* used by the contact law for this particle (see models.md)
+  /// The warm-started Newton solves of its contacts accept their point once a step is below
+  /// solve_tolerance L (L: the larger bounding radius of the pair), and the step of the weight
+  /// or multiplier below max(1e-9, 10 solve_tolerance) (relative to the multiplier for walls).
+  double solve_tolerance = kPotentialSolveTolerance;
   /// k = 0 only: vertices of the inner polytope n_i . y <= d_i (body frame). With orthogonal
   /// planes the body is that polytope swept by a sphere of radius r; the contact kernels use its
   /// vertices and edges (potential_contact.cpp).

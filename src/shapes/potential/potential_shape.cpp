@@ -128,6 +128,7 @@ ShapeTemplate potential_template(const PotentialSpec& spec, double rho, double i
   g->r = in.r;
   g->k = in.k;
   g->R = in.R;
+  g->solve_tolerance = spec.solve_tolerance;
   g->o = Rm.transpose() * (-cm);
   g->bound_radius = potential_bound_radius(in, Vec3::Zero(), cm);
   // Curvature radius for the contact law: the rounding radius r (edges and corners, where the
@@ -183,6 +184,8 @@ std::function<ShapeTemplate()> prepare_potential(Config& cfg) {
   const double iso_tol = cfg.number(P + "isotropic_tolerance", 1e-3, Bounds::closed(0, 1));
   const double mass_tol = cfg.number(P + "mass_tolerance", 1e-6, Bounds::closed(1e-10, 1e-2));
   const bool match = cfg.boolean(P + "match_clump_mass", false);
+  const double solve_tol = cfg.number(P + "solve_tolerance", kPotentialSolveTolerance,
+                                      Bounds::closed(1e-14, 1e-4), "(relative to the body size)");
   const double r_in = cfg.number(P + "rounding_radius", 0.0, Bounds::closed(0, 1e3),
                                  "m (0: the sphere radius)");
   std::vector<Vec3> normals, pts;
@@ -279,6 +282,7 @@ std::function<ShapeTemplate()> prepare_potential(Config& cfg) {
       spec.R = R;
       if (spec.k == 1.0 && !(spec.R > 0)) fail(P + "R", "0", "a positive R when k = 1");
     }
+    spec.solve_tolerance = solve_tol;
     ShapeTemplate t;
     try {
       t = potential_template(spec, ref.density, iso_tol, mass_tol, ref_input);

@@ -21,6 +21,9 @@ struct PotentialSpec {
   std::vector<Vec3> normals;    ///< unit outward normals
   std::vector<double> offsets;  ///< d_i
   double r = 0, k = 0, R = 0;
+  /// Newton step, relative to the larger bounding radius of a pair, below which the contact
+  /// solves accept their point (PotentialGeometry::solve_tolerance).
+  double solve_tolerance = kPotentialSolveTolerance;
 };
 
 /// Planes of the rounded hull of spheres of radius `sphere_radius` at `points` (relative to the
