@@ -250,15 +250,19 @@ TEST(PotentialPair, HardCases) {
 // shape.potential.solve_tolerance: the TC105 potential with its contact solves stopping at a
 // step of 3e-6 of the body size gives the contacts of the default 1e-11 to far below what the
 // law can see (overlap and point within 1e-10 of the size, normal within 1e-9), against a copy of
-// itself and against a plane wall, along random walks whose solves start warm from the last step
-// as in a run; it takes fewer iterations. The default leaves the kernels' bits as they were
-// (checked on whole trials, docs/results.md); values outside [1e-14, 1e-4] are refused.
+// itself, against a sphere (which takes the potential's tolerance) and against a plane wall,
+// along random walks whose solves start warm from the last step as in a run; it takes fewer
+// iterations in each. The default leaves the kernels' bits as they were (checked on whole
+// trials, docs/results.md); values outside [1e-12, 1e-4] are refused.
 TEST(PotentialPair, LooserSolveToleranceKeepsTheContact) {
-  Config cfg = test::tc105_case("II");
-  const ShapeTemplate t = build_potential(cfg);
-  PotentialGeometry fine = t.geometry.as<PotentialGeometry>(), loose = fine;
+  Config cfg = test::tc105_case("II"), cfg_loose = test::tc105_case("II");
+  cfg_loose.set_override("shape.potential.solve_tolerance=3e-6");
+  const ShapeTemplate t = build_potential(cfg), t_loose = build_potential(cfg_loose);
+  const PotentialGeometry& fine = t.geometry.as<PotentialGeometry>();
+  const PotentialGeometry& loose = t_loose.geometry.as<PotentialGeometry>();
   ASSERT_EQ(fine.solve_tolerance, 1e-11);
-  loose.solve_tolerance = 3e-6;
+  ASSERT_EQ(loose.solve_tolerance, 3e-6);  // the case key reaches the kernels' geometry
+  ASSERT_EQ(loose.offsets, fine.offsets);
   const double L = fine.bound_radius;
   std::mt19937_64 rng(41);
   std::uniform_real_distribution<double> U(-1, 1);
@@ -325,6 +329,7 @@ TEST(PotentialPair, LooserSolveToleranceKeepsTheContact) {
   w.half_u = w.half_v = 1.0;
   double worst_wall = 0;
   int wall_contacts = 0;
+  std::uint64_t wit_fine = 0, wit_loose = 0;
   for (int walk = 0; walk < 20; ++walk) {
     Mat3 Ra = rotation(kPi * U(rng));
     Vec3 xa(0.1 * U(rng), 0.1 * U(rng), 1.1 * L);
@@ -336,6 +341,8 @@ TEST(PotentialPair, LooserSolveToleranceKeepsTheContact) {
       PotentialStats s1, s2;
       const bool t1 = pairs::potential_wall(pairs::posed_potential(fine, xa, Ra), w, g1, wf, s1);
       const bool t2 = pairs::potential_wall(pairs::posed_potential(loose, xa, Ra), w, g2, wl, s2);
+      wit_fine += s1.iterations;
+      wit_loose += s2.iterations;
       ASSERT_EQ(t1, t2) << walk << " " << step;
       if (!t1) continue;
       ++wall_contacts;
@@ -343,11 +350,48 @@ TEST(PotentialPair, LooserSolveToleranceKeepsTheContact) {
                              (g1.normal - g2.normal).norm(), (g1.point - g2.point).norm() / L});
     }
   }
-  std::cout << "wall: " << wall_contacts << " contacts, worst difference " << worst_wall << "\n";
+  std::cout << "wall: " << wall_contacts << " contacts, worst difference " << worst_wall
+            << "; iterations " << wit_loose << " against " << wit_fine << "\n";
   EXPECT_GT(wall_contacts, 500);
   EXPECT_LT(worst_wall, 1e-10);  // measured: 3.9e-15 over 982 contacts
+  EXPECT_LT(wit_loose, wit_fine);  // measured: 4,045 iterations against 5,385
 
-  for (const char* bad : {"0", "1e-3", "-1e-6"}) {
+  // A sphere posed as a potential has no tolerance of its own: against the loose potential the
+  // pair solve takes the potential's (fewer iterations), and the contact stays the same.
+  std::uint64_t sit_fine = 0, sit_loose = 0;
+  double worst_sphere = 0;
+  int sphere_contacts = 0;
+  for (int walk = 0; walk < 20; ++walk) {
+    const Mat3 Ra = rotation(kPi * U(rng));
+    const Vec3 dir = unit();
+    pairs::PairWarm wf, wl;
+    for (int step = 0; step < 60; ++step) {
+      const Vec3 xs = dir * (L + 3e-3) * (1.0 - 0.3 * step / 60.0);
+      ContactGeom g1, g2;
+      PotentialStats s1, s2;
+      const pairs::WorldPotential S = pairs::sphere_potential(xs, 3e-3);
+      const bool t1 = pairs::potential_pair(pairs::posed_potential(fine, Vec3::Zero(), Ra), S, g1, wf, s1);
+      const bool t2 = pairs::potential_pair(pairs::posed_potential(loose, Vec3::Zero(), Ra), S, g2, wl, s2);
+      sit_fine += s1.iterations;
+      sit_loose += s2.iterations;
+      if (!(t1 && t2)) continue;
+      ++sphere_contacts;
+      worst_sphere = std::max({worst_sphere, std::abs(g1.overlap - g2.overlap) / L,
+                               (g1.normal - g2.normal).norm(), (g1.point - g2.point).norm() / L});
+    }
+  }
+  std::cout << "sphere: " << sphere_contacts << " contacts, worst difference " << worst_sphere
+            << "; iterations " << sit_loose << " against " << sit_fine << "\n";
+  EXPECT_GT(sphere_contacts, 300);
+  EXPECT_LT(worst_sphere, 1e-10);
+  EXPECT_LT(sit_loose, sit_fine);
+
+  for (const char* ok : {"1e-12", "1e-4"}) {
+    Config c = test::tc105_case("II");
+    c.set_override(std::string("shape.potential.solve_tolerance=") + ok);
+    EXPECT_NO_THROW(build_potential(c)) << ok;
+  }
+  for (const char* bad : {"0", "1e-13", "1e-3", "-1e-6"}) {
     Config c = test::tc105_case("II");
     c.set_override(std::string("shape.potential.solve_tolerance=") + bad);
     EXPECT_THROW(build_potential(c), ConfigError) << bad;

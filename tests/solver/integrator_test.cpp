@@ -269,7 +269,7 @@ TEST(Integrator, KeptRotationMatricesAreTheOrientations) {
   const auto ta = w.add_template(rigid_template(Vec3(1, 2, 3) * 1e-9));
   std::vector<std::uint32_t> b;
   for (auto t : {ts, tc, tp, ta})
-    b.push_back(w.add_body(t, Vec3(0.01 * b.size(), 0, 0), kQ0, Vec3::Zero(), Vec3(30, -20, 50)));
+    b.push_back(w.add_body(t, Vec3(0.01 * static_cast<double>(b.size()), 0, 0), kQ0, Vec3::Zero(), Vec3(30, -20, 50)));
   ASSERT_FALSE(ss::keeps_rotation(w.bodies, w.elems.local, w.elems.kind, b[0]));
   ASSERT_TRUE(w.bodies.isotropic[b[2]]);  // the cube takes the isotropic one-element path
   auto check = [&](const char* when) {

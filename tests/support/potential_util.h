@@ -30,6 +30,7 @@ inline PotentialGeometry geometry(const PotentialSpec& s, double bound) {
   g.r = s.r;
   g.k = s.k;
   g.R = s.R;
+  g.solve_tolerance = s.solve_tolerance;
   g.bound_radius = bound;
   g.curvature_radius = s.r;
   g.vertices = potential_vertices(s.normals, s.offsets);

@@ -50,7 +50,7 @@ void pose_sphere_potential(const Vec3& c, double r, WorldPotential& P) {
   P.centre = c;
   P.bound = r;
   P.curv = r;
-  P.tol = kPotentialSolveTolerance;
+  P.tol = 0;  // no tolerance of its own: a pair with a potential takes the potential's
   P.nv = P.ne = 0;
 }
 
@@ -214,7 +214,9 @@ Solve common_point(const WorldPotential& A, const WorldPotential& B, double L, d
 /// definite (k = 0 with fewer than three active planes), or 12 iterations do not converge.
 Solve kkt_newton(const WorldPotential& A, const WorldPotential& B, double L, Inner& in, double& w,
                  std::uint64_t& iters) {
-  const double tol = std::max(A.tol, B.tol), tol_w = std::max(1e-9, 10.0 * tol);
+  // The larger of the two bodies' tolerances; a sphere has none of its own (0).
+  const double t_ab = std::max(A.tol, B.tol), tol = t_ab > 0 ? t_ab : kPotentialSolveTolerance;
+  const double tol_w = std::max(1e-9, 10.0 * tol);
   Mat3 HA, HB;
   for (int it = 0; it < 12; ++it) {
     ++iters;
@@ -655,6 +657,7 @@ bool support_point(const WorldPotential& A, const SupportObj& o, double L, Vec3&
 /// is not positive definite or 12 iterations do not converge.
 bool support_newton(const WorldPotential& A, const SupportObj& o, double L, Vec3& x, double& mu,
                     std::uint64_t& iters) {
+  const double tol = A.tol > 0 ? A.tol : kPotentialSolveTolerance;  // a sphere has none (0)
   Vec3 g;
   Mat3 H;
   const Mat3 Ho = o.hess();
@@ -674,7 +677,7 @@ bool support_newton(const WorldPotential& A, const SupportObj& o, double L, Vec3
     if (!(mun > 0) || !p.allFinite()) return false;
     x += p;
     mu = mun;
-    if (p.norm() <= A.tol * L && std::abs(dmu) <= std::max(1e-9, 10.0 * A.tol) * mu) return true;
+    if (p.norm() <= tol * L && std::abs(dmu) <= std::max(1e-9, 10.0 * tol) * mu) return true;
   }
   return false;
 }

@@ -46,7 +46,8 @@ struct WorldPotential {
   Vec3 centre = Vec3::Zero();  ///< centre of the bounding sphere
   double bound = 0;            ///< bounding radius
   double curv = 0;             ///< curvature radius for R*
-  double tol = kPotentialSolveTolerance;  ///< PotentialGeometry::solve_tolerance
+  /// PotentialGeometry::solve_tolerance; 0 for a sphere (a pair takes its partner's).
+  double tol = kPotentialSolveTolerance;
   /// k = 0 only: the inner polytope's vertices, world (0 otherwise; see potential_wall).
   int nv = 0;
   Vec3 vert[kMaxPotentialVertices];

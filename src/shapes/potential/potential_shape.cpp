@@ -184,8 +184,10 @@ std::function<ShapeTemplate()> prepare_potential(Config& cfg) {
   const double iso_tol = cfg.number(P + "isotropic_tolerance", 1e-3, Bounds::closed(0, 1));
   const double mass_tol = cfg.number(P + "mass_tolerance", 1e-6, Bounds::closed(1e-10, 1e-2));
   const bool match = cfg.boolean(P + "match_clump_mass", false);
+  // Below about 1e-12 a step of solve_tolerance L (L ~ 5 mm) is a few ulps of the world
+  // coordinates of a device (0.1 to 0.3 m): the test could then never pass.
   const double solve_tol = cfg.number(P + "solve_tolerance", kPotentialSolveTolerance,
-                                      Bounds::closed(1e-14, 1e-4), "(relative to the body size)");
+                                      Bounds::closed(1e-12, 1e-4), "relative to the body size");
   const double r_in = cfg.number(P + "rounding_radius", 0.0, Bounds::closed(0, 1e3),
                                  "m (0: the sphere radius)");
   std::vector<Vec3> normals, pts;
