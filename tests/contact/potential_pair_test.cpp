@@ -247,6 +247,12 @@ TEST(PotentialPair, HardCases) {
   expect_vec_near(g.normal, Vec3::UnitZ(), 1e-6);
 }
 
+// The largest difference of two contacts: overlap and point relative to L, and the normal.
+double contact_difference(const ContactGeom& a, const ContactGeom& b, double L) {
+  return std::max({std::abs(a.overlap - b.overlap) / L, (a.normal - b.normal).norm(),
+                   (a.point - b.point).norm() / L});
+}
+
 // shape.potential.solve_tolerance: the TC105 potential with its contact solves stopping at a
 // step of 3e-6 of the body size gives the contacts of the default 1e-11 to far below what the
 // law can see (overlap and point within 1e-10 of the size, normal within 1e-9), against a copy of
@@ -255,8 +261,12 @@ TEST(PotentialPair, HardCases) {
 // iterations in each. The default leaves the kernels' bits as they were (checked on whole
 // trials, docs/results.md); values outside [1e-12, 1e-4] are refused.
 TEST(PotentialPair, LooserSolveToleranceKeepsTheContact) {
-  Config cfg = test::tc105_case("II"), cfg_loose = test::tc105_case("II");
-  cfg_loose.set_override("shape.potential.solve_tolerance=3e-6");
+  auto case_with = [](const std::string& tolerance) {
+    Config c = test::tc105_case("II");
+    if (!tolerance.empty()) c.set_override("shape.potential.solve_tolerance=" + tolerance);
+    return c;
+  };
+  Config cfg = case_with(""), cfg_loose = case_with("3e-6");
   const ShapeTemplate t = build_potential(cfg), t_loose = build_potential(cfg_loose);
   const PotentialGeometry& fine = t.geometry.as<PotentialGeometry>();
   const PotentialGeometry& loose = t_loose.geometry.as<PotentialGeometry>();
@@ -346,8 +356,7 @@ TEST(PotentialPair, LooserSolveToleranceKeepsTheContact) {
       ASSERT_EQ(t1, t2) << walk << " " << step;
       if (!t1) continue;
       ++wall_contacts;
-      worst_wall = std::max({worst_wall, std::abs(g1.overlap - g2.overlap) / L,
-                             (g1.normal - g2.normal).norm(), (g1.point - g2.point).norm() / L});
+      worst_wall = std::max(worst_wall, contact_difference(g1, g2, L));
     }
   }
   std::cout << "wall: " << wall_contacts << " contacts, worst difference " << worst_wall
@@ -376,8 +385,7 @@ TEST(PotentialPair, LooserSolveToleranceKeepsTheContact) {
       sit_loose += s2.iterations;
       if (!(t1 && t2)) continue;
       ++sphere_contacts;
-      worst_sphere = std::max({worst_sphere, std::abs(g1.overlap - g2.overlap) / L,
-                               (g1.normal - g2.normal).norm(), (g1.point - g2.point).norm() / L});
+      worst_sphere = std::max(worst_sphere, contact_difference(g1, g2, L));
     }
   }
   std::cout << "sphere: " << sphere_contacts << " contacts, worst difference " << worst_sphere
@@ -387,13 +395,11 @@ TEST(PotentialPair, LooserSolveToleranceKeepsTheContact) {
   EXPECT_LT(sit_loose, sit_fine);
 
   for (const char* ok : {"1e-12", "1e-4"}) {
-    Config c = test::tc105_case("II");
-    c.set_override(std::string("shape.potential.solve_tolerance=") + ok);
+    Config c = case_with(ok);
     EXPECT_NO_THROW(build_potential(c)) << ok;
   }
   for (const char* bad : {"0", "1e-13", "1e-3", "-1e-6"}) {
-    Config c = test::tc105_case("II");
-    c.set_override(std::string("shape.potential.solve_tolerance=") + bad);
+    Config c = case_with(bad);
     EXPECT_THROW(build_potential(c), ConfigError) << bad;
   }
 }

@@ -204,6 +204,17 @@ Solve common_point(const WorldPotential& A, const WorldPotential& B, double L, d
 }
 
 
+/// The stopping tests of the warm-started Newton solves, from the tolerances of the bodies
+/// involved (the larger; a sphere posed as a potential has none, 0): a step below `step` L, and a
+/// weight or multiplier step below `weight` (relative to the multiplier for walls).
+struct SolveTol {
+  double step, weight;
+};
+SolveTol solve_tol(double ta, double tb = 0) {
+  const double t = std::max(ta, tb) > 0 ? std::max(ta, tb) : kPotentialSolveTolerance;
+  return {t, std::max(1e-9, 10.0 * t)};
+}
+
 /// Warm-started Newton on the optimality system of min_x max(f_A, f_B) in (x, w) jointly:
 ///   F1 = (1 - w) g_A + w g_B = 0,  F2 = f_B - f_A = 0,
 ///   J = [[H_w, u], [u^T, 0]], u = g_B - g_A (one Cholesky of the 3x3 H_w per iteration).
@@ -214,9 +225,7 @@ Solve common_point(const WorldPotential& A, const WorldPotential& B, double L, d
 /// definite (k = 0 with fewer than three active planes), or 12 iterations do not converge.
 Solve kkt_newton(const WorldPotential& A, const WorldPotential& B, double L, Inner& in, double& w,
                  std::uint64_t& iters) {
-  // The larger of the two bodies' tolerances; a sphere has none of its own (0).
-  const double t_ab = std::max(A.tol, B.tol), tol = t_ab > 0 ? t_ab : kPotentialSolveTolerance;
-  const double tol_w = std::max(1e-9, 10.0 * tol);
+  const SolveTol tol = solve_tol(A.tol, B.tol);
   Mat3 HA, HB;
   for (int it = 0; it < 12; ++it) {
     ++iters;
@@ -245,7 +254,7 @@ Solve kkt_newton(const WorldPotential& A, const WorldPotential& B, double L, Inn
     // Accepted once the step is below tol L: the iteration converges quadratically near the
     // solution (f is piecewise quadratic, its Hessian piecewise constant), so the error left
     // after a step p is of order |p|^2 / L.
-    if (p.norm() <= tol * L && std::abs(dw) <= tol_w) {
+    if (p.norm() <= tol.step * L && std::abs(dw) <= tol.weight) {
       // Values and gradients at the final point (the caller needs no Hessian).
       in.fA = A.eval(in.x, &in.gA);
       in.fB = B.eval(in.x, &in.gB);
@@ -657,7 +666,7 @@ bool support_point(const WorldPotential& A, const SupportObj& o, double L, Vec3&
 /// is not positive definite or 12 iterations do not converge.
 bool support_newton(const WorldPotential& A, const SupportObj& o, double L, Vec3& x, double& mu,
                     std::uint64_t& iters) {
-  const double tol = A.tol > 0 ? A.tol : kPotentialSolveTolerance;  // a sphere has none (0)
+  const SolveTol tol = solve_tol(A.tol);
   Vec3 g;
   Mat3 H;
   const Mat3 Ho = o.hess();
@@ -677,7 +686,7 @@ bool support_newton(const WorldPotential& A, const SupportObj& o, double L, Vec3
     if (!(mun > 0) || !p.allFinite()) return false;
     x += p;
     mu = mun;
-    if (p.norm() <= tol * L && std::abs(dmu) <= std::max(1e-9, 10.0 * tol) * mu) return true;
+    if (p.norm() <= tol.step * L && std::abs(dmu) <= tol.weight * mu) return true;
   }
   return false;
 }
