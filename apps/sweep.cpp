@@ -260,11 +260,15 @@ int cmd_sweep(const std::string& file, int workers, bool quiet, bool dry_run,
     return only.empty() || std::find(only.begin(), only.end(), t.variation) != only.end();
   };
   const Ranks& R = g_ranks;
+  const std::string parts = plan.out + ".parts";
   if (dry_run) {
+    // A finished trial whose command is unchanged is kept by a real run: say so, so that a user
+    // sees before a long sweep which trials it would run.
     if (R.rank == 0)
       for (const auto& t : plan.trials) {
         std::cout << "trial " << t.index << " [" << t.variation << "]"
-                  << (selected(t) ? "" : " (not selected)") << " shapestudy run";
+                  << (already_done(parts, t) ? " (done, kept)" : selected(t) ? "" : " (not selected)")
+                  << " shapestudy run";
         for (const auto& a : t.args) std::cout << " '" << a << "'";
         std::cout << "\n";
       }
@@ -275,7 +279,6 @@ int cmd_sweep(const std::string& file, int workers, bool quiet, bool dry_run,
     ss::check_writable(plan.out, 64 * 1024 * plan.trials.size(), "sweep.out", "merged result");
     ss::check_writable(plan.csv, 4096, "sweep.csv", "summary");
   }
-  const std::string parts = plan.out + ".parts";
   std::filesystem::create_directories(parts);
   R.barrier();
   Progress pr;

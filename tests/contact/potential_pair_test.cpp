@@ -254,24 +254,23 @@ double contact_difference(const ContactGeom& a, const ContactGeom& b, double L) 
 }
 
 // shape.potential.solve_tolerance: the TC105 potential with its contact solves stopping at a
-// step of 3e-6 of the body size gives the contacts of the default 1e-11 to far below what the
-// law can see (overlap and point within 1e-10 of the size, normal within 1e-9), against a copy of
+// step of 3e-6 of the body size (the default) gives the contacts of 1e-11 (the default before) to
+// far below what the law can see (overlap and point within 1e-10 of the size, normal within 1e-9), against a copy of
 // itself, against a sphere (which takes the potential's tolerance) and against a plane wall,
 // along random walks whose solves start warm from the last step as in a run; it takes fewer
-// iterations in each. The default leaves the kernels' bits as they were (checked on whole
-// trials, docs/results.md); values outside [1e-12, 1e-4] are refused.
+// iterations in each. Values outside [1e-12, 1e-4] are refused.
 TEST(PotentialPair, LooserSolveToleranceKeepsTheContact) {
   auto case_with = [](const std::string& tolerance) {
     Config c = test::tc105_case("II");
     if (!tolerance.empty()) c.set_override("shape.potential.solve_tolerance=" + tolerance);
     return c;
   };
-  Config cfg = case_with(""), cfg_loose = case_with("3e-6");
+  Config cfg = case_with("1e-11"), cfg_loose = case_with("");
   const ShapeTemplate t = build_potential(cfg), t_loose = build_potential(cfg_loose);
   const PotentialGeometry& fine = t.geometry.as<PotentialGeometry>();
   const PotentialGeometry& loose = t_loose.geometry.as<PotentialGeometry>();
   ASSERT_EQ(fine.solve_tolerance, 1e-11);
-  ASSERT_EQ(loose.solve_tolerance, 3e-6);  // the case key reaches the kernels' geometry
+  ASSERT_EQ(loose.solve_tolerance, 3e-6);  // the default reaches the kernels' geometry
   ASSERT_EQ(loose.offsets, fine.offsets);
   const double L = fine.bound_radius;
   std::mt19937_64 rng(41);

@@ -268,6 +268,13 @@ class Sweep(unittest.TestCase):
         with h5py.File(parts / "trial-002.h5", "r") as f:  # variation 2, seed 1
             self.assertEqual(f["bodies/final/position"][:].tobytes(), self.reference[2][4])
         self.assertEqual(sorted(x.name for x in parts.glob("*.spec")), ["trial-002.spec", "trial-003.spec"])
+        # A dry run shows which trials a real run would keep, and runs nothing.
+        r = subprocess.run([APP, "sweep", str(sf), "--dry-run"], capture_output=True, text=True, env=ENV)
+        self.assertEqual(r.returncode, 0, r.stdout + r.stderr)
+        kept = [line.split()[1] for line in r.stdout.splitlines() if "(done, kept)" in line]
+        self.assertEqual(kept, ["2", "3"], r.stdout)
+        self.assertEqual(len(r.stdout.splitlines()), 4, r.stdout)
+        self.assertEqual(sorted(x.name for x in parts.glob("*.spec")), ["trial-002.spec", "trial-003.spec"])
         r = subprocess.run([APP, "sweep", str(sf)], capture_output=True, text=True, env=ENV)
         self.assertEqual(r.returncode, 0, r.stdout + r.stderr)
         self.assertIn("2 done in an earlier run and kept", r.stdout)

@@ -32,7 +32,10 @@ constexpr int kMaxPotentialVertices = 64;
 constexpr int kMaxPotentialEdges = 128;
 /// Default step tolerance of the warm-started Newton solves (pair contact point, wall support
 /// point), relative to the body size: the step after which a solve stops (docs/models.md).
-constexpr double kPotentialSolveTolerance = 1e-11;
+/// 3e-6: Newton converges quadratically, so the accepted point is still within about 1e-11 of
+/// the size (tests/contact/potential_pair_test.cpp), at about 0.8 of the per-step cost of 1e-11;
+/// ten seeds per device at 300 particles give the same angle (docs/results.md).
+constexpr double kPotentialSolveTolerance = 3e-6;
 
 struct PotentialGeometry {
   std::vector<Vec3> normals;    ///< unit outward normals n_i, body frame
