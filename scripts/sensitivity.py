@@ -2,7 +2,7 @@
 """The effect of each knob of a sweep on the angle of repose: a table and a tornado plot.
 
   scripts/sensitivity.py SWEEP [SWEEP ...] [--baseline NAME] [--reading centre|top] [--png FILE]
-                         [--csv FILE] [--records FILE]
+                         [--csv FILE] [--records FILE] [--only NAME ...]
 
 SWEEP is a merged sweep result (`shapestudy sweep` writes it when every trial has run), the
 folder of finished trials of a sweep still running or interrupted (OUT.parts/): then only the
@@ -12,6 +12,8 @@ to full precision, wall time, code version, source file), small enough to keep w
 (results/) when the result files are not kept. Several sweeps are read as one: a
 knob swept in its own file is compared with the baseline of another (the variations keep their
 names; trials of one name from several files are pooled). They must be of one device.
+--only NAME (repeatable, as for `shapestudy sweep`) keeps only the trials of those variations, for
+the table and the records alike: one records file per variation of a sweep that holds several.
 
 Per variation: the trials that completed with an AOR, their mean, standard deviation and standard
 error, and the difference from the baseline variation with its standard error
@@ -279,12 +281,21 @@ def main():
     ap.add_argument("--png", help="tornado plot to write")
     ap.add_argument("--csv", help="the table as CSV")
     ap.add_argument("--records", help="every trial read, one line each, as CSV (read back as a SWEEP)")
+    ap.add_argument("--only", action="append", metavar="NAME",
+                    help="keep only the trials of this variation (repeatable)")
     a = ap.parse_args()
     trials, sources = [], []
     for path in a.sweep:
         t, src = read_trials(path)
         trials += t
         sources.append(src)
+    if a.only:
+        names = sorted({t["variation"] for t in trials})
+        for n in a.only:
+            if n not in names:
+                sys.exit(f"sensitivity.py: --only '{n}': no trial of that variation was read; the "
+                         f"variations read: {', '.join(repr(x) for x in names)}")
+        trials = [t for t in trials if t["variation"] in a.only]
     source = "; ".join(sources)
     seen = {}
     for t in trials:

@@ -171,6 +171,19 @@ class Sweep(unittest.TestCase):
                             "--baseline", "wall 43 mm/s", "--csv", str(out4)], capture_output=True, text=True)
         self.assertEqual(r.returncode, 0, r.stdout + r.stderr)
         self.assertEqual(open(out4).read(), open(out2).read())
+        # --only keeps one variation: its records are the lines of the full records for it.
+        only_rec = self.tmp / "records_only.csv"
+        r = subprocess.run(["/usr/bin/python3", str(script), str(self.ref), "--only", "wall 20 mm/s",
+                            "--records", str(only_rec)], capture_output=True, text=True)
+        self.assertEqual(r.returncode, 0, r.stdout + r.stderr)
+        self.assertEqual(list(csv.DictReader(open(only_rec))),
+                         [x for x in lines if x["variation"] == "wall 20 mm/s"])
+        self.assertEqual(len(list(csv.DictReader(open(only_rec)))), 2)
+        r = subprocess.run(["/usr/bin/python3", str(script), str(self.ref), "--only", "wall 30 mm/s"],
+                           capture_output=True, text=True)
+        self.assertNotEqual(r.returncode, 0)
+        self.assertIn("'wall 30 mm/s'", r.stderr)
+        self.assertIn("'wall 20 mm/s'", r.stderr)
         # A trial given twice (its records and its result file) is refused, not counted twice.
         r = subprocess.run(["/usr/bin/python3", str(script), str(rec), str(self.ref)], capture_output=True,
                            text=True)
