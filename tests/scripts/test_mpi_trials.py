@@ -9,15 +9,12 @@ from pathlib import Path
 
 import h5py
 
-sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
-from mpi_env import mpi_env  # noqa: E402
-
 app, mpirun = sys.argv[1], sys.argv[2]
 env = dict(os.environ, OMPI_ALLOW_RUN_AS_ROOT="1", OMPI_ALLOW_RUN_AS_ROOT_CONFIRM="1")
 common = ["--particles", "60", "--trials", "3", "--seed", "11", "--threads", "1", "--quiet"]
 
 
-def run(cmd, env=env):
+def run(cmd):
     r = subprocess.run(cmd, env=env, capture_output=True, text=True)
     if r.returncode != 0:
         print(r.stdout, r.stderr)
@@ -34,8 +31,7 @@ def results(path):
 with tempfile.TemporaryDirectory() as d:
     serial, par = Path(d) / "serial.h5", Path(d) / "mpi.h5"
     run([app, *common, "--out", str(serial)])
-    run([mpirun, "--oversubscribe", "--bind-to", "none", "-np", "2", app, *common, "--out", str(par)],
-        env=mpi_env(os.environ))
+    run([mpirun, "--oversubscribe", "--bind-to", "none", "-np", "2", app, *common, "--out", str(par)])
     a, _ = results(serial)
     b, attrs = results(par)
     assert [x[0] for x in b] == [11, 12, 13], b

@@ -19,9 +19,6 @@ from pathlib import Path
 
 import h5py
 
-sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
-from mpi_env import mpi_env  # noqa: E402
-
 APP = MPIRUN = None
 ENV = dict(os.environ, OMPI_ALLOW_RUN_AS_ROOT="1", OMPI_ALLOW_RUN_AS_ROOT_CONFIRM="1", OMP_NUM_THREADS="1")
 
@@ -265,7 +262,7 @@ class Sweep(unittest.TestCase):
         sf = self.tmp / "mpi.toml"
         sf.write_text(SWEEP.format(out=out))
         r = subprocess.run([MPIRUN, "--oversubscribe", "--bind-to", "none", "-np", "3", APP, "sweep", str(sf)],
-                           capture_output=True, text=True, env=mpi_env(ENV))
+                           capture_output=True, text=True, env=ENV)
         self.assertEqual(r.returncode, 0, r.stdout + r.stderr)
         got = results(out)
         for g, ref in zip(got, self.reference):
