@@ -270,7 +270,8 @@ TEST(PotentialPair, LooserSolveToleranceKeepsTheContact) {
   const PotentialGeometry& fine = t.geometry.as<PotentialGeometry>();
   const PotentialGeometry& loose = t_loose.geometry.as<PotentialGeometry>();
   ASSERT_EQ(fine.solve_tolerance, 1e-11);
-  ASSERT_EQ(loose.solve_tolerance, 3e-6);  // the default reaches the kernels' geometry
+  ASSERT_EQ(loose.solve_tolerance, 3e-6);  // the case file's value reaches the kernels' geometry
+  ASSERT_EQ(loose.solve_tolerance, kPotentialSolveTolerance);  // and the code's default is the same
   ASSERT_EQ(loose.offsets, fine.offsets);
   const double L = fine.bound_radius;
   std::mt19937_64 rng(41);
