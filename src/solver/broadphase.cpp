@@ -185,24 +185,108 @@ void merge_candidates(ContactSet& s, std::vector<std::uint32_t>&& na,
 }
 
 bool BroadPhase::needs_rebuild(const World& w) const {
-  if (!valid_ || elem_ref_.size() != w.elems.size() || wall_ref_.size() != w.walls.size())
+  if (!valid_ || elem_ref_.size() != w.elems.size() || wall_ref_.size() != w.walls.size() ||
+      elem_inv_allow2_.size() != w.elems.size())
     return true;
-  double emax2 = 0;
+  double ratio2 = 0;
   if (disp_valid_ && disp_epoch_ == w.pose_epoch) {
-    emax2 = disp2_;
+    ratio2 = ratio2_;
   } else {
     const auto n = static_cast<std::ptrdiff_t>(w.elems.size());
-#pragma omp parallel for reduction(max : emax2) schedule(static) if (n > kOmpMinItems)
+#pragma omp parallel for reduction(max : ratio2) schedule(static) if (n > kOmpMinItems)
     for (std::ptrdiff_t i = 0; i < n; ++i) {
       if (!w.elems.alive[i]) continue;
-      emax2 = std::max(emax2, (w.elems.pos[i] - elem_ref_[i]).squaredNorm());
+      ratio2 = std::max(ratio2, (w.elems.pos[i] - elem_ref_[i]).squaredNorm() * elem_inv_allow2_[i]);
     }
   }
   double wmax = 0;
   for (std::size_t k = 0; k < w.walls.size(); ++k)
     wmax = std::max(wmax, (w.walls[k].origin - wall_ref_[k]).norm());
-  const double emax = std::sqrt(emax2);
-  return 2.0 * emax > skin_ || emax + wmax > skin_;
+  // Every element moved at most rho times its allowance a_e = (s + m_e) / 2 (m_e = 0 unless
+  // loose). Against a wall it is not a candidate of (gap >= m_e): rho a_e + wmax <= s + m_e
+  // holds for every m_e >= 0 when wmax <= s (1 - rho / 2). With no loose element, rho = 2 emax / s
+  // and this is the plain rule: 2 emax > s or emax + wmax > s.
+  const double rho = std::sqrt(ratio2);
+  return rho > 1.0 || wmax > skin_ * (1.0 - 0.5 * rho);
+}
+
+void BroadPhase::set_allowances(const World& w) {
+  const ElementArrays& E = w.elems;
+  const BodyArrays& B = w.bodies;
+  const std::size_t n = E.size();
+  const double s = skin_;
+  const double base = 4.0 / (s * s);
+  elem_inv_allow2_.assign(n, 0.0);
+  n_loose_ = 0;
+  for (std::size_t i = 0; i < n; ++i)
+    if (E.alive[i]) elem_inv_allow2_[i] = base;
+  if (!clearance_ || grid_n_[0] == 0 || loose_.size() != n) return;
+  // Which loose elements get their clearance: only those that could set the pace of rebuilds,
+  // moving at least as fast as every element with a pair (a slower one reaches half the skin
+  // later than the fastest of those), and of them the kMaxClearance fastest: while a hopper
+  // fills, nearly every element is loose and the search below would cost more than it saves.
+  // (Any choice is safe: an element left out keeps half the skin.)
+  body_speed_.resize(B.size());
+  for (std::size_t b = 0; b < B.size(); ++b)
+    body_speed_[b] = B.alive[b] ? B.v[b].norm() + B.w[b].norm() * w.templates[B.tmpl[b]].lever_arm : 0.0;
+  double v_bound = 0;
+  for (std::size_t i = 0; i < n; ++i)
+    if (E.alive[i] && !loose_[i]) v_bound = std::max(v_bound, body_speed_[E.body[i]]);
+  std::vector<std::pair<double, std::uint32_t>> pick;
+  for (std::size_t i = 0; i < n; ++i) {
+    if (!E.alive[i] || !loose_[i]) continue;
+    const double v = body_speed_[E.body[i]];
+    if (v >= v_bound) pick.emplace_back(v, static_cast<std::uint32_t>(i));
+  }
+  constexpr std::size_t kMaxClearance = 512;
+  if (pick.size() > kMaxClearance) {
+    std::nth_element(pick.begin(), pick.begin() + kMaxClearance, pick.end(),
+                     [](const auto& p, const auto& q) { return p.first > q.first || (p.first == q.first && p.second < q.second); });
+    pick.resize(kMaxClearance);
+  }
+  const long nx = grid_n_[0], ny = grid_n_[1], nz = grid_n_[2];
+  const double h = grid_h_;
+  const double* const px = packed_x_.data();
+  const double* const py = packed_y_.data();
+  const double* const pz = packed_z_.data();
+  const std::uint32_t* const pb = packed_body_.data();
+  const std::uint32_t* const cs = cell_start_.data();
+  std::size_t loose = 0;
+  for (const auto& [v, ie] : pick) {
+    const std::size_t i = ie;
+    // Clearance: elements of other bodies in the 5^3 cells about i's cell (their distance less
+    // both radii, the other's taken as the largest), and any farther one at least 2 h away (i
+    // lies in the middle cell).
+    const Vec3& x = E.pos[i];
+    const double ri = E.radius[i];
+    const std::uint32_t bi = E.body[i];
+    double d2 = 4.0 * h * h;
+    const std::uint32_t c = elem_cell_[i];
+    const long ix = c % nx, iy = (c / nx) % ny, iz = c / (nx * ny);
+    const long x0 = std::max(0L, ix - 2), x1 = std::min(nx - 1, ix + 2);
+    for (long z = std::max(0L, iz - 2); z <= std::min(nz - 1, iz + 2); ++z)
+      for (long y = std::max(0L, iy - 2); y <= std::min(ny - 1, iy + 2); ++y) {
+        const auto row = static_cast<std::size_t>(nx * (y + ny * z));
+        const std::uint32_t k0 = cs[row + static_cast<std::size_t>(x0)];
+        const std::uint32_t k1 = cs[row + static_cast<std::size_t>(x1) + 1];
+        for (std::uint32_t q = k0; q < k1; ++q) {
+          const double dx = px[q] - x.x(), dy = py[q] - x.y(), dz = pz[q] - x.z();
+          const double e2 = dx * dx + dy * dy + dz * dz;
+          d2 = pb[q] != bi && e2 < d2 ? e2 : d2;
+        }
+      }
+    double m = std::sqrt(d2) - ri - grid_rmax_ - s;
+    // Walls it is not a candidate of (within ri + s it is one, and covered by the lists).
+    for (const Wall& wl : w.walls) {
+      if (wall_within(wl, x, ri + s)) continue;
+      m = std::min(m, wall_distance(wl, x) - ri - s);
+    }
+    if (!(m > 0)) continue;
+    const double a = 0.5 * (s + m);
+    elem_inv_allow2_[i] = 1.0 / (a * a);
+    ++loose;
+  }
+  n_loose_ = loose;
 }
 
 void BroadPhase::restore(std::vector<Vec3> elem_ref, std::vector<Vec3> wall_ref,
@@ -210,6 +294,8 @@ void BroadPhase::restore(std::vector<Vec3> elem_ref, std::vector<Vec3> wall_ref,
   elem_ref_ = std::move(elem_ref);
   wall_ref_ = std::move(wall_ref);
   rebuilds_ = rebuilds;
+  elem_inv_allow2_.assign(elem_ref_.size(), 4.0 / (skin_ * skin_));
+  n_loose_ = 0;
   valid_ = true;
   disp_valid_ = false;
 }
@@ -220,6 +306,8 @@ void BroadPhase::build_pairs(World& w, std::vector<std::uint32_t>& na,
   const std::size_t n = E.size();
   na.clear();
   nb.clear();
+  grid_n_[0] = grid_n_[1] = grid_n_[2] = 0;
+  loose_.clear();
   // Grid over live elements.
   Vec3 lo = Vec3::Constant(1e300), hi = Vec3::Constant(-1e300);
   double rmax = 0;
@@ -247,6 +335,11 @@ void BroadPhase::build_pairs(World& w, std::vector<std::uint32_t>& na,
     dims(h, nx, ny, nz);
   }
   const std::size_t n_cells = static_cast<std::size_t>(nx * ny * nz);
+  grid_h_ = h;
+  grid_rmax_ = rmax;
+  grid_n_[0] = nx;
+  grid_n_[1] = ny;
+  grid_n_[2] = nz;
   cell_start_.assign(n_cells + 1, 0);
   elem_cell_.assign(n, 0);
   const double inv_h = 1.0 / h;
@@ -350,9 +443,14 @@ void BroadPhase::build_pairs(World& w, std::vector<std::uint32_t>& na,
   // the order the merge and the gather lists rely on, whatever the thread count.
   std::vector<std::uint32_t> start(n + 1, 0);
   std::size_t total = 0;
+  loose_.assign(n, 1);
   for (const auto& f : found) {
     total += f.size() / 2;
-    for (std::size_t q = 0; q < f.size(); q += 2) ++start[f[q] + 1];
+    for (std::size_t q = 0; q < f.size(); q += 2) {
+      ++start[f[q] + 1];
+      loose_[f[q]] = 0;
+      loose_[f[q + 1]] = 0;
+    }
   }
   for (std::size_t i = 0; i < n; ++i) start[i + 1] += start[i];
   std::vector<std::uint32_t> partner(total);
@@ -414,6 +512,7 @@ void BroadPhase::rebuild(World& w) {
   expand_slots(wa, wb, w.elems.kind, wall_kinds, true);
   merge_candidates(w.pw, std::move(wa), std::move(wb), w.elems.kind, wall_kinds, w.elems.body,
                    w.bodies.size(), true);
+  set_allowances(w);
   elem_ref_ = w.elems.pos;
   wall_ref_.resize(w.walls.size());
   for (std::size_t k = 0; k < w.walls.size(); ++k) wall_ref_[k] = w.walls[k].origin;

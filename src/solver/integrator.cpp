@@ -166,7 +166,8 @@ void gather_contact_forces(World& w) {
   }
 }
 
-BodyStepResult step_bodies(World& w, const BodyStepOptions& o, const std::vector<Vec3>* elem_ref) {
+BodyStepResult step_bodies(World& w, const BodyStepOptions& o, const std::vector<Vec3>* elem_ref,
+                           const std::vector<double>* inv_allow2) {
   BodyArrays& B = w.bodies;
   ElementArrays& E = w.elems;
   const double dt = w.dt;
@@ -174,7 +175,10 @@ BodyStepResult step_bodies(World& w, const BodyStepOptions& o, const std::vector
   const bool pw_ok = w.pw.gather_offset.size() == B.size() + 1;
   const bool gravity = o.gravity.squaredNorm() > 0;
   const bool damping = o.global_damping > 0;
-  const Vec3* ref = elem_ref && elem_ref->size() == E.size() ? elem_ref->data() : nullptr;
+  const bool with_ref = elem_ref && elem_ref->size() == E.size() && inv_allow2 &&
+                        inv_allow2->size() == E.size();
+  const Vec3* ref = with_ref ? elem_ref->data() : nullptr;
+  const double* ia2 = with_ref ? inv_allow2->data() : nullptr;
   const auto n = static_cast<std::ptrdiff_t>(B.size());
   const std::ptrdiff_t n_chunks = (n + kBodyChunk - 1) / kBodyChunk;
   double disp2 = 0, speed = 0;
@@ -217,12 +221,12 @@ BodyStepResult step_bodies(World& w, const BodyStepOptions& o, const std::vector
       speed = std::max(speed, sp);
       if (ref) {
         for (std::uint32_t k = 0; k < ne; ++k)
-          disp2 = std::max(disp2, (E.pos[e0 + k] - ref[e0 + k]).squaredNorm());
+          disp2 = std::max(disp2, (E.pos[e0 + k] - ref[e0 + k]).squaredNorm() * ia2[e0 + k]);
       }
     }
   }
   BodyStepResult r;
-  r.max_disp2 = ref ? disp2 : -1.0;
+  r.max_ratio2 = ref ? disp2 : -1.0;
   r.max_speed = speed;
   r.finite = bad == 0;
   return r;

@@ -30,14 +30,16 @@ struct BodyStepOptions {
 /// The whole per-body part of a step in one pass (one parallel region): gather the contact
 /// forces, add gravity and damping, integrate, place the elements. The arithmetic is that of
 /// gather_contact_forces + gravity + damping + integrate_bodies in sequence (bit-identical).
-/// With `elem_ref` (the broad phase's reference positions, same size as the elements) it returns
-/// the largest squared displacement of a live element from its reference, else -1.
+/// With `elem_ref` (the broad phase's reference positions, same size as the elements) and
+/// `inv_allow2` (1 / allowance^2 per element, same size) it returns the largest of
+/// |x_e - ref_e|^2 inv_allow2_e over live elements, else -1.
 struct BodyStepResult {
-  double max_disp2 = -1;  ///< largest squared element displacement from elem_ref (-1: none)
+  double max_ratio2 = -1;  ///< largest squared displacement over squared allowance (-1: none)
   double max_speed = 0;   ///< largest |v| + |w| L over live bodies (L: the template's lever arm)
   bool finite = true;     ///< false when some live body's position or velocity is not finite
 };
-BodyStepResult step_bodies(World& w, const BodyStepOptions& o, const std::vector<Vec3>* elem_ref);
+BodyStepResult step_bodies(World& w, const BodyStepOptions& o, const std::vector<Vec3>* elem_ref,
+                           const std::vector<double>* inv_allow2 = nullptr);
 
 /// Bodies per unit of parallel work in step_bodies, and the count below which it runs on one
 /// thread.

@@ -256,7 +256,7 @@ void Simulation::step() {
   const auto t1 = clock::now();
   contact_phase();
   const auto t2 = clock::now();
-  const BodyStepResult br = step_bodies(w_, body_opt_, &bp_.elem_ref());
+  const BodyStepResult br = step_bodies(w_, body_opt_, &bp_.elem_ref(), &bp_.elem_inv_allow2());
   // A non-finite state stops here, before the broad phase would grid it.
   if (!br.finite) {
     w_.time += w_.dt;
@@ -265,7 +265,7 @@ void Simulation::step() {
                         std::to_string(w_.step) + " (t = " + fmt_number(w_.time) +
                         " s): the run is unstable (time step, overlap or stiffness)");
   }
-  bp_.note_displacement(br.max_disp2, w_.pose_epoch);
+  bp_.note_displacement(br.max_ratio2, w_.pose_epoch);
   max_speed_ = br.max_speed;
   const auto t3 = clock::now();
   if (gov_) gov_->end_step(std::chrono::duration<double>(t3 - t0).count(), !rebuild);

@@ -1,6 +1,8 @@
 // Broad phase (cell grid + Verlet skin): the candidate lists are compared with a brute-force
 // O(n^2) search written here; history survives rebuilds; dead bodies are dropped; the rebuild
-// criterion fires at half the skin; and a whole run is bit-identical with 1 and 2 threads.
+// criterion fires at half the skin, or at a loose element's own allowance, and no touching pair
+// is ever missing from the lists; a run ends on the same bits with and without the loose
+// allowance, and with 1 and 2 threads.
 #include "contact/wall.h"
 #include "solver/broadphase.h"
 #include "solver/simulation.h"
@@ -411,6 +413,166 @@ TEST(BroadPhase, NeedsRebuildOnceAnElementMovedHalfTheSkin) {
   // After the rebuild the references are the new positions.
   bp.rebuild(w);
   EXPECT_FALSE(bp.needs_rebuild(w));
+}
+
+// Two dimers in line, no pair within the skin: every element is loose. The nearest two elements
+// are a gap g = 1.0 r apart (centre distance less both radii and the skin), so each may move
+// (s + g) / 2. Both moving 0.99 of that toward each other leaves them apart (the tight case of
+// the bound); one moving 1.01 of it calls for a rebuild. A wall nearer than g lowers it.
+TEST(BroadPhase, LooseElementMayMoveByItsClearance) {
+  ss::World w;
+  const auto t = w.add_template(dimer(kR, 2500));
+  const ss::PhysicsOptions o = options();
+  const double s = o.skin, g = 1.0 * kR;
+  const double D = 1.2 * kR + 2 * kR + s + g;  // centre distance of the bodies
+  w.add_body(t, Vec3::Zero(), Quat::Identity(), Vec3::Zero(), Vec3::Zero());
+  w.add_body(t, Vec3(D, 0, 0), Quat::Identity(), Vec3::Zero(), Vec3::Zero());
+  ss::Simulation sim(w, o);
+  ss::BroadPhase& bp = sim.broad_phase();
+  bp.rebuild(w);
+  EXPECT_EQ(w.pp.size(), 0u);
+  EXPECT_EQ(bp.loose(), 4u);
+  const double a = 0.5 * (s + g);
+  ASSERT_GT(a, 0.5 * s);
+  auto place = [&](double xa, double xb) {
+    w.bodies.x[0] = Vec3(xa, 0, 0);
+    w.bodies.x[1] = Vec3(xb, 0, 0);
+    w.update_elements(0);
+    w.update_elements(1);
+  };
+  place(0.99 * a, D);
+  EXPECT_FALSE(bp.needs_rebuild(w));
+  place(1.01 * a, D);
+  EXPECT_TRUE(bp.needs_rebuild(w));
+  place(0.99 * a, D - 0.99 * a);
+  EXPECT_FALSE(bp.needs_rebuild(w));
+  const double gap_left = (w.elems.pos[2] - w.elems.pos[1]).norm() - 2 * kR;
+  EXPECT_GT(gap_left, 0.0);        // still apart: the missing pair was safe to miss
+  EXPECT_LT(gap_left, 0.02 * kR);  // and the bound is tight
+  // The plain rule (clearance off) allows half the skin only.
+  place(0, D);
+  bp.set_clearance(false);
+  bp.rebuild(w);
+  EXPECT_EQ(bp.loose(), 0u);
+  place(0.51 * s, D);
+  EXPECT_TRUE(bp.needs_rebuild(w));
+  // A panel 0.4 r below the elements' reach (r + s): the clearance becomes 0.4 r.
+  bp.set_clearance(true);
+  ss::Wall floor;
+  floor.kind = ss::kWallPanel;
+  floor.origin = Vec3(0, 0, -(kR + s + 0.4 * kR));
+  floor.half_u = floor.half_v = 20 * kR;
+  w.walls.push_back(floor);
+  place(0, D);
+  bp.rebuild(w);
+  EXPECT_EQ(w.pw.size(), 0u);
+  EXPECT_EQ(bp.loose(), 4u);
+  const double aw = 0.5 * (s + 0.4 * kR);
+  w.bodies.x[0] = Vec3(0, 0, -0.99 * aw);
+  w.update_elements(0);
+  EXPECT_FALSE(bp.needs_rebuild(w));
+  w.bodies.x[0] = Vec3(0, 0, -1.01 * aw);
+  w.update_elements(0);
+  EXPECT_TRUE(bp.needs_rebuild(w));
+  // An element near its allowance with the wall coming up: a rebuild.
+  w.bodies.x[0] = Vec3(0, 0, -0.9 * aw);
+  w.update_elements(0);
+  EXPECT_FALSE(bp.needs_rebuild(w));
+  w.walls[0].origin.z() += 0.6 * s;
+  EXPECT_TRUE(bp.needs_rebuild(w));
+}
+
+/// 80 dimers in flight through a box of side 60 r onto a panel, fast (0.3 m/s) so that many
+/// are loose and the lists are rebuilt often; `clearance` on or off.
+struct DiluteRun {
+  std::vector<double> state;
+  std::int64_t rebuilds = 0;
+  std::size_t checked = 0, missing = 0, beyond_half_skin = 0, touching = 0;
+};
+DiluteRun dilute_run(bool clearance, bool check) {
+  const Threads one(1);
+  ss::World w;
+  std::mt19937_64 rng(5);
+  std::uniform_real_distribution<double> U(0.0, 1.0);
+  ss::Wall floor;
+  floor.kind = ss::kWallPanel;
+  floor.origin = Vec3(30 * kR, 30 * kR, 0);
+  floor.half_u = floor.half_v = 60 * kR;
+  w.walls.push_back(floor);
+  const auto t0 = w.add_template(dimer(kR, 2500));
+  for (int i = 0; i < 80; ++i) {
+    const Vec3 x = 60 * kR * Vec3(U(rng), U(rng), 0.5 * U(rng)) + Vec3(0, 0, 2 * kR);
+    Quat qr(U(rng) - 0.5, U(rng) - 0.5, U(rng) - 0.5, U(rng) - 0.5);
+    qr.normalize();
+    const Vec3 v = 0.3 * Vec3(U(rng) - 0.5, U(rng) - 0.5, U(rng) - 0.8);
+    w.add_body(t0, x, qr, v, 50.0 * Vec3(U(rng) - 0.5, U(rng) - 0.5, U(rng) - 0.5));
+  }
+  w.dt = 2e-5;
+  ss::PhysicsOptions o = options();
+  o.gravity = Vec3(0, 0, -9.81);
+  ss::Simulation sim(w, o);
+  ss::BroadPhase& bp = sim.broad_phase();
+  bp.set_clearance(clearance);
+  DiluteRun r;
+  for (int k = 0; k < 3000; ++k) {
+    sim.step();
+    r.touching += w.pp.touching_count();
+    if (!check || bp.needs_rebuild(w)) continue;  // the next step rebuilds before its contacts
+    // The lists stand for the next contact pass: every touching pair and wall contact is in them.
+    const std::vector<Pair> have = candidates(w.pp);
+    const std::set<Pair> pairs(have.begin(), have.end());
+    const std::vector<Pair> have_w = candidates(w.pw);
+    const std::set<Pair> walls(have_w.begin(), have_w.end());
+    const auto& E = w.elems;
+    for (std::uint32_t i = 0; i < E.size(); ++i) {
+      if (!E.alive[i]) continue;
+      r.beyond_half_skin += (E.pos[i] - bp.elem_ref()[i]).norm() > 0.5 * o.skin;
+      for (std::uint32_t j = i + 1; j < E.size(); ++j) {
+        if (!E.alive[j] || E.body[i] == E.body[j]) continue;
+        const double rs = E.radius[i] + E.radius[j];
+        if ((E.pos[j] - E.pos[i]).squaredNorm() >= rs * rs) continue;
+        ++r.checked;
+        r.missing += pairs.count({i, j}) == 0 && pairs.count({j, i}) == 0;
+      }
+      if (ss::wall_distance(w.walls[0], E.pos[i]) < E.radius[i]) {
+        ++r.checked;
+        r.missing += walls.count({i, 0u}) == 0;
+      }
+    }
+  }
+  r.rebuilds = bp.rebuilds();
+  for (std::size_t i = 0; i < w.bodies.size(); ++i) {
+    for (int c = 0; c < 3; ++c) r.state.push_back(w.bodies.x[i][c]);
+    for (int c = 0; c < 3; ++c) r.state.push_back(w.bodies.v[i][c]);
+    for (int c = 0; c < 3; ++c) r.state.push_back(w.bodies.w[i][c]);
+    for (int c = 0; c < 4; ++c) r.state.push_back(w.bodies.q[i].coeffs()[c]);
+  }
+  return r;
+}
+
+// Whenever the broad phase says its lists still stand, they hold every touching pair and wall
+// contact, while loose elements move up to their own allowance (brute force after every step).
+TEST(BroadPhase, NoTouchingPairIsMissingWhileLooseElementsMoveFarther) {
+  const DiluteRun r = dilute_run(true, true);
+  EXPECT_GT(r.touching, 1000u);          // bodies collide: there are contacts to miss
+  EXPECT_GT(r.checked, 1000u);
+  EXPECT_GT(r.beyond_half_skin, 1000u);  // loose elements used their larger allowance
+  EXPECT_EQ(r.missing, 0u);
+}
+
+// Which candidates the lists hold does not change a result: the run ends on the same bits with
+// the loose allowance and with the plain half-skin rule, in fewer rebuilds.
+TEST(BroadPhase, LooseAllowanceChangesRebuildsNotResults) {
+  const DiluteRun on = dilute_run(true, false), off = dilute_run(false, false);
+  EXPECT_GT(on.touching, 1000u);
+  ASSERT_EQ(on.state.size(), off.state.size());
+  std::size_t differ = 0;
+  for (std::size_t i = 0; i < on.state.size(); ++i)
+    differ += std::memcmp(&on.state[i], &off.state[i], sizeof(double)) != 0;
+  EXPECT_EQ(differ, 0u);
+  EXPECT_LT(on.rebuilds, off.rebuilds);
+  RecordProperty("rebuilds_with_clearance", static_cast<int>(on.rebuilds));
+  RecordProperty("rebuilds_plain", static_cast<int>(off.rebuilds));
 }
 
 /// Positions and orientations after 200 steps of the cloud falling on the panel under gravity.
