@@ -8,10 +8,11 @@
 // device) may move (s + m) / 2 instead of s / 2, s the skin and m >= 0 its clearance: the smallest
 // gap (distance less both radii, the other's taken as the largest, and the skin) to an element of
 // another body, searched two cells out and bounded by the grid beyond, and to the walls it is not
-// a candidate of. Only the loose elements at least as fast as every element with a pair, at most
-// 512 of them (the fastest), are given theirs: the others could not set the pace of rebuilds. A pair missing
-// from the list then stays apart: two elements moved at most s / 2 + (s + m) / 2 <= s + m, and m
-// is at most the pair's gap. Which candidates exist does not change a result (the kernels see
+// a candidate of. Only the loose elements at least as fast as every element with a pair, and at
+// most the 512 fastest of them, are given theirs (any choice is safe; this keeps the search cheap
+// while a hopper fills and nearly every element is loose). A pair missing from the list then stays
+// apart: two elements moved at most s / 2 + (s + m) / 2 <= s + m, and m is at most the pair's
+// gap. Which candidates exist does not change a result (the kernels see
 // each touching pair either way, and the gather sums in key order), only how often the lists are
 // rebuilt: fewer rebuilds while particles fall off the device.
 #pragma once
@@ -45,7 +46,7 @@ class BroadPhase {
     valid_ = false;
     disp_valid_ = false;
   }
-  /// Reference positions (checkpointing keeps them so a resumed run rebuilds at the same steps).
+  /// Reference positions (a checkpoint keeps them, and the wall references).
   const std::vector<Vec3>& elem_ref() const { return elem_ref_; }
   /// 1 / allowance^2 per element (4 / s^2, or less for a loose element; 0 for a dead one).
   const std::vector<double>& elem_inv_allow2() const { return elem_inv_allow2_; }
