@@ -185,8 +185,8 @@ void merge_candidates(ContactSet& s, std::vector<std::uint32_t>&& na,
 }
 
 bool BroadPhase::needs_rebuild(const World& w) const {
-  if (!valid_ || elem_ref_.size() != w.elems.size() || wall_ref_.size() != w.walls.size() ||
-      elem_inv_allow2_.size() != w.elems.size())
+  // (elem_inv_allow2_ is set with elem_ref_, by rebuild and restore: the same size.)
+  if (!valid_ || elem_ref_.size() != w.elems.size() || wall_ref_.size() != w.walls.size())
     return true;
   double ratio2 = 0;
   if (disp_valid_ && disp_epoch_ == w.pose_epoch) {
@@ -217,7 +217,7 @@ void BroadPhase::set_allowances(const World& w) {
   const double s = skin_;
   const double base = 4.0 / (s * s);
   elem_inv_allow2_.assign(n, 0.0);
-  n_loose_ = 0;
+  n_loose_ = 0;  // counted below
   for (std::size_t i = 0; i < n; ++i)
     if (E.alive[i]) elem_inv_allow2_[i] = base;
   if (!clearance_ || grid_n_[0] == 0 || loose_.size() != n) return;
@@ -226,16 +226,16 @@ void BroadPhase::set_allowances(const World& w) {
   // later than the fastest of those), and of them the kMaxClearance fastest: while a hopper
   // fills, nearly every element is loose and the search below would cost more than it saves.
   // (Any choice is safe: an element left out keeps half the skin.)
-  body_speed_.resize(B.size());
+  std::vector<double> body_speed(B.size(), 0.0);  // |v| + |w| L
   for (std::size_t b = 0; b < B.size(); ++b)
-    body_speed_[b] = B.alive[b] ? B.v[b].norm() + B.w[b].norm() * w.templates[B.tmpl[b]].lever_arm : 0.0;
+    if (B.alive[b]) body_speed[b] = B.v[b].norm() + B.w[b].norm() * w.templates[B.tmpl[b]].lever_arm;
   double v_bound = 0;
   for (std::size_t i = 0; i < n; ++i)
-    if (E.alive[i] && !loose_[i]) v_bound = std::max(v_bound, body_speed_[E.body[i]]);
+    if (E.alive[i] && !loose_[i]) v_bound = std::max(v_bound, body_speed[E.body[i]]);
   std::vector<std::pair<double, std::uint32_t>> pick;
   for (std::size_t i = 0; i < n; ++i) {
     if (!E.alive[i] || !loose_[i]) continue;
-    const double v = body_speed_[E.body[i]];
+    const double v = body_speed[E.body[i]];
     if (v >= v_bound) pick.emplace_back(v, static_cast<std::uint32_t>(i));
   }
   constexpr std::size_t kMaxClearance = 512;

@@ -77,7 +77,6 @@ class BroadPhase {
   std::size_t n_loose_ = 0;
   bool clearance_ = true;
   std::vector<std::uint8_t> loose_;  ///< per element, from build_pairs
-  std::vector<double> body_speed_;   ///< |v| + |w| L per body, at the last build
   double grid_h_ = 0, grid_rmax_ = 0;  ///< the last build_pairs' cell size and largest radius
   long grid_n_[3] = {0, 0, 0};          ///< its cells per axis (0: no grid, fewer than 2 live)
   std::vector<std::uint32_t> cell_start_, cell_elems_, elem_cell_;

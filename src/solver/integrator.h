@@ -39,7 +39,7 @@ struct BodyStepResult {
   bool finite = true;     ///< false when some live body's position or velocity is not finite
 };
 BodyStepResult step_bodies(World& w, const BodyStepOptions& o, const std::vector<Vec3>* elem_ref,
-                           const std::vector<double>* inv_allow2 = nullptr);
+                           const std::vector<double>* inv_allow2);
 
 /// Bodies per unit of parallel work in step_bodies, and the count below which it runs on one
 /// thread.

@@ -523,22 +523,18 @@ DiluteRun dilute_run(bool clearance, bool check) {
     const std::set<Pair> pairs(have.begin(), have.end());
     const std::vector<Pair> have_w = candidates(w.pw);
     const std::set<Pair> walls(have_w.begin(), have_w.end());
-    const auto& E = w.elems;
-    for (std::uint32_t i = 0; i < E.size(); ++i) {
-      if (!E.alive[i]) continue;
-      r.beyond_half_skin += (E.pos[i] - bp.elem_ref()[i]).norm() > 0.5 * o.skin;
-      for (std::uint32_t j = i + 1; j < E.size(); ++j) {
-        if (!E.alive[j] || E.body[i] == E.body[j]) continue;
-        const double rs = E.radius[i] + E.radius[j];
-        if ((E.pos[j] - E.pos[i]).squaredNorm() >= rs * rs) continue;
-        ++r.checked;
-        r.missing += pairs.count({i, j}) == 0 && pairs.count({j, i}) == 0;
-      }
-      if (ss::wall_distance(w.walls[0], E.pos[i]) < E.radius[i]) {
-        ++r.checked;
-        r.missing += walls.count({i, 0u}) == 0;
-      }
+    // Touching: the brute-force lists with no skin.
+    for (const auto& [i, j] : brute_pairs(w, 0.0)) {
+      ++r.checked;
+      r.missing += pairs.count({i, j}) == 0 && pairs.count({j, i}) == 0;
     }
+    for (const Pair& p : brute_walls(w, 0.0)) {
+      ++r.checked;
+      r.missing += walls.count(p) == 0;
+    }
+    const auto& E = w.elems;
+    for (std::uint32_t i = 0; i < E.size(); ++i)
+      r.beyond_half_skin += E.alive[i] && (E.pos[i] - bp.elem_ref()[i]).norm() > 0.5 * o.skin;
   }
   r.rebuilds = bp.rebuilds();
   for (std::size_t i = 0; i < w.bodies.size(); ++i) {

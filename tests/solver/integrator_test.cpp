@@ -279,7 +279,7 @@ TEST(Integrator, KeptRotationMatricesAreTheOrientations) {
   };
   check("after add_body");
   w.dt = 1e-5;
-  for (int s = 0; s < 200; ++s) ss::step_bodies(w, {}, nullptr);
+  for (int s = 0; s < 200; ++s) ss::step_bodies(w, {}, nullptr, nullptr);
   EXPECT_GT(w.bodies.q[b[2]].angularDistance(kQ0), 0.05);  // they did turn
   check("after 200 steps");
   for (auto i : b) {
