@@ -303,7 +303,7 @@ TEST(LevelSetPair, NodeListsChangeNoResult) {
   std::uniform_real_distribution<double> U(0, 1);
   constexpr int K = pairs::kLevelSetSlots;
   int steps = 0, touching = 0, reused = 0, full = 0;
-  std::uint64_t builds = 0;
+  std::uint64_t builds = 0, samples_kept = 0, samples_full = 0;
   for (int walk = 0; walk < 40; ++walk) {
     std::vector<double> state(K * pairs::kLevelSetListState, 0.0);  // a new candidate's zeros
     pairs::LevelSetLists lists;
@@ -333,7 +333,10 @@ TEST(LevelSetPair, NodeListsChangeNoResult) {
           ASSERT_EQ(c1.c[k].point[j], c2.c[k].point[j]) << walk << " " << i;
         }
       }
-      EXPECT_EQ(s1.node_samples, s2.node_samples);
+      // The lists sample only nodes that can be inside (fewer, never more); the hits are the same.
+      EXPECT_LE(s1.node_samples, s2.node_samples);
+      samples_kept += s1.node_samples;
+      samples_full += s2.node_samples;
       EXPECT_EQ(s1.band_limited, s2.band_limited);
       EXPECT_EQ(s1.patch_merges, s2.patch_merges);
       builds += s1.list_builds;
@@ -344,12 +347,14 @@ TEST(LevelSetPair, NodeListsChangeNoResult) {
   }
   std::cout << "node lists: " << steps << " steps (" << touching << " touching), " << builds
             << " lists made, " << reused << " steps on kept lists, " << full
-            << " directions on the full test (list too long)\n";
+            << " directions on the full test (list too long); node samples " << samples_kept
+            << " against " << samples_full << " in the full test\n";
   EXPECT_GT(touching, 300);
   EXPECT_GT(reused, 600);             // the small steps keep their lists
   EXPECT_GT(builds, 200u);            // the large ones make them again
   EXPECT_LT(builds, 2u * steps);
   EXPECT_GT(full, 0);                 // deep overlaps go to the full test
+  EXPECT_LT(samples_kept, samples_full);
   // A state this code did not write (a checkpoint of another case): indices beyond the node
   // set, a NaN header, a length beyond the capacity; each is made again, with the full result.
   std::vector<double> state(K * pairs::kLevelSetListState, 0.0);
@@ -467,6 +472,151 @@ std::vector<ContactGeom> clump_contacts(const ShapeTemplate& t, const Vec3& xa, 
       if (pairs::sphere_sphere(xa + Ra * pa, r, xb + Rb * pb, r, g)) out.push_back(g);
     }
   return out;
+}
+
+// The margin of a pair's lists follows its motion, and no margin changes a result. A pair in
+// contact (two lobe pairs touching edge to edge) trembles by 0.02 to 2 um a step as in a settled
+// pile, is shaken by 20 to 80 um steps for a while, then trembles again: every step's contacts and
+// hits are bit for bit those of the full test; while it trembles its lists narrow to the finest
+// margin (h / 128) and sample far fewer nodes than the full test; the shaking widens them.
+TEST(LevelSetPair, NodeListMarginFollowsTheMotionAndChangesNoResult) {
+  const ShapeTemplate t = test::levelset_tc105(0.05, 500);
+  const LevelSetGeometry& g = test::lsg(t);
+  Config cfg = Config::tc105();
+  const double r = cfg.number("particle.sphere_radius", Bounds::positive());
+  std::mt19937_64 rng(37);
+  std::uniform_real_distribution<double> U(0, 1);
+  constexpr int K = pairs::kLevelSetSlots;
+  std::vector<double> state(K * pairs::kLevelSetListState, 0.0);
+  pairs::LevelSetLists lists;
+  for (int k = 0; k < K; ++k) lists.row[k] = &state[static_cast<std::size_t>(k) * pairs::kLevelSetListState];
+  // The level of each direction's list (the last double of its second row: level + 8 age).
+  auto level = [&](int dir) { return static_cast<int>(std::fmod(state[(2 * dir + 2) * pairs::kLevelSetListState - 1], 8.0)); };
+  const Mat3 Q = random_quat(rng).toRotationMatrix();
+  const EdgePose p = edge_to_edge(t, Q, r, 0.05 * r);
+  const Vec3 xb0 = p.xb;
+  Vec3 xb = xb0;
+  Quat qb(p.Rb);
+  int max_level[2] = {0, 0}, level_after_shake[2] = {9, 9};
+  std::uint64_t calm_kept = 0, calm_full = 0;
+  int touching = 0;
+  for (int i = 0; i < 1500; ++i) {
+    const bool shake = i >= 700 && i < 760;
+    const double step = shake ? 2e-5 + 6e-5 * U(rng) : std::pow(10.0, -7.7 + 2.0 * U(rng));
+    // A random walk held near the start (so that the pair stays in contact).
+    xb += step * random_unit(rng) - 0.02 * (xb - xb0);
+    const Vec3 w = random_unit(rng) * (step / (4 * r));
+    qb = (Quat(Eigen::AngleAxisd(w.norm(), w.normalized())) * qb).normalized();
+    const pairs::PosedLevelSet A = pairs::posed_levelset(g, Vec3::Zero(), Q);
+    const pairs::PosedLevelSet B = pairs::posed_levelset(g, xb, qb.toRotationMatrix());
+    pairs::LevelSetContacts c1, c2;
+    pairs::LevelSetStats s1, s2;
+    const bool t1 = pairs::levelset_levelset(A, B, c1, s1, &lists);
+    const bool t2 = pairs::levelset_levelset(A, B, c2, s2);
+    ASSERT_EQ(t1, t2) << i;
+    ASSERT_EQ(c1.n, c2.n) << i;
+    for (int k = 0; k < c1.n; ++k) {
+      ASSERT_EQ(c1.c[k].overlap, c2.c[k].overlap) << i;
+      ASSERT_EQ(c1.c[k].normal, c2.c[k].normal) << i;
+      ASSERT_EQ(c1.c[k].point, c2.c[k].point) << i;
+    }
+    ASSERT_LE(s1.node_samples, s2.node_samples) << i;
+    touching += t1 ? 1 : 0;
+    for (int dir = 0; dir < 2; ++dir) {
+      if (i < 700) max_level[dir] = std::max(max_level[dir], level(dir));
+      if (i == 765) level_after_shake[dir] = level(dir);
+    }
+    if (i >= 400 && i < 700) {
+      calm_kept += s1.node_samples;
+      calm_full += s2.node_samples;
+    }
+  }
+  std::cout << "margin levels reached " << max_level[0] << " and " << max_level[1] << ", after the shaking "
+            << level_after_shake[0] << " and " << level_after_shake[1] << "; calm node samples " << calm_kept
+            << " against " << calm_full << " in the full test\n";
+  EXPECT_EQ(touching, 1500);
+  EXPECT_EQ(max_level[0], 6);
+  EXPECT_EQ(max_level[1], 6);
+  EXPECT_LE(level_after_shake[0], 2);
+  EXPECT_LE(level_after_shake[1], 2);
+  EXPECT_LT(calm_kept * 2, calm_full);
+}
+
+// A list is used only within its margin: pairs brought just into touch, a list made there
+// (margin delta = h / 4, a new list's), then moved straight towards each other by 0.9 delta (the
+// list is kept) and by 1.9 delta from where it was made (it must be made again: the nodes it left
+// out can be inside by then). Both times the contacts are those of the full test, bit for bit.
+TEST(LevelSetPair, NodeListsAreMadeAgainOnceTheMotionLeavesTheMargin) {
+  const ShapeTemplate t = test::levelset_tc105(0.05, 500);
+  const LevelSetGeometry& g = test::lsg(t);
+  const double delta = 0.25 * g.grid.h;
+  std::mt19937_64 rng(43);
+  constexpr int K = pairs::kLevelSetSlots;
+  int kept = 0, made = 0, deeper = 0;
+  for (int trial = 0; trial < 300; ++trial) {
+    const Mat3 Ra = random_quat(rng).toRotationMatrix(), Rb = random_quat(rng).toRotationMatrix();
+    const Vec3 dir = random_unit(rng);
+    const pairs::PosedLevelSet A = pairs::posed_levelset(g, Vec3::Zero(), Ra);
+    auto touches = [&](double dist) {
+      pairs::LevelSetContacts c;
+      pairs::LevelSetStats st;
+      return pairs::levelset_levelset(A, pairs::posed_levelset(g, dist * dir, Rb), c, st);
+    };
+    double lo = 3e-3, hi = 12e-3;  // touching at lo, apart at hi
+    if (!touches(lo) || touches(hi)) continue;
+    for (int it = 0; it < 40; ++it) (touches(0.5 * (lo + hi)) ? lo : hi) = 0.5 * (lo + hi);
+    std::vector<double> state(K * pairs::kLevelSetListState, 0.0);
+    pairs::LevelSetLists lists;
+    for (int k = 0; k < K; ++k) lists.row[k] = &state[static_cast<std::size_t>(k) * pairs::kLevelSetListState];
+    int n0 = 0;
+    for (const double f : {0.0, 0.9, 1.9}) {
+      const pairs::PosedLevelSet B = pairs::posed_levelset(g, (hi - f * delta) * dir, Rb);
+      pairs::LevelSetContacts c1, c2;
+      pairs::LevelSetStats s1, s2;
+      const bool t1 = pairs::levelset_levelset(A, B, c1, s1, &lists);
+      const bool t2 = pairs::levelset_levelset(A, B, c2, s2);
+      ASSERT_EQ(t1, t2) << trial << " " << f;
+      ASSERT_EQ(c1.n, c2.n) << trial << " " << f;
+      for (int k = 0; k < c1.n; ++k) {
+        ASSERT_EQ(c1.c[k].overlap, c2.c[k].overlap) << trial << " " << f;
+        ASSERT_EQ(c1.c[k].point, c2.c[k].point) << trial << " " << f;
+      }
+      if (f == 0.9) kept += s1.list_builds == 0 ? 1 : 0;
+      if (f == 1.9) made += s1.list_builds == 2 ? 1 : 0;
+      if (f == 0.0) n0 = static_cast<int>(s2.node_samples);
+      if (f == 1.9 && static_cast<int>(s2.node_samples) > n0) ++deeper;
+    }
+  }
+  std::cout << "lists kept at 0.9 delta in " << kept << " poses, made again at 1.9 delta in " << made
+            << "; " << deeper << " poses sample more nodes at 1.9 delta\n";
+  EXPECT_GT(kept, 200);
+  EXPECT_EQ(made, kept);
+  EXPECT_GT(deeper, 100);
+}
+
+// The Lipschitz constant of the interpolant, which the lists' phi test relies on, against brute
+// force: random pairs of points in the box, near the surface and across it, never differ in phi
+// by more than lipschitz times their distance, and the bound is not loose (a signed distance
+// changes at rate 1, so at most sqrt(3) and a little more for the grid's rounding).
+TEST(LevelSetPair, LipschitzBoundOfTheInterpolant) {
+  const ShapeTemplate t = test::levelset_tc105(0.05, 500);
+  const DenseLevelSet& d = test::lsg(t).grid;
+  ASSERT_GT(d.lipschitz, 0);
+  EXPECT_LT(d.lipschitz, 1.2 * std::sqrt(3.0));
+  std::mt19937_64 rng(41);
+  std::uniform_real_distribution<double> U(0, 1);
+  const Vec3 span((d.nx - 1) * d.h, (d.ny - 1) * d.h, (d.nz - 1) * d.h);
+  double worst = 0;
+  for (int k = 0; k < 200000; ++k) {
+    const Vec3 x = d.origin + Vec3(U(rng) * span.x(), U(rng) * span.y(), U(rng) * span.z()) * 0.999999;
+    const Vec3 y = x + random_unit(rng) * (d.h * std::pow(10.0, -3.0 + 3.5 * U(rng)));
+    if (!d.in_box(x) || !d.in_box(y)) continue;
+    const double dp = std::abs(d.sample(y, false).phi - d.sample(x, false).phi);
+    worst = std::max(worst, dp / (y - x).norm());
+  }
+  std::cout << "largest |dphi| / |dx| seen " << worst << ", bound " << d.lipschitz << "\n";
+  EXPECT_LE(worst, d.lipschitz);
+  EXPECT_GT(worst, 0.5);  // the sampling found the steep places
 }
 
 // Two separate lobe contacts of two TC105 level sets are two patches (sub-contacts), each with

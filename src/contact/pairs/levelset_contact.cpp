@@ -409,6 +409,7 @@ bool make_node_list(const PosedLevelSet& A, const PosedLevelSet& B, const NodeMa
   const Mat3& M = m.M;
   const Vec3 &u = m.u, &pb = m.pb;
   const double RBd = gb.bound_radius + delta, RBd2 = RBd * RBd;
+  const double tight = gb.grid.lipschitz >= 0 ? 1.001 * gb.grid.lipschitz * delta : -1.0;
   list.clear();
   for (std::size_t ci = 0; ci < ga.clusters.size(); ++ci) {
     const NodeCluster& cl = ga.clusters[ci];
@@ -422,6 +423,9 @@ bool make_node_list(const PosedLevelSet& A, const PosedLevelSet& B, const NodeMa
       // No cell within delta (a little more, for the rounding) has a negative corner (the
       // lattice is coarser than the grid).
       if (!gb.grid.maybe_negative_near(q, 1.001 * delta)) continue;
+      // phi here exceeds what it can lose over a motion of delta: it stays positive at every
+      // point within delta that lies in the box, and beyond the box the sample is +background.
+      if (tight > 0 && gb.grid.in_box(q) && gb.grid.sample(q, false).phi > tight) continue;
       if (list.size() == cap) return false;
       list.push_back(static_cast<std::uint16_t>(i));
     }
@@ -429,20 +433,37 @@ bool make_node_list(const PosedLevelSet& A, const PosedLevelSet& B, const NodeMa
   return true;
 }
 
+/// The margin level of a direction's list (NODE LISTS): delta = h / 2^(level + 1), with the
+/// number of steps the list has been used since it was made, in the last index word.
+constexpr int kListLevels = 7;       // h / 2 to h / 128
+constexpr int kListLevelNew = 1;     // a new list: h / 4
+constexpr double kListAgeLong = 32;  // a list used this often before the motion left it: halve delta
+constexpr double kListAgeShort = 4;  // used fewer times: double it
+constexpr double kListAgeCap = 1 << 20;
+
 /// nodes_inside through the direction's kept list (h0: its first row, with the 16-double header;
 /// h1: the second row), made again when the motion since it was made reaches the margin.
 void nodes_inside_kept(const PosedLevelSet& A, const PosedLevelSet& B, double sign, Hits& acc,
                        std::uint32_t unit0, LevelSetStats& st, double* h0, double* h1) {
   const LevelSetGeometry& ga = *A.g;
-  const double delta = 0.5 * B.g->grid.h;
   const NodeMap m(A, B, sign);
   const Mat3& M = m.M;
   const Vec3 &u = m.u, &pb = m.pb;
+  // Word w of the indices: 16 in the first row after the header, then the second row; the last
+  // word holds the margin level and the list's age (level + 8 age), not indices.
+  auto word = [&](std::size_t w) -> double& { return w < kLevelSetListState - 16 ? h0[16 + w] : h1[w - (kLevelSetListState - 16)]; };
+  double& meta = h1[kLevelSetListState - 1];
   // A list is used only when its header is one this code wrote (a length within the capacity,
-  // or -1: too long) and the motion since is within the margin.
+  // or -1: too long, and a level in range) and the motion since is within its margin.
   const double code = h0[15];
-  bool valid = code == -1.0 ||
-               (code >= 1.0 && code <= kLevelSetListNodes + 1.0 && code == std::floor(code));
+  const bool meta_ok = meta >= 0 && meta < 8 * (kListAgeCap + 1) && meta == std::floor(meta) &&
+                       std::fmod(meta, 8.0) < kListLevels;
+  const int level = meta_ok ? static_cast<int>(std::fmod(meta, 8.0)) : kListLevelNew;
+  const double age = meta_ok ? std::floor(meta / 8) : 0.0;
+  const double delta = std::ldexp(0.5 * B.g->grid.h, -level);
+  const bool written = meta_ok && (code == -1.0 || (code >= 1.0 && code <= kLevelSetListNodes + 1.0 &&
+                                                     code == std::floor(code)));
+  bool valid = written;
   if (valid) {
     double dm = 0;
     for (int r = 0; r < 3; ++r)
@@ -455,8 +476,6 @@ void nodes_inside_kept(const PosedLevelSet& A, const PosedLevelSet& B, double si
     valid = std::max(moved, shifted) < 0.999 * delta;  // the factor covers the rounding; NaN: false
   }
   thread_local std::vector<std::uint16_t> list;
-  // Word w of the indices: 16 in the first row after the header, then the second row.
-  auto word = [&](std::size_t w) -> double& { return w < kLevelSetListState - 16 ? h0[16 + w] : h1[w - (kLevelSetListState - 16)]; };
   if (valid && code > 0) {
     list.resize(static_cast<std::size_t>(code) - 1);
     for (std::size_t j = 0; j < list.size() && valid; j += 3) {
@@ -469,9 +488,20 @@ void nodes_inside_kept(const PosedLevelSet& A, const PosedLevelSet& B, double si
       }
     }
   }
-  if (!valid) {
+  // The margin follows the pair's motion: a list the motion left soon is made again with twice
+  // the margin, one still valid after kListAgeLong uses is made again with half (fewer nodes to
+  // test per step). Any margin gives the same result; this only trades the nodes tested per step
+  // against how often lists are made.
+  const bool tighten = valid && age >= kListAgeLong && level < kListLevels - 1;
+  if (valid && !tighten) {
+    meta = level + 8 * std::min(age + 1, kListAgeCap);
+  } else {
     ++st.list_builds;
-    const bool fits = ga.nodes.size() <= 65536 && make_node_list(A, B, m, delta, list, kLevelSetListNodes);
+    int lv = written ? level : kListLevelNew;
+    if (tighten) lv = level + 1;
+    else if (written && age < kListAgeShort) lv = std::max(lv - 1, 0);
+    const double dl = std::ldexp(0.5 * B.g->grid.h, -lv);
+    const bool fits = ga.nodes.size() <= 65536 && make_node_list(A, B, m, dl, list, kLevelSetListNodes);
     for (int r = 0; r < 3; ++r)
       for (int c = 0; c < 3; ++c) h0[3 * r + c] = M(r, c);
     for (int k = 0; k < 3; ++k) {
@@ -485,6 +515,7 @@ void nodes_inside_kept(const PosedLevelSet& A, const PosedLevelSet& B, double si
         for (std::size_t l = 0; l < 3 && j + l < list.size(); ++l) v |= std::uint64_t{list[j + l]} << (16 * l);
         word(j / 3) = static_cast<double>(v);
       }
+    meta = lv;
   }
   if (h0[15] < 0)
     nodes_inside(A, B, m, acc, unit0, st);  // too many nodes near: the full test

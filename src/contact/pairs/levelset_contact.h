@@ -33,9 +33,16 @@
 // also beyond the stored band) exceeds its radius; a node is sampled only when its cell of the
 // other grid has a negative corner (DenseLevelSet::maybe_negative, one bit per cell).
 // NODE LISTS. Between steps a pair keeps, per direction, the list of the nodes that could come
-// inside within a margin delta of relative motion (half the other grid's voxel): those whose
-// bounding-sphere test passes with delta to spare, whose distance bound is at most delta and
-// that have a cell with a negative corner within delta (DenseLevelSet::maybe_negative_near). While
+// inside within a margin delta of relative motion: those whose bounding-sphere test passes with
+// delta to spare, whose distance bound is at most delta, that have a cell with a negative corner
+// within delta (DenseLevelSet::maybe_negative_near) and, inside the other grid's box, whose phi is
+// at most L delta (L: the interpolant's Lipschitz constant, DenseLevelSet::lipschitz; a node with
+// more cannot reach phi < 0 by moving delta). The margin is the other grid's voxel h over 2^(l+1),
+// l = 0 to 6, chosen per pair and direction from the motion: a new list takes h / 4, a list the
+// motion left after fewer than 4 uses is made again with twice the margin, and one still valid
+// after 32 uses is made again with half (a settled pile moves little, so its lists shrink to the
+// nodes within about a per cent of a voxel of the other surface; any margin gives the same
+// result). While
 // the nodes have moved by less than delta in the other body's grid since the list was made (bound:
 // |dM|_F R + |du| for the map x_grid = M x_body + u, and the other centre's shift in the body frame)
 // only the listed nodes are tested, in the same order: every node left out is still provably not
@@ -80,11 +87,11 @@ constexpr int kLevelSetSlotState = 4;  // = kSlotState (slots.h)
 
 /// Kernel state per slot row after the slot state, for the pair's node lists (NODE LISTS above):
 /// rows 0-1 hold the list of the first body's nodes in the second, rows 2-3 the other way; per
-/// direction a header of 16 doubles (the map and centre it was made at, its length) and 48
-/// doubles of node indices, three 16-bit indices per double held as an exact integer (so that the
-/// state stays finite numbers).
+/// direction a header of 16 doubles (the map and centre it was made at, its length), 47 doubles
+/// of node indices, three 16-bit indices per double held as an exact integer (so that the state
+/// stays finite numbers), and one double for the margin level l and the list's age a (l + 8 a).
 constexpr int kLevelSetListState = 32;
-constexpr int kLevelSetListNodes = 3 * (2 * kLevelSetListState - 16);
+constexpr int kLevelSetListNodes = 3 * (2 * kLevelSetListState - 16 - 1);
 
 /// A candidate's node-list state: per slot row, kLevelSetListState doubles (zero: no list yet).
 struct LevelSetLists {

@@ -45,9 +45,26 @@ struct DenseLevelSet {
   /// i + (nx - 1) (j + (ny - 1) k) (finish_cells; empty: not made). A bit per cell keeps the test
   /// in the first-level cache.
   std::vector<std::uint64_t> cell_negative;
+  /// A Lipschitz constant of the trilinear interpolant inside the sampling box (finish_cells;
+  /// negative: not known): sqrt(3) times the largest difference of two neighbouring samples over
+  /// h. In a cell each component of the gradient is a convex combination of four differences
+  /// along its axis, and the interpolant is continuous from cell to cell, so
+  /// |phi(y) - phi(x)| <= lipschitz |y - x| for x and y in the box (the node lists'
+  /// tightening, levelset_contact.h).
+  double lipschitz = -1;
 
-  /// Fills cell_negative from phi.
+  /// Fills cell_negative and lipschitz from phi.
   void finish_cells() {
+    double dmax = 0;
+    for (int k = 0; k < nz; ++k)
+      for (int j = 0; j < ny; ++j)
+        for (int i = 0; i < nx; ++i) {
+          const double v = at(i, j, k);
+          if (i + 1 < nx) dmax = std::max(dmax, std::abs(static_cast<double>(at(i + 1, j, k)) - v));
+          if (j + 1 < ny) dmax = std::max(dmax, std::abs(static_cast<double>(at(i, j + 1, k)) - v));
+          if (k + 1 < nz) dmax = std::max(dmax, std::abs(static_cast<double>(at(i, j, k + 1)) - v));
+        }
+    lipschitz = std::sqrt(3.0) * dmax * inv_h * (1 + 1e-12);
     const std::size_t n = static_cast<std::size_t>(std::max(nx - 1, 0)) * static_cast<std::size_t>(std::max(ny - 1, 0)) *
                           static_cast<std::size_t>(std::max(nz - 1, 0));
     cell_negative.assign((n + 63) / 64, 0);
@@ -70,6 +87,12 @@ struct DenseLevelSet {
                  w = (x.z() - origin.z()) * inv_h;
     if (!(u >= 0 && v >= 0 && w >= 0 && u < nx - 1 && v < ny - 1 && w < nz - 1)) return false;
     return cell_bit(static_cast<int>(u), static_cast<int>(v), static_cast<int>(w));
+  }
+  /// True when x lies in the sampling box (where sample interpolates, and lipschitz holds).
+  bool in_box(const Vec3& x) const {
+    const double u = (x.x() - origin.x()) * inv_h, v = (x.y() - origin.y()) * inv_h,
+                 w = (x.z() - origin.z()) * inv_h;
+    return u >= 0 && v >= 0 && w >= 0 && u < nx - 1 && v < ny - 1 && w < nz - 1;
   }
   /// The bit of cell (i, j, k) (inside the sampling box).
   bool cell_bit(int i, int j, int k) const {
