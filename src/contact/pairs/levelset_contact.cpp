@@ -440,6 +440,8 @@ constexpr int kListLevelNew = 1;     // a new list: h / 4
 constexpr double kListAgeLong = 32;  // a list used this often before the motion left it: halve delta
 constexpr double kListAgeShort = 4;  // used fewer times: double it
 constexpr double kListAgeCap = 1 << 20;
+/// delta / h per level (powers of two: the products are exact).
+constexpr double kListMargin[kListLevels] = {1.0 / 2, 1.0 / 4, 1.0 / 8, 1.0 / 16, 1.0 / 32, 1.0 / 64, 1.0 / 128};
 
 /// nodes_inside through the direction's kept list (h0: its first row, with the 16-double header;
 /// h1: the second row), made again when the motion since it was made reaches the margin.
@@ -456,11 +458,14 @@ void nodes_inside_kept(const PosedLevelSet& A, const PosedLevelSet& B, double si
   // A list is used only when its header is one this code wrote (a length within the capacity,
   // or -1: too long, and a level in range) and the motion since is within its margin.
   const double code = h0[15];
-  const bool meta_ok = meta >= 0 && meta < 8 * (kListAgeCap + 1) && meta == std::floor(meta) &&
-                       std::fmod(meta, 8.0) < kListLevels;
-  const int level = meta_ok ? static_cast<int>(std::fmod(meta, 8.0)) : kListLevelNew;
-  const double age = meta_ok ? std::floor(meta / 8) : 0.0;
-  const double delta = std::ldexp(0.5 * B.g->grid.h, -level);
+  // (Integer arithmetic on the exact integer: no libm call in this per-pair path.)
+  const bool meta_int = meta >= 0 && meta < 8 * (kListAgeCap + 1) &&
+                        static_cast<double>(static_cast<std::int64_t>(meta)) == meta;
+  const std::int64_t mi = meta_int ? static_cast<std::int64_t>(meta) : 0;
+  const bool meta_ok = meta_int && (mi & 7) < kListLevels;
+  const int level = meta_ok ? static_cast<int>(mi & 7) : kListLevelNew;
+  const double age = meta_ok ? static_cast<double>(mi >> 3) : 0.0;
+  const double delta = B.g->grid.h * kListMargin[level];
   const bool written = meta_ok && (code == -1.0 || (code >= 1.0 && code <= kLevelSetListNodes + 1.0 &&
                                                      code == std::floor(code)));
   bool valid = written;
@@ -500,7 +505,7 @@ void nodes_inside_kept(const PosedLevelSet& A, const PosedLevelSet& B, double si
     int lv = written ? level : kListLevelNew;
     if (tighten) lv = level + 1;
     else if (written && age < kListAgeShort) lv = std::max(lv - 1, 0);
-    const double dl = std::ldexp(0.5 * B.g->grid.h, -lv);
+    const double dl = B.g->grid.h * kListMargin[lv];
     const bool fits = ga.nodes.size() <= 65536 && make_node_list(A, B, m, dl, list, kLevelSetListNodes);
     for (int r = 0; r < 3; ++r)
       for (int c = 0; c < 3; ++c) h0[3 * r + c] = M(r, c);
