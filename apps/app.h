@@ -87,8 +87,10 @@ std::string part_file(const std::string& dir, std::int64_t k);
 std::vector<std::string> write_xdmf_files(const std::string& out, std::int64_t trials, bool many);
 
 /// `shapestudy sweep FILE` (apps/sweep.cpp).
-/// `only`: run just these variations (the merge waits until every trial is done).
+/// `only`: run just these variations; `seeds`: just these seeds ("N", "A-B" or comma lists of
+/// them); the merge waits until every trial is done.
 int cmd_sweep(const std::string& file, int workers, bool quiet, bool dry_run,
-              const std::vector<std::string>& only, char** argv);
+              const std::vector<std::string>& only, const std::vector<std::string>& seeds,
+              char** argv);
 
 }  // namespace app

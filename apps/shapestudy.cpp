@@ -530,6 +530,11 @@ int main(int argc, char** argv) {
   sweep->add_option("--only", sweep_only,
                     "Run only the trials of this variation (by name; repeat for several). The "
                     "others stay for a later run of the same sweep, which merges once all are done.");
+  std::vector<std::string> sweep_seeds;
+  sweep->add_option("--seeds", sweep_seeds,
+                    "Run only the trials of these seeds: N, A-B or a comma list of them (repeat for "
+                    "more), e.g. to go on in another session with the seeds a sweep has not run yet. "
+                    "With --only, the trials of those variations and seeds.");
   app.require_subcommand(0, 1);
 
   try {
@@ -541,7 +546,7 @@ int main(int argc, char** argv) {
   try {
     if (*info) return cmd_info(io);
     if (*plot) return cmd_plot(plot_in, plot_out, plot_trial);
-    if (*sweep) return cmd_sweep(sweep_file, sweep_workers, sweep_quiet, sweep_dry, sweep_only, argv);
+    if (*sweep) return cmd_sweep(sweep_file, sweep_workers, sweep_quiet, sweep_dry, sweep_only, sweep_seeds, argv);
     if (*report) {
       if (!rep_dir.empty()) {
         std::cout << ss::io::write_submission(rep_in, rep_dir);

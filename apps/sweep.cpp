@@ -28,6 +28,7 @@
 #include <fstream>
 #include <iostream>
 #include <map>
+#include <set>
 #include <sstream>
 
 namespace app {
@@ -246,10 +247,58 @@ void merge(const ss::SweepPlan& plan, const std::string& parts) {
 
 }  // namespace
 
+namespace {
+
+/// The seeds of --seeds ("N", "A-B", comma lists of them); each must be a seed of the sweep.
+std::set<std::uint64_t> parse_seeds(const std::string& file, const ss::SweepPlan& plan,
+                                    const std::vector<std::string>& args) {
+  std::set<std::uint64_t> in_sweep;
+  for (const auto& t : plan.trials) in_sweep.insert(t.seed);
+  std::string listed;
+  for (const auto s : in_sweep) listed += (listed.empty() ? "" : ", ") + std::to_string(s);
+  const std::string allowed = "a seed N, a range A-B (A <= B) or a comma list of them, of this sweep's seeds: " + listed;
+  auto number = [&](const std::string& item, const std::string& text) {
+    std::size_t used = 0;
+    unsigned long long v = 0;
+    try {
+      if (text.empty() || text.find_first_not_of("0123456789") != std::string::npos) throw std::invalid_argument(text);
+      v = std::stoull(text, &used);
+    } catch (const std::exception&) {
+      throw ss::ConfigError(file, "--seeds", "'" + item + "'", allowed);
+    }
+    return static_cast<std::uint64_t>(v);
+  };
+  std::set<std::uint64_t> out;
+  for (const auto& arg : args) {
+    std::stringstream ss_(arg);
+    std::string item;
+    bool any = false;
+    while (std::getline(ss_, item, ',')) {
+      any = true;
+      const auto dash = item.find('-');
+      const std::uint64_t a = number(item, item.substr(0, dash));
+      const std::uint64_t b = dash == std::string::npos ? a : number(item, item.substr(dash + 1));
+      if (b < a) throw ss::ConfigError(file, "--seeds", "'" + item + "'", allowed);
+      for (std::uint64_t s = a; s <= b; ++s) {
+        if (!in_sweep.count(s))
+          throw ss::ConfigError(file, "--seeds", "'" + item + "'", "seeds of this sweep: " + listed);
+        out.insert(s);
+        if (s == b) break;  // b may be the largest integer
+      }
+    }
+    if (!any) throw ss::ConfigError(file, "--seeds", "''", allowed);
+  }
+  return out;
+}
+
+}  // namespace
+
 int cmd_sweep(const std::string& file, int workers, bool quiet, bool dry_run,
-              const std::vector<std::string>& only, char** argv) {
+              const std::vector<std::string>& only, const std::vector<std::string>& seeds,
+              char** argv) {
   ss::SweepPlan plan = ss::read_sweep(file);
   if (workers > 0) plan.workers = workers;
+  const std::set<std::uint64_t> seed_set = parse_seeds(file, plan, seeds);
   for (const auto& v : only)
     if (std::find(plan.variations.begin(), plan.variations.end(), v) == plan.variations.end()) {
       std::string names;
@@ -257,7 +306,8 @@ int cmd_sweep(const std::string& file, int workers, bool quiet, bool dry_run,
       throw ss::ConfigError(file, "--only", "'" + v + "'", "not a variation of this sweep; its variations: " + names);
     }
   auto selected = [&](const ss::SweepTrial& t) {
-    return only.empty() || std::find(only.begin(), only.end(), t.variation) != only.end();
+    return (only.empty() || std::find(only.begin(), only.end(), t.variation) != only.end()) &&
+           (seed_set.empty() || seed_set.count(t.seed) > 0);
   };
   const Ranks& R = g_ranks;
   const std::string parts = plan.out + ".parts";
@@ -284,7 +334,7 @@ int cmd_sweep(const std::string& file, int workers, bool quiet, bool dry_run,
   Progress pr;
   pr.total = plan.trials.size();
   std::deque<std::int64_t> queue;
-  std::size_t left_out = 0;  // trials of variations --only did not select, not done yet
+  std::size_t left_out = 0;  // trials --only or --seeds did not select, not done yet
   for (const auto& t : plan.trials) {
     if (already_done(parts, t)) {
       ++pr.done;
@@ -300,7 +350,7 @@ int cmd_sweep(const std::string& file, int workers, bool quiet, bool dry_run,
     std::cout << "sweep       " << plan.trials.size() << " trials (" << plan.variations.size()
               << " variations x " << plan.trials.size() / plan.variations.size() << " seeds)";
     if (pr.kept) std::cout << ", " << pr.kept << " done in an earlier run and kept";
-    if (left_out) std::cout << ", " << left_out << " of variations not selected by --only left for later";
+    if (left_out) std::cout << ", " << left_out << " not selected by --only or --seeds left for later";
     std::cout << "; " << plan.threads << " thread(s) per trial\n" << std::flush;
   }
   int code = 0;
@@ -319,9 +369,9 @@ int cmd_sweep(const std::string& file, int workers, bool quiet, bool dry_run,
     return 1;
   }
   if (left_out) {
-    std::cout << "sweep       " << left_out << " trials of the variations not selected are still to run: "
+    std::cout << "sweep       " << left_out << " trials not selected are still to run: "
               << "the finished ones are kept in " << parts
-              << "; the same sweep without --only runs the rest and merges\n";
+              << "; the same sweep without --only and --seeds runs the rest and merges\n";
     return code;
   }
   merge(plan, parts);

@@ -276,7 +276,7 @@ class Sweep(unittest.TestCase):
         r = subprocess.run([APP, "sweep", str(sf), "--only", "wall 20 mm/s"], capture_output=True,
                            text=True, env=ENV)
         self.assertEqual(r.returncode, 0, r.stdout + r.stderr)
-        self.assertIn("2 of variations not selected by --only left for later", r.stdout)
+        self.assertIn("2 not selected by --only or --seeds left for later", r.stdout)
         self.assertFalse(out.exists(), "merged before every trial ran")
         with h5py.File(parts / "trial-002.h5", "r") as f:  # variation 2, seed 1
             self.assertEqual(f["bodies/final/position"][:].tobytes(), self.reference[2][4])
@@ -292,6 +292,41 @@ class Sweep(unittest.TestCase):
         self.assertEqual(r.returncode, 0, r.stdout + r.stderr)
         self.assertIn("2 done in an earlier run and kept", r.stdout)
         self.assertEqual(results(out), self.reference)
+
+    def test_seeds_run_some_seeds_now_and_the_rest_later(self):
+        # --seeds 2 with --only: one trial (variation 2, seed 2); then --seeds 1 the other seed of
+        # both variations; then the rest, merged: the same file as one sweep.
+        out = self.tmp / "seeds.h5"
+        sf = self.tmp / "seeds.toml"
+        sf.write_text(SWEEP.format(out=out))
+        parts = Path(str(out) + ".parts")
+        r = subprocess.run([APP, "sweep", str(sf), "--only", "wall 20 mm/s", "--seeds", "2"],
+                           capture_output=True, text=True, env=ENV)
+        self.assertEqual(r.returncode, 0, r.stdout + r.stderr)
+        self.assertIn("3 not selected by --only or --seeds left for later", r.stdout)
+        self.assertEqual(sorted(x.name for x in parts.glob("*.spec")), ["trial-003.spec"])
+        with h5py.File(parts / "trial-003.h5", "r") as f:
+            self.assertEqual(f["bodies/final/position"][:].tobytes(), self.reference[3][4])
+        r = subprocess.run([APP, "sweep", str(sf), "--seeds", "1-1"], capture_output=True, text=True, env=ENV)
+        self.assertEqual(r.returncode, 0, r.stdout + r.stderr)
+        self.assertIn("1 done in an earlier run and kept", r.stdout)
+        self.assertEqual(sorted(x.name for x in parts.glob("*.spec")),
+                         ["trial-000.spec", "trial-002.spec", "trial-003.spec"])
+        self.assertFalse(out.exists(), "merged before every trial ran")
+        r = subprocess.run([APP, "sweep", str(sf), "--seeds", "1,2"], capture_output=True, text=True, env=ENV)
+        self.assertEqual(r.returncode, 0, r.stdout + r.stderr)
+        self.assertIn("3 done in an earlier run and kept", r.stdout)
+        self.assertEqual(results(out), self.reference)
+
+    def test_seeds_must_be_seeds_of_the_sweep(self):
+        for bad, frag in (("3", "seeds of this sweep: 1, 2"), ("2-1", "A <= B"), ("x", "A-B"),
+                          ("1,,2", "A-B"), ("0-2", "seeds of this sweep: 1, 2"), ("-1", "A-B")):
+            r = subprocess.run([APP, "sweep", str(self.file), "--seeds", bad, "--dry-run"], capture_output=True,
+                               text=True, env=ENV)
+            self.assertEqual(r.returncode, 2, bad + ": " + r.stdout + r.stderr)
+            self.assertIn("--seeds", r.stderr, bad)
+            self.assertIn(frag, r.stderr, bad)
+            self.assertIn(str(self.file), r.stderr, bad)
 
     def test_only_names_a_variation(self):
         r = subprocess.run([APP, "sweep", str(self.file), "--only", "wall 30 mm/s"], capture_output=True,
