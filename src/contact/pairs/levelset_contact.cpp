@@ -437,8 +437,8 @@ bool make_node_list(const PosedLevelSet& A, const PosedLevelSet& B, const NodeMa
 /// number of steps the list has been used since it was made, in the last index word.
 constexpr int kListLevels = 7;       // h / 2 to h / 128
 constexpr int kListLevelNew = 1;     // a new list: h / 4
-constexpr double kListAgeLong = 32;  // a list used this often before the motion left it: halve delta
-constexpr double kListAgeShort = 4;  // used fewer times: double it
+constexpr double kListAgeLong = 32;  // a list still valid after this many uses: made again, half delta
+constexpr double kListAgeShort = 4;  // one the motion left after fewer uses: made again, twice delta
 constexpr double kListAgeCap = 1 << 20;
 /// delta / h per level (powers of two: the products are exact).
 constexpr double kListMargin[kListLevels] = {1.0 / 2, 1.0 / 4, 1.0 / 8, 1.0 / 16, 1.0 / 32, 1.0 / 64, 1.0 / 128};
