@@ -245,10 +245,6 @@ void merge(const ss::SweepPlan& plan, const std::string& parts) {
   ss::write_file_atomic(plan.csv, csv.str());
 }
 
-}  // namespace
-
-namespace {
-
 /// The seeds of --seeds ("N", "A-B", comma lists of them); each must be a seed of the sweep.
 std::set<std::uint64_t> parse_seeds(const std::string& file, const ss::SweepPlan& plan,
                                     const std::vector<std::string>& args) {
@@ -257,16 +253,13 @@ std::set<std::uint64_t> parse_seeds(const std::string& file, const ss::SweepPlan
   std::string listed;
   for (const auto s : in_sweep) listed += (listed.empty() ? "" : ", ") + std::to_string(s);
   const std::string allowed = "a seed N, a range A-B (A <= B) or a comma list of them, of this sweep's seeds: " + listed;
-  auto number = [&](const std::string& item, const std::string& text) {
-    std::size_t used = 0;
-    unsigned long long v = 0;
-    try {
-      if (text.empty() || text.find_first_not_of("0123456789") != std::string::npos) throw std::invalid_argument(text);
-      v = std::stoull(text, &used);
-    } catch (const std::exception&) {
-      throw ss::ConfigError(file, "--seeds", "'" + item + "'", allowed);
-    }
-    return static_cast<std::uint64_t>(v);
+  auto number = [&](const std::string& item, const std::string& text) -> std::uint64_t {
+    // Digits only (no sign, no space); stoull then fails only beyond 2^64.
+    if (!text.empty() && text.find_first_not_of("0123456789") == std::string::npos) try {
+        return std::stoull(text);
+      } catch (const std::out_of_range&) {
+      }
+    throw ss::ConfigError(file, "--seeds", "'" + item + "'", allowed);
   };
   std::set<std::uint64_t> out;
   for (const auto& arg : args) {
