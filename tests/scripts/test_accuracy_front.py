@@ -48,6 +48,10 @@ set = ["time.dt_fraction=0.4"]
 [[variation]]
 name = "hull"
 set = ['run.shape="hull"']
+
+[[variation]]
+name = "sphere"
+set = ['run.shape="sphere"', 'contact.rolling="epsd"', "contact.particle_particle.rolling_friction=0.1", "contact.particle_wall.rolling_friction=0.1"]
 """
 
 
@@ -93,6 +97,18 @@ class AccuracyFront(unittest.TestCase):
         self.assertGreater(abs(float(r["pair_error"])), 0.1)
         self.assertEqual(int(r["trials"]), 0)
         self.assertEqual(r["wall_per_trial_s"], "nan")
+
+    def test_sphere_is_measured_against_the_union_it_stands_for(self):
+        # One sphere of the particle's volume (group 14's model) carries the four reference spheres
+        # of the particle it stands for in its body frame, and is measured against their union:
+        # it touches a plate at its own radius, not at the lowest of the four, so its force
+        # differs from theirs at every pose.
+        r = self.rows["sphere"]
+        for key in ("pair_error", "plate_error", "pair_error_rest", "plate_error_rest"):
+            with self.subTest(error=key):
+                self.assertNotEqual(r[key], "")
+                self.assertGreater(abs(float(r[key])), 0.05)
+        self.assertGreater(float(r["contact_error"]), float(r["restitution_error"]))
 
     def test_time_step_moves_the_restitution_only(self):
         base, coarse = self.rows["clump"], self.rows["clump, dt 0.4 dt_cr"]
