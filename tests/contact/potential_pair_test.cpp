@@ -404,5 +404,73 @@ TEST(PotentialPair, LooserSolveToleranceKeepsTheContact) {
   }
 }
 
+// The overlap's line roots in closed form (f is piecewise quadratic along a line) against an
+// independent answer: bisection on f itself, 200 halvings. TC105 potentials, rounded cubes with
+// k = 0 and 0.3, and a sphere; interior points from deep to within 1e-9 of the size of the surface;
+// random directions and directions lying in a plane of the polytope (a term that never switches).
+TEST(PotentialPair, LineRootAgainstBisection) {
+  Config cfg = test::tc105_case("II");
+  const ShapeTemplate t = build_potential(cfg);
+  const PotentialGeometry& tc = t.geometry.as<PotentialGeometry>();
+  std::mt19937_64 rng(7);
+  std::uniform_real_distribution<double> U(-1, 1);
+  auto unit = [&] {
+    Vec3 v;
+    do v = Vec3(U(rng), U(rng), U(rng)); while (v.squaredNorm() > 1 || v.squaredNorm() < 1e-4);
+    return Vec3(v.normalized());
+  };
+  auto bisect = [](const WorldPotential& P, const Vec3& x0, const Vec3& u) {
+    double lo = 0, hi = (x0 - P.centre).norm() + P.bound;
+    for (int i = 0; i < 200; ++i) {
+      const double m = 0.5 * (lo + hi);
+      (P.eval(x0 + m * u) < 0 ? lo : hi) = m;
+    }
+    return 0.5 * (lo + hi);
+  };
+  const Vec3 c(0.01, -0.02, 0.03);
+  std::vector<WorldPotential> bodies = {
+      pairs::posed_potential(tc, c, Mat3(Eigen::AngleAxisd(0.7, Vec3(1, 2, 3).normalized()))),
+      test::cube(d, r, 0.0, c, rot(0.4, Vec3(1, 1, 0))), test::cube(d, r, 0.3, c, rot(1.1, Vec3(0, 1, 2))),
+      pairs::sphere_potential(c, 0.7)};
+  int checked = 0, shallow = 0, in_plane = 0;
+  double worst = 0;
+  for (const WorldPotential& P : bodies) {
+    const double L = P.bound;
+    for (int k = 0; k < 3000; ++k) {
+      // An interior point: a random point of the bounding ball, or a point just under the surface.
+      Vec3 x0 = c + L * U(rng) * unit();
+      if (k % 3 == 0) {
+        const Vec3 dir = unit();
+        const double s = bisect(P, c, dir);
+        x0 = c + dir * (s * (1.0 - std::pow(10.0, -9.0 + 8.0 * (0.5 + 0.5 * U(rng)))));
+      }
+      if (!(P.eval(x0) < 0)) continue;
+      Vec3 u = unit();
+      if (k % 5 == 1 && P.n > 0) {  // in the plane of a face: b_i = 0 for that plane
+        const Vec3& n = P.nrm[static_cast<int>(rng() % static_cast<unsigned>(P.n))];
+        u = (u - u.dot(n) * n).normalized();
+        ++in_plane;
+      }
+      const double s = pairs::potential_line_root(P, x0, u);
+      const double ref = bisect(P, x0, u);
+      // Both answers are limited by the rounding of f (about eps L^2) over its slope at the root.
+      Vec3 g;
+      P.eval(x0 + ref * u, &g);
+      const double slope = std::max(g.dot(u), 1e-300);
+      const double tol = 1e-12 * L + 64 * 2.2e-16 * L * L / slope;
+      ASSERT_NEAR(s, ref, tol) << "body with " << P.n << " planes, k = " << P.k << ", point " << k;
+      worst = std::max(worst, std::abs(s - ref) / L);
+      ++checked;
+      if (ref < 1e-6 * L) ++shallow;
+    }
+  }
+  std::cout << "line roots: " << checked << " checked (" << shallow << " within 1e-6 of the size, "
+            << in_plane << " in a face's plane), worst |s - bisection| = " << worst << " of the size\n";
+  EXPECT_GT(checked, 5000);
+  EXPECT_GT(shallow, 200);
+  // A point outside: no root to find.
+  EXPECT_EQ(pairs::potential_line_root(bodies[0], c + Vec3(3 * bodies[0].bound, 0, 0), Vec3::UnitX()), 0.0);
+}
+
 }  // namespace
 }  // namespace ss

@@ -61,36 +61,80 @@ WorldPotential sphere_potential(const Vec3& c, double r) {
 }
 
 double potential_line_root(const WorldPotential& P, const Vec3& x0, const Vec3& u) {
-  Vec3 g0;
-  const double f0 = P.eval(x0, &g0);
-  return potential_line_root(P, x0, u, f0, g0);
-}
-
-double potential_line_root(const WorldPotential& P, const Vec3& x0, const Vec3& u, double f0,
-                           const Vec3& g0) {
-  double s = (x0 - P.centre).norm() + P.bound;
-  Vec3 g;
-  // Start: the tangent step from x0, -f(x0) / (g(x0) . u), which lands on or outside the surface
-  // because f is convex (f(x0 + s u) >= f(x0) + s g . u = 0); for a shallow contact it is already
-  // within round-off of the root. Otherwise the far side of the bounding sphere.
-  const double slope0 = g0.dot(u);
-  if (f0 < 0 && slope0 > 0) s = std::min(s, -f0 / slope0);
-  double f = P.eval(x0 + s * u, &g);
-  for (int i = 0; f < 0 && i < 60; ++i) {  // only if the bound was not enclosing
-    s *= 2.0;
-    f = P.eval(x0 + s * u, &g);
+  // Along the line f is convex and piecewise quadratic in s:
+  //   phi(s) = (1 - k) [sum_i <a_i + s b_i>^2 - r^2] + k [|u|^2 s^2 + 2 (dy . u) s + |dy|^2 - R^2],
+  //   a_i = n_i . x0 - d_i,  b_i = n_i . u,  dy = x0 - o.
+  // Plane i's term switches on or off where a_i + s b_i changes sign, at t_i = -a_i / b_i. With
+  // phi(0) < 0 the root s > 0 is unique: the switch points are walked in increasing order until
+  // phi is >= 0 at one, and the root is that of the quadratic of the piece before it. One pass
+  // over the planes instead of a Newton iteration's evaluation per step.
+  const double k = P.k, w = 1.0 - k;
+  const Vec3 dy = x0 - P.o;
+  const double q2 = k * u.squaredNorm(), q1 = 2.0 * k * dy.dot(u),
+               q0 = k * (dy.squaredNorm() - P.R * P.R) - w * P.r * P.r;
+  double a[kMaxPotentialPlanes], b[kMaxPotentialPlanes], t[kMaxPotentialPlanes];
+  int at[kMaxPotentialPlanes];
+  double A = q2, B = q1, C = q0;  // the piece just after s = 0
+  int nt = 0;
+  for (int i = 0; i < P.n; ++i) {
+    a[i] = P.nrm[i].dot(x0) - P.d[i];
+    b[i] = P.nrm[i].dot(u);
+    if (a[i] > 0 || (a[i] == 0 && b[i] > 0)) {
+      A += w * b[i] * b[i];
+      B += 2.0 * w * a[i] * b[i];
+      C += w * a[i] * a[i];
+    }
+    if ((a[i] > 0 && b[i] < 0) || (a[i] < 0 && b[i] > 0)) {  // switches at some s > 0
+      const double ti = -a[i] / b[i];
+      int j = nt++;
+      for (; j > 0 && t[j - 1] > ti; --j) {
+        t[j] = t[j - 1];
+        at[j] = at[j - 1];
+      }
+      t[j] = ti;
+      at[j] = i;
+    }
   }
-  // Newton from outside on the convex restriction: monotone toward the root.
-  for (int it = 0; it < 100; ++it) {
-    const double fp = g.dot(u);
-    if (!(fp > 0)) break;
-    const double ds = f / fp;
-    s -= ds;
-    if (std::abs(ds) <= 1e-15 * (s + P.bound)) break;  // converged: f at s is not needed
-    f = P.eval(x0 + s * u, &g);
-    if (f <= 0) break;
+  if (!(C < 0)) return 0.0;  // x0 is not inside
+  double lo = 0, hi = -1;    // hi < 0: the last piece, unbounded
+  for (int j = 0; j < nt; ++j) {
+    const double s = t[j];
+    if ((A * s + B) * s + C >= 0) {
+      hi = s;
+      break;
+    }
+    const int i = at[j];
+    const double sg = b[i] > 0 ? w : -w;  // b_i > 0: the term switches on; b_i < 0: off
+    A += sg * b[i] * b[i];
+    B += sg * 2.0 * a[i] * b[i];
+    C += sg * a[i] * a[i];
+    lo = s;
   }
-  return std::max(s, 0.0);
+  // The piece's coefficients again from its own active planes (no sums of switched-off terms).
+  // Any s inside the piece has its active planes: beyond the last switch point, any s > lo.
+  const double mid = hi >= 0 ? 0.5 * (lo + hi) : (lo > 0 ? 2.0 * lo : 1.0);
+  A = q2;
+  B = q1;
+  C = q0;
+  for (int i = 0; i < P.n; ++i) {
+    if (a[i] + mid * b[i] > 0) {
+      A += w * b[i] * b[i];
+      B += 2.0 * w * a[i] * b[i];
+      C += w * a[i] * a[i];
+    }
+  }
+  // The larger root of A s^2 + B s + C, in the form without cancellation for the sign of B, kept
+  // within the piece against rounding.
+  double s;
+  if (A > 0) {
+    const double sq = std::sqrt(std::max(B * B - 4.0 * A * C, 0.0));
+    s = B < 0 ? (sq - B) / (2.0 * A) : (B + sq > 0 ? -2.0 * C / (B + sq) : 0.0);
+  } else {
+    s = B > 0 ? -C / B : lo;
+  }
+  s = std::max(s, lo);
+  if (hi >= 0) s = std::min(s, hi);
+  return s;
 }
 
 namespace {
@@ -456,8 +500,8 @@ bool potential_pair(const WorldPotential& A, const WorldPotential& B, ContactGeo
     n = dc;
   if (!(n.norm() > 0)) n = Vec3::UnitZ();
   n.normalize();
-  const double sB = potential_line_root(B, x, n, in.fB, in.gB);
-  const double sA = potential_line_root(A, x, -n, in.fA, in.gA);
+  const double sB = potential_line_root(B, x, n);
+  const double sA = potential_line_root(A, x, -n);
   g.normal = n;
   g.overlap = sA + sB;
   g.point = x + n * (0.5 * (sB - sA));
@@ -750,7 +794,7 @@ bool edge_contact(const WorldPotential& A, const Vec3& q, const Vec3& fallback_n
   if (!(fq < 0)) return false;
   const double gn = grad.norm();
   const Vec3 n = gn > 1e-12 * L ? Vec3(-grad / gn) : fallback_n;
-  const double delta = potential_line_root(A, q, -n, fq, grad);
+  const double delta = potential_line_root(A, q, -n);
   if (!(delta > 0)) return false;
   g.normal = n;
   g.overlap = delta;

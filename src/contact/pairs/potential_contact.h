@@ -109,11 +109,9 @@ struct WallWarm {
 bool potential_wall(const WorldPotential& A, const Wall& w, ContactGeom& g, WallWarm& warm,
                     PotentialStats& st);
 
-/// Distance s > 0 from x0 (inside P) to P's surface along the unit direction u.
+/// Distance s > 0 from x0 (inside P) to P's surface along the direction u (0 when x0 is not
+/// inside), in closed form: f is piecewise quadratic along a line.
 double potential_line_root(const WorldPotential& P, const Vec3& x0, const Vec3& u);
-/// The same with f(x0) and grad f(x0) already known (a contact solve has them at x*).
-double potential_line_root(const WorldPotential& P, const Vec3& x0, const Vec3& u, double f0,
-                           const Vec3& g0);
 
 }  // namespace ss::pairs
 
