@@ -12,8 +12,8 @@
 //
 // Normal: n = (g_B/|g_B| - g_A/|g_A|) normalised at x* (from B to A; at the optimum the two
 // gradients are antiparallel). Overlap: along the line x* + s n, B's surface at s_B > 0 and A's
-// at -s_A (Newton from outside on the convex restriction): delta = s_A + s_B, contact point in the
-// middle of the overlap x* + n (s_B - s_A) / 2.
+// at -s_A (in closed form: f is piecewise quadratic along a line): delta = s_A + s_B, contact
+// point in the middle of the overlap x* + n (s_B - s_A) / 2.
 //
 // Walls are zero-thickness surfaces: q* = argmin f_A over the wall (projected Newton on the
 // wall's parameters: panel rectangle, disk and its rim, cylinder shell with its end circles),
