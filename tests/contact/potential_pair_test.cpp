@@ -44,6 +44,13 @@ constexpr double d = 0.5, r = 0.1;  // cube: faces at 0.6
 
 Mat3 rot(double angle, const Vec3& axis) { return Eigen::AngleAxisd(angle, axis.normalized()).toRotationMatrix(); }
 
+/// A random unit vector: a point of the unit ball (rejection), normalised.
+Vec3 random_unit(std::mt19937_64& rng, std::uniform_real_distribution<double>& U) {
+  Vec3 v;
+  do v = Vec3(U(rng), U(rng), U(rng)); while (v.squaredNorm() > 1 || v.squaredNorm() < 1e-4);
+  return v.normalized();
+}
+
 // k = 1 potentials are spheres: overlap, normal, point and R* of the sphere kernel; a plane set
 // that is never active (offsets beyond the sphere) with k = 0.5 is a sphere of radius
 // sqrt(R^2 + (1 - k) r^2 / k).
@@ -276,11 +283,7 @@ TEST(PotentialPair, LooserSolveToleranceKeepsTheContact) {
   const double L = fine.bound_radius;
   std::mt19937_64 rng(41);
   std::uniform_real_distribution<double> U(-1, 1);
-  auto unit = [&] {
-    Vec3 v;
-    do v = Vec3(U(rng), U(rng), U(rng)); while (v.squaredNorm() > 1 || v.squaredNorm() < 1e-4);
-    return Vec3(v.normalized());
-  };
+  auto unit = [&] { return random_unit(rng, U); };
   auto rotation = [&](double angle) { return Mat3(Eigen::AngleAxisd(angle, unit())); };
   double worst_overlap = 0, worst_normal = 0, worst_point = 0;
   int both = 0;
@@ -414,11 +417,7 @@ TEST(PotentialPair, LineRootAgainstBisection) {
   const PotentialGeometry& tc = t.geometry.as<PotentialGeometry>();
   std::mt19937_64 rng(7);
   std::uniform_real_distribution<double> U(-1, 1);
-  auto unit = [&] {
-    Vec3 v;
-    do v = Vec3(U(rng), U(rng), U(rng)); while (v.squaredNorm() > 1 || v.squaredNorm() < 1e-4);
-    return Vec3(v.normalized());
-  };
+  auto unit = [&] { return random_unit(rng, U); };
   auto bisect = [](const WorldPotential& P, const Vec3& x0, const Vec3& u) {
     double lo = 0, hi = (x0 - P.centre).norm() + P.bound;
     for (int i = 0; i < 200; ++i) {
