@@ -26,6 +26,9 @@ add_test(NAME scripts_device_meshes
                  $<TARGET_FILE:shapestudy>)
 set_tests_properties(scripts_device_meshes PROPERTIES ENVIRONMENT OMP_NUM_THREADS=1 TIMEOUT 600)
 
+add_test(NAME scripts_rest_fraction
+         COMMAND /usr/bin/python3 ${CMAKE_SOURCE_DIR}/tests/scripts/test_rest_fraction.py)
+
 find_program(SS_MPIRUN mpirun)
 add_test(NAME scripts_accuracy_front
          COMMAND /usr/bin/python3 ${CMAKE_SOURCE_DIR}/tests/scripts/test_accuracy_front.py
