@@ -240,11 +240,13 @@ def plot(rows, baseline, png, title):
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    fig, ax = plt.subplots(1, 2, figsize=(13, 5.2), layout="constrained")
+    fig, ax = plt.subplots(1, 2, figsize=(14, 5.6), layout="constrained")
+    # One colour per variation (tab20: up to 20 distinct), the same in both panels.
+    colour = [matplotlib.colormaps["tab20"](i % 20) for i in range(len(rows))]
     floor = 1e-9  # an exact answer (the clump against its own spheres) is drawn here
     pts = []
     for i, r in enumerate(rows):
-        c = f"C{i % 10}"
+        c = colour[i]
         x = r["wall_per_trial_s"]
         if not math.isfinite(x):
             continue
@@ -275,7 +277,7 @@ def plot(rows, baseline, png, title):
         if r["variation"] == baseline or not math.isfinite(r["aor_error_deg"]):
             continue
         ax[1].errorbar(r["wall_per_trial_s"], r["aor_error_deg"], yerr=r["aor_error_se_deg"],
-                       fmt="o", color=f"C{i % 10}", capsize=3, zorder=4, label=r["variation"])
+                       fmt="o", color=colour[i], capsize=3, zorder=4)
         pts.append((r["wall_per_trial_s"], r["aor_error_deg"]))
     if pts:
         front = pareto(pts)
@@ -287,10 +289,13 @@ def plot(rows, baseline, png, title):
     for a in ax:
         a.set_xscale("log")
         a.set_xlabel("wall time per device trial (s)")
-        a.legend(fontsize="x-small", loc="best")
         a.grid(True, which="both", alpha=0.25)
+    # The variations' colours (and the marks of both panels) in one legend beside the panels.
+    h0, l0 = ax[0].get_legend_handles_labels()
+    h1, l1 = ax[1].get_legend_handles_labels()
+    fig.legend(h0 + h1, l0 + l1, loc="upper left", bbox_to_anchor=(1.0, 0.95), fontsize="x-small")
     fig.suptitle(title)
-    fig.savefig(png, dpi=120)
+    fig.savefig(png, dpi=120, bbox_inches="tight")
     plt.close(fig)
 
 
