@@ -67,6 +67,9 @@ def main():
     fr, names = frames(a.result)
     if fr[0][0] == 0.0:
         fr = fr[1:]
+    if len(fr) < 2:
+        fail(f"{a.result}: fewer than two frames after the start: write frames more often "
+             "(output.frame_interval)")
     L = lever_arm()
     # Per frame: live bodies and the live bodies slower than each speed.
     counts = []

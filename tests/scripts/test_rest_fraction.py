@@ -87,6 +87,11 @@ class RestFraction(unittest.TestCase):
         r = self.run_script(path)
         self.assertEqual(r.returncode, 2)
         self.assertIn("fewer than two frames", r.stderr)
+        start_only = self.tmp / "s.h5"
+        write(start_only, [(0.0, 0, [1], [[0, 0, 0]], [[0, 0, 0]]), (0.1, 0, [1], [[0, 0, 0]], [[0, 0, 0]])])
+        r = self.run_script(start_only)
+        self.assertEqual(r.returncode, 2)
+        self.assertIn("after the start", r.stderr)
         good = self.tmp / "g.h5"
         write(good, [(0.1, 0, [1], [[0, 0, 0]], [[0, 0, 0]]), (0.2, 0, [1], [[0, 0, 0]], [[0, 0, 0]])])
         for bad in ("fast", "0,1e-3", "-1e-3"):
