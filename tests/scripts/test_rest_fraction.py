@@ -94,8 +94,8 @@ class RestFraction(unittest.TestCase):
         self.assertIn("after the start", r.stderr)
         good = self.tmp / "g.h5"
         write(good, [(0.1, 0, [1], [[0, 0, 0]], [[0, 0, 0]]), (0.2, 0, [1], [[0, 0, 0]], [[0, 0, 0]])])
-        for bad in ("fast", "0,1e-3", "-1e-3"):
-            r = self.run_script(good, "--speeds", bad)
+        for bad in ("fast", "0,1e-3", "-1e-3", "1e-3,-1e-4"):
+            r = self.run_script(good, f"--speeds={bad}")
             self.assertEqual(r.returncode, 2, bad)
             self.assertIn("--speeds", r.stderr)
 
