@@ -110,17 +110,21 @@ double potential_line_root(const WorldPotential& P, const Vec3& x0, const Vec3& 
     C += sg * a[i] * a[i];
     lo = s;
   }
-  // The piece's coefficients again from its own active planes (no sums of switched-off terms).
-  // Any s inside the piece has its active planes: beyond the last switch point, any s > lo.
-  const double mid = hi >= 0 ? 0.5 * (lo + hi) : (lo > 0 ? 2.0 * lo : 1.0);
-  A = q2;
-  B = q1;
-  C = q0;
-  for (int i = 0; i < P.n; ++i) {
-    if (a[i] + mid * b[i] > 0) {
-      A += w * b[i] * b[i];
-      B += 2.0 * w * a[i] * b[i];
-      C += w * a[i] * a[i];
+  // Past a switch point (lo > 0) the piece's coefficients are summed again from its own active
+  // planes, so that no switched-off term is left as a rounding residue; any s inside the piece
+  // has its active planes (beyond the last switch point, any s > lo). In the first piece (most
+  // contacts) the sums above already are exactly those.
+  if (lo > 0) {
+    const double mid = hi >= 0 ? 0.5 * (lo + hi) : 2.0 * lo;
+    A = q2;
+    B = q1;
+    C = q0;
+    for (int i = 0; i < P.n; ++i) {
+      if (a[i] + mid * b[i] > 0) {
+        A += w * b[i] * b[i];
+        B += 2.0 * w * a[i] * b[i];
+        C += w * a[i] * a[i];
+      }
     }
   }
   // The larger root of A s^2 + B s + C, in the form without cancellation for the sign of B, kept
