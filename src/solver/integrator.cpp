@@ -166,6 +166,48 @@ void gather_contact_forces(World& w) {
   }
 }
 
+namespace {
+
+// One set's rows added to the sums of both bodies of each touching row, in row order.
+void scatter_set(const ContactSet& S, const std::vector<std::uint32_t>& elem_body, BodyArrays& B,
+                 bool wall_set) {
+  const std::uint8_t* const touching = S.touching.data();
+  const Vec3* const force = S.force.data();
+  const ContactGeom* const geom = S.geom.data();
+  const Vec3* const couple = S.has_couple ? S.couple.data() : nullptr;
+  const std::uint32_t* const ea = S.a.data();
+  const std::uint32_t* const eb = S.b.data();
+  const std::uint32_t* const body = elem_body.data();
+  const Vec3* const x = B.x.data();
+  Vec3* const f = B.f.data();
+  Vec3* const t = B.t.data();
+  const std::size_t n = S.size();
+  for (std::size_t p = 0; p < n; ++p) {
+    if (!touching[p]) continue;
+    const Vec3& F = force[p];
+    const Vec3& P = geom[p].point;
+    const std::uint32_t ia = body[ea[p]];
+    f[ia] += F;
+    t[ia] += (P - x[ia]).cross(F);
+    if (couple) t[ia] += couple[p];
+    if (wall_set) continue;
+    const std::uint32_t ib = body[eb[p]];
+    f[ib] -= F;
+    t[ib] -= (P - x[ib]).cross(F);
+    if (couple) t[ib] -= couple[p];
+  }
+}
+
+}  // namespace
+
+void scatter_contact_forces(World& w) {
+  BodyArrays& B = w.bodies;
+  std::fill(B.f.begin(), B.f.end(), Vec3::Zero());
+  std::fill(B.t.begin(), B.t.end(), Vec3::Zero());
+  if (w.pp.gather_offset.size() == B.size() + 1) scatter_set(w.pp, w.elems.body, B, false);
+  if (w.pw.gather_offset.size() == B.size() + 1) scatter_set(w.pw, w.elems.body, B, true);
+}
+
 BodyStepResult step_bodies(World& w, const BodyStepOptions& o, const std::vector<Vec3>* elem_ref,
                            const std::vector<double>* inv_allow2) {
   BodyArrays& B = w.bodies;
@@ -202,7 +244,12 @@ BodyStepResult step_bodies(World& w, const BodyStepOptions& o, const std::vector
         continue;
       }
       Vec3 f, t;
-      gather_body(w, i, pp_ok, pw_ok, f, t);
+      if (o.forces_summed) {
+        f = B.f[i];
+        t = B.t[i];
+      } else {
+        gather_body(w, i, pp_ok, pw_ok, f, t);
+      }
       if (gravity) f += B.mass[i] * o.gravity;
       if (damping) local_damping(f, t, B.v[i], B.w[i], o.global_damping);
       B.f[i] = f;

@@ -5,6 +5,7 @@
 // allowance, and with 1 and 2 threads.
 #include "contact/wall.h"
 #include "solver/broadphase.h"
+#include "solver/integrator.h"
 #include "solver/simulation.h"
 #include "solver/world.h"
 #include "support/levelset_util.h"
@@ -60,22 +61,24 @@ ss::ShapeTemplate dimer(double r, double rho) {
 
 constexpr double kR = 1e-3;
 
-/// 250 dimers (500 spheres) of two sizes at random positions and orientations in a box of side
-/// 20 r above a panel at z = 0 (the lowest ones within the skin of it), with random velocities.
-void random_cloud(ss::World& w, std::uint64_t seed) {
+/// n dimers (250: 500 spheres) of two sizes at random positions and orientations in a box of side
+/// 20 r (n / 250)^(1/3) above a panel at z = 0 (the lowest ones within the skin of it), with random
+/// velocities.
+void random_cloud(ss::World& w, std::uint64_t seed, int n = 250) {
   std::mt19937_64 rng(seed);
   std::uniform_real_distribution<double> U(0.0, 1.0);
+  const double side = 20 * kR * std::cbrt(n / 250.0);
   ss::Wall floor;
   floor.kind = ss::kWallPanel;
-  floor.origin = Vec3(10 * kR, 10 * kR, 0);
+  floor.origin = Vec3(side / 2, side / 2, 0);
   floor.normal = Vec3::UnitZ();
   floor.u = Vec3::UnitX();
   floor.v = Vec3::UnitY();
-  floor.half_u = floor.half_v = 15 * kR;
+  floor.half_u = floor.half_v = 0.75 * side;
   w.walls.push_back(floor);
   const auto t0 = w.add_template(dimer(kR, 2500)), t1 = w.add_template(dimer(0.6 * kR, 2500));
-  for (int i = 0; i < 250; ++i) {
-    const Vec3 x = 20 * kR * Vec3(U(rng), U(rng), U(rng)) + Vec3(0, 0, 0.9 * kR);
+  for (int i = 0; i < n; ++i) {
+    const Vec3 x = side * Vec3(U(rng), U(rng), U(rng)) + Vec3(0, 0, 0.9 * kR);
     Quat qr(U(rng) - 0.5, U(rng) - 0.5, U(rng) - 0.5, U(rng) - 0.5);
     qr.normalize();
     const Vec3 v = 0.05 * Vec3(U(rng) - 0.5, U(rng) - 0.5, U(rng) - 0.5);
@@ -571,11 +574,12 @@ TEST(BroadPhase, LooseAllowanceChangesRebuildsNotResults) {
   RecordProperty("rebuilds_plain", static_cast<int>(off.rebuilds));
 }
 
-/// Positions and orientations after 200 steps of the cloud falling on the panel under gravity.
-std::vector<double> falling_cloud_state(int threads) {
+/// Positions and orientations after 200 steps of a cloud of n dimers falling on the panel under
+/// gravity.
+std::vector<double> falling_cloud_state(int threads, int n = 250) {
   const Threads t(threads);
   ss::World w;
-  random_cloud(w, 21);
+  random_cloud(w, 21, n);
   w.dt = 2e-6;
   ss::PhysicsOptions o = options();
   o.gravity = Vec3(0, 0, -9.81);
@@ -605,6 +609,59 @@ TEST(BroadPhase, RunIsBitIdenticalWithOneAndTwoThreads) {
   EXPECT_EQ(std::memcmp(one.data(), two.data(), one.size() * sizeof(double)), 0);
   std::size_t differ = 0;
   for (std::size_t i = 0; i < one.size(); ++i) differ += one[i] != two[i];
+  EXPECT_EQ(differ, 0u);
+}
+
+// Above ss::kOmpMinBodies bodies two threads gather each body's contact sums from its list while
+// one thread sums them in one pass over the rows (scatter_contact_forces): the same bits still.
+TEST(BroadPhase, RunIsBitIdenticalWithOneAndTwoThreadsAboveTheParallelBodyCount) {
+  const int n = static_cast<int>(ss::kOmpMinBodies) + 88;
+  const std::vector<double> one = falling_cloud_state(1, n);
+  const std::vector<double> two = falling_cloud_state(2, n);
+  ASSERT_EQ(one.size(), two.size());
+  std::size_t differ = 0;
+  for (std::size_t i = 0; i < one.size(); ++i) differ += one[i] != two[i];
+  EXPECT_EQ(differ, 0u);
+}
+
+// The one-pass sum over the rows gives every body the same force and torque bits as its gather
+// list, with particle and wall contacts and a rolling couple on each touching row.
+TEST(BroadPhase, ScatteredContactSumsEqualTheGatheredOnes) {
+  const ss::test::OneThread one;
+  ss::World w;
+  random_cloud(w, 21);
+  w.dt = 2e-6;
+  ss::PhysicsOptions o = options();
+  o.law.rolling = "constant_torque";
+  o.particle_particle.mu_r = 0.1;
+  o.particle_wall = o.particle_particle;
+  o.gravity = Vec3(0, 0, -9.81);
+  ss::Simulation sim(w, o);
+  for (int k = 0; k < 50; ++k) sim.step();
+  sim.refresh_forces();
+  ASSERT_TRUE(w.pp.has_couple);
+  std::size_t pp_touch = 0, pw_touch = 0, couples = 0;
+  for (std::size_t p = 0; p < w.pp.size(); ++p) {
+    pp_touch += w.pp.touching[p];
+    couples += w.pp.touching[p] && w.pp.couple[p].norm() > 0;
+  }
+  for (std::size_t p = 0; p < w.pw.size(); ++p) pw_touch += w.pw.touching[p];
+  ASSERT_GT(pp_touch, 20u);
+  ASSERT_GE(pw_touch, 2u);
+  ASSERT_GT(couples, 20u);
+  ss::gather_contact_forces(w);
+  const std::vector<Vec3> fg = w.bodies.f, tg = w.bodies.t;
+  for (auto& f : w.bodies.f) f = Vec3::Constant(1.0);  // stale values must not leak in
+  ss::scatter_contact_forces(w);
+  std::size_t differ = 0, nonzero = 0;
+  for (std::size_t i = 0; i < w.bodies.size(); ++i) {
+    if (!w.bodies.alive[i]) continue;
+    nonzero += fg[i].norm() > 0;
+    for (int c = 0; c < 3; ++c)
+      differ += std::memcmp(&fg[i][c], &w.bodies.f[i][c], sizeof(double)) != 0 ||
+                std::memcmp(&tg[i][c], &w.bodies.t[i][c], sizeof(double)) != 0;
+  }
+  EXPECT_GT(nonzero, 40u);
   EXPECT_EQ(differ, 0u);
 }
 
