@@ -147,5 +147,31 @@ TEST(PotentialWall, CubeInAndOutsideTheCylinderAndOnADiskRim) {
   EXPECT_FALSE(wall(test::cube(d, r, 0, Vec3(0.3 + 0.011 + d, d, d)), dk, g));
 }
 
+// The wall minimum on the shell runs Newton from the last step's point q* (its angle is the
+// parameter's origin): from a stale q* up to nearly half a turn away (the rational parameter
+// tan(phi / 2) at 14) it ends on the contact of a cold start, inside and outside the cylinder.
+TEST(PotentialWall, CylinderContactIsTheSameFromAStaleWarmStart) {
+  const Wall w = cylinder();
+  const double d = 0.05, r = 0.01;
+  const Mat3 R = Eigen::AngleAxisd(0.4, Vec3(1, 2, 3).normalized()).toRotationMatrix();
+  for (const Vec3& rel : {Vec3(0.45, 0.03, 0.1), Vec3(-0.05, 0.545, 0.15)}) {
+    const pairs::WorldPotential A = test::cube(d, r, 0.3, w.origin + rel, R);
+    ContactGeom cold;
+    ASSERT_TRUE(wall(A, w, cold)) << rel.transpose();
+    for (const double phi : {0.3, -1.2, 2.0, -2.9, 3.0}) {
+      const Vec3 q = w.origin + Eigen::AngleAxisd(phi, w.normal) * (cold.point - w.origin);
+      pairs::WallWarm warm;
+      warm.q = q;
+      warm.valid = true;
+      pairs::PotentialStats st;
+      ContactGeom g;
+      ASSERT_TRUE(pairs::potential_wall(A, w, g, warm, st)) << phi;
+      EXPECT_NEAR(g.overlap, cold.overlap, 1e-10) << phi;
+      expect_vec_near(g.normal, cold.normal, 1e-8);
+      expect_vec_near(g.point, cold.point, 1e-9);
+    }
+  }
+}
+
 }  // namespace
 }  // namespace ss

@@ -516,15 +516,21 @@ bool potential_pair(const WorldPotential& A, const WorldPotential& B, ContactGeo
 namespace {
 
 /// A map from 2 wall parameters to a world point, with its Jacobian and the curvature term.
+/// Plane: p = the coordinates along e1 and e2. Cylinder (radius r about `axis` through o):
+/// p = (t, z), the point o + z axis + r u(t) with u(t) = ((1 - t^2) e1 + 2 t e2) / (1 + t^2),
+/// the unit circle through e1 (t = 0) in the rational (stereographic) parameter t = tan(phi / 2)
+/// of the angle phi from e1: no sine or cosine per point, and e1 is put through the start point
+/// so that t stays small while the minimum moves little.
 struct WallMap {
   enum Kind { kPlane, kCylinder } kind = kPlane;
   Vec3 o, e1, e2, axis;
   double radius = 0;
   double lo[2] = {-1e300, -1e300}, hi[2] = {1e300, 1e300};
-  /// A point of the map with the cosine and sine of its angle (cylinder), made once per point.
+  /// A point of the map with, on a cylinder, the circle's coordinates c, s of u(t) and
+  /// h = 1 / (1 + t^2), made once per point.
   struct At {
     Vec3 x;
-    double c = 1, s = 0;
+    double c = 1, s = 0, h = 1, t = 0;
   };
   At at(const double* p) const {
     At a;
@@ -532,8 +538,11 @@ struct WallMap {
       a.x = o + p[0] * e1 + p[1] * e2;
       return a;
     }
-    a.c = std::cos(p[0]);
-    a.s = std::sin(p[0]);
+    const double t = p[0], t2 = t * t;
+    a.t = t;
+    a.h = 1.0 / (1.0 + t2);
+    a.c = (1.0 - t2) * a.h;
+    a.s = 2.0 * t * a.h;
     a.x = o + p[1] * axis + radius * (a.c * e1 + a.s * e2);
     return a;
   }
@@ -545,10 +554,21 @@ struct WallMap {
       c00 = 0;
       return;
     }
-    const double c = a.c, s = a.s;
-    j0 = radius * (-s * e1 + c * e2);
+    // u = c e1 + s e2: dc/dt = -4 t h^2, ds/dt = 2 (1 - t^2) h^2, d2c/dt2 = (12 t^2 - 4) h^3,
+    // d2s/dt2 = 4 t (t^2 - 3) h^3.
+    const double t = a.t, t2 = t * t, h = a.h, h2 = h * h, h3 = h2 * h;
+    j0 = radius * ((-4.0 * t * h2) * e1 + (2.0 * (1.0 - t2) * h2) * e2);
     j1 = axis;
-    c00 = -radius * (c * e1 + s * e2).dot(g);
+    c00 = radius * (((12.0 * t2 - 4.0) * h3) * e1 + (4.0 * t * (t2 - 3.0) * h3) * e2).dot(g);
+  }
+  /// Makes e1 the radial direction of the world point y (e2 = axis x e1; `fallback` when y is on
+  /// the axis) so that y's angle is t = 0.
+  void put_e1_through(const Vec3& y, const Vec3& fallback) {
+    const Vec3 rel = y - o;
+    const Vec3 radial = rel - axis * axis.dot(rel);
+    const double rn = radial.norm();
+    e1 = rn > 1e-14 * radius ? Vec3(radial / rn) : fallback;
+    e2 = axis.cross(e1);
   }
 };
 
@@ -1017,12 +1037,11 @@ bool potential_wall(const WorldPotential& A, const Wall& w, ContactGeom& g, Wall
       WallMap rim;
       rim.kind = WallMap::kCylinder;
       rim.o = w.origin;
-      rim.e1 = m.e1;
-      rim.e2 = m.e2;
       rim.axis = w.normal;
       rim.radius = w.radius;
+      rim.put_e1_through(p, m.e1);
       rim.lo[1] = rim.hi[1] = 0;
-      double pr[2] = {std::atan2(pp[1], pp[0]), 0};
+      double pr[2] = {0, 0};
       q = wall_min(A, rim, pr, L, st.iterations, eps, rim.x(pr));
     }
     warm.q = q;
@@ -1036,12 +1055,11 @@ bool potential_wall(const WorldPotential& A, const Wall& w, ContactGeom& g, Wall
   m.kind = WallMap::kCylinder;
   m.o = w.origin;
   m.axis = w.normal;
-  m.e1 = (w.u - w.normal * w.normal.dot(w.u)).normalized();
-  m.e2 = w.normal.cross(m.e1);
   m.radius = w.radius;
+  m.put_e1_through(start, (w.u - w.normal * w.normal.dot(w.u)).normalized());
   m.lo[1] = w.axial_min;
   m.hi[1] = w.axial_max;
-  double p[2] = {std::atan2(rel.dot(m.e2), rel.dot(m.e1)), rel.dot(w.normal)};
+  double p[2] = {0, rel.dot(w.normal)};
   // Tie-break reference: the wall point nearest the centre (a flat face along the axis touches
   // the shell along a whole segment).
   const Vec3 cref = wall_closest_point(w, A.centre);
