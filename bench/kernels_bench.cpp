@@ -77,6 +77,18 @@ void BM_GatherForces(benchmark::State& st) {
   st.SetItemsProcessed(st.iterations() * static_cast<std::int64_t>(p.w.bodies.size()));
 }
 
+// The one-thread form of the same sums: one pass over the rows (the same bits, see
+// scatter_contact_forces); the thread argument is ignored.
+void BM_ScatterForces(benchmark::State& st) {
+  set_threads(st);
+  Packing p(static_cast<int>(st.range(0)));
+  for (auto _ : st) {
+    ss::scatter_contact_forces(p.w);
+    benchmark::ClobberMemory();
+  }
+  st.SetItemsProcessed(st.iterations() * static_cast<std::int64_t>(p.w.bodies.size()));
+}
+
 void BM_Integrate(benchmark::State& st) {
   set_threads(st);
   Packing p(static_cast<int>(st.range(0)));
@@ -203,6 +215,7 @@ BENCHMARK(BM_NarrowPotentialCold) SS_ARGS;
 BENCHMARK(BM_LawLinearSpring) SS_ARGS;
 BENCHMARK(BM_BroadPhaseRebuild) SS_ARGS;
 BENCHMARK(BM_GatherForces) SS_ARGS;
+BENCHMARK(BM_ScatterForces)->Args({14, 1})->Unit(benchmark::kMicrosecond);
 BENCHMARK(BM_Integrate) SS_ARGS;
 BENCHMARK(BM_FullStep) SS_ARGS;
 BENCHMARK(BM_NarrowLevelSet)
