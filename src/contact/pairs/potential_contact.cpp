@@ -563,13 +563,18 @@ struct WallMap {
   }
   /// Makes e1 the radial direction of the world point y (e2 = axis x e1; `fallback` when y is on
   /// the axis) so that y's angle is t = 0.
+  /// t is kept within +-kMaxT (phi within 2e-4 rad of the far side): t^2 stays finite whatever
+  /// step Newton proposes, where an angle would just wrap round.
   void put_e1_through(const Vec3& y, const Vec3& fallback) {
     const Vec3 rel = y - o;
     const Vec3 radial = rel - axis * axis.dot(rel);
     const double rn = radial.norm();
     e1 = rn > 1e-14 * radius ? Vec3(radial / rn) : fallback;
     e2 = axis.cross(e1);
+    lo[0] = -kMaxT;
+    hi[0] = kMaxT;
   }
+  static constexpr double kMaxT = 1e4;
 };
 
 /// Projected Newton for min f_A(map(p)) + (eps / 2) |map(p) - xref|^2 within the parameter box;
