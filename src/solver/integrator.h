@@ -34,11 +34,13 @@ struct BodyStepOptions {
 /// of each set in row order. A body's gather list holds its rows in row order, particle set
 /// first, so each body gets the same terms in the same order as from the gather: the same bits.
 /// The rows are read once and in order instead of twice and scattered (a row's B side sits
-/// among other bodies' rows), but every row writes to two bodies' sums: one thread only.
+/// among other bodies' rows), but every row writes to two bodies' sums: serial only (the
+/// simulation uses it wherever step_bodies would run on one thread).
 void scatter_contact_forces(World& w);
 
 /// The whole per-body part of a step in one pass (one parallel region): gather the contact
-/// forces, add gravity and damping, integrate, place the elements. The arithmetic is that of
+/// forces (or take them from B.f and B.t with forces_summed), add gravity and damping,
+/// integrate, place the elements. The arithmetic is that of
 /// gather_contact_forces + gravity + damping + integrate_bodies in sequence (bit-identical).
 /// With `elem_ref` (the broad phase's reference positions, same size as the elements) and
 /// `inv_allow2` (1 / allowance^2 per element, same size) it returns the largest of

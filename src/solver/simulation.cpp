@@ -256,8 +256,9 @@ void Simulation::step() {
   const auto t1 = clock::now();
   contact_phase();
   const auto t2 = clock::now();
-  // On one thread the contact sums come from one pass over the rows (the same bits as the
-  // gather step_bodies does per body on several threads, and cheaper: rows read in order).
+  // Where the body pass runs serially (one thread, or too few bodies for a team) the contact
+  // sums come from one pass over the rows: the same bits as the gather step_bodies does per body
+  // in parallel, and cheaper, the rows being read in order.
   BodyStepOptions bo = body_opt_;
   bo.forces_summed = omp_get_max_threads() == 1 ||
                      static_cast<long>(w_.bodies.size()) <= kOmpMinBodies;

@@ -600,8 +600,9 @@ std::vector<double> falling_cloud_state(int threads, int n = 250) {
   return out;
 }
 
-// Determinism: every reduction is in a fixed order (per-body gather lists, candidate lists
+// Determinism: every reduction is in a fixed order (per-body sums in row order, candidate lists
 // concatenated by thread ranges in element order), so 1 and 2 threads give bit-identical results.
+// (250 bodies: the body pass is serial on both counts; the next test takes it parallel.)
 TEST(BroadPhase, RunIsBitIdenticalWithOneAndTwoThreads) {
   const std::vector<double> one = falling_cloud_state(1);
   const std::vector<double> two = falling_cloud_state(2);
@@ -619,6 +620,7 @@ TEST(BroadPhase, RunIsBitIdenticalWithOneAndTwoThreadsAboveTheParallelBodyCount)
   const std::vector<double> one = falling_cloud_state(1, n);
   const std::vector<double> two = falling_cloud_state(2, n);
   ASSERT_EQ(one.size(), two.size());
+  EXPECT_EQ(std::memcmp(one.data(), two.data(), one.size() * sizeof(double)), 0);
   std::size_t differ = 0;
   for (std::size_t i = 0; i < one.size(); ++i) differ += one[i] != two[i];
   EXPECT_EQ(differ, 0u);
@@ -638,6 +640,8 @@ TEST(BroadPhase, ScatteredContactSumsEqualTheGatheredOnes) {
   o.gravity = Vec3(0, 0, -9.81);
   ss::Simulation sim(w, o);
   for (int k = 0; k < 50; ++k) sim.step();
+  // The narrow phase and the law again at the current poses: forces, couples and touching flags
+  // of one state, which both sums then read.
   sim.refresh_forces();
   ASSERT_TRUE(w.pp.has_couple);
   std::size_t pp_touch = 0, pw_touch = 0, couples = 0;
@@ -649,9 +653,23 @@ TEST(BroadPhase, ScatteredContactSumsEqualTheGatheredOnes) {
   ASSERT_GT(pp_touch, 20u);
   ASSERT_GE(pw_touch, 2u);
   ASSERT_GT(couples, 20u);
+  // Some body touches both the wall and another body: its sum mixes the two sets, so the order
+  // of the sets matters (a wall pass first fails this test).
+  std::vector<int> pp_rows(w.bodies.size(), 0), pw_rows(w.bodies.size(), 0);
+  for (std::size_t p = 0; p < w.pp.size(); ++p)
+    if (w.pp.touching[p]) {
+      ++pp_rows[w.elems.body[w.pp.a[p]]];
+      ++pp_rows[w.elems.body[w.pp.b[p]]];
+    }
+  for (std::size_t p = 0; p < w.pw.size(); ++p)
+    if (w.pw.touching[p]) ++pw_rows[w.elems.body[w.pw.a[p]]];
+  std::size_t mixed = 0;
+  for (std::size_t i = 0; i < w.bodies.size(); ++i) mixed += pp_rows[i] >= 1 && pw_rows[i] >= 1;
+  ASSERT_GE(mixed, 1u);
   ss::gather_contact_forces(w);
   const std::vector<Vec3> fg = w.bodies.f, tg = w.bodies.t;
   for (auto& f : w.bodies.f) f = Vec3::Constant(1.0);  // stale values must not leak in
+  for (auto& t : w.bodies.t) t = Vec3::Constant(1.0);
   ss::scatter_contact_forces(w);
   std::size_t differ = 0, nonzero = 0;
   for (std::size_t i = 0; i < w.bodies.size(); ++i) {

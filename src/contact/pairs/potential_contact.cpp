@@ -563,8 +563,14 @@ struct WallMap {
   }
   /// Makes e1 the radial direction of the world point y (e2 = axis x e1; `fallback` when y is on
   /// the axis) so that y's angle is t = 0.
-  /// t is kept within +-kMaxT (phi within 2e-4 rad of the far side): t^2 stays finite whatever
-  /// step Newton proposes, where an angle would just wrap round.
+  /// t is kept within +-kMaxT (phi up to 2e-4 rad short of the far side): t^2 stays finite
+  /// whatever step Newton proposes. Unlike an angle, t cannot wrap through the far side: a
+  /// minimum just past it would end on the bound, and far from t = 0 the map's second
+  /// derivative shrinks as (1 + t^2)^-2 (slow steps). Both need a start nearly opposite the
+  /// contact; the start is the last step's q* or the radial direction of the particle's centre,
+  /// within the particle's size of the contact, which is small against the cylinder. When the
+  /// centre is on the axis, `fallback` (and so the shell's fallback normal) is that start's
+  /// direction.
   void put_e1_through(const Vec3& y, const Vec3& fallback) {
     const Vec3 rel = y - o;
     const Vec3 radial = rel - axis * axis.dot(rel);
