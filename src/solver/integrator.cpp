@@ -1,5 +1,7 @@
 #include "solver/integrator.h"
 
+#include <omp.h>
+
 #include <algorithm>
 #include <cmath>
 
@@ -223,6 +225,10 @@ BodyStepResult step_bodies(World& w, const BodyStepOptions& o, const std::vector
   const double* ia2 = with_ref ? inv_allow2->data() : nullptr;
   const auto n = static_cast<std::ptrdiff_t>(B.size());
   const std::ptrdiff_t n_chunks = (n + kBodyChunk - 1) / kBodyChunk;
+  // A serial pass takes the contact sums from one pass over the rows (the same bits as the
+  // per-body gather a parallel pass needs, read in order); the same test decides both.
+  const bool parallel = n > kOmpMinBodies && omp_get_max_threads() > 1;
+  if (!parallel) scatter_contact_forces(w);
   double disp2 = 0, speed = 0;
   int bad = 0;
   const ShapeTemplate* tmpl = w.templates.data();
@@ -232,7 +238,7 @@ BodyStepResult step_bodies(World& w, const BodyStepOptions& o, const std::vector
   // the long dependent chain of one body (norm, sin, cos, normalisation) overlaps the next one's
   // instead of waiting for it.
 #pragma omp parallel for schedule(dynamic, 1) reduction(max : disp2, speed) reduction(| : bad) \
-    if (n > kOmpMinBodies)
+    if (parallel)
   for (std::ptrdiff_t c = 0; c < n_chunks; ++c) {
     const std::size_t i0 = static_cast<std::size_t>(c) * kBodyChunk;
     const std::size_t i1 = std::min(static_cast<std::size_t>(n), i0 + kBodyChunk);
@@ -244,7 +250,7 @@ BodyStepResult step_bodies(World& w, const BodyStepOptions& o, const std::vector
         continue;
       }
       Vec3 f, t;
-      if (o.forces_summed) {
+      if (!parallel) {
         f = B.f[i];
         t = B.t[i];
       } else {

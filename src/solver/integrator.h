@@ -25,22 +25,19 @@ void gather_contact_forces(World& w);
 struct BodyStepOptions {
   Vec3 gravity = Vec3::Zero();  ///< applied at the centre of mass (zero: off)
   double global_damping = 0;    ///< Cundall's local damping coefficient (0: off)
-  /// B.f and B.t already hold each body's contact sums (scatter_contact_forces): step_bodies
-  /// reads them instead of gathering.
-  bool forces_summed = false;
 };
 
 /// The contact sums of every body into B.f and B.t (dead bodies' too) by one pass over the rows
 /// of each set in row order. A body's gather list holds its rows in row order, particle set
 /// first, so each body gets the same terms in the same order as from the gather: the same bits.
 /// The rows are read once and in order instead of twice and scattered (a row's B side sits
-/// among other bodies' rows), but every row writes to two bodies' sums: serial only (the
-/// simulation uses it wherever step_bodies would run on one thread).
+/// among other bodies' rows), but every row writes to two bodies' sums: serial only
+/// (step_bodies uses it wherever it runs on one thread).
 void scatter_contact_forces(World& w);
 
 /// The whole per-body part of a step in one pass (one parallel region): gather the contact
-/// forces (or take them from B.f and B.t with forces_summed), add gravity and damping,
-/// integrate, place the elements. The arithmetic is that of
+/// forces (run serially, at most kOmpMinBodies bodies or one thread: scatter_contact_forces
+/// first), add gravity and damping, integrate, place the elements. The arithmetic is that of
 /// gather_contact_forces + gravity + damping + integrate_bodies in sequence (bit-identical).
 /// With `elem_ref` (the broad phase's reference positions, same size as the elements) and
 /// `inv_allow2` (1 / allowance^2 per element, same size) it returns the largest of

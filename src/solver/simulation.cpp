@@ -256,14 +256,7 @@ void Simulation::step() {
   const auto t1 = clock::now();
   contact_phase();
   const auto t2 = clock::now();
-  // Where the body pass runs serially (one thread, or too few bodies for a team) the contact
-  // sums come from one pass over the rows: the same bits as the gather step_bodies does per body
-  // in parallel, and cheaper, the rows being read in order.
-  BodyStepOptions bo = body_opt_;
-  bo.forces_summed = omp_get_max_threads() == 1 ||
-                     static_cast<long>(w_.bodies.size()) <= kOmpMinBodies;
-  if (bo.forces_summed) scatter_contact_forces(w_);
-  const BodyStepResult br = step_bodies(w_, bo, &bp_.elem_ref(), &bp_.elem_inv_allow2());
+  const BodyStepResult br = step_bodies(w_, body_opt_, &bp_.elem_ref(), &bp_.elem_inv_allow2());
   // A non-finite state stops here, before the broad phase would grid it.
   if (!br.finite) {
     w_.time += w_.dt;

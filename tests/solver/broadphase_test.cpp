@@ -603,9 +603,8 @@ std::vector<double> falling_cloud_state(int threads, int n = 250) {
 // Determinism: every reduction is in a fixed order (per-body sums in row order, candidate lists
 // concatenated by thread ranges in element order), so 1 and 2 threads give bit-identical results.
 // (250 bodies: the body pass is serial on both counts; the next test takes it parallel.)
-TEST(BroadPhase, RunIsBitIdenticalWithOneAndTwoThreads) {
-  const std::vector<double> one = falling_cloud_state(1);
-  const std::vector<double> two = falling_cloud_state(2);
+/// The same bytes, and no value differs.
+void expect_bit_identical(const std::vector<double>& one, const std::vector<double>& two) {
   ASSERT_EQ(one.size(), two.size());
   EXPECT_EQ(std::memcmp(one.data(), two.data(), one.size() * sizeof(double)), 0);
   std::size_t differ = 0;
@@ -613,17 +612,15 @@ TEST(BroadPhase, RunIsBitIdenticalWithOneAndTwoThreads) {
   EXPECT_EQ(differ, 0u);
 }
 
+TEST(BroadPhase, RunIsBitIdenticalWithOneAndTwoThreads) {
+  expect_bit_identical(falling_cloud_state(1), falling_cloud_state(2));
+}
+
 // Above ss::kOmpMinBodies bodies two threads gather each body's contact sums from its list while
 // one thread sums them in one pass over the rows (scatter_contact_forces): the same bits still.
 TEST(BroadPhase, RunIsBitIdenticalWithOneAndTwoThreadsAboveTheParallelBodyCount) {
   const int n = static_cast<int>(ss::kOmpMinBodies) + 88;
-  const std::vector<double> one = falling_cloud_state(1, n);
-  const std::vector<double> two = falling_cloud_state(2, n);
-  ASSERT_EQ(one.size(), two.size());
-  EXPECT_EQ(std::memcmp(one.data(), two.data(), one.size() * sizeof(double)), 0);
-  std::size_t differ = 0;
-  for (std::size_t i = 0; i < one.size(); ++i) differ += one[i] != two[i];
-  EXPECT_EQ(differ, 0u);
+  expect_bit_identical(falling_cloud_state(1, n), falling_cloud_state(2, n));
 }
 
 // The one-pass sum over the rows gives every body the same force and torque bits as its gather

@@ -75,15 +75,18 @@ double potential_line_root(const WorldPotential& P, const Vec3& x0, const Vec3& 
   double a[kMaxPotentialPlanes], b[kMaxPotentialPlanes], t[kMaxPotentialPlanes];
   int at[kMaxPotentialPlanes];
   double A = q2, B = q1, C = q0;  // the piece just after s = 0
+  // Plane i's term (1 - k) <a_i + s b_i>^2 added to the piece's coefficients with weight c
+  // (w on, -w off).
+  auto add_term = [&](int i, double c) {
+    A += c * b[i] * b[i];
+    B += 2.0 * c * a[i] * b[i];
+    C += c * a[i] * a[i];
+  };
   int nt = 0;
   for (int i = 0; i < P.n; ++i) {
     a[i] = P.nrm[i].dot(x0) - P.d[i];
     b[i] = P.nrm[i].dot(u);
-    if (a[i] > 0 || (a[i] == 0 && b[i] > 0)) {
-      A += w * b[i] * b[i];
-      B += 2.0 * w * a[i] * b[i];
-      C += w * a[i] * a[i];
-    }
+    if (a[i] > 0 || (a[i] == 0 && b[i] > 0)) add_term(i, w);
     if ((a[i] > 0 && b[i] < 0) || (a[i] < 0 && b[i] > 0)) {  // switches at some s > 0
       const double ti = -a[i] / b[i];
       int j = nt++;
@@ -104,10 +107,7 @@ double potential_line_root(const WorldPotential& P, const Vec3& x0, const Vec3& 
       break;
     }
     const int i = at[j];
-    const double sg = b[i] > 0 ? w : -w;  // b_i > 0: the term switches on; b_i < 0: off
-    A += sg * b[i] * b[i];
-    B += sg * 2.0 * a[i] * b[i];
-    C += sg * a[i] * a[i];
+    add_term(i, b[i] > 0 ? w : -w);  // b_i > 0: the term switches on; b_i < 0: off
     lo = s;
   }
   // Past a switch point (lo > 0) the piece's coefficients are summed again from its own active
@@ -119,13 +119,8 @@ double potential_line_root(const WorldPotential& P, const Vec3& x0, const Vec3& 
     A = q2;
     B = q1;
     C = q0;
-    for (int i = 0; i < P.n; ++i) {
-      if (a[i] + mid * b[i] > 0) {
-        A += w * b[i] * b[i];
-        B += 2.0 * w * a[i] * b[i];
-        C += w * a[i] * a[i];
-      }
-    }
+    for (int i = 0; i < P.n; ++i)
+      if (a[i] + mid * b[i] > 0) add_term(i, w);
   }
   // The larger root of A s^2 + B s + C, in the form without cancellation for the sign of B, kept
   // within the piece against rounding.
@@ -526,11 +521,11 @@ struct WallMap {
   Vec3 o, e1, e2, axis;
   double radius = 0;
   double lo[2] = {-1e300, -1e300}, hi[2] = {1e300, 1e300};
-  /// A point of the map with, on a cylinder, the circle's coordinates c, s of u(t) and
-  /// h = 1 / (1 + t^2), made once per point.
+  /// A point of the map with, on a cylinder, its parameter t and h = 1 / (1 + t^2), made once
+  /// per point.
   struct At {
     Vec3 x;
-    double c = 1, s = 0, h = 1, t = 0;
+    double t = 0, h = 1;
   };
   At at(const double* p) const {
     At a;
@@ -541,9 +536,8 @@ struct WallMap {
     const double t = p[0], t2 = t * t;
     a.t = t;
     a.h = 1.0 / (1.0 + t2);
-    a.c = (1.0 - t2) * a.h;
-    a.s = 2.0 * t * a.h;
-    a.x = o + p[1] * axis + radius * (a.c * e1 + a.s * e2);
+    const double c = (1.0 - t2) * a.h, s = 2.0 * t * a.h;
+    a.x = o + p[1] * axis + radius * (c * e1 + s * e2);
     return a;
   }
   Vec3 x(const double* p) const { return at(p).x; }
