@@ -27,6 +27,10 @@ struct ContactSet {
   /// when it touches, cleared with them): the law reads one byte, not the rows, of the many
   /// candidates that stay apart. Sets without it (tests) have every row checked instead.
   std::vector<std::uint8_t> live;
+  /// 1 for a candidate the contact pass skips: both sides asleep (solver/sleep.h), its force,
+  /// history and touching flag kept as they were. Empty (nothing skipped) unless deactivation is
+  /// on; marked again after every rebuild.
+  std::vector<std::uint8_t> frozen;
   int stride = 0;
   /// State kept by narrow-phase kernels between steps (e.g. a warm start for an iterative
   /// contact solve), `kernel_stride` doubles per candidate; carried across rebuilds like `hist`.
@@ -57,6 +61,7 @@ struct ContactSet {
     hist.assign(n * static_cast<std::size_t>(stride), 0.0);
     live.assign(n, 1);  // history may be carried in: checked once on the next step
     kernel_state.assign(n * static_cast<std::size_t>(kernel_stride), 0.0);
+    frozen.clear();
   }
 };
 

@@ -161,6 +161,7 @@ void write_trial(H5Writer& w, const std::string& root, const TrialRecord& r) {
     col("post_s", [](const StageProfile& sp) { return sp.p.post_s; });
     col("mean_bodies", [](const StageProfile& sp) { return sp.mean_bodies; });
     col("mean_contacts", [](const StageProfile& sp) { return sp.mean_contacts; });
+    col("asleep_body_steps", [](const StageProfile& sp) { return static_cast<double>(sp.p.asleep_body_steps); });
     for (std::size_t c = 0; c < Simulation::cell_count(); ++c) {
       bool used = false;
       for (const auto& sp : r.profile) used = used || (c < sp.p.cell_rows.size() && sp.p.cell_rows[c] > 0);
@@ -215,6 +216,19 @@ std::string format_profile(const TrialRecord& r) {
   }
   std::snprintf(buf, sizeof buf, "  stages %.2f s of the trial's %.2f s wall time\n", wall, r.wall_time_s);
   o << buf;
+  // With deactivation: the share of live body-steps that slept, per stage.
+  bool slept = false;
+  for (const auto& sp : r.profile) slept = slept || sp.p.asleep_body_steps > 0;
+  if (slept) {
+    o << "  bodies asleep (share of the stage's body-steps, from its mean live count):";
+    for (const auto& sp : r.profile) {
+      const double live = sp.mean_bodies * static_cast<double>(sp.p.steps);
+      std::snprintf(buf, sizeof buf, " %s %.1f %%;", sp.name.c_str(),
+                    live > 0 ? 100.0 * static_cast<double>(sp.p.asleep_body_steps) / live : 0.0);
+      o << buf;
+    }
+    o << "\n";
+  }
   return o.str();
 }
 

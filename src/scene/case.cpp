@@ -148,6 +148,13 @@ CaseSetup resolve_case(const CaseOverrides& o) {
   }
 
   c.rest.speed = cfg.number("rest.speed", Bounds::closed(1e-9, 1e3), "m/s");
+  // Deactivation of bodies at rest (solver/sleep.h): off unless asked for.
+  c.phys.sleep.on = cfg.boolean("solver.deactivation", false);
+  c.phys.sleep.speed = cfg.number("solver.sleep_speed", 1e-3, Bounds::closed(1e-9, 1e3),
+                                  "m/s (fastest point of a body, |v| + |w| L)");
+  const double sleep_time = cfg.number("solver.sleep_time", 0.05, Bounds::closed(c.dt, 1e4),
+                                       "s (at least one time step)");
+  c.phys.sleep.steps = std::max<std::int64_t>(1, std::llround(sleep_time / c.dt));
   c.settle_min_time = cfg.number("stages.settle_min_time", 0.1, Bounds::closed(0, 1e4), "s");
   c.settle_max_time = cfg.number("stages.settle_max_time", 4.0, Bounds::open_closed(0, 1e4), "s");
   if (c.settle_max_time < c.settle_min_time)

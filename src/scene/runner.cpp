@@ -254,6 +254,12 @@ void Trial::checkpoint(const std::string& path) {
   io::write_world_state(out, world_, sim_->broad_phase());
   transfer(out, st_, wall_time_, start_time_);
   out.vec(sim_->profile().flat());
+  if (sim_->sleep().on()) {
+    const Sleep::State s = sim_->sleep().state();
+    out.vec(s.asleep);
+    out.vec(s.rest);
+    out.vec(s.wall_velocity);
+  }
   out.commit();
 }
 
@@ -264,6 +270,22 @@ void Trial::resume(const std::string& path) {
   transfer(in, st_, wall_time_, start_time_);
   sim_->restore_profile(StepProfile::from_flat(in.vec<double>()));
   sim_->set_wall_work(st_.wall_work);
+  if (sim_->sleep().on()) {
+    if (in.at_end())
+      in.bad("holds no deactivation state, but the case has solver.deactivation = true");
+    Sleep::State s;
+    s.asleep = in.vec<std::uint8_t>();
+    s.rest = in.vec<std::int64_t>();
+    s.wall_velocity = in.vec<Vec3>();
+    const std::size_t nb = world_.bodies.size();
+    bool ok = s.asleep.size() == nb && s.rest.size() == nb && s.wall_velocity.size() == world_.walls.size();
+    for (std::size_t i = 0; ok && i < nb; ++i)
+      ok = s.asleep[i] <= world_.bodies.alive[i] && s.rest[i] >= 0 &&
+           s.rest[i] <= c_.phys.sleep.steps;
+    for (const Vec3& v : s.wall_velocity) ok = ok && v.allFinite();
+    if (!ok) in.bad("holds a deactivation state that does not fit the case");
+    sim_->sleep().restore(world_, std::move(s));
+  }
   if (!in.at_end()) in.bad("has extra data after the run state");
   // The run state must fit the case: stage index, per-motion arrays, series of equal length.
   const auto& se = st_.series;

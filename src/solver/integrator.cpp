@@ -232,6 +232,8 @@ BodyStepResult step_bodies(World& w, const BodyStepOptions& o, const std::vector
   double disp2 = 0, speed = 0;
   int bad = 0;
   const ShapeTemplate* tmpl = w.templates.data();
+  const std::uint8_t* const asleep = o.asleep;
+  double* const speed_out = o.speed;
   // A chunk of bodies goes through three passes: forces and the translation; the rotation
   // increments of isotropic bodies (their sin and cos); the orientation and the elements. The
   // arithmetic per body is that of integrate_body, in the same order (bit-identical); split so
@@ -244,9 +246,10 @@ BodyStepResult step_bodies(World& w, const BodyStepOptions& o, const std::vector
     const std::size_t i1 = std::min(static_cast<std::size_t>(n), i0 + kBodyChunk);
     Quat rot[kBodyChunk];
     for (std::size_t i = i0; i < i1; ++i) {
-      if (!B.alive[i]) {
+      if (!B.alive[i] || (asleep && asleep[i])) {
         B.f[i].setZero();
         B.t[i].setZero();
+        if (speed_out) speed_out[i] = 0;
         continue;
       }
       Vec3 f, t;
@@ -263,15 +266,16 @@ BodyStepResult step_bodies(World& w, const BodyStepOptions& o, const std::vector
       translate_body(B, i, dt);
     }
     for (std::size_t i = i0; i < i1; ++i)
-      if (B.alive[i] && B.isotropic[i]) rot[i - i0] = rotation_increment(B, i, dt);
+      if (B.alive[i] && B.isotropic[i] && !(asleep && asleep[i])) rot[i - i0] = rotation_increment(B, i, dt);
     for (std::size_t i = i0; i < i1; ++i) {
-      if (!B.alive[i]) continue;
+      if (!B.alive[i] || (asleep && asleep[i])) continue;
       orient_body(B, E, i, dt, rot[i - i0]);
       const std::uint32_t e0 = B.elem_begin[i], ne = B.elem_count[i];
       // Fastest point of the body: |v| + |w| L (L its largest lever arm); NaN or inf is flagged.
       const double sp = B.v[i].norm() + B.w[i].norm() * tmpl[B.tmpl[i]].lever_arm;
       if (!(sp < 1e300) || !B.x[i].allFinite()) bad = 1;
       speed = std::max(speed, sp);
+      if (speed_out) speed_out[i] = sp;
       if (ref) {
         for (std::uint32_t k = 0; k < ne; ++k)
           disp2 = std::max(disp2, (E.pos[e0 + k] - ref[e0 + k]).squaredNorm() * ia2[e0 + k]);

@@ -25,6 +25,11 @@ void gather_contact_forces(World& w);
 struct BodyStepOptions {
   Vec3 gravity = Vec3::Zero();  ///< applied at the centre of mass (zero: off)
   double global_damping = 0;    ///< Cundall's local damping coefficient (0: off)
+  /// With deactivation (solver/sleep.h): per body, 1 to skip it (asleep: not integrated, its
+  /// pose and elements fixed), and where each live body's speed |v| + |w| L is written (0 for the
+  /// skipped and the dead). nullptr: every live body is integrated, no speeds are written.
+  const std::uint8_t* asleep = nullptr;
+  double* speed = nullptr;
 };
 
 /// The contact sums of every body into B.f and B.t (dead bodies' too) by one pass over the rows

@@ -16,7 +16,8 @@
 
 namespace ss {
 
-Simulation::Simulation(World& w, const PhysicsOptions& opt) : w_(w), opt_(opt), bp_(opt.skin) {
+Simulation::Simulation(World& w, const PhysicsOptions& opt)
+    : w_(w), opt_(opt), bp_(opt.skin), sleep_(opt.sleep) {
   prof_.cell_cpu_s.assign(cell_count(), 0.0);
   prof_.cell_rows.assign(cell_count(), 0);
   if (!(opt.skin > 0)) throw RuntimeError("the Verlet skin must be positive");
@@ -89,6 +90,15 @@ Simulation::Simulation(World& w, const PhysicsOptions& opt) : w_(w), opt_(opt), 
     body += "; integrate: leapfrog, rotation " + rot;
   }
   names_.push_back(body);
+  if (opt_.sleep.on) {
+    std::ostringstream s;
+    s << "deactivation: a body sleeps once it and every body it touches stay slower than "
+      << opt_.sleep.speed * 1e3 << " mm/s for " << opt_.sleep.steps
+      << " steps and no wall it touches moves (not integrated; contacts between sleepers, and "
+         "with walls at rest, not computed); it wakes when a body it touches moves faster, a "
+         "wall it touches moves, a body it touches is removed or a wall's velocity changes";
+    names_.push_back(s.str());
+  }
 }
 
 NarrowInput narrow_input(const World& w) {
@@ -153,6 +163,7 @@ StepProfile StepProfile::operator-(const StepProfile& o) const {
   d.contacts_s -= o.contacts_s;
   d.bodies_s -= o.bodies_s;
   d.post_s -= o.post_s;
+  d.asleep_body_steps -= o.asleep_body_steps;
   for (std::size_t k = 0; k < d.cell_cpu_s.size() && k < o.cell_cpu_s.size(); ++k) {
     d.cell_cpu_s[k] -= o.cell_cpu_s[k];
     d.cell_rows[k] -= o.cell_rows[k];
@@ -165,13 +176,15 @@ std::vector<double> StepProfile::flat() const {
                            rebuild_s, contacts_s, bodies_s, post_s};
   v.insert(v.end(), cell_cpu_s.begin(), cell_cpu_s.end());
   for (auto r : cell_rows) v.push_back(static_cast<double>(r));
+  v.push_back(static_cast<double>(asleep_body_steps));
   return v;
 }
 
 StepProfile StepProfile::from_flat(const std::vector<double>& v) {
   StepProfile p;
   const std::size_t nc = Simulation::cell_count();
-  if (v.size() != 7 + 2 * nc) throw RuntimeError("step profile of the wrong size in a checkpoint");
+  if (v.size() != 7 + 2 * nc && v.size() != 8 + 2 * nc)
+    throw RuntimeError("step profile of the wrong size in a checkpoint");
   // Counts and times are finite and not negative (a damaged checkpoint must not reach a cast).
   for (double x : v)
     if (!(x >= 0 && x < 4.6e18)) throw RuntimeError("step profile out of range in a checkpoint");
@@ -184,6 +197,7 @@ StepProfile StepProfile::from_flat(const std::vector<double>& v) {
   p.post_s = v[6];
   p.cell_cpu_s.assign(v.begin() + 7, v.begin() + 7 + static_cast<std::ptrdiff_t>(nc));
   for (std::size_t k = 0; k < nc; ++k) p.cell_rows.push_back(static_cast<std::int64_t>(v[7 + nc + k]));
+  if (v.size() == 8 + 2 * nc) p.asleep_body_steps = static_cast<std::int64_t>(v[7 + 2 * nc]);
   return p;
 }
 
@@ -214,12 +228,32 @@ void Simulation::contact_phase() {
   std::exception_ptr error;
 #pragma omp parallel for schedule(dynamic, 1) if (n >= kMinParallelChunks)
   for (std::ptrdiff_t c = 0; c < n; ++c) {
-    const Chunk& k = chunks_[static_cast<std::size_t>(c)];
+    Chunk& k = chunks_[static_cast<std::size_t>(c)];
     const auto t0 = std::chrono::steady_clock::now();
+    k.rows_run = k.end - k.begin;
+    const PairParams& pp = k.wall ? opt_.particle_wall : opt_.particle_particle;
     try {
-      k.kernel(in, *k.set, k.begin, k.end);
-      law_(law_in, k.wall ? opt_.particle_wall : opt_.particle_particle, *k.set, k.wall, k.begin,
-           k.end);
+      const std::vector<std::uint8_t>& frozen = k.set->frozen;
+      if (frozen.size() != k.set->size()) {
+        k.kernel(in, *k.set, k.begin, k.end);
+        law_(law_in, pp, *k.set, k.wall, k.begin, k.end);
+      } else {
+        // Runs of rows that are not frozen (the K rows of a pair share their flag, so a run
+        // never splits a pair's sub-contacts).
+        std::size_t i = k.begin;
+        k.rows_run = 0;
+        while (i < k.end) {
+          while (i < k.end && frozen[i]) ++i;
+          std::size_t j = i;
+          while (j < k.end && !frozen[j]) ++j;
+          if (j > i) {
+            k.rows_run += j - i;
+            k.kernel(in, *k.set, i, j);
+            law_(law_in, pp, *k.set, k.wall, i, j);
+          }
+          i = j;
+        }
+      }
     } catch (...) {
 #pragma omp critical(ss_contact_error)
       if (!error) error = std::current_exception();
@@ -237,26 +271,34 @@ void Simulation::contact_phase() {
   }
   for (std::size_t t = 0; t < static_cast<std::size_t>(nt); ++t)
     for (std::size_t k = 0; k < nc; ++k) prof_.cell_cpu_s[k] += thread_cell_cpu_[t * nc + k];
-  for (const Chunk& k : chunks_) prof_.cell_rows[k.cell] += static_cast<std::int64_t>(k.end - k.begin);
+  for (const Chunk& k : chunks_) prof_.cell_rows[k.cell] += static_cast<std::int64_t>(k.rows_run);
 }
 
 void Simulation::step() {
   using clock = std::chrono::steady_clock;
   if (gov_) gov_->begin_step();
   const auto t0 = clock::now();
+  if (sleep_.on()) sleep_.begin_step(w_);
   if (opt_.moving_walls)
     for (Wall& wl : w_.walls) wl.origin += wl.velocity * w_.dt;
   const bool rebuild = bp_.needs_rebuild(w_);
   if (rebuild) {
     const auto r0 = clock::now();
     bp_.rebuild(w_);
+    if (sleep_.on()) sleep_.mark_all_rows(w_);
     prof_.rebuild_s += seconds_since(r0);
     ++prof_.rebuilds;
   }
   const auto t1 = clock::now();
   contact_phase();
   const auto t2 = clock::now();
+  if (sleep_.on()) {
+    body_opt_.asleep = sleep_.asleep().data();
+    body_opt_.speed = sleep_.speed().data();
+    prof_.asleep_body_steps += static_cast<std::int64_t>(sleep_.sleeping());
+  }
   const BodyStepResult br = step_bodies(w_, body_opt_, &bp_.elem_ref(), &bp_.elem_inv_allow2());
+  if (sleep_.on() && br.finite) sleep_.end_step(w_);
   // A non-finite state stops here, before the broad phase would grid it.
   if (!br.finite) {
     w_.time += w_.dt;
@@ -280,7 +322,10 @@ void Simulation::step() {
 }
 
 void Simulation::refresh_forces() {
-  if (bp_.needs_rebuild(w_)) bp_.rebuild(w_);
+  if (bp_.needs_rebuild(w_)) {
+    bp_.rebuild(w_);
+    if (sleep_.on()) sleep_.mark_all_rows(w_);
+  }
   narrow_phase();
 }
 

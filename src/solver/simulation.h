@@ -8,6 +8,7 @@
 #include "contact/pair_table.h"
 #include "solver/broadphase.h"
 #include "solver/integrator.h"
+#include "solver/sleep.h"
 #include "solver/threads.h"
 #include "solver/world.h"
 
@@ -26,6 +27,7 @@ struct PhysicsOptions {
   double global_damping = 0;  ///< Cundall's local non-viscous damping coefficient; 0 = off
   double skin = 0;            ///< Verlet skin, m
   bool moving_walls = false;  ///< some wall has a motion program
+  SleepOptions sleep;         ///< deactivation of bodies at rest (off by default)
 };
 
 /// Read-only views of a world for the narrow-phase kernels and the contact law (the simulation
@@ -43,10 +45,12 @@ struct StepProfile {
   double contacts_s = 0;  ///< the contact pass (narrow phase + law)
   double bodies_s = 0;    ///< the body pass (gather, body forces, integration)
   double post_s = 0;      ///< stages after integration (sinks, scene actions)
+  std::int64_t asleep_body_steps = 0;  ///< body-steps skipped because the body slept
   std::vector<double> cell_cpu_s;         ///< per cell (Simulation::cell_name), kernel + law
   std::vector<std::int64_t> cell_rows;    ///< candidate rows processed per cell
   StepProfile operator-(const StepProfile& o) const;
-  /// As doubles, for checkpoints (from_flat inverts it).
+  /// As doubles, for checkpoints (from_flat inverts it; it also reads the older layout without
+  /// asleep_body_steps, as 0).
   std::vector<double> flat() const;
   static StepProfile from_flat(const std::vector<double>& v);
 };
@@ -85,6 +89,9 @@ class Simulation {
   BroadPhase& broad_phase() { return bp_; }
   const BroadPhase& broad_phase() const { return bp_; }
   const PhysicsOptions& options() const { return opt_; }
+  /// Deactivation of bodies at rest (its state is checkpointed by the trial).
+  Sleep& sleep() { return sleep_; }
+  const Sleep& sleep() const { return sleep_; }
   /// Recomputes the contact geometry for the current positions without advancing (for output).
   void refresh_forces();
 
@@ -112,6 +119,7 @@ class Simulation {
     bool wall;
     std::uint16_t cell;
     std::size_t begin, end;
+    std::size_t rows_run = 0;  ///< rows the last pass computed (fewer than end - begin when some sleep)
   };
   void narrow_phase();
   void plan_chunks();
@@ -121,6 +129,7 @@ class Simulation {
   BroadPhase bp_;
   LawFn law_ = nullptr;
   BodyStepOptions body_opt_;
+  Sleep sleep_;
   std::vector<std::string> names_;
   std::vector<Chunk> chunks_;
   std::vector<Stage> post_;

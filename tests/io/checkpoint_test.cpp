@@ -13,8 +13,10 @@
 namespace ss {
 namespace {
 
-CaseSetup small_case(const std::string& shape = "clump", int particles = 120) {
+CaseSetup small_case(const std::string& shape = "clump", int particles = 120,
+                     std::vector<std::string> sets = {}) {
   CaseOverrides o;
+  o.sets = std::move(sets);
   o.shape = shape;
   o.device = "II";
   o.particles = particles;
@@ -90,6 +92,47 @@ INSTANTIATE_TEST_SUITE_P(Checkpoint, CheckpointShape,
                          ::testing::Values(CheckpointSize{"clump", 120, 9000, 30000},
                                            CheckpointSize{"potential", 120, 9000, 13000}),
                          [](const ::testing::TestParamInfo<CheckpointSize>& tp) { return std::string(tp.param.shape); });
+
+// With deactivation the sleepers, their rest counts and the wall velocities they were put to
+// sleep under are part of the state: a resume ends on the same bits, with the same sleepers.
+TEST(Checkpoint, ResumeWithSleepersMatchesUninterruptedRun) {
+  const CaseSetup c = small_case("clump", 120,
+                                 {"solver.deactivation=true", "solver.sleep_speed=0.005",
+                                  "solver.sleep_time=0.005"});
+  const std::int64_t n_mid = 20000, n_end = 30000;
+  Trial a(c);
+  RunControl rc;
+  rc.stop_after_steps = n_end;
+  ASSERT_FALSE(a.run(rc));
+  const std::string dir = test::temp_dir("ckpt_sleep");
+  const std::string ck = dir + "/c.ckpt";
+  {
+    Trial b(c);
+    RunControl rb;
+    rb.stop_after_steps = n_mid;
+    rb.checkpoint_path = ck;
+    ASSERT_FALSE(b.run(rb));
+    EXPECT_GT(b.simulation().sleep().sleeping(), 0u) << "no sleeper at the checkpoint: test too short";
+  }
+  Trial r(c);
+  RunControl rr;
+  rr.resume_path = ck;
+  rr.stop_after_steps = n_end;
+  ASSERT_FALSE(r.run(rr));
+  const World& wa = a.world();
+  const World& wr = r.world();
+  ASSERT_EQ(wa.step, wr.step);
+  std::size_t differ = 0;
+  for (std::size_t i = 0; i < wa.bodies.size(); ++i) {
+    differ += wa.bodies.x[i] != wr.bodies.x[i];
+    differ += wa.bodies.q[i].coeffs() != wr.bodies.q[i].coeffs();
+    differ += wa.bodies.v[i] != wr.bodies.v[i];
+  }
+  EXPECT_EQ(differ, 0u) << "state differs after resume";
+  EXPECT_EQ(a.simulation().sleep().asleep(), r.simulation().sleep().asleep());
+  EXPECT_EQ(a.simulation().profile().asleep_body_steps, r.simulation().profile().asleep_body_steps);
+  std::filesystem::remove_all(dir);
+}
 
 TEST(Checkpoint, CorruptFileIsRefused) {
   const std::string dir = test::temp_dir("ckbad");

@@ -154,15 +154,30 @@ TEST(ConfigErrors, InfoShowsOnlyRequestedEffects) {
   ASSERT_EQ(test::run_command(std::string(SS_APP) + " info --particles 300", &out), 0) << out;
   EXPECT_NE(out.find("gravity"), std::string::npos);
   EXPECT_EQ(out.find("global damping"), std::string::npos);
+  EXPECT_EQ(out.find("deactivation: a body sleeps"), std::string::npos);
   EXPECT_NE(out.find("history 3 doubles"), std::string::npos);
   ASSERT_EQ(test::run_command(std::string(SS_APP) +
                                   " info --particles 300 --set contact.tangential=none"
-                                  " --set solver.global_damping=0.1",
+                                  " --set solver.global_damping=0.1"
+                                  " --set solver.deactivation=true",
                               &out),
             0)
       << out;
   EXPECT_NE(out.find("history 0 doubles"), std::string::npos) << out;
   EXPECT_NE(out.find("global damping"), std::string::npos) << out;
+  EXPECT_NE(out.find("deactivation: a body sleeps"), std::string::npos) << out;
+}
+
+// The sleep speed and time are checked: the key, the value and the range.
+TEST(ConfigErrors, SleepParametersOutOfRange) {
+  std::string m = error_of(with_sets({"solver.deactivation=true", "solver.sleep_speed=-1"}));
+  EXPECT_NE(m.find("solver.sleep_speed"), std::string::npos) << m;
+  EXPECT_NE(m.find("-1"), std::string::npos) << m;
+  m = error_of(with_sets({"solver.deactivation=true", "solver.sleep_time=0"}));
+  EXPECT_NE(m.find("solver.sleep_time"), std::string::npos) << m;
+  EXPECT_NE(m.find("at least one time step"), std::string::npos) << m;
+  m = error_of(with_sets({"solver.deactivation=\"yes\""}));
+  EXPECT_NE(m.find("solver.deactivation"), std::string::npos) << m;
 }
 
 }  // namespace
