@@ -41,8 +41,12 @@ void Sleep::mark_all_rows(World& w) {
       S.frozen.clear();
       continue;
     }
+    // With no sleeper the flags stay empty: the contact pass then takes its chunks whole.
+    if (n_asleep_ == 0 || asleep_.size() != w.bodies.size()) {
+      S.frozen.clear();
+      continue;
+    }
     S.frozen.assign(S.size(), 0);
-    if (n_asleep_ == 0 || asleep_.size() != w.bodies.size()) continue;
     for (std::size_t r = 0; r < S.size(); ++r) S.frozen[r] = row_frozen(w, s == 1, r) ? 1 : 0;
   }
 }
@@ -50,7 +54,7 @@ void Sleep::mark_all_rows(World& w) {
 void Sleep::mark_rows_of(World& w, std::uint32_t i) {
   for (int s = 0; s < 2; ++s) {
     ContactSet& S = s ? w.pw : w.pp;
-    if (S.frozen.size() != S.size()) continue;  // marked in full at the next rebuild
+    if (S.frozen.size() != S.size()) S.frozen.assign(S.size(), 0);  // the first sleeper
     for_rows(w, S, s == 1, i, [&](std::size_t r, std::uint32_t) {
       S.frozen[r] = row_frozen(w, s == 1, r) ? 1 : 0;
     });
