@@ -8,6 +8,7 @@
 #include <gtest/gtest.h>
 
 #include <filesystem>
+#include <functional>
 #include <fstream>
 
 namespace ss {
@@ -41,17 +42,19 @@ void PrintTo(const CheckpointSize& s, std::ostream* os) {
 
 class CheckpointShape : public ::testing::TestWithParam<CheckpointSize> {};
 
-TEST_P(CheckpointShape, ResumeMatchesUninterruptedRun) {
-  const CheckpointSize& p = GetParam();
-  const CaseSetup c = small_case(p.shape, p.particles);
-  const std::int64_t n_mid = p.n_mid, n_end = p.n_end;
+// Runs case c to n_end without a break, and again stopped at n_mid with a checkpoint and
+// resumed to n_end; `at_checkpoint` checks the stopped trial, `at_end` the two that ran to the
+// end (after the common checks: the same steps, bodies, walls, rebuilds and series).
+void expect_resume_matches(const CaseSetup& c, std::int64_t n_mid, std::int64_t n_end,
+                           const std::string& name, const std::function<void(Trial&)>& at_checkpoint,
+                           const std::function<void(Trial&, Trial&)>& at_end) {
   Trial a(c);
   RunControl rc;
   rc.stop_after_steps = n_end;
   ASSERT_FALSE(a.run(rc));
   EXPECT_GT(a.world().pp.touching_count(), 0u) << "no particle contact at the end: test too short";
 
-  const std::string dir = test::temp_dir(std::string("ckpt_") + p.shape);
+  const std::string dir = test::temp_dir(name);
   const std::string ck = dir + "/c.ckpt";
   {
     Trial b(c);
@@ -62,6 +65,7 @@ TEST_P(CheckpointShape, ResumeMatchesUninterruptedRun) {
     ASSERT_TRUE(std::filesystem::exists(ck));
     EXPECT_FALSE(std::filesystem::exists(ck + ".tmp"));
     EXPECT_GT(b.world().pp.touching_count(), 0u) << "no particle contact at the checkpoint";
+    at_checkpoint(b);
   }
   Trial r(c);
   RunControl rr;
@@ -85,7 +89,14 @@ TEST_P(CheckpointShape, ResumeMatchesUninterruptedRun) {
   EXPECT_EQ(a.simulation().broad_phase().rebuilds(), r.simulation().broad_phase().rebuilds());
   // The series continues seamlessly.
   EXPECT_EQ(a.record().series.time.size(), r.record().series.time.size());
+  at_end(a, r);
   std::filesystem::remove_all(dir);
+}
+
+TEST_P(CheckpointShape, ResumeMatchesUninterruptedRun) {
+  const CheckpointSize& p = GetParam();
+  expect_resume_matches(small_case(p.shape, p.particles), p.n_mid, p.n_end,
+                        std::string("ckpt_") + p.shape, [](Trial&) {}, [](Trial&, Trial&) {});
 }
 
 INSTANTIATE_TEST_SUITE_P(Checkpoint, CheckpointShape,
@@ -99,39 +110,15 @@ TEST(Checkpoint, ResumeWithSleepersMatchesUninterruptedRun) {
   const CaseSetup c = small_case("clump", 120,
                                  {"solver.deactivation=true", "solver.sleep_speed=0.005",
                                   "solver.sleep_time=0.005"});
-  const std::int64_t n_mid = 20000, n_end = 30000;
-  Trial a(c);
-  RunControl rc;
-  rc.stop_after_steps = n_end;
-  ASSERT_FALSE(a.run(rc));
-  const std::string dir = test::temp_dir("ckpt_sleep");
-  const std::string ck = dir + "/c.ckpt";
-  {
-    Trial b(c);
-    RunControl rb;
-    rb.stop_after_steps = n_mid;
-    rb.checkpoint_path = ck;
-    ASSERT_FALSE(b.run(rb));
-    EXPECT_GT(b.simulation().sleep().sleeping(), 0u) << "no sleeper at the checkpoint: test too short";
-  }
-  Trial r(c);
-  RunControl rr;
-  rr.resume_path = ck;
-  rr.stop_after_steps = n_end;
-  ASSERT_FALSE(r.run(rr));
-  const World& wa = a.world();
-  const World& wr = r.world();
-  ASSERT_EQ(wa.step, wr.step);
-  std::size_t differ = 0;
-  for (std::size_t i = 0; i < wa.bodies.size(); ++i) {
-    differ += wa.bodies.x[i] != wr.bodies.x[i];
-    differ += wa.bodies.q[i].coeffs() != wr.bodies.q[i].coeffs();
-    differ += wa.bodies.v[i] != wr.bodies.v[i];
-  }
-  EXPECT_EQ(differ, 0u) << "state differs after resume";
-  EXPECT_EQ(a.simulation().sleep().asleep(), r.simulation().sleep().asleep());
-  EXPECT_EQ(a.simulation().profile().asleep_body_steps, r.simulation().profile().asleep_body_steps);
-  std::filesystem::remove_all(dir);
+  expect_resume_matches(
+      c, 20000, 30000, "ckpt_sleep",
+      [](Trial& b) {
+        EXPECT_GT(b.simulation().sleep().sleeping(), 0u) << "no sleeper at the checkpoint: test too short";
+      },
+      [](Trial& a, Trial& r) {
+        EXPECT_EQ(a.simulation().sleep().asleep(), r.simulation().sleep().asleep());
+        EXPECT_EQ(a.simulation().profile().asleep_body_steps, r.simulation().profile().asleep_body_steps);
+      });
 }
 
 TEST(Checkpoint, CorruptFileIsRefused) {
