@@ -255,10 +255,19 @@ void Trial::checkpoint(const std::string& path) {
   transfer(out, st_, wall_time_, start_time_);
   out.vec(sim_->profile().flat());
   if (sim_->sleep().on()) {
-    const Sleep::State s = sim_->sleep().state();
+    const Sleep::State s = sim_->sleep().state(world_);
     out.vec(s.asleep);
     out.vec(s.rest);
     out.vec(s.wall_velocity);
+    for (const Sleep::FrozenRows& f : s.rows) {
+      out.vec(f.a);
+      out.vec(f.b);
+      out.vec(f.k);
+      out.vec(f.touching);
+      out.vec(f.force);
+      out.vec(f.couple);
+      out.vec(f.geom);
+    }
   }
   out.commit();
 }
@@ -277,6 +286,26 @@ void Trial::resume(const std::string& path) {
     s.asleep = in.vec<std::uint8_t>();
     s.rest = in.vec<std::int64_t>();
     s.wall_velocity = in.vec<Vec3>();
+    for (int k = 0; k < 2; ++k) {
+      Sleep::FrozenRows& f = s.rows[k];
+      f.a = in.vec<std::uint32_t>();
+      f.b = in.vec<std::uint32_t>();
+      f.k = in.vec<std::uint32_t>();
+      f.touching = in.vec<std::uint8_t>();
+      f.force = in.vec<Vec3>();
+      f.couple = in.vec<Vec3>();
+      f.geom = in.vec<ContactGeom>();
+      const ContactSet& S = k ? world_.pw : world_.pp;
+      const std::size_t n = f.size();
+      bool rows_ok = f.b.size() == n && f.k.size() == n && f.touching.size() == n &&
+                     f.force.size() == n && f.geom.size() == n &&
+                     f.couple.size() == (S.has_couple ? n : 0);
+      for (std::size_t r = 0; rows_ok && r < n; ++r)
+        rows_ok = f.touching[r] <= 1 && f.force[r].allFinite() && f.geom[r].normal.allFinite() &&
+                  f.geom[r].point.allFinite() && std::isfinite(f.geom[r].overlap) &&
+                  std::isfinite(f.geom[r].r_eff) && (f.couple.empty() || f.couple[r].allFinite());
+      if (!rows_ok) in.bad("holds frozen contact rows that are damaged");
+    }
     const std::size_t nb = world_.bodies.size();
     bool ok = s.asleep.size() == nb && s.rest.size() == nb && s.wall_velocity.size() == world_.walls.size();
     for (std::size_t i = 0; ok && i < nb; ++i)
@@ -284,7 +313,8 @@ void Trial::resume(const std::string& path) {
            s.rest[i] <= c_.phys.sleep.steps;
     for (const Vec3& v : s.wall_velocity) ok = ok && v.allFinite();
     if (!ok) in.bad("holds a deactivation state that does not fit the case");
-    sim_->sleep().restore(world_, std::move(s));
+    if (!sim_->sleep().restore(world_, std::move(s)))
+      in.bad("holds frozen contact rows that are not among its contact candidates");
   }
   if (!in.at_end()) in.bad("has extra data after the run state");
   // The run state must fit the case: stage index, per-motion arrays, series of equal length.

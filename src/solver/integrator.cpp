@@ -268,9 +268,17 @@ BodyStepResult step_bodies(World& w, const BodyStepOptions& o, const std::vector
     for (std::size_t i = i0; i < i1; ++i)
       if (B.alive[i] && B.isotropic[i] && !(asleep && asleep[i])) rot[i - i0] = rotation_increment(B, i, dt);
     for (std::size_t i = i0; i < i1; ++i) {
-      if (!B.alive[i] || (asleep && asleep[i])) continue;
-      orient_body(B, E, i, dt, rot[i - i0]);
+      if (!B.alive[i]) continue;
       const std::uint32_t e0 = B.elem_begin[i], ne = B.elem_count[i];
+      if (asleep && asleep[i]) {
+        // A sleeper does not move, but it may have moved since the lists were built: its
+        // displacement still decides the next rebuild (with that of the walls).
+        if (ref)
+          for (std::uint32_t k = 0; k < ne; ++k)
+            disp2 = std::max(disp2, (E.pos[e0 + k] - ref[e0 + k]).squaredNorm() * ia2[e0 + k]);
+        continue;
+      }
+      orient_body(B, E, i, dt, rot[i - i0]);
       // Fastest point of the body: |v| + |w| L (L its largest lever arm); NaN or inf is flagged.
       const double sp = B.v[i].norm() + B.w[i].norm() * tmpl[B.tmpl[i]].lever_arm;
       if (!(sp < 1e300) || !B.x[i].allFinite()) bad = 1;

@@ -284,8 +284,9 @@ void Simulation::step() {
   const bool rebuild = bp_.needs_rebuild(w_);
   if (rebuild) {
     const auto r0 = clock::now();
+    if (sleep_.on()) sleep_.save_frozen(w_);
     bp_.rebuild(w_);
-    if (sleep_.on()) sleep_.mark_all_rows(w_);
+    if (sleep_.on()) sleep_.after_rebuild(w_);
     prof_.rebuild_s += seconds_since(r0);
     ++prof_.rebuilds;
   }
@@ -323,8 +324,9 @@ void Simulation::step() {
 
 void Simulation::refresh_forces() {
   if (bp_.needs_rebuild(w_)) {
+    if (sleep_.on()) sleep_.save_frozen(w_);
     bp_.rebuild(w_);
-    if (sleep_.on()) sleep_.mark_all_rows(w_);
+    if (sleep_.on()) sleep_.after_rebuild(w_);
   }
   narrow_phase();
 }

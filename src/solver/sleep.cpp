@@ -1,6 +1,7 @@
 #include "solver/sleep.h"
 
 #include <algorithm>
+#include <tuple>
 
 namespace ss {
 
@@ -61,6 +62,88 @@ void Sleep::mark_rows_of(World& w, std::uint32_t i) {
   }
 }
 
+namespace {
+// The index of each row among the rows of its pair (K-slot pairs repeat (a, b) K times in a row).
+std::vector<std::uint32_t> slot_index(const ContactSet& S) {
+  std::vector<std::uint32_t> k(S.size(), 0);
+  for (std::size_t r = 1; r < S.size(); ++r)
+    if (S.a[r] == S.a[r - 1] && S.b[r] == S.b[r - 1]) k[r] = k[r - 1] + 1;
+  return k;
+}
+}  // namespace
+
+Sleep::FrozenRows Sleep::collect(const ContactSet& S) {
+  FrozenRows f;
+  if (S.frozen.size() != S.size()) return f;
+  const std::vector<std::uint32_t> k = slot_index(S);
+  for (std::size_t r = 0; r < S.size(); ++r) {
+    if (!S.frozen[r]) continue;
+    f.a.push_back(S.a[r]);
+    f.b.push_back(S.b[r]);
+    f.k.push_back(k[r]);
+    f.touching.push_back(S.touching[r]);
+    f.force.push_back(S.force[r]);
+    if (S.has_couple) f.couple.push_back(S.couple[r]);
+    f.geom.push_back(S.geom[r]);
+  }
+  return f;
+}
+
+std::size_t Sleep::apply(ContactSet& S, const FrozenRows& f, bool mark) {
+  if (mark) {
+    if (f.size() == 0) {
+      S.frozen.clear();
+      return 0;
+    }
+    S.frozen.assign(S.size(), 0);
+  }
+  if (f.size() == 0 || S.frozen.size() != S.size()) return 0;
+  // The saved rows by key, then each frozen row of S looked up in them.
+  std::vector<std::uint32_t> order(f.size());
+  for (std::uint32_t q = 0; q < order.size(); ++q) order[q] = q;
+  auto key = [&](std::uint32_t q) { return std::tuple(f.a[q], f.b[q], f.k[q]); };
+  std::sort(order.begin(), order.end(), [&](std::uint32_t x, std::uint32_t y) { return key(x) < key(y); });
+  const std::vector<std::uint32_t> k = slot_index(S);
+  std::size_t matched = 0;
+  for (std::size_t r = 0; r < S.size(); ++r) {
+    if (!mark && !S.frozen[r]) continue;
+    const auto want = std::tuple(S.a[r], S.b[r], k[r]);
+    const auto it = std::lower_bound(order.begin(), order.end(), want,
+                                     [&](std::uint32_t q, const auto& v) { return key(q) < v; });
+    // Not found: a candidate new to the list, between two bodies that did not move since the
+    // last build, so apart (a touching pair is always a candidate); the merge left it zero.
+    if (it == order.end() || key(*it) != want) continue;
+    const std::uint32_t q = *it;
+    if (mark) S.frozen[r] = 1;
+    S.touching[r] = f.touching[q];
+    S.force[r] = f.force[q];
+    if (S.has_couple && q < f.couple.size()) S.couple[r] = f.couple[q];
+    S.geom[r] = f.geom[q];
+    ++matched;
+  }
+  return matched;
+}
+
+void Sleep::save_frozen(const World& w) {
+  saved_[0] = collect(w.pp);
+  saved_[1] = collect(w.pw);
+}
+
+void Sleep::after_rebuild(World& w) {
+  mark_all_rows(w);
+  (void)apply(w.pp, saved_[0], false);
+  (void)apply(w.pw, saved_[1], false);
+  saved_[0] = FrozenRows{};
+  saved_[1] = FrozenRows{};
+}
+
+Sleep::State Sleep::state(const World& w) const {
+  State s{asleep_, rest_, wall_v_, {}};
+  s.rows[0] = collect(w.pp);
+  s.rows[1] = collect(w.pw);
+  return s;
+}
+
 void Sleep::wake(std::uint32_t i) {
   asleep_[i] = 0;
   rest_[i] = 0;
@@ -107,7 +190,9 @@ void Sleep::begin_step(World& w) {
   if (!epoch_seen_ || w.pose_epoch != epoch_) {
     epoch_seen_ = true;
     epoch_ = w.pose_epoch;
-    if (n_asleep_) {
+    if (n_asleep_ && w.pp.gather_offset.size() != nb + 1) {
+      wake_all(w);  // bodies were added since the lists were built: their rows are not known
+    } else if (n_asleep_) {
       changed_.clear();
       for (std::uint32_t i = 0; i < nb; ++i) {
         if (!asleep_[i]) continue;
@@ -170,7 +255,7 @@ void Sleep::end_step(World& w) {
   changed_.clear();
 }
 
-void Sleep::restore(World& w, State s) {
+bool Sleep::restore(World& w, State s) {
   asleep_ = std::move(s.asleep);
   rest_ = std::move(s.rest);
   wall_v_ = std::move(s.wall_velocity);
@@ -180,7 +265,12 @@ void Sleep::restore(World& w, State s) {
   // would have found nothing new in the run that wrote the checkpoint unless a body was removed
   // in its last step (then it runs in both).
   epoch_seen_ = false;
-  mark_all_rows(w);
+  // The frozen rows are those of the run that wrote it, each found in the lists read (not marked
+  // again: a wall's velocity may have changed since its last step, which the next step sees).
+  const bool ok = apply(w.pp, s.rows[0], true) == s.rows[0].size() &&
+                  apply(w.pw, s.rows[1], true) == s.rows[1].size();
+  if (!ok) mark_all_rows(w);
+  return ok;
 }
 
 }  // namespace ss

@@ -14,6 +14,7 @@
 // Every decision is made in one serial pass in body order: the same on any thread count.
 #pragma once
 
+#include "contact/contact_set.h"
 #include "solver/world.h"
 
 #include <cstdint>
@@ -50,15 +51,35 @@ class Sleep {
   /// Sleepers now.
   std::size_t sleeping() const { return n_asleep_; }
 
-  /// The state a checkpoint keeps (the arrays and the wall velocities of the last step).
+  /// The contact state of the frozen rows of one set: a rebuild (merge_candidates) zeroes the
+  /// touching flags and forces of every row, and a checkpoint keeps neither, so both carry them
+  /// here. Key: the elements (a, b) and the row's index k among the K rows of its pair.
+  struct FrozenRows {
+    std::vector<std::uint32_t> a, b;
+    std::vector<std::uint32_t> k;
+    std::vector<std::uint8_t> touching;
+    std::vector<Vec3> force, couple;  ///< couple: only in a set that has one
+    std::vector<ContactGeom> geom;
+    std::size_t size() const { return a.size(); }
+  };
+  /// Before a rebuild: keeps the frozen rows' state.
+  void save_frozen(const World& w);
+  /// After a rebuild: marks every row and gives the frozen ones their state back.
+  void after_rebuild(World& w);
+
+  /// The state a checkpoint keeps (the arrays, the wall velocities of the last step, and the
+  /// frozen rows of the particle and the wall set).
   struct State {
     std::vector<std::uint8_t> asleep;
     std::vector<std::int64_t> rest;
     std::vector<Vec3> wall_velocity;
+    FrozenRows rows[2];
   };
-  State state() const { return {asleep_, rest_, wall_v_}; }
-  /// Restores a checkpoint's state (checked by the caller against the world) and marks the rows.
-  void restore(World& w, State s);
+  State state(const World& w) const;
+  /// Restores a checkpoint's state (its arrays checked by the caller against the world): the
+  /// frozen rows are the state's, found by key in w's lists. False when one is not there (the
+  /// checkpoint does not fit).
+  [[nodiscard]] bool restore(World& w, State s);
   /// Wakes every sleeper (rest counts start again).
   void wake_all(World& w);
 
@@ -67,6 +88,11 @@ class Sleep {
   void put_to_sleep(World& w, std::uint32_t i);
   void mark_rows_of(World& w, std::uint32_t i);
   bool row_frozen(const World& w, bool wall_set, std::size_t r) const;
+  static FrozenRows collect(const ContactSet& S);
+  /// Puts `f`'s state into the matching frozen rows of S (with `mark`: into the matching rows,
+  /// which become the frozen ones); returns how many matched.
+  static std::size_t apply(ContactSet& S, const FrozenRows& f, bool mark);
+  FrozenRows saved_[2];
   SleepOptions o_;
   std::vector<std::uint8_t> asleep_;
   std::vector<std::int64_t> rest_;

@@ -117,6 +117,11 @@ TEST(Checkpoint, ResumeWithSleepersMatchesUninterruptedRun) {
       },
       [](Trial& a, Trial& r) {
         EXPECT_EQ(a.simulation().sleep().asleep(), r.simulation().sleep().asleep());
+        // The frozen rows' forces and touching flags come back too: the series go on alike.
+        EXPECT_EQ(a.record().series.wall_force, r.record().series.wall_force);
+        EXPECT_EQ(a.record().series.contacts, r.record().series.contacts);
+        EXPECT_EQ(a.world().pw.force, r.world().pw.force);
+        EXPECT_EQ(a.world().pp.force, r.world().pp.force);
         EXPECT_EQ(a.simulation().profile().asleep_body_steps, r.simulation().profile().asleep_body_steps);
       });
 }

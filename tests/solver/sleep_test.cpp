@@ -4,6 +4,7 @@
 // sleeps; with deactivation off nothing changes; the decisions are the same on one and two
 // threads.
 #include "contact/wall.h"
+#include "solver/integrator.h"
 #include "solver/simulation.h"
 #include "solver/world.h"
 #include "support/test_util.h"
@@ -72,11 +73,20 @@ TEST(Sleep, RestingLayerFallsAsleepStaysPutAndCostsNoRows) {
   EXPECT_EQ(w.pw.touching_count(), w.bodies.size());  // each rests on the floor
   const std::vector<Vec3> x = w.bodies.x;
   const std::vector<Vec3> f = w.pw.force;
+  const Vec3 load = w.walls[0].force;
   const std::int64_t r0 = rows(sim);
-  for (int k = 0; k < 500; ++k) sim.step();
+  const auto rebuilds = sim.broad_phase().rebuilds();
+  for (int k = 0; k < 500; ++k) {
+    // A rebuild on the way (the lists are made anew, which zeroes every row's force and touching
+    // flag): the frozen rows must keep theirs across it.
+    if (k == 200) sim.broad_phase().invalidate();
+    sim.step();
+  }
+  EXPECT_GT(sim.broad_phase().rebuilds(), rebuilds);
   EXPECT_EQ(rows(sim), r0) << "rows were computed between sleepers and a wall at rest";
   EXPECT_EQ(w.bodies.x, x);
   EXPECT_EQ(w.pw.force, f);  // the frozen rows keep their force (the wall's load stays)
+  EXPECT_EQ(w.walls[0].force, load);
   EXPECT_EQ(w.pw.touching_count(), w.bodies.size());
   for (std::size_t i = 0; i < w.bodies.size(); ++i) EXPECT_EQ(w.bodies.v[i], Vec3::Zero());
   EXPECT_GE(sim.profile().asleep_body_steps, 500 * static_cast<std::int64_t>(w.bodies.size()));
@@ -86,26 +96,49 @@ TEST(Sleep, RestingLayerFallsAsleepStaysPutAndCostsNoRows) {
   EXPECT_NEAR(-w.walls[0].force.z(), weight, 1e-2 * weight);
 }
 
-// Off: no row is ever frozen, no body sleeps, and the run is the same as before the option
-// existed (the same bits as a run whose options never mention it).
-TEST(Sleep, OffChangesNothing) {
+// On with a sleep speed of zero nothing can sleep: the run takes every new path (speeds written,
+// sleep flags read, the rest counts kept) and ends on the bits of a run with deactivation off.
+TEST(Sleep, NothingAsleepGivesTheBitsOfDeactivationOff) {
   const ss::test::OneThread one;
   ss::World a, b;
   layer(a, 3);
   layer(b, 3);
-  ss::PhysicsOptions oa = options(false);
-  ss::PhysicsOptions ob = options(false);
-  ob.sleep = ss::SleepOptions{};
-  ss::Simulation sa(a, oa), sb(b, ob);
+  // A sphere dropped on the layer, so that contacts come and go.
+  for (ss::World* w : {&a, &b}) w->add_body(0, Vec3(kR, 0, 4 * kR), ss::Quat::Identity(), Vec3(0, 0, -0.1));
+  ss::Simulation sa(a, options(false)), sb(b, options(true, 0.0));
   for (int k = 0; k < 3000; ++k) {
     sa.step();
     sb.step();
   }
-  EXPECT_TRUE(a.pp.frozen.empty());
-  EXPECT_TRUE(a.pw.frozen.empty());
-  EXPECT_EQ(asleep(sa), 0u);
+  EXPECT_GT(b.pp.touching_count(), 0u);
+  EXPECT_TRUE(b.pp.frozen.empty());
+  EXPECT_TRUE(b.pw.frozen.empty());
+  EXPECT_EQ(asleep(sb), 0u);
   EXPECT_EQ(a.bodies.x, b.bodies.x);
-  EXPECT_EQ(sa.profile().asleep_body_steps, 0);
+  EXPECT_EQ(a.bodies.v, b.bodies.v);
+  EXPECT_EQ(a.bodies.L, b.bodies.L);
+  EXPECT_EQ(a.pp.hist, b.pp.hist);
+  EXPECT_EQ(sb.profile().asleep_body_steps, 0);
+}
+
+// A sleeper's displacement since the lists were built still counts towards the next rebuild
+// (a wall moving on would otherwise close on it unseen): the body pass reports it.
+TEST(Sleep, ASleepersDisplacementStillDecidesTheRebuild) {
+  const ss::test::OneThread one;
+  ss::World w;
+  layer(w, 2);
+  std::vector<Vec3> ref = w.elems.pos;
+  ref[0] -= Vec3(0.1 * kR, 0, 0);  // body 0 moved 0.1 r since the build
+  const std::vector<double> inv_allow2(w.elems.size(), 1.0 / (0.15 * kR * 0.15 * kR));
+  std::vector<std::uint8_t> slept(w.bodies.size(), 0);
+  std::vector<double> speed(w.bodies.size(), 0.0);
+  slept[0] = 1;
+  ss::BodyStepOptions o;
+  o.asleep = slept.data();
+  o.speed = speed.data();
+  const ss::BodyStepResult r = ss::step_bodies(w, o, &ref, &inv_allow2);
+  EXPECT_NEAR(r.max_ratio2, (0.1 / 0.15) * (0.1 / 0.15), 1e-12);
+  EXPECT_EQ(speed[0], 0.0);
 }
 
 /// Runs until every body of w sleeps (at most `limit` steps); returns the steps taken.
@@ -128,16 +161,23 @@ TEST(Sleep, AFallingBodyWakesTheSleeperItHits) {
   until_asleep(sim);
   ASSERT_EQ(asleep(sim), 1u);
   const Vec3 x0 = w.bodies.x[0];
-  // A second sphere 0.1 r above the first, falling at 0.2 m/s.
-  w.add_body(0, x0 + Vec3(0, 0, 2.1 * kR), ss::Quat::Identity(), Vec3(0, 0, -0.2));
+  // A second sphere 3 r above the first, falling from rest (it arrives in about 2500 steps).
+  // Adding a body wakes every sleeper (the lists do not know it yet); the first sphere, at rest
+  // and touching nothing that moves, sleeps again before the second arrives.
+  w.add_body(0, x0 + Vec3(0, 0, 5 * kR), ss::Quat::Identity());
   sim.broad_phase().invalidate();
+  sim.step();
+  EXPECT_FALSE(sim.sleep().asleep()[0]);
+  for (int k = 0; k < 1000 && !sim.sleep().asleep()[0]; ++k) sim.step();
+  ASSERT_TRUE(sim.sleep().asleep()[0]) << "the first sphere did not sleep again";
+  ASSERT_EQ(w.pp.touching_count(), 0u);
   bool woke = false;
-  for (int k = 0; k < 400 && !woke; ++k) {
+  for (int k = 0; k < 5000 && !woke; ++k) {
     sim.step();
     woke = !sim.sleep().asleep()[0];
   }
   ASSERT_TRUE(woke) << "the sleeper did not wake when hit";
-  EXPECT_GT(w.pp.touching_count(), 0u);
+  EXPECT_GT(w.pp.touching_count(), 0u);  // it woke at the impact
   for (int k = 0; k < 50; ++k) sim.step();
   EXPECT_NE(w.bodies.x[0], x0) << "the woken sphere did not move";
 }
@@ -200,6 +240,33 @@ TEST(Sleep, AWallThatStartsToMoveTowardsASleeperPushesIt) {
   ASSERT_EQ(sim.broad_phase().rebuilds(), rebuilds);
   EXPECT_FALSE(sim.sleep().asleep()[0]);
   EXPECT_GT(w.bodies.x[0].x() - x0, 1e-3 * kR) << "the wall passed into the sleeper";
+}
+
+// Two spheres stacked on the floor sleep; a rebuild of the lists (which zeroes every row's
+// touching flag and force) leaves their particle and wall contacts as they were.
+TEST(Sleep, FrozenContactsKeepTheirStateAcrossARebuild) {
+  const ss::test::OneThread one;
+  ss::World w;
+  w.walls.push_back(ss::test::floor_panel(0.05));
+  const auto t = w.add_template(ss::test::sphere_template(kR, 2500));
+  w.add_body(t, Vec3(0, 0, 0.999 * kR), ss::Quat::Identity());
+  w.add_body(t, Vec3(0, 0, 2.998 * kR), ss::Quat::Identity());
+  w.dt = 1e-5;
+  ss::Simulation sim(w, options(true));
+  until_asleep(sim);
+  ASSERT_EQ(asleep(sim), 2u);
+  ASSERT_EQ(w.pp.touching_count(), 1u);
+  const std::vector<Vec3> fp = w.pp.force, fw = w.pw.force;
+  const std::vector<std::uint8_t> tp = w.pp.touching;
+  const auto rebuilds = sim.broad_phase().rebuilds();
+  sim.broad_phase().invalidate();
+  for (int k = 0; k < 10; ++k) sim.step();
+  ASSERT_GT(sim.broad_phase().rebuilds(), rebuilds);
+  EXPECT_EQ(w.pp.touching, tp);
+  EXPECT_EQ(w.pp.force, fp);
+  EXPECT_EQ(w.pw.force, fw);
+  EXPECT_LT(w.pp.force[0].z(), 0.0);  // the upper sphere presses on the lower one (A)
+  EXPECT_EQ(asleep(sim), 2u);
 }
 
 // A sleeper whose support is removed (a sink) wakes and falls.
