@@ -242,16 +242,21 @@ TEST(Sleep, AWallThatStartsToMoveTowardsASleeperPushesIt) {
   EXPECT_GT(w.bodies.x[0].x() - x0, 1e-3 * kR) << "the wall passed into the sleeper";
 }
 
-// Two spheres stacked on the floor sleep; a rebuild of the lists (which zeroes every row's
-// touching flag and force) leaves their particle and wall contacts as they were.
-TEST(Sleep, FrozenContactsKeepTheirStateAcrossARebuild) {
-  const ss::test::OneThread one;
-  ss::World w;
+/// Two spheres stacked on a floor panel, the upper one resting on the lower one only.
+void stack(ss::World& w) {
   w.walls.push_back(ss::test::floor_panel(0.05));
   const auto t = w.add_template(ss::test::sphere_template(kR, 2500));
   w.add_body(t, Vec3(0, 0, 0.999 * kR), ss::Quat::Identity());
   w.add_body(t, Vec3(0, 0, 2.998 * kR), ss::Quat::Identity());
   w.dt = 1e-5;
+}
+
+// Two spheres stacked on the floor sleep; a rebuild of the lists (which zeroes every row's
+// touching flag and force) leaves their particle and wall contacts as they were.
+TEST(Sleep, FrozenContactsKeepTheirStateAcrossARebuild) {
+  const ss::test::OneThread one;
+  ss::World w;
+  stack(w);
   ss::Simulation sim(w, options(true));
   until_asleep(sim);
   ASSERT_EQ(asleep(sim), 2u);
@@ -273,14 +278,10 @@ TEST(Sleep, FrozenContactsKeepTheirStateAcrossARebuild) {
 TEST(Sleep, RemovingTheSupportWakesTheSleeper) {
   const ss::test::OneThread one;
   ss::World w;
-  w.walls.push_back(ss::test::floor_panel(0.05));
-  const auto t = w.add_template(ss::test::sphere_template(kR, 2500));
-  // Two spheres stacked on the floor, the upper one resting on the lower one only, and a third
-  // on the floor beside them (which stays asleep: nothing it touches changes).
-  w.add_body(t, Vec3(0, 0, 0.999 * kR), ss::Quat::Identity());
-  w.add_body(t, Vec3(0, 0, 2.998 * kR), ss::Quat::Identity());
-  w.add_body(t, Vec3(5 * kR, 0, 0.999 * kR), ss::Quat::Identity());
-  w.dt = 1e-5;
+  // The stack, and a third sphere on the floor beside it (which stays asleep: nothing it
+  // touches changes).
+  stack(w);
+  w.add_body(0, Vec3(5 * kR, 0, 0.999 * kR), ss::Quat::Identity());
   ss::Simulation sim(w, options(true));
   until_asleep(sim);
   ASSERT_EQ(asleep(sim), 3u);
