@@ -245,6 +245,23 @@ void transfer(IO& io, State& st, Wall& wall_time, Start& start_time) {
   io.io(wall_time);
   io.io(start_time);
 }
+
+// The deactivation state in checkpoint order, written once for both directions likewise.
+template <class IO, class State>
+void transfer_sleep(IO& io, State& s) {
+  io.io(s.asleep);
+  io.io(s.rest);
+  io.io(s.wall_velocity);
+  for (auto& f : s.rows) {
+    io.io(f.a);
+    io.io(f.b);
+    io.io(f.k);
+    io.io(f.touching);
+    io.io(f.force);
+    io.io(f.couple);
+    io.io(f.geom);
+  }
+}
 }  // namespace
 
 void Trial::checkpoint(const std::string& path) {
@@ -256,18 +273,7 @@ void Trial::checkpoint(const std::string& path) {
   out.vec(sim_->profile().flat());
   if (sim_->sleep().on()) {
     const Sleep::State s = sim_->sleep().state(world_);
-    out.vec(s.asleep);
-    out.vec(s.rest);
-    out.vec(s.wall_velocity);
-    for (const Sleep::FrozenRows& f : s.rows) {
-      out.vec(f.a);
-      out.vec(f.b);
-      out.vec(f.k);
-      out.vec(f.touching);
-      out.vec(f.force);
-      out.vec(f.couple);
-      out.vec(f.geom);
-    }
+    transfer_sleep(out, s);
   }
   out.commit();
 }
@@ -283,18 +289,9 @@ void Trial::resume(const std::string& path) {
     if (in.at_end())
       in.bad("holds no deactivation state, but the case has solver.deactivation = true");
     Sleep::State s;
-    s.asleep = in.vec<std::uint8_t>();
-    s.rest = in.vec<std::int64_t>();
-    s.wall_velocity = in.vec<Vec3>();
+    transfer_sleep(in, s);
     for (int k = 0; k < 2; ++k) {
-      Sleep::FrozenRows& f = s.rows[k];
-      f.a = in.vec<std::uint32_t>();
-      f.b = in.vec<std::uint32_t>();
-      f.k = in.vec<std::uint32_t>();
-      f.touching = in.vec<std::uint8_t>();
-      f.force = in.vec<Vec3>();
-      f.couple = in.vec<Vec3>();
-      f.geom = in.vec<ContactGeom>();
+      const Sleep::FrozenRows& f = s.rows[k];
       const ContactSet& S = k ? world_.pw : world_.pp;
       const std::size_t n = f.size();
       bool rows_ok = f.b.size() == n && f.k.size() == n && f.touching.size() == n &&

@@ -38,11 +38,8 @@ bool Sleep::row_frozen(const World& w, bool wall_set, std::size_t r) const {
 void Sleep::mark_all_rows(World& w) {
   for (int s = 0; s < 2; ++s) {
     ContactSet& S = s ? w.pw : w.pp;
-    if (!o_.on) {
-      S.frozen.clear();
-      continue;
-    }
-    // With no sleeper the flags stay empty: the contact pass then takes its chunks whole.
+    // With no sleeper (always, with deactivation off) the flags stay empty: the contact pass
+    // then takes its chunks whole.
     if (n_asleep_ == 0 || asleep_.size() != w.bodies.size()) {
       S.frozen.clear();
       continue;
