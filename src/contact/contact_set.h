@@ -28,8 +28,8 @@ struct ContactSet {
   /// candidates that stay apart. Sets without it (tests) have every row checked instead.
   std::vector<std::uint8_t> live;
   /// 1 for a candidate the contact pass skips: both sides asleep (solver/sleep.h), its force,
-  /// history and touching flag kept as they were. Empty (nothing skipped) unless some body
-  /// sleeps; marked again after every rebuild.
+  /// history, geometry and touching flag kept as they were (merge_candidates carries them).
+  /// Empty (nothing skipped) unless some body sleeps; marked again after every rebuild.
   std::vector<std::uint8_t> frozen;
   int stride = 0;
   /// State kept by narrow-phase kernels between steps (e.g. a warm start for an iterative

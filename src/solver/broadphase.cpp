@@ -132,6 +132,18 @@ void merge_candidates(ContactSet& s, std::vector<std::uint32_t>&& na,
     if (a1 != a2) return a1 < a2;
     return b1 < b2;
   };
+  // Frozen rows (solver/sleep.h: two sleepers, or a sleeper and a wall at rest) are not computed
+  // again after the merge: they carry their touching flag, force and geometry as well.
+  const bool frozen = !s.frozen.empty() && s.frozen.size() == s.a.size();
+  std::vector<std::uint8_t> ofz, otc;
+  std::vector<Vec3> of;
+  std::vector<ContactGeom> og;
+  if (frozen) {
+    ofz = std::move(s.frozen);
+    otc = std::move(s.touching);
+    of = std::move(s.force);
+    og = std::move(s.geom);
+  }
   std::vector<std::uint32_t> oa = std::move(s.a), ob = std::move(s.b);
   std::vector<double> oh = std::move(s.hist);
   std::vector<double> ok = std::move(s.kernel_state);
@@ -140,15 +152,22 @@ void merge_candidates(ContactSet& s, std::vector<std::uint32_t>&& na,
   s.a = std::move(na);
   s.b = std::move(nb);
   s.resize(n);
+  if (frozen) s.frozen.assign(n, 0);
   const auto st = static_cast<std::size_t>(s.stride);
   const auto kst = static_cast<std::size_t>(s.kernel_stride);
-  if (st > 0 || kst > 0 || s.has_couple) {
+  if (st > 0 || kst > 0 || s.has_couple || frozen) {
     std::size_t i = 0, j = 0;
     while (i < oa.size() && j < n) {
       if (oa[i] == s.a[j] && ob[i] == s.b[j]) {
         for (std::size_t k = 0; k < st; ++k) s.hist[j * st + k] = oh[i * st + k];
         for (std::size_t k = 0; k < kst; ++k) s.kernel_state[j * kst + k] = ok[i * kst + k];
         if (s.has_couple && i < oc.size()) s.couple[j] = oc[i];
+        if (frozen && ofz[i]) {
+          s.frozen[j] = 1;
+          s.touching[j] = otc[i];
+          s.force[j] = of[i];
+          s.geom[j] = og[i];
+        }
         ++i;
         ++j;
       } else if (key_less(oa[i], ob[i], s.a[j], s.b[j])) {

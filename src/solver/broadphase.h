@@ -91,8 +91,9 @@ void expand_slots(std::vector<std::uint32_t>& na, std::vector<std::uint32_t>& nb
                   const std::vector<std::uint8_t>& kind_a, const std::vector<std::uint8_t>& kind_b,
                   bool wall_set);
 
-/// Carries history from the old candidate arrays into a set whose (a, b) were just replaced, then
-/// rebuilds batches and gather lists. `key_kind_b` gives the b-kind of a candidate (element kind
+/// Carries history from the old candidate arrays into a set whose (a, b) were just replaced (and,
+/// for a frozen row, its frozen flag, touching flag, force and geometry), then rebuilds batches
+/// and gather lists. `key_kind_b` gives the b-kind of a candidate (element kind
 /// or wall kind). Exposed for tests.
 void merge_candidates(ContactSet& s, std::vector<std::uint32_t>&& na, std::vector<std::uint32_t>&& nb,
                       const std::vector<std::uint8_t>& kind_a, const std::vector<std::uint8_t>& kind_b,

@@ -284,9 +284,8 @@ void Simulation::step() {
   const bool rebuild = bp_.needs_rebuild(w_);
   if (rebuild) {
     const auto r0 = clock::now();
-    if (sleep_.on()) sleep_.save_frozen(w_);
     bp_.rebuild(w_);
-    if (sleep_.on()) sleep_.after_rebuild(w_);
+    if (sleep_.on()) sleep_.mark_all_rows(w_);
     prof_.rebuild_s += seconds_since(r0);
     ++prof_.rebuilds;
   }
@@ -324,9 +323,8 @@ void Simulation::step() {
 
 void Simulation::refresh_forces() {
   if (bp_.needs_rebuild(w_)) {
-    if (sleep_.on()) sleep_.save_frozen(w_);
     bp_.rebuild(w_);
-    if (sleep_.on()) sleep_.after_rebuild(w_);
+    if (sleep_.on()) sleep_.mark_all_rows(w_);
   }
   narrow_phase();
 }

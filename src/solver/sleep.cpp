@@ -86,16 +86,13 @@ Sleep::FrozenRows Sleep::collect(const ContactSet& S) {
   return f;
 }
 
-std::size_t Sleep::apply(ContactSet& S, const FrozenRows& f, bool mark) {
-  if (mark) {
-    if (f.size() == 0) {
-      S.frozen.clear();
-      return 0;
-    }
-    S.frozen.assign(S.size(), 0);
+std::size_t Sleep::apply(ContactSet& S, const FrozenRows& f) {
+  if (f.size() == 0) {
+    S.frozen.clear();
+    return 0;
   }
-  if (f.size() == 0 || S.frozen.size() != S.size()) return 0;
-  // The saved rows by key, then each frozen row of S looked up in them.
+  S.frozen.assign(S.size(), 0);
+  // The saved rows by key, then each row of S looked up in them.
   std::vector<std::uint32_t> order(f.size());
   for (std::uint32_t q = 0; q < order.size(); ++q) order[q] = q;
   auto key = [&](std::uint32_t q) { return std::tuple(f.a[q], f.b[q], f.k[q]); };
@@ -103,15 +100,12 @@ std::size_t Sleep::apply(ContactSet& S, const FrozenRows& f, bool mark) {
   const std::vector<std::uint32_t> k = slot_index(S);
   std::size_t matched = 0;
   for (std::size_t r = 0; r < S.size(); ++r) {
-    if (!mark && !S.frozen[r]) continue;
     const auto want = std::tuple(S.a[r], S.b[r], k[r]);
     const auto it = std::lower_bound(order.begin(), order.end(), want,
                                      [&](std::uint32_t q, const auto& v) { return key(q) < v; });
-    // Not found: a candidate new to the list, between two bodies that did not move since the
-    // last build, so apart (a touching pair is always a candidate); the merge left it zero.
     if (it == order.end() || key(*it) != want) continue;
     const std::uint32_t q = *it;
-    if (mark) S.frozen[r] = 1;
+    S.frozen[r] = 1;
     S.touching[r] = f.touching[q];
     S.force[r] = f.force[q];
     if (S.has_couple && q < f.couple.size()) S.couple[r] = f.couple[q];
@@ -119,19 +113,6 @@ std::size_t Sleep::apply(ContactSet& S, const FrozenRows& f, bool mark) {
     ++matched;
   }
   return matched;
-}
-
-void Sleep::save_frozen(const World& w) {
-  saved_[0] = collect(w.pp);
-  saved_[1] = collect(w.pw);
-}
-
-void Sleep::after_rebuild(World& w) {
-  mark_all_rows(w);
-  (void)apply(w.pp, saved_[0], false);
-  (void)apply(w.pw, saved_[1], false);
-  saved_[0] = FrozenRows{};
-  saved_[1] = FrozenRows{};
 }
 
 Sleep::State Sleep::state(const World& w) const {
@@ -264,8 +245,7 @@ bool Sleep::restore(World& w, State s) {
   epoch_seen_ = false;
   // The frozen rows are those of the run that wrote it, each found in the lists read (not marked
   // again: a wall's velocity may have changed since its last step, which the next step sees).
-  const bool ok = apply(w.pp, s.rows[0], true) == s.rows[0].size() &&
-                  apply(w.pw, s.rows[1], true) == s.rows[1].size();
+  const bool ok = apply(w.pp, s.rows[0]) == s.rows[0].size() && apply(w.pw, s.rows[1]) == s.rows[1].size();
   if (!ok) mark_all_rows(w);
   return ok;
 }

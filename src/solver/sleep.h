@@ -38,7 +38,8 @@ class Sleep {
   /// sleeper if a wall's velocity changed since the last step, and (when bodies were added or
   /// removed) the sleepers that touch a removed body.
   void begin_step(World& w);
-  /// After a rebuild of the candidate lists (or a checkpoint read): marks the frozen rows anew.
+  /// After a rebuild of the candidate lists: marks the frozen rows anew (their state came
+  /// through the merge).
   void mark_all_rows(World& w);
   /// After the body pass, whose per-body speeds are in speed(): counts rest, wakes and puts to
   /// sleep, and marks the rows of the bodies that changed.
@@ -51,9 +52,9 @@ class Sleep {
   /// Sleepers now.
   std::size_t sleeping() const { return n_asleep_; }
 
-  /// The contact state of the frozen rows of one set: a rebuild (merge_candidates) zeroes the
-  /// touching flags and forces of every row, and a checkpoint keeps neither, so both carry them
-  /// here. Key: the elements (a, b) and the row's index k among the K rows of its pair.
+  /// The contact state of the frozen rows of one set, for checkpoints (which keep neither
+  /// touching flags nor forces; across a rebuild merge_candidates carries them). Key: the
+  /// elements (a, b) and the row's index k among the K rows of its pair.
   struct FrozenRows {
     std::vector<std::uint32_t> a, b;
     std::vector<std::uint32_t> k;
@@ -62,10 +63,6 @@ class Sleep {
     std::vector<ContactGeom> geom;
     std::size_t size() const { return a.size(); }
   };
-  /// Before a rebuild: keeps the frozen rows' state.
-  void save_frozen(const World& w);
-  /// After a rebuild: marks every row and gives the frozen ones their state back.
-  void after_rebuild(World& w);
 
   /// The state a checkpoint keeps (the arrays, the wall velocities of the last step, and the
   /// frozen rows of the particle and the wall set).
@@ -89,10 +86,8 @@ class Sleep {
   void mark_rows_of(World& w, std::uint32_t i);
   bool row_frozen(const World& w, bool wall_set, std::size_t r) const;
   static FrozenRows collect(const ContactSet& S);
-  /// Puts `f`'s state into the matching frozen rows of S (with `mark`: into the matching rows,
-  /// which become the frozen ones); returns how many matched.
-  static std::size_t apply(ContactSet& S, const FrozenRows& f, bool mark);
-  FrozenRows saved_[2];
+  /// Makes the rows of S that match `f` the frozen ones, with `f`'s state; returns how many matched.
+  static std::size_t apply(ContactSet& S, const FrozenRows& f);
   SleepOptions o_;
   std::vector<std::uint8_t> asleep_;
   std::vector<std::int64_t> rest_;
