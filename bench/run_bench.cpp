@@ -171,12 +171,14 @@ int main(int argc, char** argv) {
           trial.simulation().run_steps(50);  // warm caches at this thread count
           const std::int64_t reb0 = trial.simulation().broad_phase().rebuilds();
           ss::reset_kernel_counters();
+          const ss::StepProfile p0 = trial.simulation().profile();
           const auto t0 = std::chrono::steady_clock::now();
           const double c0 = process_cpu_seconds();
           trial.simulation().run_steps(steps);
           const double s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
           const double cpu = process_cpu_seconds() - c0;
           trial.simulation().set_governor(nullptr);
+          const ss::StepProfile dp = trial.simulation().profile() - p0;
           if (round == 0 && loaded == 0 && t == threads.front())
             std::printf("contacts after the timed steps: %zu touching of %zu candidates "
                         "(particle-particle), %zu of %zu (wall)\n",
@@ -196,6 +198,12 @@ int main(int argc, char** argv) {
                       1e3 * cpu / static_cast<double>(steps),
                       static_cast<long long>(trial.simulation().broad_phase().rebuilds() - reb0),
                       t == 0 ? "; " : "", t == 0 ? gov.summary().c_str() : "");
+          // Where the wall time of those steps went, per step (Simulation's phases).
+          const double per = 1e3 / static_cast<double>(std::max<std::int64_t>(1, dp.steps));
+          std::printf("  phases, ms/step: rebuilds %.3f, rest of broad phase %.3f, contacts %.3f, "
+                      "bodies %.3f, stages %.3f\n",
+                      dp.rebuild_s * per, (dp.broad_s - dp.rebuild_s) * per, dp.contacts_s * per,
+                      dp.bodies_s * per, dp.post_s * per);
           std::fflush(stdout);
         }
         if (loaded) busy.stop();

@@ -6,6 +6,7 @@
 
 #include "contact/geom.h"
 
+#include <atomic>
 #include <cstdint>
 #include <vector>
 
@@ -43,6 +44,9 @@ struct ContactSet {
   /// e >= 0 is candidate e seen from A, e < 0 is candidate -e-1 seen from B.
   std::vector<std::uint32_t> gather_offset;
   std::vector<std::int32_t> gather_entry;
+  /// Changes whenever the rows are made anew (resize): what is planned from the rows (the body
+  /// pass's partition) knows when it is stale. Unique across all sets of the process.
+  std::uint64_t version = 0;
 
   std::size_t size() const { return a.size(); }
   std::size_t touching_count() const {
@@ -52,6 +56,7 @@ struct ContactSet {
   }
   /// Resizes the per-candidate arrays to n (history zero-filled).
   void resize(std::size_t n) {
+    version = next_version();
     a.resize(n);
     b.resize(n);
     geom.resize(n);
@@ -62,6 +67,10 @@ struct ContactSet {
     live.assign(n, 1);  // history may be carried in: checked once on the next step
     kernel_state.assign(n * static_cast<std::size_t>(kernel_stride), 0.0);
     frozen.clear();
+  }
+  static std::uint64_t next_version() {
+    static std::atomic<std::uint64_t> counter{0};
+    return ++counter;
   }
 };
 

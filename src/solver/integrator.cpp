@@ -202,6 +202,116 @@ void scatter_set(const ContactSet& S, const std::vector<std::uint32_t>& elem_bod
 
 }  // namespace
 
+bool BodyPartition::fits(const World& w, int n_parts) const {
+  return parts == n_parts && bodies == w.bodies.size() && pp_version == w.pp.version &&
+         pw_version == w.pw.version && pp_size == w.pp.size() && pw_size == w.pw.size() &&
+         lo.size() == static_cast<std::size_t>(parts) + 1;
+}
+
+void plan_body_partition(const World& w, int n_parts, BodyPartition& P) {
+  const std::size_t n = w.bodies.size();
+  const auto parts = static_cast<std::size_t>(std::clamp(n_parts, 1, 65535));
+  const std::vector<std::uint32_t>& body = w.elems.body;
+  // Work per body: its integration (about as much as kBodyRows rows; a dead body next to
+  // nothing) and the rows it is element a of (kernel, law and its side of the sums).
+  constexpr double kBodyRows = 8;
+  std::vector<double> cost(n);
+  for (std::size_t i = 0; i < n; ++i) cost[i] = w.bodies.alive[i] ? kBodyRows : 0.1;
+  for (std::size_t p = 0; p < w.pp.size(); ++p) cost[body[w.pp.a[p]]] += 1;
+  for (std::size_t p = 0; p < w.pw.size(); ++p) cost[body[w.pw.a[p]]] += 1;
+  double total = 0;
+  for (double c : cost) total += c;
+  P.parts = static_cast<int>(parts);
+  P.lo.assign(parts + 1, static_cast<std::uint32_t>(n));
+  P.lo[0] = 0;
+  P.owner.assign(n, 0);
+  double acc = 0;
+  std::size_t k = 0;
+  for (std::size_t i = 0; i < n; ++i) {
+    // Body i opens part k + 1 once the parts before hold their share of the work.
+    while (k + 1 < parts && acc >= total * static_cast<double>(k + 1) / static_cast<double>(parts))
+      P.lo[++k] = static_cast<std::uint32_t>(i);
+    P.owner[i] = static_cast<std::uint16_t>(k);
+    acc += cost[i];
+  }
+  // Rows per part, in row order: a row goes to the part of each of its bodies (once if both are
+  // in one part).
+  auto lists = [&](const ContactSet& S, bool wall_set, std::vector<std::uint32_t>& off,
+                   std::vector<std::uint32_t>& rows) {
+    off.assign(parts + 1, 0);
+    auto each = [&](auto&& put) {
+      for (std::size_t p = 0; p < S.size(); ++p) {
+        const std::uint16_t oa = P.owner[body[S.a[p]]];
+        put(oa, p);
+        if (!wall_set) {
+          const std::uint16_t ob = P.owner[body[S.b[p]]];
+          if (ob != oa) put(ob, p);
+        }
+      }
+    };
+    each([&](std::uint16_t o, std::size_t) { ++off[o + 1]; });
+    for (std::size_t q = 0; q < parts; ++q) off[q + 1] += off[q];
+    rows.assign(off[parts], 0);
+    std::vector<std::uint32_t> fill(off.begin(), off.end() - 1);
+    each([&](std::uint16_t o, std::size_t p) { rows[fill[o]++] = static_cast<std::uint32_t>(p); });
+  };
+  lists(w.pp, false, P.pp_off, P.pp_rows);
+  lists(w.pw, true, P.pw_off, P.pw_rows);
+  P.pp_version = w.pp.version;
+  P.pw_version = w.pw.version;
+  P.bodies = n;
+  P.pp_size = w.pp.size();
+  P.pw_size = w.pw.size();
+}
+
+namespace {
+
+// Part k's contact sums: its bodies' f and t cleared, then every touching row of its lists added
+// to those of its bodies it involves, in row order (the terms and order of scatter_set).
+void scatter_part(World& w, const BodyPartition& P, std::size_t k) {
+  BodyArrays& B = w.bodies;
+  const std::uint32_t lo = P.lo[k], span = P.lo[k + 1] - P.lo[k];
+  std::fill(B.f.begin() + lo, B.f.begin() + lo + span, Vec3::Zero());
+  std::fill(B.t.begin() + lo, B.t.begin() + lo + span, Vec3::Zero());
+  const std::uint32_t* const body = w.elems.body.data();
+  const Vec3* const x = B.x.data();
+  Vec3* const f = B.f.data();
+  Vec3* const t = B.t.data();
+  auto run = [&](const ContactSet& S, const std::vector<std::uint32_t>& off,
+                 const std::vector<std::uint32_t>& rows, bool wall_set) {
+    if (S.gather_offset.size() != B.size() + 1) return;  // as scatter_contact_forces
+    const std::uint8_t* const touching = S.touching.data();
+    const Vec3* const force = S.force.data();
+    const ContactGeom* const geom = S.geom.data();
+    const Vec3* const couple = S.has_couple ? S.couple.data() : nullptr;
+    const std::uint32_t* const ea = S.a.data();
+    const std::uint32_t* const eb = S.b.data();
+    for (std::uint32_t r = off[k]; r < off[k + 1]; ++r) {
+      const std::uint32_t p = rows[r];
+      if (!touching[p]) continue;
+      const Vec3& F = force[p];
+      const Vec3& Pt = geom[p].point;
+      const std::uint32_t ia = body[ea[p]];
+      if (ia - lo < span) {
+        f[ia] += F;
+        t[ia] += (Pt - x[ia]).cross(F);
+        if (couple) t[ia] += couple[p];
+      }
+      if (wall_set) continue;
+      const std::uint32_t ib = body[eb[p]];
+      if (ib - lo < span) {
+        f[ib] -= F;
+        t[ib] -= (Pt - x[ib]).cross(F);
+        if (couple) t[ib] -= couple[p];
+      }
+    }
+  };
+  run(w.pp, P.pp_off, P.pp_rows, false);
+  run(w.pw, P.pw_off, P.pw_rows, true);
+}
+
+}  // namespace
+
 void scatter_contact_forces(World& w) {
   BodyArrays& B = w.bodies;
   std::fill(B.f.begin(), B.f.end(), Vec3::Zero());
@@ -215,20 +325,25 @@ BodyStepResult step_bodies(World& w, const BodyStepOptions& o, const std::vector
   BodyArrays& B = w.bodies;
   ElementArrays& E = w.elems;
   const double dt = w.dt;
-  const bool pp_ok = w.pp.gather_offset.size() == B.size() + 1;
-  const bool pw_ok = w.pw.gather_offset.size() == B.size() + 1;
   const bool gravity = o.gravity.squaredNorm() > 0;
   const bool damping = o.global_damping > 0;
   const bool with_ref = elem_ref && elem_ref->size() == E.size() && inv_allow2 &&
                         inv_allow2->size() == E.size();
   const Vec3* ref = with_ref ? elem_ref->data() : nullptr;
   const double* ia2 = with_ref ? inv_allow2->data() : nullptr;
-  const auto n = static_cast<std::ptrdiff_t>(B.size());
-  const std::ptrdiff_t n_chunks = (n + kBodyChunk - 1) / kBodyChunk;
-  // A serial pass takes the contact sums from one pass over the rows (the same bits as the
-  // per-body gather a parallel pass needs, read in order); the same test decides both.
-  const bool parallel = n > kOmpMinBodies && omp_get_max_threads() > 1;
+  const auto n = static_cast<std::size_t>(B.size());
+  // A serial pass takes the contact sums from one pass over the rows; a parallel one from each
+  // part's own rows (the same terms in the same order per body: the same bits).
+  const int threads = omp_get_max_threads();
+  const bool parallel = n > static_cast<std::size_t>(kOmpMinBodies) && threads > 1;
+  BodyPartition own;
+  const BodyPartition* part = o.partition;
+  if (parallel && !(part && part->fits(w, threads))) {
+    plan_body_partition(w, threads, own);
+    part = &own;
+  }
   if (!parallel) scatter_contact_forces(w);
+  const std::size_t n_parts = parallel ? static_cast<std::size_t>(part->parts) : 1;
   double disp2 = 0, speed = 0;
   int bad = 0;
   const ShapeTemplate* tmpl = w.templates.data();
@@ -239,11 +354,15 @@ BodyStepResult step_bodies(World& w, const BodyStepOptions& o, const std::vector
   // arithmetic per body is that of integrate_body, in the same order (bit-identical); split so
   // the long dependent chain of one body (norm, sin, cos, normalisation) overlaps the next one's
   // instead of waiting for it.
-#pragma omp parallel for schedule(dynamic, 1) reduction(max : disp2, speed) reduction(| : bad) \
-    if (parallel)
-  for (std::ptrdiff_t c = 0; c < n_chunks; ++c) {
-    const std::size_t i0 = static_cast<std::size_t>(c) * kBodyChunk;
-    const std::size_t i1 = std::min(static_cast<std::size_t>(n), i0 + kBodyChunk);
+#pragma omp parallel reduction(max : disp2, speed) reduction(| : bad) if (parallel)
+  {
+  const auto tid = static_cast<std::size_t>(omp_get_thread_num());
+  const auto nth = static_cast<std::size_t>(omp_get_num_threads());
+  for (std::size_t pk = tid; pk < n_parts; pk += nth) {
+  if (parallel) scatter_part(w, *part, pk);
+  const std::size_t lo = parallel ? part->lo[pk] : 0, hi = parallel ? part->lo[pk + 1] : n;
+  for (std::size_t i0 = lo; i0 < hi; i0 += kBodyChunk) {
+    const std::size_t i1 = std::min(hi, i0 + kBodyChunk);
     Quat rot[kBodyChunk];
     for (std::size_t i = i0; i < i1; ++i) {
       if (!B.alive[i] || (asleep && asleep[i])) {
@@ -252,13 +371,7 @@ BodyStepResult step_bodies(World& w, const BodyStepOptions& o, const std::vector
         if (speed_out) speed_out[i] = 0;
         continue;
       }
-      Vec3 f, t;
-      if (!parallel) {
-        f = B.f[i];
-        t = B.t[i];
-      } else {
-        gather_body(w, i, pp_ok, pw_ok, f, t);
-      }
+      Vec3 f = B.f[i], t = B.t[i];
       if (gravity) f += B.mass[i] * o.gravity;
       if (damping) local_damping(f, t, B.v[i], B.w[i], o.global_damping);
       B.f[i] = f;
@@ -289,6 +402,8 @@ BodyStepResult step_bodies(World& w, const BodyStepOptions& o, const std::vector
           disp2 = std::max(disp2, (E.pos[e0 + k] - ref[e0 + k]).squaredNorm() * ia2[e0 + k]);
       }
     }
+  }
+  }
   }
   BodyStepResult r;
   r.max_ratio2 = ref ? disp2 : -1.0;

@@ -9,6 +9,9 @@
 
 #include "solver/world.h"
 
+#include <cstdint>
+#include <vector>
+
 namespace ss {
 
 /// One step of every live body; updates element positions.
@@ -21,6 +24,28 @@ void dlm_free_rotation(Quat& q, Vec3& Lb, const Vec3& inv_I, double h);
 /// Sum of contact forces and torques on each body (deterministic: fixed order per body).
 void gather_contact_forces(World& w);
 
+/// How a parallel step divides its work between threads: part k owns the bodies
+/// [lo[k], lo[k+1]) (contiguous, balanced by their rows), the contact rows whose element a
+/// belongs to them (the contact pass runs a chunk on the part of its first row), and sums into
+/// its bodies every touching row that involves one of them, in row order: each body gets the
+/// same terms in the same order as from the serial pass over the rows (the same bits), and a
+/// thread reads mostly the rows and bodies it wrote itself, in its own cache. A team of threads
+/// that took chunks and bodies as they came instead moved most rows from one core's cache to the
+/// other's every step, and ran slower than one thread (docs/architecture.md, "Threads").
+struct BodyPartition {
+  int parts = 0;
+  std::vector<std::uint32_t> lo;      ///< parts + 1 body boundaries
+  std::vector<std::uint16_t> owner;   ///< per body, its part
+  /// Per part (CSR), the rows of each set that involve one of its bodies, in row order.
+  std::vector<std::uint32_t> pp_off, pp_rows, pw_off, pw_rows;
+  std::uint64_t pp_version = 0, pw_version = 0;  ///< ContactSet::version planned from
+  std::size_t bodies = 0, pp_size = 0, pw_size = 0;
+  /// Planned for these rows, these bodies and this many parts.
+  bool fits(const World& w, int n_parts) const;
+};
+/// Plans `P` for `n_parts` parts (>= 1) from the current rows.
+void plan_body_partition(const World& w, int n_parts, BodyPartition& P);
+
 /// What acts on every body besides its contacts.
 struct BodyStepOptions {
   Vec3 gravity = Vec3::Zero();  ///< applied at the centre of mass (zero: off)
@@ -30,6 +55,9 @@ struct BodyStepOptions {
   /// skipped and the dead). nullptr: every live body is integrated, no speeds are written.
   const std::uint8_t* asleep = nullptr;
   double* speed = nullptr;
+  /// The partition of a parallel pass (Simulation keeps one per row version); when it does not
+  /// fit the current rows and thread count, step_bodies plans one of its own.
+  const BodyPartition* partition = nullptr;
 };
 
 /// The contact sums of every body into B.f and B.t (dead bodies' too) by one pass over the rows
@@ -40,10 +68,11 @@ struct BodyStepOptions {
 /// (step_bodies uses it wherever it runs on one thread).
 void scatter_contact_forces(World& w);
 
-/// The whole per-body part of a step in one pass (one parallel region): gather the contact
-/// forces (run serially, at most kOmpMinBodies bodies or one thread: scatter_contact_forces
-/// first), add gravity and damping, integrate, place the elements. The arithmetic is that of
-/// gather_contact_forces + gravity + damping + integrate_bodies in sequence (bit-identical).
+/// The whole per-body part of a step in one pass (one parallel region): the contact sums (on
+/// one thread, or at most kOmpMinBodies bodies, scatter_contact_forces; on more, each part of the
+/// BodyPartition sums its own bodies' rows), then gravity and damping, integration and the
+/// elements. The arithmetic is that of gather_contact_forces + gravity + damping +
+/// integrate_bodies in sequence (bit-identical, whatever the thread count).
 /// With `elem_ref` (the broad phase's reference positions, same size as the elements) and
 /// `inv_allow2` (1 / allowance^2 per element, same size) it returns the largest of
 /// |x_e - ref_e|^2 inv_allow2_e over live elements, else -1.

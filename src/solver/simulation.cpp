@@ -201,6 +201,14 @@ StepProfile StepProfile::from_flat(const std::vector<double>& v) {
   return p;
 }
 
+void Simulation::plan_partition() {
+  const int threads = omp_get_max_threads();
+  // One part on one thread or with too few bodies (step_bodies runs serially then).
+  const int parts = threads > 1 && w_.bodies.size() > static_cast<std::size_t>(kOmpMinBodies) ? threads : 1;
+  if (!part_.fits(w_, parts)) plan_body_partition(w_, parts, part_);
+  body_opt_.partition = &part_;
+}
+
 void Simulation::plan_chunks() {
   const PairTable& tab = pair_table();
   chunks_.clear();
@@ -209,14 +217,18 @@ void Simulation::plan_chunks() {
     const auto rows = static_cast<std::size_t>(wall ? tab.pw_chunk_rows(b.kind_a, b.kind_b)
                                                     : tab.pp_chunk_rows(b.kind_a, b.kind_b));
     const std::uint16_t cell = cell_of(wall, b.kind_a, b.kind_b);
-    for (std::size_t i = b.begin; i < b.end; i += rows)
-      chunks_.push_back({&set, k, wall, cell, i, std::min(b.end, i + rows)});
+    const bool parts = part_.parts > 1;
+    for (std::size_t i = b.begin; i < b.end; i += rows) {
+      const std::uint16_t part = parts ? part_.owner[w_.elems.body[set.a[i]]] : 0;
+      chunks_.push_back({&set, k, wall, cell, i, std::min(b.end, i + rows), 0, part});
+    }
   };
   for (const auto& b : w_.pp.batches) add(w_.pp, false, b);
   for (const auto& b : w_.pw.batches) add(w_.pw, true, b);
 }
 
 void Simulation::contact_phase() {
+  plan_partition();
   plan_chunks();
   const NarrowInput in = narrow_input(w_);
   const LawInput law_in = law_input(w_);
@@ -226,9 +238,14 @@ void Simulation::contact_phase() {
   thread_cell_cpu_.assign(static_cast<std::size_t>(nt) * nc, 0.0);
   // Exceptions cannot leave an OpenMP region: the first one is kept and thrown after it.
   std::exception_ptr error;
-#pragma omp parallel for schedule(dynamic, 1) if (n >= kMinParallelChunks)
+  // Each thread runs the chunks of its part (BodyPartition): the rows it reads and writes here
+  // are the ones its body pass sums, and their bodies the ones it integrates.
+#pragma omp parallel if (n >= kMinParallelChunks)
+  {
+  const int tid = omp_get_thread_num(), nth = omp_get_num_threads();
   for (std::ptrdiff_t c = 0; c < n; ++c) {
     Chunk& k = chunks_[static_cast<std::size_t>(c)];
+    if (nth > 1 && k.part % nth != tid) continue;
     const auto t0 = std::chrono::steady_clock::now();
     k.rows_run = k.end - k.begin;
     const PairParams& pp = k.wall ? opt_.particle_wall : opt_.particle_particle;
@@ -259,6 +276,7 @@ void Simulation::contact_phase() {
       if (!error) error = std::current_exception();
     }
     thread_cell_cpu_[static_cast<std::size_t>(omp_get_thread_num()) * nc + k.cell] += seconds_since(t0);
+  }
   }
   if (error) std::rethrow_exception(error);
   // Force on each wall (from the particles) and the work the moving walls do on them.

@@ -120,15 +120,19 @@ class Simulation {
     std::uint16_t cell;
     std::size_t begin, end;
     std::size_t rows_run = 0;  ///< rows the last pass computed (fewer than end - begin when some sleep)
+    std::uint16_t part = 0;    ///< the BodyPartition part of its first row's body: who runs it
   };
   void narrow_phase();
   void plan_chunks();
+  /// The partition for this step's thread count and rows (planned again when either changed).
+  void plan_partition();
   void contact_phase();
   World& w_;
   PhysicsOptions opt_;
   BroadPhase bp_;
   LawFn law_ = nullptr;
   BodyStepOptions body_opt_;
+  BodyPartition part_;
   Sleep sleep_;
   std::vector<std::string> names_;
   std::vector<Chunk> chunks_;

@@ -616,11 +616,70 @@ TEST(BroadPhase, RunIsBitIdenticalWithOneAndTwoThreads) {
   expect_bit_identical(falling_cloud_state(1), falling_cloud_state(2));
 }
 
-// Above ss::kOmpMinBodies bodies two threads gather each body's contact sums from its list while
-// one thread sums them in one pass over the rows (scatter_contact_forces): the same bits still.
+// Above ss::kOmpMinBodies bodies each thread sums the rows of its part of the bodies
+// (BodyPartition) while one thread sums them in one pass over all rows (scatter_contact_forces):
+// the same bits still, with two threads and with more threads than cores (three and four parts,
+// each thread runs its part's chunks of the contact pass too).
 TEST(BroadPhase, RunIsBitIdenticalWithOneAndTwoThreadsAboveTheParallelBodyCount) {
   const int n = static_cast<int>(ss::kOmpMinBodies) + 88;
-  expect_bit_identical(falling_cloud_state(1, n), falling_cloud_state(2, n));
+  const std::vector<double> one = falling_cloud_state(1, n);
+  expect_bit_identical(one, falling_cloud_state(2, n));
+  expect_bit_identical(one, falling_cloud_state(3, n));
+  expect_bit_identical(one, falling_cloud_state(4, n));
+}
+
+// The partition of the bodies: contiguous parts that cover every body once, and per part exactly
+// the rows that involve one of its bodies, each once, in row order, whichever side of the row
+// the body is on (a row's b may belong to a lower body than its a: mixed-kind rows are ordered by
+// kind first). It no longer fits once the rows are made anew.
+TEST(BroadPhase, BodyPartitionListsEveryRowOfEachPartInRowOrder) {
+  ss::World w;
+  random_cloud(w, 33, 300);
+  ss::Simulation sim(w, options());
+  sim.refresh_forces();
+  ASSERT_GT(w.pp.size(), 500u);
+  ASSERT_GT(w.pw.size(), 4u);
+  // A few rows turned round (b's body below a's), as mixed-kind categories hold them.
+  for (std::size_t p = 0; p < w.pp.size(); p += 7) std::swap(w.pp.a[p], w.pp.b[p]);
+  for (int parts : {1, 2, 3, 5}) {
+    ss::BodyPartition P;
+    ss::plan_body_partition(w, parts, P);
+    ASSERT_TRUE(P.fits(w, parts));
+    EXPECT_FALSE(P.fits(w, parts + 1));
+    ASSERT_EQ(P.lo.size(), static_cast<std::size_t>(parts) + 1);
+    EXPECT_EQ(P.lo.front(), 0u);
+    EXPECT_EQ(P.lo.back(), w.bodies.size());
+    for (int k = 0; k < parts; ++k) {
+      EXPECT_LT(P.lo[k], P.lo[k + 1]) << "part " << k << " of " << parts << " is empty";
+      for (std::uint32_t i = P.lo[k]; i < P.lo[k + 1]; ++i) EXPECT_EQ(P.owner[i], k);
+    }
+    auto check = [&](const ss::ContactSet& S, bool wall_set, const std::vector<std::uint32_t>& off,
+                     const std::vector<std::uint32_t>& rows) {
+      for (int k = 0; k < parts; ++k) {
+        std::vector<std::uint32_t> expect;
+        for (std::uint32_t p = 0; p < S.size(); ++p) {
+          const auto in = [&](std::uint32_t e) {
+            const std::uint32_t b = w.elems.body[e];
+            return b >= P.lo[k] && b < P.lo[k + 1];
+          };
+          if (in(S.a[p]) || (!wall_set && in(S.b[p]))) expect.push_back(p);
+        }
+        const std::vector<std::uint32_t> got(rows.begin() + off[k], rows.begin() + off[k + 1]);
+        EXPECT_EQ(got, expect) << (wall_set ? "wall" : "particle") << " rows of part " << k << " of " << parts;
+      }
+    };
+    check(w.pp, false, P.pp_off, P.pp_rows);
+    check(w.pw, true, P.pw_off, P.pw_rows);
+  }
+  // The rows made anew (a rebuild): a partition of the old ones no longer fits.
+  for (std::size_t p = 0; p < w.pp.size(); p += 7) std::swap(w.pp.a[p], w.pp.b[p]);
+  ss::BodyPartition P;
+  ss::plan_body_partition(w, 2, P);
+  ASSERT_TRUE(P.fits(w, 2));
+  w.bodies.x[0].z() += 1.0;  // beyond the skin: the next refresh rebuilds the lists
+  w.update_elements(0);
+  sim.refresh_forces();
+  EXPECT_FALSE(P.fits(w, 2));
 }
 
 // The one-pass sum over the rows gives every body the same force and torque bits as its gather
