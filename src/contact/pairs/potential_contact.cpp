@@ -583,6 +583,7 @@ struct WallMap {
 /// parallel to it): the point of that set nearest xref.
 Vec3 wall_min(const WorldPotential& A, const WallMap& m, double* p, double L, std::uint64_t& iters,
               double eps = 0, const Vec3& xref = Vec3::Zero()) {
+  const double tol_step = solve_tol(A.tol).step;
   for (int i = 0; i < 2; ++i) p[i] = std::clamp(p[i], m.lo[i], m.hi[i]);
   Vec3 g;
   Mat3 H;
@@ -657,7 +658,11 @@ Vec3 wall_min(const WorldPotential& A, const WallMap& m, double* p, double L, st
     f = fn;
     g = gn;
     H = Hn;
-    if (move <= 1e-14 * L) break;
+    // A full Newton step below the solve tolerance ends it, as in the other warm-started solves:
+    // the convergence is quadratic, so the point is then within about |step|^2 / L of the
+    // minimum. Going on to 1e-14 L took about five evaluations a call, most of them halvings of
+    // steps whose decrease was lost in rounding.
+    if ((t == 1 && move <= tol_step * L) || move <= 1e-14 * L) break;
   }
   return ap.x;
 }
