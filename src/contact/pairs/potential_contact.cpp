@@ -651,6 +651,9 @@ Vec3 wall_min(const WorldPotential& A, const WallMap& m, double* p, double L, st
       t *= 0.5;
     }
     if (!ok) break;
+    // A step that the box cut short (a parameter stopped at its bound) says nothing of how far
+    // the other parameter still is from its minimum on that bound.
+    const bool whole = t == 1 && pn[0] == p[0] + step[0] && pn[1] == p[1] + step[1];
     const double move = (an.x - ap.x).norm();
     p[0] = pn[0];
     p[1] = pn[1];
@@ -658,11 +661,11 @@ Vec3 wall_min(const WorldPotential& A, const WallMap& m, double* p, double L, st
     f = fn;
     g = gn;
     H = Hn;
-    // A full Newton step below the solve tolerance ends it, as in the other warm-started solves:
+    // A whole Newton step below the solve tolerance ends it, as in the other warm-started solves:
     // the convergence is quadratic, so the point is then within about |step|^2 / L of the
     // minimum. Going on to 1e-14 L took about five evaluations a call, most of them halvings of
     // steps whose decrease was lost in rounding.
-    if ((t == 1 && move <= tol_step * L) || move <= 1e-14 * L) break;
+    if ((whole && move <= tol_step * L) || move <= 1e-14 * L) break;
   }
   return ap.x;
 }
