@@ -583,7 +583,6 @@ struct WallMap {
 /// parallel to it): the point of that set nearest xref.
 Vec3 wall_min(const WorldPotential& A, const WallMap& m, double* p, double L, std::uint64_t& iters,
               double eps = 0, const Vec3& xref = Vec3::Zero()) {
-  const double tol_step = solve_tol(A.tol).step;
   for (int i = 0; i < 2; ++i) p[i] = std::clamp(p[i], m.lo[i], m.hi[i]);
   Vec3 g;
   Mat3 H;
@@ -651,9 +650,6 @@ Vec3 wall_min(const WorldPotential& A, const WallMap& m, double* p, double L, st
       t *= 0.5;
     }
     if (!ok) break;
-    // A step that the box cut short (a parameter stopped at its bound) says nothing of how far
-    // the other parameter still is from its minimum on that bound.
-    const bool whole = t == 1 && pn[0] == p[0] + step[0] && pn[1] == p[1] + step[1];
     const double move = (an.x - ap.x).norm();
     p[0] = pn[0];
     p[1] = pn[1];
@@ -661,11 +657,7 @@ Vec3 wall_min(const WorldPotential& A, const WallMap& m, double* p, double L, st
     f = fn;
     g = gn;
     H = Hn;
-    // A whole Newton step below the solve tolerance ends it, as in the other warm-started solves:
-    // the convergence is quadratic, so the point is then within about |step|^2 / L of the
-    // minimum. Going on to 1e-14 L took about five evaluations a call, most of them halvings of
-    // steps whose decrease was lost in rounding.
-    if ((whole && move <= tol_step * L) || move <= 1e-14 * L) break;
+    if (move <= 1e-14 * L) break;
   }
   return ap.x;
 }
