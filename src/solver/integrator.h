@@ -84,9 +84,13 @@ struct BodyStepResult {
 BodyStepResult step_bodies(World& w, const BodyStepOptions& o, const std::vector<Vec3>* elem_ref,
                            const std::vector<double>* inv_allow2);
 
-/// Bodies per unit of parallel work in step_bodies, and the count below which it runs on one
-/// thread.
+/// Bodies per unit of parallel work in step_bodies, and the count up to which it runs on one
+/// thread (and the contact pass without parts). 128 bodies are about 10 us of body pass, against
+/// a few microseconds for a parallel region on this project's machine; with parts, settled
+/// Device II piles on two threads: 300 potentials 0.18 against 0.21 ms per step with the
+/// threshold at 512, 500 potentials 0.25 against 0.35, 500 clumps 0.090 against 0.131
+/// (docs/results.md, "Threads that share the work by parts").
 constexpr int kBodyChunk = 128;
-constexpr long kOmpMinBodies = 512;
+constexpr long kOmpMinBodies = 128;
 
 }  // namespace ss

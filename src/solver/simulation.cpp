@@ -238,14 +238,7 @@ void Simulation::contact_phase() {
   thread_cell_cpu_.assign(static_cast<std::size_t>(nt) * nc, 0.0);
   // Exceptions cannot leave an OpenMP region: the first one is kept and thrown after it.
   std::exception_ptr error;
-  // Each thread runs the chunks of its part (BodyPartition): the rows it reads and writes here
-  // are the ones its body pass sums, and their bodies the ones it integrates.
-#pragma omp parallel if (n >= kMinParallelChunks)
-  {
-  const int tid = omp_get_thread_num(), nth = omp_get_num_threads();
-  for (std::ptrdiff_t c = 0; c < n; ++c) {
-    Chunk& k = chunks_[static_cast<std::size_t>(c)];
-    if (nth > 1 && k.part % nth != tid) continue;
+  auto run_chunk = [&](Chunk& k) {
     const auto t0 = std::chrono::steady_clock::now();
     k.rows_run = k.end - k.begin;
     const PairParams& pp = k.wall ? opt_.particle_wall : opt_.particle_particle;
@@ -276,7 +269,24 @@ void Simulation::contact_phase() {
       if (!error) error = std::current_exception();
     }
     thread_cell_cpu_[static_cast<std::size_t>(omp_get_thread_num()) * nc + k.cell] += seconds_since(t0);
-  }
+  };
+  // With parts (BodyPartition, more than kOmpMinBodies bodies) each thread runs the chunks of its
+  // part: the rows it reads and writes here are the ones its body pass sums, and their bodies the
+  // ones it integrates. Without (a small scene, whose body pass is serial) the threads take the
+  // chunks as they come, so that heavy kernels (potential, level set) still share the work.
+  const bool by_part = part_.parts > 1;
+#pragma omp parallel if (n >= kMinParallelChunks)
+  {
+    const int tid = omp_get_thread_num(), nth = omp_get_num_threads();
+    if (by_part || nth == 1) {
+      for (std::ptrdiff_t c = 0; c < n; ++c) {
+        Chunk& k = chunks_[static_cast<std::size_t>(c)];
+        if (nth == 1 || k.part % nth == tid) run_chunk(k);
+      }
+    } else {
+#pragma omp for schedule(dynamic, 1)
+      for (std::ptrdiff_t c = 0; c < n; ++c) run_chunk(chunks_[static_cast<std::size_t>(c)]);
+    }
   }
   if (error) std::rethrow_exception(error);
   // Force on each wall (from the particles) and the work the moving walls do on them.

@@ -602,7 +602,8 @@ std::vector<double> falling_cloud_state(int threads, int n = 250) {
 
 // Determinism: every reduction is in a fixed order (per-body sums in row order, candidate lists
 // concatenated by thread ranges in element order), so 1 and 2 threads give bit-identical results.
-// (250 bodies: the body pass is serial on both counts; the next test takes it parallel.)
+// (Fewer bodies than ss::kOmpMinBodies: the body pass is serial on both counts and the threads take
+// the contact chunks as they come; the next test takes both passes by parts.)
 /// The same bytes, and no value differs.
 void expect_bit_identical(const std::vector<double>& one, const std::vector<double>& two) {
   ASSERT_EQ(one.size(), two.size());
@@ -613,7 +614,8 @@ void expect_bit_identical(const std::vector<double>& one, const std::vector<doub
 }
 
 TEST(BroadPhase, RunIsBitIdenticalWithOneAndTwoThreads) {
-  expect_bit_identical(falling_cloud_state(1), falling_cloud_state(2));
+  const int n = static_cast<int>(ss::kOmpMinBodies) - 28;
+  expect_bit_identical(falling_cloud_state(1, n), falling_cloud_state(2, n));
 }
 
 // Above ss::kOmpMinBodies bodies each thread sums the rows of its part of the bodies
