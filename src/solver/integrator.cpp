@@ -170,9 +170,12 @@ void gather_contact_forces(World& w) {
 
 namespace {
 
-// One set's rows added to the sums of both bodies of each touching row, in row order.
-void scatter_set(const ContactSet& S, const std::vector<std::uint32_t>& elem_body, BodyArrays& B,
-                 bool wall_set) {
+// The touching rows among `rows` (every row of the set, in order, when rows is null) added in that
+// order to the sums of those of their bodies that lie in [lo, lo + span): force on A, its torque
+// about A's centre and the couple; the opposite on B.
+void scatter_rows(const ContactSet& S, const std::uint32_t* rows, std::size_t count,
+                  const std::vector<std::uint32_t>& elem_body, BodyArrays& B, bool wall_set,
+                  std::uint32_t lo, std::uint32_t span) {
   const std::uint8_t* const touching = S.touching.data();
   const Vec3* const force = S.force.data();
   const ContactGeom* const geom = S.geom.data();
@@ -183,21 +186,31 @@ void scatter_set(const ContactSet& S, const std::vector<std::uint32_t>& elem_bod
   const Vec3* const x = B.x.data();
   Vec3* const f = B.f.data();
   Vec3* const t = B.t.data();
-  const std::size_t n = S.size();
-  for (std::size_t p = 0; p < n; ++p) {
+  for (std::size_t r = 0; r < count; ++r) {
+    const std::size_t p = rows ? rows[r] : r;
     if (!touching[p]) continue;
     const Vec3& F = force[p];
     const Vec3& P = geom[p].point;
     const std::uint32_t ia = body[ea[p]];
-    f[ia] += F;
-    t[ia] += (P - x[ia]).cross(F);
-    if (couple) t[ia] += couple[p];
+    if (ia - lo < span) {
+      f[ia] += F;
+      t[ia] += (P - x[ia]).cross(F);
+      if (couple) t[ia] += couple[p];
+    }
     if (wall_set) continue;
     const std::uint32_t ib = body[eb[p]];
-    f[ib] -= F;
-    t[ib] -= (P - x[ib]).cross(F);
-    if (couple) t[ib] -= couple[p];
+    if (ib - lo < span) {
+      f[ib] -= F;
+      t[ib] -= (P - x[ib]).cross(F);
+      if (couple) t[ib] -= couple[p];
+    }
   }
+}
+
+// One set's rows added to the sums of both bodies of each touching row, in row order.
+void scatter_set(const ContactSet& S, const std::vector<std::uint32_t>& elem_body, BodyArrays& B,
+                 bool wall_set) {
+  scatter_rows(S, nullptr, S.size(), elem_body, B, wall_set, 0, static_cast<std::uint32_t>(B.size()));
 }
 
 }  // namespace
@@ -273,38 +286,10 @@ void scatter_part(World& w, const BodyPartition& P, std::size_t k) {
   const std::uint32_t lo = P.lo[k], span = P.lo[k + 1] - P.lo[k];
   std::fill(B.f.begin() + lo, B.f.begin() + lo + span, Vec3::Zero());
   std::fill(B.t.begin() + lo, B.t.begin() + lo + span, Vec3::Zero());
-  const std::uint32_t* const body = w.elems.body.data();
-  const Vec3* const x = B.x.data();
-  Vec3* const f = B.f.data();
-  Vec3* const t = B.t.data();
   auto run = [&](const ContactSet& S, const std::vector<std::uint32_t>& off,
                  const std::vector<std::uint32_t>& rows, bool wall_set) {
     if (S.gather_offset.size() != B.size() + 1) return;  // as scatter_contact_forces
-    const std::uint8_t* const touching = S.touching.data();
-    const Vec3* const force = S.force.data();
-    const ContactGeom* const geom = S.geom.data();
-    const Vec3* const couple = S.has_couple ? S.couple.data() : nullptr;
-    const std::uint32_t* const ea = S.a.data();
-    const std::uint32_t* const eb = S.b.data();
-    for (std::uint32_t r = off[k]; r < off[k + 1]; ++r) {
-      const std::uint32_t p = rows[r];
-      if (!touching[p]) continue;
-      const Vec3& F = force[p];
-      const Vec3& Pt = geom[p].point;
-      const std::uint32_t ia = body[ea[p]];
-      if (ia - lo < span) {
-        f[ia] += F;
-        t[ia] += (Pt - x[ia]).cross(F);
-        if (couple) t[ia] += couple[p];
-      }
-      if (wall_set) continue;
-      const std::uint32_t ib = body[eb[p]];
-      if (ib - lo < span) {
-        f[ib] -= F;
-        t[ib] -= (Pt - x[ib]).cross(F);
-        if (couple) t[ib] -= couple[p];
-      }
-    }
+    scatter_rows(S, rows.data() + off[k], off[k + 1] - off[k], w.elems.body, B, wall_set, lo, span);
   };
   run(w.pp, P.pp_off, P.pp_rows, false);
   run(w.pw, P.pw_off, P.pw_rows, true);
