@@ -172,10 +172,12 @@ namespace {
 
 // The touching rows among `rows` (every row of the set, in order, when rows is null) added in that
 // order to the sums of those of their bodies that lie in [lo, lo + span): force on A, its torque
-// about A's centre and the couple; the opposite on B.
+// about A's centre and the couple; the opposite on B. A set whose lists were not built for these
+// bodies (no rebuild since bodies were added) adds nothing.
 void scatter_rows(const ContactSet& S, const std::uint32_t* rows, std::size_t count,
                   const std::vector<std::uint32_t>& elem_body, BodyArrays& B, bool wall_set,
                   std::uint32_t lo, std::uint32_t span) {
+  if (S.gather_offset.size() != B.size() + 1) return;
   const std::uint8_t* const touching = S.touching.data();
   const Vec3* const force = S.force.data();
   const ContactGeom* const geom = S.geom.data();
@@ -214,6 +216,11 @@ void scatter_set(const ContactSet& S, const std::vector<std::uint32_t>& elem_bod
 }
 
 }  // namespace
+
+int body_parts(const World& w) {
+  const int threads = omp_get_max_threads();
+  return threads > 1 && w.bodies.size() > static_cast<std::size_t>(kOmpMinBodies) ? threads : 1;
+}
 
 bool BodyPartition::fits(const World& w, int n_parts) const {
   return parts == n_parts && bodies == w.bodies.size() && pp_version == w.pp.version &&
@@ -288,7 +295,6 @@ void scatter_part(World& w, const BodyPartition& P, std::size_t k) {
   std::fill(B.t.begin() + lo, B.t.begin() + lo + span, Vec3::Zero());
   auto run = [&](const ContactSet& S, const std::vector<std::uint32_t>& off,
                  const std::vector<std::uint32_t>& rows, bool wall_set) {
-    if (S.gather_offset.size() != B.size() + 1) return;  // as scatter_contact_forces
     scatter_rows(S, rows.data() + off[k], off[k + 1] - off[k], w.elems.body, B, wall_set, lo, span);
   };
   run(w.pp, P.pp_off, P.pp_rows, false);
@@ -301,8 +307,8 @@ void scatter_contact_forces(World& w) {
   BodyArrays& B = w.bodies;
   std::fill(B.f.begin(), B.f.end(), Vec3::Zero());
   std::fill(B.t.begin(), B.t.end(), Vec3::Zero());
-  if (w.pp.gather_offset.size() == B.size() + 1) scatter_set(w.pp, w.elems.body, B, false);
-  if (w.pw.gather_offset.size() == B.size() + 1) scatter_set(w.pw, w.elems.body, B, true);
+  scatter_set(w.pp, w.elems.body, B, false);
+  scatter_set(w.pw, w.elems.body, B, true);
 }
 
 BodyStepResult step_bodies(World& w, const BodyStepOptions& o, const std::vector<Vec3>* elem_ref,
@@ -319,12 +325,12 @@ BodyStepResult step_bodies(World& w, const BodyStepOptions& o, const std::vector
   const auto n = static_cast<std::size_t>(B.size());
   // A serial pass takes the contact sums from one pass over the rows; a parallel one from each
   // part's own rows (the same terms in the same order per body: the same bits).
-  const int threads = omp_get_max_threads();
-  const bool parallel = n > static_cast<std::size_t>(kOmpMinBodies) && threads > 1;
+  const int parts = body_parts(w);
+  const bool parallel = parts > 1;
   BodyPartition own;
   const BodyPartition* part = o.partition;
-  if (parallel && !(part && part->fits(w, threads))) {
-    plan_body_partition(w, threads, own);
+  if (parallel && !(part && part->fits(w, parts))) {
+    plan_body_partition(w, parts, own);
     part = &own;
   }
   if (!parallel) scatter_contact_forces(w);

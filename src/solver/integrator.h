@@ -43,6 +43,9 @@ struct BodyPartition {
   /// Planned for these rows, these bodies and this many parts.
   bool fits(const World& w, int n_parts) const;
 };
+/// The parts a step of `w` runs in: one per OpenMP thread, or 1 on one thread or with at most
+/// kOmpMinBodies bodies (a serial body pass). The one rule for the contact and the body pass.
+int body_parts(const World& w);
 /// Plans `P` for `n_parts` parts (>= 1) from the current rows.
 void plan_body_partition(const World& w, int n_parts, BodyPartition& P);
 

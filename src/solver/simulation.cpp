@@ -202,9 +202,7 @@ StepProfile StepProfile::from_flat(const std::vector<double>& v) {
 }
 
 void Simulation::plan_partition() {
-  const int threads = omp_get_max_threads();
-  // One part on one thread or with too few bodies (step_bodies runs serially then).
-  const int parts = threads > 1 && w_.bodies.size() > static_cast<std::size_t>(kOmpMinBodies) ? threads : 1;
+  const int parts = body_parts(w_);
   if (!part_.fits(w_, parts)) plan_body_partition(w_, parts, part_);
   body_opt_.partition = &part_;
 }
