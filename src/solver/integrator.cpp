@@ -277,6 +277,10 @@ void plan_body_partition(const World& w, int n_parts, BodyPartition& P) {
   };
   lists(w.pp, false, P.pp_off, P.pp_rows);
   lists(w.pw, true, P.pw_off, P.pw_rows);
+  P.cross_rows.clear();
+  for (std::size_t p = 0; p < w.pp.size(); ++p)
+    if (P.owner[body[w.pp.a[p]]] != P.owner[body[w.pp.b[p]]])
+      P.cross_rows.push_back(static_cast<std::uint32_t>(p));
   P.pp_version = w.pp.version;
   P.pw_version = w.pw.version;
   P.bodies = n;
@@ -284,13 +288,52 @@ void plan_body_partition(const World& w, int n_parts, BodyPartition& P) {
   P.pw_size = w.pw.size();
 }
 
+void prefetch_part_contacts(const World& w, const BodyPartition& P, std::size_t k) {
+  const ContactSet& S = w.pp;
+  const std::uint32_t* const body = w.elems.body.data();
+  for (const std::uint32_t p : P.cross_rows) {
+    if (P.owner[body[S.a[p]]] != k) continue;
+    const std::uint32_t e = S.b[p], bb = body[e];
+    // Read: b's element and body (the kernel and the law). Written: the row (for the other
+    // part's sums, which read it last step).
+    __builtin_prefetch(&w.elems.pos[e]);
+    __builtin_prefetch(&w.bodies.x[bb]);
+    __builtin_prefetch(&w.bodies.v[bb]);
+    __builtin_prefetch(&w.bodies.w[bb]);
+    __builtin_prefetch(&S.touching[p], 1);
+    __builtin_prefetch(&S.force[p], 1);
+    __builtin_prefetch(&S.geom[p].point, 1);
+  }
+}
+
 namespace {
+
+// The body pass's side of the crossing rows of part k: the rows it sums (the other part's
+// contact pass wrote them) and the state of their b bodies, which it is about to write (the
+// other part's contact pass read it).
+void prefetch_part_sums(const World& w, const BodyPartition& P, std::size_t k) {
+  const ContactSet& S = w.pp;
+  const std::uint32_t* const body = w.elems.body.data();
+  for (const std::uint32_t p : P.cross_rows) {
+    const std::uint32_t e = S.b[p], bb = body[e];
+    if (P.owner[bb] != k) continue;
+    __builtin_prefetch(&S.touching[p]);
+    __builtin_prefetch(&S.force[p]);
+    __builtin_prefetch(&S.geom[p].point);
+    if (S.has_couple) __builtin_prefetch(&S.couple[p]);
+    __builtin_prefetch(&w.elems.pos[e], 1);
+    __builtin_prefetch(&w.bodies.x[bb], 1);
+    __builtin_prefetch(&w.bodies.v[bb], 1);
+    __builtin_prefetch(&w.bodies.w[bb], 1);
+  }
+}
 
 // Part k's contact sums: its bodies' f and t cleared, then every touching row of its lists added
 // to those of its bodies it involves, in row order (the terms and order of scatter_set).
 void scatter_part(World& w, const BodyPartition& P, std::size_t k) {
   BodyArrays& B = w.bodies;
   const std::uint32_t lo = P.lo[k], span = P.lo[k + 1] - P.lo[k];
+  prefetch_part_sums(w, P, k);
   std::fill(B.f.begin() + lo, B.f.begin() + lo + span, Vec3::Zero());
   std::fill(B.t.begin() + lo, B.t.begin() + lo + span, Vec3::Zero());
   auto run = [&](const ContactSet& S, const std::vector<std::uint32_t>& off,

@@ -38,6 +38,12 @@ struct BodyPartition {
   std::vector<std::uint16_t> owner;   ///< per body, its part
   /// Per part (CSR), the rows of each set that involve one of its bodies, in row order.
   std::vector<std::uint32_t> pp_off, pp_rows, pw_off, pw_rows;
+  /// The particle rows whose two bodies lie in different parts, in row order. Their lines move
+  /// between the cores every step: the contact pass of a's part reads b's body, which b's part
+  /// integrated, and b's part sums the row that a's part wrote. Each part asks for its side of
+  /// them ahead (prefetch_part_contacts, and in its sums), so the transfers overlap instead of
+  /// stalling one after another.
+  std::vector<std::uint32_t> cross_rows;
   std::uint64_t pp_version = 0, pw_version = 0;  ///< ContactSet::version planned from
   std::size_t bodies = 0, pp_size = 0, pw_size = 0;
   /// Planned for these rows, these bodies and this many parts.
@@ -48,6 +54,9 @@ struct BodyPartition {
 int body_parts(const World& w);
 /// Plans `P` for `n_parts` parts (>= 1) from the current rows.
 void plan_body_partition(const World& w, int n_parts, BodyPartition& P);
+/// Part k's contact pass asks ahead for what it reads and writes of the rows that cross into
+/// another part: the other body's state and the row's results (a hint only: no value changes).
+void prefetch_part_contacts(const World& w, const BodyPartition& P, std::size_t k);
 
 /// What acts on every body besides its contacts.
 struct BodyStepOptions {

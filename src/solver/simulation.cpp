@@ -216,9 +216,24 @@ void Simulation::plan_chunks() {
                                                     : tab.pp_chunk_rows(b.kind_a, b.kind_b));
     const std::uint16_t cell = cell_of(wall, b.kind_a, b.kind_b);
     const bool parts = part_.parts > 1;
-    for (std::size_t i = b.begin; i < b.end; i += rows) {
-      const std::uint16_t part = parts ? part_.owner[w_.elems.body[set.a[i]]] : 0;
-      chunks_.push_back({&set, k, wall, cell, i, std::min(b.end, i + rows), 0, part});
+    auto owner = [&](std::size_t row) { return part_.owner[w_.elems.body[set.a[row]]]; };
+    for (std::size_t i = b.begin; i < b.end;) {
+      std::size_t j = std::min(b.end, i + rows);
+      const std::uint16_t part = parts ? owner(i) : 0;
+      // A chunk ends where its part does, so that no part runs another's rows (and reads and
+      // writes the lines of another core). Rows are ordered by element a, so by the part of its
+      // body, lowest first: the first row of the next part is found by bisection.
+      if (parts && owner(j - 1) != part) {
+        std::size_t lo = i + 1, hi = j - 1;  // owner(hi) != part
+        while (lo < hi) {
+          const std::size_t mid = lo + (hi - lo) / 2;
+          if (owner(mid) == part) lo = mid + 1;
+          else hi = mid;
+        }
+        j = lo;
+      }
+      chunks_.push_back({&set, k, wall, cell, i, j, 0, part});
+      i = j;
     }
   };
   for (const auto& b : w_.pp.batches) add(w_.pp, false, b);
@@ -277,6 +292,7 @@ void Simulation::contact_phase() {
   {
     const int tid = omp_get_thread_num(), nth = omp_get_num_threads();
     if (by_part || nth == 1) {
+      if (by_part) prefetch_part_contacts(w_, part_, static_cast<std::size_t>(tid));
       for (std::ptrdiff_t c = 0; c < n; ++c) {
         Chunk& k = chunks_[static_cast<std::size_t>(c)];
         if (nth == 1 || k.part % nth == tid) run_chunk(k);
