@@ -288,6 +288,21 @@ void plan_body_partition(const World& w, int n_parts, BodyPartition& P) {
   P.pw_size = w.pw.size();
 }
 
+std::size_t part_chunk_end(const World& w, const BodyPartition& P, const ContactSet& S,
+                           std::size_t begin, std::size_t end) {
+  const std::uint32_t* const body = w.elems.body.data();
+  auto owner = [&](std::size_t row) { return P.owner[body[S.a[row]]]; };
+  const std::uint16_t part = owner(begin);
+  if (end <= begin + 1 || owner(end - 1) == part) return end;
+  std::size_t lo = begin + 1, hi = end - 1;  // owner(hi) != part
+  while (lo < hi) {
+    const std::size_t mid = lo + (hi - lo) / 2;
+    if (owner(mid) == part) lo = mid + 1;
+    else hi = mid;
+  }
+  return lo;
+}
+
 void prefetch_part_contacts(const World& w, const BodyPartition& P, std::size_t k) {
   const ContactSet& S = w.pp;
   const std::uint32_t* const body = w.elems.body.data();

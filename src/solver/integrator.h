@@ -54,6 +54,11 @@ struct BodyPartition {
 int body_parts(const World& w);
 /// Plans `P` for `n_parts` parts (>= 1) from the current rows.
 void plan_body_partition(const World& w, int n_parts, BodyPartition& P);
+/// The end of a contact chunk that starts at row `begin` of `S` and may run to `end`: the first row
+/// in (begin, end) whose element a's body lies in another part than row begin's, else `end`. Rows
+/// are ordered by element a, so by part, lowest first (bisection): no part runs another's rows.
+std::size_t part_chunk_end(const World& w, const BodyPartition& P, const ContactSet& S,
+                           std::size_t begin, std::size_t end);
 /// Part k's contact pass asks ahead for what it reads and writes of the rows that cross into
 /// another part: the other body's state and the row's results (a hint only: no value changes).
 void prefetch_part_contacts(const World& w, const BodyPartition& P, std::size_t k);

@@ -216,22 +216,12 @@ void Simulation::plan_chunks() {
                                                     : tab.pp_chunk_rows(b.kind_a, b.kind_b));
     const std::uint16_t cell = cell_of(wall, b.kind_a, b.kind_b);
     const bool parts = part_.parts > 1;
-    auto owner = [&](std::size_t row) { return part_.owner[w_.elems.body[set.a[row]]]; };
     for (std::size_t i = b.begin; i < b.end;) {
-      std::size_t j = std::min(b.end, i + rows);
-      const std::uint16_t part = parts ? owner(i) : 0;
       // A chunk ends where its part does, so that no part runs another's rows (and reads and
-      // writes the lines of another core). Rows are ordered by element a, so by the part of its
-      // body, lowest first: the first row of the next part is found by bisection.
-      if (parts && owner(j - 1) != part) {
-        std::size_t lo = i + 1, hi = j - 1;  // owner(hi) != part
-        while (lo < hi) {
-          const std::size_t mid = lo + (hi - lo) / 2;
-          if (owner(mid) == part) lo = mid + 1;
-          else hi = mid;
-        }
-        j = lo;
-      }
+      // writes the lines of the other core).
+      const std::size_t j = parts ? part_chunk_end(w_, part_, set, i, std::min(b.end, i + rows))
+                                  : std::min(b.end, i + rows);
+      const std::uint16_t part = parts ? part_.owner[w_.elems.body[set.a[i]]] : 0;
       chunks_.push_back({&set, k, wall, cell, i, j, 0, part});
       i = j;
     }

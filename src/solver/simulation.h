@@ -120,7 +120,7 @@ class Simulation {
     std::uint16_t cell;
     std::size_t begin, end;
     std::size_t rows_run = 0;  ///< rows the last pass computed (fewer than end - begin when some sleep)
-    std::uint16_t part = 0;    ///< the BodyPartition part of its first row's body: who runs it
+    std::uint16_t part = 0;    ///< the BodyPartition part of its rows' elements a: who runs it
   };
   void narrow_phase();
   void plan_chunks();

@@ -672,6 +672,14 @@ TEST(BroadPhase, BodyPartitionListsEveryRowOfEachPartInRowOrder) {
     };
     check(w.pp, false, P.pp_off, P.pp_rows);
     check(w.pw, true, P.pw_off, P.pw_rows);
+    // The crossing rows: those whose bodies lie in two parts, in row order.
+    std::vector<std::uint32_t> cross;
+    for (std::uint32_t p = 0; p < w.pp.size(); ++p)
+      if (P.owner[w.elems.body[w.pp.a[p]]] != P.owner[w.elems.body[w.pp.b[p]]]) cross.push_back(p);
+    EXPECT_EQ(P.cross_rows, cross) << parts << " parts";
+    if (parts > 1) {
+      EXPECT_FALSE(cross.empty());
+    }
   }
   // The rows made anew (a rebuild): a partition of the old ones no longer fits.
   for (std::size_t p = 0; p < w.pp.size(); p += 7) std::swap(w.pp.a[p], w.pp.b[p]);
@@ -682,6 +690,46 @@ TEST(BroadPhase, BodyPartitionListsEveryRowOfEachPartInRowOrder) {
   w.update_elements(0);
   sim.refresh_forces();
   EXPECT_FALSE(P.fits(w, 2));
+}
+
+// A contact chunk never runs rows of two parts: it ends at the first row whose element a lies in
+// the next part (rows ordered by a, as the broad phase makes them).
+TEST(BroadPhase, ContactChunksEndWhereTheirPartDoes) {
+  ss::World w;
+  random_cloud(w, 41, 300);
+  ss::Simulation sim(w, options());
+  sim.refresh_forces();
+  ASSERT_GT(w.pp.size(), 500u);
+  for (int parts : {2, 3, 5}) {
+    ss::BodyPartition P;
+    ss::plan_body_partition(w, parts, P);
+    auto owner = [&](const ss::ContactSet& S, std::size_t p) { return P.owner[w.elems.body[S.a[p]]]; };
+    for (const ss::ContactSet* S : {&w.pp, &w.pw}) {
+      ASSERT_FALSE(S->batches.empty());
+      for (const auto& b : S->batches)
+      for (std::size_t rows : {1u, 7u, 64u, 512u}) {
+        std::size_t splits = 0;
+        for (std::size_t i = b.begin; i < b.end;) {
+          const std::size_t limit = std::min(b.end, i + rows);
+          const std::size_t j = ss::part_chunk_end(w, P, *S, i, limit);
+          ASSERT_GT(j, i);
+          ASSERT_LE(j, limit);
+          for (std::size_t p = i; p < j; ++p) ASSERT_EQ(owner(*S, p), owner(*S, i)) << "row " << p;
+          if (j < limit) {
+            EXPECT_NE(owner(*S, j), owner(*S, i)) << "chunk at " << i << " ended early";
+            ++splits;
+          }
+          i = j;
+        }
+        // Each boundary between parts that falls inside a chunk splits it (at most parts - 1 in a
+        // batch, whose rows are ordered by a).
+        EXPECT_LE(splits, static_cast<std::size_t>(parts - 1));
+        if (S == &w.pp && rows == 512u) {
+          EXPECT_GT(splits, 0u) << parts << " parts";
+        }
+      }
+    }
+  }
 }
 
 // The one-pass sum over the rows gives every body the same force and torque bits as its gather
