@@ -26,7 +26,7 @@ void gather_contact_forces(World& w);
 
 /// How a parallel step divides its work between threads: part k owns the bodies
 /// [lo[k], lo[k+1]) (contiguous, balanced by their rows), the contact rows whose element a
-/// belongs to them (the contact pass runs a chunk on the part of its first row), and sums into
+/// belongs to them (the contact pass cuts its chunks where a part ends: part_chunk_end), and sums into
 /// its bodies every touching row that involves one of them, in row order: each body gets the
 /// same terms in the same order as from the serial pass over the rows (the same bits), and a
 /// thread reads mostly the rows and bodies it wrote itself, in its own cache. A team of threads
