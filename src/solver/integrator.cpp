@@ -290,10 +290,11 @@ void plan_body_partition(const World& w, int n_parts, BodyPartition& P) {
 
 std::size_t part_chunk_end(const World& w, const BodyPartition& P, const ContactSet& S,
                            std::size_t begin, std::size_t end) {
+  if (end <= begin + 1) return end;
   const std::uint32_t* const body = w.elems.body.data();
   auto owner = [&](std::size_t row) { return P.owner[body[S.a[row]]]; };
   const std::uint16_t part = owner(begin);
-  if (end <= begin + 1 || owner(end - 1) == part) return end;
+  if (owner(end - 1) == part) return end;
   std::size_t lo = begin + 1, hi = end - 1;  // owner(hi) != part
   while (lo < hi) {
     const std::size_t mid = lo + (hi - lo) / 2;
@@ -303,52 +304,45 @@ std::size_t part_chunk_end(const World& w, const BodyPartition& P, const Contact
   return lo;
 }
 
-void prefetch_part_contacts(const World& w, const BodyPartition& P, std::size_t k) {
+namespace {
+
+// Part k's side of the crossing rows, asked for ahead. The contact pass (kSums false) runs the
+// rows whose element a is its own: it reads b's element and body, which b's part moved, and
+// writes the row, which b's part summed. The sums (kSums true) take the rows whose element b is
+// their own: they read the row, which a's part wrote, and then move b's body, which a's part read.
+template <bool kSums>
+void prefetch_crossing(const World& w, const BodyPartition& P, std::size_t k) {
   const ContactSet& S = w.pp;
   const std::uint32_t* const body = w.elems.body.data();
+  constexpr int kRow = kSums ? 0 : 1, kBody = kSums ? 1 : 0;  // 0: to read, 1: to write
   for (const std::uint32_t p : P.cross_rows) {
-    if (P.owner[body[S.a[p]]] != k) continue;
     const std::uint32_t e = S.b[p], bb = body[e];
-    // Read: b's element and body (the kernel and the law). Written: the row (for the other
-    // part's sums, which read it last step).
-    __builtin_prefetch(&w.elems.pos[e]);
-    __builtin_prefetch(&w.bodies.x[bb]);
-    __builtin_prefetch(&w.bodies.v[bb]);
-    __builtin_prefetch(&w.bodies.w[bb]);
-    __builtin_prefetch(&S.touching[p], 1);
-    __builtin_prefetch(&S.force[p], 1);
-    __builtin_prefetch(&S.geom[p].point, 1);
+    if ((kSums ? P.owner[bb] : P.owner[body[S.a[p]]]) != k) continue;
+    __builtin_prefetch(&w.elems.pos[e], kBody);
+    __builtin_prefetch(&w.bodies.x[bb], kBody);
+    __builtin_prefetch(&w.bodies.v[bb], kBody);
+    __builtin_prefetch(&w.bodies.w[bb], kBody);
+    __builtin_prefetch(&S.touching[p], kRow);
+    __builtin_prefetch(&S.force[p], kRow);
+    __builtin_prefetch(&S.geom[p].point, kRow);
+    if (S.has_couple) __builtin_prefetch(&S.couple[p], kRow);
   }
+}
+
+}  // namespace
+
+void prefetch_part_contacts(const World& w, const BodyPartition& P, std::size_t k) {
+  prefetch_crossing<false>(w, P, k);
 }
 
 namespace {
-
-// The body pass's side of the crossing rows of part k: the rows it sums (the other part's
-// contact pass wrote them) and the state of their b bodies, which it is about to write (the
-// other part's contact pass read it).
-void prefetch_part_sums(const World& w, const BodyPartition& P, std::size_t k) {
-  const ContactSet& S = w.pp;
-  const std::uint32_t* const body = w.elems.body.data();
-  for (const std::uint32_t p : P.cross_rows) {
-    const std::uint32_t e = S.b[p], bb = body[e];
-    if (P.owner[bb] != k) continue;
-    __builtin_prefetch(&S.touching[p]);
-    __builtin_prefetch(&S.force[p]);
-    __builtin_prefetch(&S.geom[p].point);
-    if (S.has_couple) __builtin_prefetch(&S.couple[p]);
-    __builtin_prefetch(&w.elems.pos[e], 1);
-    __builtin_prefetch(&w.bodies.x[bb], 1);
-    __builtin_prefetch(&w.bodies.v[bb], 1);
-    __builtin_prefetch(&w.bodies.w[bb], 1);
-  }
-}
 
 // Part k's contact sums: its bodies' f and t cleared, then every touching row of its lists added
 // to those of its bodies it involves, in row order (the terms and order of scatter_set).
 void scatter_part(World& w, const BodyPartition& P, std::size_t k) {
   BodyArrays& B = w.bodies;
   const std::uint32_t lo = P.lo[k], span = P.lo[k + 1] - P.lo[k];
-  prefetch_part_sums(w, P, k);
+  prefetch_crossing<true>(w, P, k);
   std::fill(B.f.begin() + lo, B.f.begin() + lo + span, Vec3::Zero());
   std::fill(B.t.begin() + lo, B.t.begin() + lo + span, Vec3::Zero());
   auto run = [&](const ContactSet& S, const std::vector<std::uint32_t>& off,
