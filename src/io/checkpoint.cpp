@@ -1,6 +1,7 @@
 #include "io/checkpoint.h"
 
 #include <cmath>
+#include <cstdio>
 #include <string>
 
 namespace ss::io {
@@ -157,9 +158,19 @@ void read_world_state(BinReader& in, World& w, BroadPhase& bp) {
   if (!(std::isfinite(time) && time >= 0) || step < 0 || sunk < 0 ||
       sunk > static_cast<std::int64_t>(nb))
     in.bad("holds a bad time, step or sink count");
-  if (dt != w.dt)
-    in.bad("was made with another time step (" + std::to_string(dt) + " s) than the case (" +
-           std::to_string(w.dt) + " s)");
+  if (dt != w.dt) {
+    // Round-trip digits: the two may differ only in their last bits (the case's step is computed
+    // from its materials and shape, and a build for another CPU may fuse multiply-adds).
+    auto exact = [](double step_s) {
+      char buf[40];
+      std::snprintf(buf, sizeof buf, "%.17g", step_s);
+      return std::string(buf);
+    };
+    in.bad("was made with another time step (" + exact(dt) + " s) than the case gives (" + exact(w.dt) +
+           " s): a checkpoint resumes only at its own step. The case's step changes with the case, and "
+           "in its last bits with another version or a build for another CPU; make the checkpoint "
+           "anew with this build, or set time.dt to its step (--set time.dt=" + exact(dt) + ")");
+  }
   w.time = time;
   w.step = step;
   w.sunk = sunk;

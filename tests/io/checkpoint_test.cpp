@@ -7,6 +7,8 @@
 
 #include <gtest/gtest.h>
 
+#include <cmath>
+#include <cstdio>
 #include <filesystem>
 #include <functional>
 #include <fstream>
@@ -134,6 +136,52 @@ TEST(Checkpoint, CorruptFileIsRefused) {
   RunControl rc;
   rc.resume_path = ck;
   EXPECT_THROW(t.run(rc), std::exception);
+  std::filesystem::remove_all(dir);
+}
+
+// A checkpoint made at another time step is refused with both steps in full, even when they differ
+// only in the last bit (as they do between builds for different CPUs), and the message names the
+// key that resumes it; with time.dt set to the checkpoint's step it resumes.
+TEST(Checkpoint, AnotherTimeStepIsRefusedWithBothStepsInFull) {
+  const std::string dir = test::temp_dir("ckdt");
+  const std::string ck = dir + "/c.ckpt";
+  double dt = 0;
+  {
+    Trial b(small_case("clump", 40));
+    RunControl rb;
+    rb.stop_after_steps = 200;
+    rb.checkpoint_path = ck;
+    ASSERT_FALSE(b.run(rb));
+    dt = b.world().dt;
+  }
+  ASSERT_GT(dt, 0);
+  auto exact = [](double v) {
+    char buf[40];
+    std::snprintf(buf, sizeof buf, "%.17g", v);
+    return std::string(buf);
+  };
+  const double other = std::nextafter(dt, 1.0);
+  Trial r(small_case("clump", 40, {"time.dt=" + exact(other)}));
+  ASSERT_EQ(r.world().dt, other);
+  RunControl rr;
+  rr.resume_path = ck;
+  rr.stop_after_steps = 300;
+  try {
+    r.run(rr);
+    ADD_FAILURE() << "a checkpoint of another time step was resumed";
+  } catch (const std::exception& e) {
+    const std::string msg = e.what();
+    EXPECT_NE(msg.find(exact(dt) + " s"), std::string::npos) << msg;
+    EXPECT_NE(msg.find(exact(other) + " s"), std::string::npos) << msg;
+    EXPECT_NE(msg.find("--set time.dt=" + exact(dt)), std::string::npos) << msg;
+    EXPECT_NE(msg.find(ck), std::string::npos) << msg;
+  }
+  Trial t(small_case("clump", 40, {"time.dt=" + exact(dt)}));
+  RunControl rt;
+  rt.resume_path = ck;
+  rt.stop_after_steps = 300;
+  EXPECT_FALSE(t.run(rt));
+  EXPECT_EQ(t.world().step, 300);
   std::filesystem::remove_all(dir);
 }
 
