@@ -60,9 +60,13 @@ int main(int argc, char** argv) {
     p.w.dt = 1e-9;  // the packing stays in place: no rebuild falls due
     p.sim->run_steps(3);  // warm
     const std::int64_t reb0 = p.sim->broad_phase().rebuilds();
+    const ss::StepProfile prof0 = p.sim->profile();
     const auto t0 = std::chrono::steady_clock::now();
     p.sim->run_steps(steps);
     const double s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    // Where a step goes: the contact pass (kernels, law) and the body pass (sums, integration).
+    const double contacts_ms = 1e3 * (p.sim->profile().contacts_s - prof0.contacts_s) / static_cast<double>(steps);
+    const double bodies_ms = 1e3 * (p.sim->profile().bodies_s - prof0.bodies_s) / static_cast<double>(steps);
     const std::size_t candidates = p.w.pp.size(), touching = p.w.pp.touching_count();
     double rebuild_s = 1e300;
     for (int k = 0; k < 3; ++k) {
@@ -75,12 +79,13 @@ int main(int argc, char** argv) {
     const double spheres = static_cast<double>(p.w.elems.size());
     std::printf("n=%d bodies=%.0f spheres=%.0f candidates=%zu touching=%zu threads=%d steps=%ld "
                 "ms_per_step=%.6g body_steps_per_s=%.6g sphere_steps_per_s=%.6g rebuilds=%lld "
-                "rebuild_ms=%.6g build_s=%.3g bytes_per_body=%.6g bytes_per_sphere=%.6g\n",
+                "rebuild_ms=%.6g build_s=%.3g bytes_per_body=%.6g bytes_per_sphere=%.6g "
+                "contacts_ms=%.6g bodies_ms=%.6g\n",
                 n, bodies, spheres, candidates, touching, threads, steps,
                 1e3 * s / static_cast<double>(steps), bodies * static_cast<double>(steps) / s,
                 spheres * static_cast<double>(steps) / s,
                 static_cast<long long>(p.sim->broad_phase().rebuilds() - reb0) - 3, 1e3 * rebuild_s, build_s,
-                added / bodies, added / spheres);
+                added / bodies, added / spheres, contacts_ms, bodies_ms);
   } catch (const std::exception& e) {
     std::fprintf(stderr, "ss_bench_size: %s\n", e.what());
     return 1;

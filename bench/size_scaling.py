@@ -44,8 +44,9 @@ def main():
     a = ap.parse_args()
     ns = [int(x) for x in a.n.split(",")]
     results = {}
-    print("| threads | bodies | spheres | touching | ms/step | body-steps/s | sphere-steps/s | rebuild (ms) | bytes/sphere |")
-    print("|---|---|---|---|---|---|---|---|---|")
+    print("| threads | bodies | spheres | touching | ms/step | body-steps/s | sphere-steps/s | rebuild (ms) | bytes/sphere "
+          "| contact pass, ns/body | body pass, ns/body |")
+    print("|---|---|---|---|---|---|---|---|---|---|---|")
     for t in (int(x) for x in a.threads.split(",")):
         rows = []
         for n in ns:
@@ -53,7 +54,8 @@ def main():
             rows.append(r)
             print(f"| {t} | {r['bodies']:.0f} | {r['spheres']:.0f} | {r['touching']:.0f} | {r['ms_per_step']:.4g} | "
                   f"{r['body_steps_per_s']:.3g} | {r['sphere_steps_per_s']:.3g} | {r['rebuild_ms']:.4g} | "
-                  f"{r['bytes_per_sphere']:.0f} |", flush=True)
+                  f"{r['bytes_per_sphere']:.0f} | {1e6 * r['contacts_ms'] / r['bodies']:.0f} | "
+                  f"{1e6 * r['bodies_ms'] / r['bodies']:.0f} |", flush=True)
         results[t] = rows
     for t, rows in results.items():
         b, se = slope([r["bodies"] for r in rows], [r["ms_per_step"] for r in rows])
