@@ -172,6 +172,7 @@ int main(int argc, char** argv) {
           const std::int64_t reb0 = trial.simulation().broad_phase().rebuilds();
           ss::reset_kernel_counters();
           const ss::StepProfile p0 = trial.simulation().profile();
+          const ss::Simulation::ThreadBusy busy0 = trial.simulation().thread_busy();
           const auto t0 = std::chrono::steady_clock::now();
           const double c0 = process_cpu_seconds();
           trial.simulation().run_steps(steps);
@@ -204,6 +205,21 @@ int main(int argc, char** argv) {
                       "bodies %.3f, stages %.3f\n",
                       dp.rebuild_s * per, (dp.broad_s - dp.rebuild_s) * per, dp.contacts_s * per,
                       dp.bodies_s * per, dp.post_s * per);
+          // How evenly the threads shared the passes: each thread's working time per step (a
+          // thread waits at the end of a pass for the slowest one).
+          const ss::Simulation::ThreadBusy& busy1 = trial.simulation().thread_busy();
+          if (busy1.threads() > 1 && t != 1) {
+            std::string in_contacts, in_bodies;
+            for (std::size_t k = 0; k < busy1.threads(); ++k) {
+              char buf[64];
+              std::snprintf(buf, sizeof buf, "%s%.3f", k ? " / " : "", (busy1.contacts(k) - busy0.contacts(k)) * per);
+              in_contacts += buf;
+              std::snprintf(buf, sizeof buf, "%s%.3f", k ? " / " : "", (busy1.bodies(k) - busy0.bodies(k)) * per);
+              in_bodies += buf;
+            }
+            std::printf("  threads' working time, ms/step: contact pass %s, body pass %s\n", in_contacts.c_str(),
+                        in_bodies.c_str());
+          }
           std::fflush(stdout);
         }
         if (loaded) busy.stop();

@@ -401,6 +401,7 @@ BodyStepResult step_bodies(World& w, const BodyStepOptions& o, const std::vector
   {
   const auto tid = static_cast<std::size_t>(omp_get_thread_num());
   const auto nth = static_cast<std::size_t>(omp_get_num_threads());
+  const double busy0 = o.thread_busy_s ? omp_get_wtime() : 0.0;
   for (std::size_t pk = tid; pk < n_parts; pk += nth) {
   if (parallel) scatter_part(w, *part, pk);
   const std::size_t lo = parallel ? part->lo[pk] : 0, hi = parallel ? part->lo[pk + 1] : n;
@@ -447,6 +448,7 @@ BodyStepResult step_bodies(World& w, const BodyStepOptions& o, const std::vector
     }
   }
   }
+  if (o.thread_busy_s) o.thread_busy_s[tid * o.thread_busy_stride] += omp_get_wtime() - busy0;
   }
   BodyStepResult r;
   r.max_ratio2 = ref ? disp2 : -1.0;

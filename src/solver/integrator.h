@@ -75,6 +75,11 @@ struct BodyStepOptions {
   /// The partition of a parallel pass (Simulation keeps one per row version); when it does not
   /// fit the current rows and thread count, step_bodies plans one of its own.
   const BodyPartition* partition = nullptr;
+  /// Where each thread adds the seconds it worked in the pass (sums and integration): at
+  /// thread_busy_s[thread number x thread_busy_stride] (a stride of a cache line keeps the
+  /// threads' writes apart); nullptr: not timed.
+  double* thread_busy_s = nullptr;
+  std::size_t thread_busy_stride = 1;
 };
 
 /// The contact sums of every body into B.f and B.t (dead bodies' too) by one pass over the rows

@@ -239,6 +239,11 @@ void Simulation::contact_phase() {
   const std::size_t nc = cell_count();
   const int nt = n >= kMinParallelChunks ? omp_get_max_threads() : 1;
   thread_cell_cpu_.assign(static_cast<std::size_t>(nt) * nc, 0.0);
+  const auto max_threads = static_cast<std::size_t>(omp_get_max_threads());
+  if (busy_.threads() < max_threads) {
+    busy_.contacts_s.resize(max_threads * ThreadBusy::kStride, 0.0);
+    busy_.bodies_s.resize(max_threads * ThreadBusy::kStride, 0.0);
+  }
   // Exceptions cannot leave an OpenMP region: the first one is kept and thrown after it.
   std::exception_ptr error;
   auto run_chunk = [&](Chunk& k) {
@@ -281,6 +286,7 @@ void Simulation::contact_phase() {
 #pragma omp parallel if (n >= kMinParallelChunks)
   {
     const int tid = omp_get_thread_num(), nth = omp_get_num_threads();
+    const double busy0 = omp_get_wtime();
     if (by_part || nth == 1) {
       if (by_part) prefetch_part_contacts(w_, part_, static_cast<std::size_t>(tid));
       for (std::ptrdiff_t c = 0; c < n; ++c) {
@@ -288,9 +294,10 @@ void Simulation::contact_phase() {
         if (nth == 1 || k.part % nth == tid) run_chunk(k);
       }
     } else {
-#pragma omp for schedule(dynamic, 1)
+#pragma omp for schedule(dynamic, 1) nowait
       for (std::ptrdiff_t c = 0; c < n; ++c) run_chunk(chunks_[static_cast<std::size_t>(c)]);
     }
+    busy_.contacts_s[static_cast<std::size_t>(tid) * ThreadBusy::kStride] += omp_get_wtime() - busy0;
   }
   if (error) std::rethrow_exception(error);
   // Force on each wall (from the particles) and the work the moving walls do on them.
@@ -329,6 +336,8 @@ void Simulation::step() {
     body_opt_.speed = sleep_.speed().data();
     prof_.asleep_body_steps += static_cast<std::int64_t>(sleep_.sleeping());
   }
+  body_opt_.thread_busy_s = busy_.bodies_s.data();
+  body_opt_.thread_busy_stride = ThreadBusy::kStride;
   const BodyStepResult br = step_bodies(w_, body_opt_, &bp_.elem_ref(), &bp_.elem_inv_allow2());
   if (sleep_.on() && br.finite) sleep_.end_step(w_);
   // A non-finite state stops here, before the broad phase would grid it.

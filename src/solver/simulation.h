@@ -103,6 +103,17 @@ class Simulation {
 
   /// The accumulated profile (see StepProfile).
   const StepProfile& profile() const { return prof_; }
+  /// Seconds each OpenMP thread worked in the contact pass and in the body pass since the start
+  /// (a diagnostic of how evenly the threads share a step, not checkpointed: the time a thread
+  /// waits at a barrier is the slowest thread's busy time less its own).
+  struct ThreadBusy {
+    static constexpr std::size_t kStride = 8;  ///< doubles per thread: one cache line each
+    std::vector<double> contacts_s, bodies_s;  ///< thread t at [t * kStride]
+    std::size_t threads() const { return contacts_s.size() / kStride; }
+    double contacts(std::size_t t) const { return t < threads() ? contacts_s[t * kStride] : 0.0; }
+    double bodies(std::size_t t) const { return t < threads() ? bodies_s[t * kStride] : 0.0; }
+  };
+  const ThreadBusy& thread_busy() const { return busy_; }
   void restore_profile(const StepProfile& p) { prof_ = p; }
   /// Number of pair-table cells and their names ("sphere-sphere", "sphere-cylinder", ...).
   static std::size_t cell_count();
@@ -141,6 +152,7 @@ class Simulation {
   StepProfile prof_;
   double max_speed_ = 0, wall_work_ = 0;
   std::vector<double> thread_cell_cpu_;  ///< per thread x cell, reduced after each contact pass
+  ThreadBusy busy_;
 };
 
 }  // namespace ss

@@ -16,6 +16,7 @@
 #include <omp.h>
 
 #include <algorithm>
+#include <chrono>
 #include <cmath>
 #include <cstring>
 #include <random>
@@ -628,6 +629,33 @@ TEST(BroadPhase, RunIsBitIdenticalWithOneAndTwoThreadsAboveTheParallelBodyCount)
   expect_bit_identical(one, falling_cloud_state(2, n));
   expect_bit_identical(one, falling_cloud_state(3, n));
   expect_bit_identical(one, falling_cloud_state(4, n));
+}
+
+// Each thread's working time in the two passes is kept per thread (the diagnostic of how evenly
+// they share a step): on two threads above kOmpMinBodies both threads work in both passes, and
+// no thread works longer than the steps took; on one thread only thread 0 does.
+TEST(BroadPhase, ThreadsWorkingTimeIsKeptPerThread) {
+  const int n = static_cast<int>(ss::kOmpMinBodies) + 88;
+  for (int threads : {1, 2}) {
+    const Threads t(threads);
+    ss::World w;
+    random_cloud(w, 21, n);
+    w.dt = 2e-6;
+    ss::Simulation sim(w, options());
+    const auto t0 = std::chrono::steady_clock::now();
+    for (int k = 0; k < 50; ++k) sim.step();
+    const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    const ss::Simulation::ThreadBusy& b = sim.thread_busy();
+    ASSERT_GE(b.threads(), static_cast<std::size_t>(threads));
+    for (std::size_t k = 0; k < b.threads(); ++k) {
+      const bool works = k < static_cast<std::size_t>(threads);
+      EXPECT_EQ(b.contacts(k) > 0, works) << threads << " threads, thread " << k;
+      EXPECT_EQ(b.bodies(k) > 0, works) << threads << " threads, thread " << k;
+      EXPECT_LE(b.contacts(k) + b.bodies(k), wall) << threads << " threads, thread " << k;
+    }
+    EXPECT_LE(b.contacts(0), sim.profile().contacts_s);
+    EXPECT_LE(b.bodies(0), sim.profile().bodies_s);
+  }
 }
 
 // The partition of the bodies: contiguous parts that cover every body once, and per part exactly
