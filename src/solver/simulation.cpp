@@ -286,7 +286,6 @@ void Simulation::contact_phase() {
 #pragma omp parallel if (n >= kMinParallelChunks)
   {
     const int tid = omp_get_thread_num(), nth = omp_get_num_threads();
-    const double busy0 = omp_get_wtime();
     if (by_part || nth == 1) {
       if (by_part) prefetch_part_contacts(w_, part_, static_cast<std::size_t>(tid));
       for (std::ptrdiff_t c = 0; c < n; ++c) {
@@ -294,10 +293,9 @@ void Simulation::contact_phase() {
         if (nth == 1 || k.part % nth == tid) run_chunk(k);
       }
     } else {
-#pragma omp for schedule(dynamic, 1) nowait
+#pragma omp for schedule(dynamic, 1)
       for (std::ptrdiff_t c = 0; c < n; ++c) run_chunk(chunks_[static_cast<std::size_t>(c)]);
     }
-    busy_.contacts_s[static_cast<std::size_t>(tid) * ThreadBusy::kStride] += omp_get_wtime() - busy0;
   }
   if (error) std::rethrow_exception(error);
   // Force on each wall (from the particles) and the work the moving walls do on them.
@@ -308,8 +306,12 @@ void Simulation::contact_phase() {
       if (W.touching[i]) w_.walls[W.b[i]].force -= W.force[i];
     for (const Wall& wl : w_.walls) wall_work_ -= wl.force.dot(wl.velocity) * w_.dt;
   }
+  // Each thread's chunk times: per cell into the profile, and their sum as its working time.
   for (std::size_t t = 0; t < static_cast<std::size_t>(nt); ++t)
-    for (std::size_t k = 0; k < nc; ++k) prof_.cell_cpu_s[k] += thread_cell_cpu_[t * nc + k];
+    for (std::size_t k = 0; k < nc; ++k) {
+      prof_.cell_cpu_s[k] += thread_cell_cpu_[t * nc + k];
+      busy_.contacts_s[t * ThreadBusy::kStride] += thread_cell_cpu_[t * nc + k];
+    }
   for (const Chunk& k : chunks_) prof_.cell_rows[k.cell] += static_cast<std::int64_t>(k.rows_run);
 }
 

@@ -103,9 +103,10 @@ class Simulation {
 
   /// The accumulated profile (see StepProfile).
   const StepProfile& profile() const { return prof_; }
-  /// Seconds each OpenMP thread worked in the contact pass and in the body pass since the start
-  /// (a diagnostic of how evenly the threads share a step, not checkpointed: the time a thread
-  /// waits at a barrier is the slowest thread's busy time less its own).
+  /// Seconds each OpenMP thread worked in the contact pass (its chunks, as timed for the
+  /// profile's kernel cells) and in the body pass since the start (a diagnostic of how evenly the
+  /// threads share a step, not checkpointed: the time a thread waits at a barrier is the slowest
+  /// thread's working time less its own).
   struct ThreadBusy {
     static constexpr std::size_t kStride = 8;  ///< doubles per thread: one cache line each
     std::vector<double> contacts_s, bodies_s;  ///< thread t at [t * kStride]

@@ -658,16 +658,29 @@ TEST(BroadPhase, ThreadsWorkingTimeIsKeptPerThread) {
   }
 }
 
+// A cloud of 300 dimers with its candidate rows made and their geometry computed (the partition
+// tests' scene: more than 500 particle rows).
+struct RefreshedCloud {
+  ss::World w;
+  ss::Simulation sim;
+  explicit RefreshedCloud(std::uint64_t seed) : sim(cloud(w, seed), options()) {
+    sim.refresh_forces();
+    EXPECT_GT(w.pp.size(), 500u);
+  }
+  static ss::World& cloud(ss::World& w, std::uint64_t seed) {
+    random_cloud(w, seed, 300);
+    return w;
+  }
+};
+
 // The partition of the bodies: contiguous parts that cover every body once, and per part exactly
 // the rows that involve one of its bodies, each once, in row order, whichever side of the row
 // the body is on (a row's b may belong to a lower body than its a: mixed-kind rows are ordered by
 // kind first). It no longer fits once the rows are made anew.
 TEST(BroadPhase, BodyPartitionListsEveryRowOfEachPartInRowOrder) {
-  ss::World w;
-  random_cloud(w, 33, 300);
-  ss::Simulation sim(w, options());
-  sim.refresh_forces();
-  ASSERT_GT(w.pp.size(), 500u);
+  RefreshedCloud c(33);
+  ss::World& w = c.w;
+  ss::Simulation& sim = c.sim;
   ASSERT_GT(w.pw.size(), 4u);
   // A few rows turned round (b's body below a's), as mixed-kind categories hold them.
   for (std::size_t p = 0; p < w.pp.size(); p += 7) std::swap(w.pp.a[p], w.pp.b[p]);
@@ -723,11 +736,8 @@ TEST(BroadPhase, BodyPartitionListsEveryRowOfEachPartInRowOrder) {
 // A contact chunk never runs rows of two parts: it ends at the first row whose element a lies in
 // the next part (rows ordered by a, as the broad phase makes them).
 TEST(BroadPhase, ContactChunksEndWhereTheirPartDoes) {
-  ss::World w;
-  random_cloud(w, 41, 300);
-  ss::Simulation sim(w, options());
-  sim.refresh_forces();
-  ASSERT_GT(w.pp.size(), 500u);
+  RefreshedCloud c(41);
+  ss::World& w = c.w;
   for (int parts : {2, 3, 5}) {
     ss::BodyPartition P;
     ss::plan_body_partition(w, parts, P);
