@@ -38,6 +38,12 @@ find_package(OpenVDB 10 REQUIRED)
 find_package(MPI COMPONENTS CXX)
 
 set(SS_WARNINGS -Wall -Wextra -Wpedantic -Wshadow -Wconversion -Wno-sign-conversion)
+# Floating point: nothing here reads errno or the exception flags, so sqrt is one instruction and
+# a loop whose lanes compute both sides of a choice can run in vector registers (the contact
+# law's AVX-512 path, src/contact/law/law.cpp); and no multiply-add is fused, so that path, the
+# one-contact-at-a-time path and a build for another CPU round every operation alike. Each value
+# is the same correctly rounded IEEE result (no reassociation, no fast-math).
+add_compile_options(-fno-math-errno -fno-trapping-math -ffp-contract=off)
 if(SS_NATIVE)
   add_compile_options(-march=native)
 endif()

@@ -66,7 +66,7 @@ Simulation::Simulation(World& w, const PhysicsOptions& opt)
   }
   names_.push_back("contacts (one parallel pass over chunks of candidates): narrow phase " + narrow +
                    "; contact law " + opt_.law.describe() + " (history " + std::to_string(stride) +
-                   " doubles/contact)");
+                   " doubles/contact; " + law_path_name(LawPath::automatic) + ")");
   std::string body = "bodies (one parallel pass): gather contact forces";
   body_opt_.gravity = opt_.gravity;
   body_opt_.global_damping = opt_.global_damping;

@@ -7,6 +7,15 @@
 #include <cmath>
 #include <type_traits>
 
+// The law's vector path exists where the compiler can target AVX-512 for one function (GCC and
+// Clang on x86-64); it runs only where the CPU has it (select_law).
+#if defined(__x86_64__) && (defined(__GNUC__) || defined(__clang__))
+#define SS_LAW_LANES 1
+#define SS_LANES_TARGET __attribute__((target("avx512f,avx512dq,avx512vl,prefer-vector-width=512")))
+#else
+#define SS_LAW_LANES 0
+#endif
+
 namespace ss {
 
 double damping_ratio(double e) {
@@ -43,9 +52,72 @@ double damping_ratio_no_attraction(double e) {
 
 namespace {
 
+// The pieces both paths share, inlined into each (the vector path's target included).
+
+// The touching candidates of rows [b0, b1) into `list` (m of them), and into `ended` (m_end) the
+// rows apart that may still hold a force or history: the contacts that just ended, or every row
+// apart when the set has no `live` flags. Branch-free.
+SS_INLINE void list_block(const std::uint8_t* touching, const std::uint8_t* live, std::size_t b0,
+                          std::size_t b1, std::uint32_t* list, std::uint32_t* ended, std::size_t& m,
+                          std::size_t& m_end) {
+  m = 0;
+  m_end = 0;
+  for (std::size_t i = b0; i < b1; ++i) {
+    const bool t = touching[i] != 0;
+    list[m] = ended[m_end] = static_cast<std::uint32_t>(i);
+    m += t;
+    m_end += !t & (live ? live[i] != 0 : true);
+  }
+}
+
+// A candidate that does not touch has no force and no history (it ends with the contact).
+template <bool kRoll>
+SS_INLINE void clear_ended(ContactSet& s, std::uint8_t* live, const std::uint32_t* ended, std::size_t m_end) {
+  const int stride = s.stride;
+  for (std::size_t q = 0; q < m_end; ++q) {
+    const std::size_t i = ended[q];
+    if (live) live[i] = 0;
+    s.force[i].setZero();
+    if constexpr (kRoll) s.couple[i].setZero();
+    double* h = stride ? &s.hist[i * static_cast<std::size_t>(stride)] : nullptr;
+    for (int k = 0; k < stride; ++k) h[k] = 0.0;
+  }
+}
+
+// The motion of A relative to B at the contact point g of elements (or wall) ea, eb: the
+// relative velocity, the effective mass m* (m_a against a wall) and both bodies (bb: 0 for a wall).
+SS_INLINE void relative_motion(const LawInput& in, const ContactGeom& g, std::uint32_t ea, std::uint32_t eb,
+                               bool wall_set, Vec3& vrel, double& m_eff, std::uint32_t& ba,
+                               std::uint32_t& bb) {
+  ba = in.elem_body[ea];
+  vrel = in.body_v[ba] + in.body_w[ba].cross(g.point - in.body_x[ba]);
+  m_eff = in.body_mass[ba];
+  bb = 0;
+  if (wall_set) {
+    vrel -= in.walls[eb].velocity;
+  } else {
+    bb = in.elem_body[eb];
+    vrel -= in.body_v[bb] + in.body_w[bb].cross(g.point - in.body_x[bb]);
+    const double mb = in.body_mass[bb];
+    m_eff = m_eff * mb / (m_eff + mb);
+  }
+}
+
+// The relative spin w_A - w_B and 1/I_A + 1/I_B (largest 1/I of each; I_A alone against a wall).
+SS_INLINE void relative_spin(const LawInput& in, std::uint32_t ba, std::uint32_t bb, bool wall_set,
+                             Vec3& wrel, double& inv_ir) {
+  wrel = in.body_w[ba];
+  inv_ir = in.body_inv_inertia[ba].maxCoeff();
+  if (!wall_set) {
+    wrel -= in.body_w[bb];
+    inv_ir += in.body_inv_inertia[bb].maxCoeff();
+  }
+}
+
 template <class N, class D, class T, class R>
 void run_law(const LawInput& in, const PairParams& p, ContactSet& s, bool wall_set,
              std::size_t begin, std::size_t end) {
+  constexpr bool kRoll = !std::is_same_v<R, law::RollingNone>;
   const int stride = s.stride;
   constexpr int kRollOffset = T::history;  // history layout: tangential, then rolling
   const std::uint8_t* const touching = s.touching.data();
@@ -62,41 +134,18 @@ void run_law(const LawInput& in, const PairParams& p, ContactSet& s, bool wall_s
   constexpr std::size_t kBlock = 256;
   std::uint32_t list[kBlock], ended[kBlock];
   for (std::size_t b0 = begin; b0 < end; b0 += kBlock) {
-    const std::size_t b1 = std::min(end, b0 + kBlock);
-    // The touching candidates, and those apart that may still hold a force or history (the
-    // contacts that just ended; every row when the set has no `live` flags).
     std::size_t m = 0, m_end = 0;
-    for (std::size_t i = b0; i < b1; ++i) {
-      const bool t = touching[i] != 0;
-      list[m] = ended[m_end] = static_cast<std::uint32_t>(i);
-      m += t;
-      m_end += !t & (live ? live[i] != 0 : true);
-    }
-    for (std::size_t q = 0; q < m_end; ++q) {
-      const std::size_t i = ended[q];
-      // A candidate that does not touch has no force and no history (it ends with the contact).
-      if (live) live[i] = 0;
-      force[i].setZero();
-      if constexpr (!std::is_same_v<R, law::RollingNone>) couple[i].setZero();
-      double* h = stride ? &hist[i * static_cast<std::size_t>(stride)] : nullptr;
-      for (int k = 0; k < stride; ++k) h[k] = 0.0;
-    }
+    list_block(touching, live, b0, std::min(end, b0 + kBlock), list, ended, m, m_end);
+    clear_ended<kRoll>(s, live, ended, m_end);
     for (std::size_t q = 0; q < m; ++q) {
       const std::size_t i = list[q];
       if (live) live[i] = 1;
       double* h = stride ? &hist[i * static_cast<std::size_t>(stride)] : nullptr;
       const ContactGeom& g = geom[i];
-      const std::uint32_t ba = in.elem_body[A[i]];
-      Vec3 vrel = in.body_v[ba] + in.body_w[ba].cross(g.point - in.body_x[ba]);
-      double m_eff = in.body_mass[ba];
-      if (wall_set) {
-        vrel -= in.walls[B[i]].velocity;
-      } else {
-        const std::uint32_t bb = in.elem_body[B[i]];
-        vrel -= in.body_v[bb] + in.body_w[bb].cross(g.point - in.body_x[bb]);
-        const double mb = in.body_mass[bb];
-        m_eff = m_eff * mb / (m_eff + mb);
-      }
+      Vec3 vrel;
+      double m_eff = 0;
+      std::uint32_t ba = 0, bb = 0;
+      relative_motion(in, g, A[i], B[i], wall_set, vrel, m_eff, ba, bb);
       const double vn = vrel.dot(g.normal);
       double fe = 0, k = 0;
       N::elastic(p, g.overlap, g.r_eff, fe, k);
@@ -107,14 +156,10 @@ void run_law(const LawInput& in, const PairParams& p, ContactSet& s, bool wall_s
       const double kt = N::tangential_stiffness(p, k, g.overlap, g.r_eff);
       const Vec3 ft = T::force(p, g.normal, vt, fn, kt, in.dt, h);
       force[i] = fn * g.normal + ft;
-      if constexpr (!std::is_same_v<R, law::RollingNone>) {
-        Vec3 wrel = in.body_w[ba];
-        double inv_ir = in.body_inv_inertia[ba].maxCoeff();
-        if (!wall_set) {
-          const std::uint32_t bb = in.elem_body[B[i]];
-          wrel -= in.body_w[bb];
-          inv_ir += in.body_inv_inertia[bb].maxCoeff();
-        }
+      if constexpr (kRoll) {
+        Vec3 wrel;
+        double inv_ir = 0;
+        relative_spin(in, ba, bb, wall_set, wrel, inv_ir);
         const Vec3 wr = wrel - g.normal * g.normal.dot(wrel);
         couple[i] = R::couple(p, g.normal, wr, fn, g.r_eff, k, 1.0 / inv_ir, in.dt,
                               h ? h + kRollOffset : nullptr);
@@ -122,6 +167,144 @@ void run_law(const LawInput& in, const PairParams& p, ContactSet& s, bool wall_s
     }
   }
 }
+
+#if SS_LAW_LANES
+// The vector path: the same law over blocks of candidates in three loops. The touching ones are
+// listed and the others cleared, as above; the list's contacts are gathered from the bodies into
+// lanes (one array per quantity); the arithmetic runs over the lanes with no branch, 8 contacts
+// at once in AVX-512 registers (the sub-models' lane forms); the results go back to the rows. Each
+// lane computes what the per-contact form computes, operation by operation (no fused multiply-add:
+// the project builds with -ffp-contract=off), so both paths give the same bits. Compiled for
+// AVX-512 here only; select_law takes it where the CPU has it.
+template <class N, class D, class T, class R>
+SS_LANES_TARGET void run_law_lanes(const LawInput& in, const PairParams& p, ContactSet& s,
+                                   bool wall_set, std::size_t begin, std::size_t end) {
+  constexpr bool kRoll = !std::is_same_v<R, law::RollingNone>;
+  // The lanes hold a 3-vector of history per model that has one.
+  static_assert(T::history == 0 || T::history == 3, "a tangential model's history is 0 or 3 doubles (law lanes)");
+  static_assert(R::history == 0 || R::history == 3, "a rolling model's history is 0 or 3 doubles (law lanes)");
+  const int stride = s.stride;
+  constexpr int kRollOffset = T::history;
+  const std::uint8_t* const touching = s.touching.data();
+  const ContactGeom* const geom = s.geom.data();
+  const std::uint32_t* const A = s.a.data();
+  const std::uint32_t* const B = s.b.data();
+  Vec3* const force = s.force.data();
+  Vec3* const couple = s.couple.data();
+  double* const hist = s.hist.data();
+  std::uint8_t* const live = s.live.size() == s.size() ? s.live.data() : nullptr;
+  const double dt = in.dt;
+  constexpr std::size_t kBlock = 128;
+  std::uint32_t list[kBlock], ended[kBlock];
+  // Lanes: normal, overlap, R*, relative velocity, m*; relative spin and the sum of 1/I with
+  // rolling; the tangential and rolling history. The force goes back into the velocity lanes, the
+  // couple into the spin lanes.
+  alignas(64) double nx[kBlock], ny[kBlock], nz[kBlock], dl[kBlock], re[kBlock];
+  alignas(64) double vx[kBlock], vy[kBlock], vz[kBlock], me[kBlock];
+  alignas(64) double wx[kBlock], wy[kBlock], wz[kBlock], ii[kBlock];
+  alignas(64) double tx[kBlock], ty[kBlock], tz[kBlock], rx[kBlock], ry[kBlock], rz[kBlock];
+  for (std::size_t b0 = begin; b0 < end; b0 += kBlock) {
+    std::size_t m = 0, m_end = 0;
+    list_block(touching, live, b0, std::min(end, b0 + kBlock), list, ended, m, m_end);
+    clear_ended<kRoll>(s, live, ended, m_end);
+    // Gather: the bodies' state at each contact, read by index.
+    for (std::size_t q = 0; q < m; ++q) {
+      const std::size_t i = list[q];
+      const ContactGeom& g = geom[i];
+      Vec3 vrel;
+      std::uint32_t ba = 0, bb = 0;
+      relative_motion(in, g, A[i], B[i], wall_set, vrel, me[q], ba, bb);
+      nx[q] = g.normal.x();
+      ny[q] = g.normal.y();
+      nz[q] = g.normal.z();
+      dl[q] = g.overlap;
+      re[q] = g.r_eff;
+      vx[q] = vrel.x();
+      vy[q] = vrel.y();
+      vz[q] = vrel.z();
+      const double* h = stride ? &hist[i * static_cast<std::size_t>(stride)] : nullptr;
+      if constexpr (T::history == 3) {
+        tx[q] = h[0];
+        ty[q] = h[1];
+        tz[q] = h[2];
+      }
+      if constexpr (kRoll) {
+        Vec3 wrel;
+        relative_spin(in, ba, bb, wall_set, wrel, ii[q]);
+        wx[q] = wrel.x();
+        wy[q] = wrel.y();
+        wz[q] = wrel.z();
+        if constexpr (R::history == 3) {
+          rx[q] = h[kRollOffset];
+          ry[q] = h[kRollOffset + 1];
+          rz[q] = h[kRollOffset + 2];
+        }
+      }
+    }
+    // The arithmetic, lane by lane.
+#pragma omp simd
+    for (std::size_t q = 0; q < m; ++q) {
+      const law::D3 n{nx[q], ny[q], nz[q]};
+      const law::D3 vrel{vx[q], vy[q], vz[q]};
+      const double delta = dl[q], r_eff = re[q];
+      const double vn = law::dot(vrel, n);
+      double fe = 0, k = 0;
+      N::elastic(p, delta, r_eff, fe, k);
+      const double c = D::coefficient(p, k, me[q], N::damping_scale);
+      // No attractive force at the end of unloading.
+      const double fn = std::max(0.0, fe - c * vn);
+      const law::D3 vt = vrel - vn * n;
+      const double kt = N::tangential_stiffness(p, k, delta, r_eff);
+      law::D3 xi{0.0, 0.0, 0.0};
+      if constexpr (T::history == 3) xi = law::D3{tx[q], ty[q], tz[q]};
+      const law::D3 f = fn * n + T::force_lanes(p, n, vt, fn, kt, dt, xi);
+      vx[q] = f.x;
+      vy[q] = f.y;
+      vz[q] = f.z;
+      if constexpr (T::history == 3) {
+        tx[q] = xi.x;
+        ty[q] = xi.y;
+        tz[q] = xi.z;
+      }
+      if constexpr (kRoll) {
+        const law::D3 wrel{wx[q], wy[q], wz[q]};
+        const law::D3 wr = wrel - law::dot(n, wrel) * n;
+        law::D3 mk{0.0, 0.0, 0.0};
+        if constexpr (R::history == 3) mk = law::D3{rx[q], ry[q], rz[q]};
+        const law::D3 mc = R::couple_lanes(p, n, wr, fn, r_eff, k, 1.0 / ii[q], dt, mk);
+        wx[q] = mc.x;
+        wy[q] = mc.y;
+        wz[q] = mc.z;
+        if constexpr (R::history == 3) {
+          rx[q] = mk.x;
+          ry[q] = mk.y;
+          rz[q] = mk.z;
+        }
+      }
+    }
+    // Back to the rows.
+    for (std::size_t q = 0; q < m; ++q) {
+      const std::size_t i = list[q];
+      if (live) live[i] = 1;
+      force[i] = Vec3(vx[q], vy[q], vz[q]);
+      double* h = stride ? &hist[i * static_cast<std::size_t>(stride)] : nullptr;
+      if constexpr (T::history == 3) {
+        h[0] = tx[q];
+        h[1] = ty[q];
+        h[2] = tz[q];
+      }
+      if constexpr (kRoll) {
+        couple[i] = Vec3(wx[q], wy[q], wz[q]);
+        if constexpr (R::history == 3) {
+          h[kRollOffset] = rx[q];
+          h[kRollOffset + 1] = ry[q];
+          h[kRollOffset + 2] = rz[q];
+        }
+      }
+    }
+  }
+}
+#endif  // SS_LAW_LANES
 
 // The sub-models of each slot: the one list that names them. Selection, allowed values, history
 // sizes and the couple flag all come from it, so they cannot drift apart.
@@ -174,12 +357,42 @@ LawFn pick(Models<Ms...> list, const std::string& name, const char* slot, F&& f)
 
 }  // namespace
 
-LawFn select_law(const LawChoice& c) {
+bool law_lanes_available() {
+#if SS_LAW_LANES
+  static const bool ok = __builtin_cpu_supports("avx512f") && __builtin_cpu_supports("avx512dq") &&
+                         __builtin_cpu_supports("avx512vl");
+  return ok;
+#else
+  return false;
+#endif
+}
+
+LawPath resolve_law_path(LawPath path) {
+  if (path == LawPath::automatic) return law_lanes_available() ? LawPath::lanes : LawPath::scalar;
+  if (path == LawPath::lanes && !law_lanes_available())
+    throw RuntimeError("the contact law's vector path needs a CPU with AVX-512 (F, DQ, VL), which this one lacks");
+  return path;
+}
+
+const char* law_path_name(LawPath path) {
+  switch (resolve_law_path(path)) {
+    case LawPath::lanes: return "8 contacts at once (AVX-512)";
+    default: return "one contact at a time";
+  }
+}
+
+LawFn select_law(const LawChoice& c, LawPath path) {
+  const bool lanes = resolve_law_path(path) == LawPath::lanes;
+  (void)lanes;
   return pick(NormalModels{}, c.normal, "normal", [&]<class N>() {
     return pick(DampingModels{}, c.damping, "damping", [&]<class D>() {
       return pick(TangentialModels{}, c.tangential, "tangential", [&]<class T>() {
-        return pick(RollingModels{}, c.rolling, "rolling",
-                    [&]<class R>() -> LawFn { return &run_law<N, D, T, R>; });
+        return pick(RollingModels{}, c.rolling, "rolling", [&]<class R>() -> LawFn {
+#if SS_LAW_LANES
+          if (lanes) return &run_law_lanes<N, D, T, R>;
+#endif
+          return &run_law<N, D, T, R>;
+        });
       });
     });
   });

@@ -47,8 +47,19 @@ struct LawChoice {
 using LawFn = void (*)(const LawInput& in, const PairParams& p, ContactSet& s, bool wall_set,
                        std::size_t begin, std::size_t end);
 
+/// How the law runs over a range of contacts: one contact at a time (`scalar`, every CPU), or in
+/// lanes of 8 contacts with AVX-512 (`lanes`, where the CPU has it), with the same bits
+/// (tests/contact/law_lanes_test.cpp). `automatic`: lanes where the CPU has them.
+enum class LawPath { automatic, scalar, lanes };
+/// Whether this build and CPU can run the lanes path.
+bool law_lanes_available();
+/// The path `automatic` stands for here; `lanes` where unavailable throws.
+LawPath resolve_law_path(LawPath path);
+/// A printable name of the path that runs (for `info` and the recorded pipeline).
+const char* law_path_name(LawPath path);
+
 /// The instantiation for a choice (throws for an unknown combination).
-LawFn select_law(const LawChoice& c);
+LawFn select_law(const LawChoice& c, LawPath path = LawPath::automatic);
 
 // What the rest of the program asks of a law, each answered by the chosen sub-model (its hook in
 // submodels.h): no other file compares model names.

@@ -97,6 +97,35 @@ struct DampingViscous {
   }
 };
 
+// ---------------------------------------------------------------- lanes
+// Each tangential and rolling model also has a lane form (`force_lanes`, `couple_lanes`) for the
+// law's vector path (law.cpp, run_law_lanes): the same formula on plain doubles with no branch,
+// both sides of a choice computed and one picked, so the compiler runs 8 contacts at once in
+// AVX-512 registers. A 3-vector's sums keep Eigen's order, (x + y) + z, and no multiply-add is
+// fused, so a lane gives the per-contact form's bits exactly (tests/contact/law_lanes_test.cpp
+// checks every combination on random contacts in every regime).
+
+/// One lane's 3-vector.
+struct D3 {
+  double x, y, z;
+};
+SS_INLINE D3 operator+(const D3& a, const D3& b) { return {a.x + b.x, a.y + b.y, a.z + b.z}; }
+SS_INLINE D3 operator-(const D3& a, const D3& b) { return {a.x - b.x, a.y - b.y, a.z - b.z}; }
+SS_INLINE D3 operator*(double s, const D3& a) { return {s * a.x, s * a.y, s * a.z}; }
+SS_INLINE double dot(const D3& a, const D3& b) { return (a.x * b.x + a.y * b.y) + a.z * b.z; }
+SS_INLINE D3 pick(bool c, const D3& a, const D3& b) {
+  return {c ? a.x : b.x, c ? a.y : b.y, c ? a.z : b.z};
+}
+/// The history re-projection of the per-contact forms (v onto the plane normal to n, its length
+/// kept; left as it is when it is zero, and only projected when nothing of it is in the plane).
+SS_INLINE D3 onto_plane_keeping_length(const D3& n, const D3& v) {
+  const double len2 = dot(v, v);
+  const D3 y = v - dot(n, v) * n;
+  const double l2 = dot(y, y);
+  const double s = std::sqrt(len2 / l2);
+  return pick(len2 > 0, pick(l2 > 0, s * y, y), v);
+}
+
 // ---------------------------------------------------------------- tangential
 /// Frictionless.
 struct TangentialNone {
@@ -105,6 +134,9 @@ struct TangentialNone {
   SS_INLINE static Vec3 force(const PairParams&, const Vec3&, const Vec3&, double, double, double,
                     double*) {
     return Vec3::Zero();
+  }
+  SS_INLINE static D3 force_lanes(const PairParams&, const D3&, const D3&, double, double, double, D3&) {
+    return {0.0, 0.0, 0.0};
   }
 };
 
@@ -136,6 +168,19 @@ struct TangentialSpring {
     h[2] = xi.z();
     return ft;
   }
+  /// `force` for one lane; xi is the history, updated in place.
+  SS_INLINE static D3 force_lanes(const PairParams& p, const D3& n, const D3& vt, double fn, double kt,
+                                  double dt, D3& xi) {
+    xi = onto_plane_keeping_length(n, xi) + dt * vt;
+    const D3 ft = (-kt) * xi;
+    const double cap = p.mu * fn;
+    const double ft2 = dot(ft, ft);
+    const bool slide = ft2 > cap * cap;
+    const D3 capped = (cap / std::sqrt(ft2)) * ft;
+    const D3 reset = pick(kt > 0, D3{-capped.x / kt, -capped.y / kt, -capped.z / kt}, D3{0.0, 0.0, 0.0});
+    xi = pick(slide, reset, xi);
+    return pick(slide, capped, ft);
+  }
 };
 
 // ---------------------------------------------------------------- rolling
@@ -151,6 +196,10 @@ struct RollingNone {
   SS_INLINE static Vec3 couple(const PairParams&, const Vec3&, const Vec3&, double, double, double, double,
                      double, double*) {
     return Vec3::Zero();
+  }
+  SS_INLINE static D3 couple_lanes(const PairParams&, const D3&, const D3&, double, double, double,
+                                   double, double, D3&) {
+    return {0.0, 0.0, 0.0};
   }
 };
 
@@ -170,6 +219,12 @@ struct RollingConstantTorque {
     if (w <= 0) return Vec3::Zero();
     const double m = std::min(p.mu_r * r_eff * fn, i_r * w / dt);
     return -m / w * wr;
+  }
+  SS_INLINE static D3 couple_lanes(const PairParams& p, const D3& /*n*/, const D3& wr, double fn,
+                                   double r_eff, double /*kn*/, double i_r, double dt, D3&) {
+    const double w = std::sqrt(dot(wr, wr));
+    const double m = std::min(p.mu_r * r_eff * fn, i_r * w / dt);
+    return pick(w <= 0, D3{0.0, 0.0, 0.0}, (-m / w) * wr);
   }
 };
 
@@ -214,6 +269,19 @@ struct RollingEpsd {
     h[1] = mk.y();
     h[2] = mk.z();
     return m;
+  }
+  /// `couple` for one lane; mk is the history, updated in place.
+  SS_INLINE static D3 couple_lanes(const PairParams& p, const D3& n, const D3& wr, double fn,
+                                   double r_eff, double kn, double i_r, double dt, D3& mk) {
+    const double kr = rotational_stiffness(p, kn, r_eff);
+    mk = onto_plane_keeping_length(n, mk) - (kr * dt) * wr;
+    const double mm = p.mu_r * r_eff * fn;
+    const double mk2 = dot(mk, mk);
+    const bool full = mk2 >= mm * mm;  // full mobilisation: the cap, no damping
+    const D3 capped = pick(mk2 > 0, (mm / std::sqrt(mk2)) * mk, mk);
+    const D3 damped = mk - (p.eta_r * 2.0 * std::sqrt(i_r * kr)) * wr;
+    mk = pick(full, capped, mk);
+    return pick(full, capped, damped);
   }
 };
 
