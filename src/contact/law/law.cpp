@@ -9,7 +9,10 @@
 
 // The law's vector path exists where the compiler can target AVX-512 for one function (GCC and
 // Clang on x86-64); it runs only where the CPU has it (select_law).
-#if defined(__x86_64__) && (defined(__GNUC__) || defined(__clang__))
+#if defined(__x86_64__) && defined(__clang__)
+#define SS_LAW_LANES 1
+#define SS_LANES_TARGET __attribute__((target("avx512f,avx512dq,avx512vl"), min_vector_width(512)))
+#elif defined(__x86_64__) && defined(__GNUC__)
 #define SS_LAW_LANES 1
 #define SS_LANES_TARGET __attribute__((target("avx512f,avx512dq,avx512vl,prefer-vector-width=512")))
 #else
