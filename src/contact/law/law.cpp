@@ -57,6 +57,24 @@ namespace {
 
 // The pieces both paths share, inlined into each (the vector path's target included).
 
+// A set's arrays as plain pointers, taken once per range: a store to a byte array may alias
+// anything, so through the vectors the compiler would reload every data pointer per contact.
+struct Rows {
+  const std::uint8_t* touching;
+  const ContactGeom* geom;
+  const std::uint32_t *a, *b;
+  Vec3 *force, *couple;
+  double* hist;
+  std::uint8_t* live;  ///< null when the set has no `live` flags
+  std::size_t stride;
+  explicit Rows(ContactSet& s)
+      : touching(s.touching.data()), geom(s.geom.data()), a(s.a.data()), b(s.b.data()),
+        force(s.force.data()), couple(s.couple.data()), hist(s.hist.data()),
+        live(s.live.size() == s.size() ? s.live.data() : nullptr), stride(static_cast<std::size_t>(s.stride)) {}
+  /// Row i's history (null without any).
+  double* history(std::size_t i) const { return stride ? hist + i * stride : nullptr; }
+};
+
 // The touching candidates of rows [b0, b1) into `list` (m of them), and into `ended` (m_end) the
 // rows apart that may still hold a force or history: the contacts that just ended, or every row
 // apart when the set has no `live` flags. Branch-free.
@@ -75,16 +93,26 @@ SS_INLINE void list_block(const std::uint8_t* touching, const std::uint8_t* live
 
 // A candidate that does not touch has no force and no history (it ends with the contact).
 template <bool kRoll>
-SS_INLINE void clear_ended(ContactSet& s, std::uint8_t* live, const std::uint32_t* ended, std::size_t m_end) {
-  const int stride = s.stride;
+SS_INLINE void clear_ended(const Rows& rows, const std::uint32_t* ended, std::size_t m_end) {
   for (std::size_t q = 0; q < m_end; ++q) {
     const std::size_t i = ended[q];
-    if (live) live[i] = 0;
-    s.force[i].setZero();
-    if constexpr (kRoll) s.couple[i].setZero();
-    double* h = stride ? &s.hist[i * static_cast<std::size_t>(stride)] : nullptr;
-    for (int k = 0; k < stride; ++k) h[k] = 0.0;
+    if (rows.live) rows.live[i] = 0;
+    rows.force[i].setZero();
+    if constexpr (kRoll) rows.couple[i].setZero();
+    double* h = rows.history(i);
+    for (std::size_t k = 0; k < rows.stride; ++k) h[k] = 0.0;
   }
+}
+
+// A block's rows [b0, b1): the touching ones listed (their count returned), the others that
+// just ended cleared.
+template <bool kRoll>
+SS_INLINE std::size_t open_block(const Rows& rows, std::size_t b0, std::size_t b1, std::uint32_t* list,
+                                 std::uint32_t* ended) {
+  std::size_t m = 0, m_end = 0;
+  list_block(rows.touching, rows.live, b0, b1, list, ended, m, m_end);
+  clear_ended<kRoll>(rows, ended, m_end);
+  return m;
 }
 
 // The motion of A relative to B at the contact point g of elements (or wall) ea, eb: the
@@ -121,34 +149,24 @@ template <class N, class D, class T, class R>
 void run_law(const LawInput& in, const PairParams& p, ContactSet& s, bool wall_set,
              std::size_t begin, std::size_t end) {
   constexpr bool kRoll = !std::is_same_v<R, law::RollingNone>;
-  const int stride = s.stride;
   constexpr int kRollOffset = T::history;  // history layout: tangential, then rolling
-  const std::uint8_t* const touching = s.touching.data();
-  const ContactGeom* const geom = s.geom.data();
-  const std::uint32_t* const A = s.a.data();
-  const std::uint32_t* const B = s.b.data();
-  Vec3* const force = s.force.data();
-  Vec3* const couple = s.couple.data();
-  double* const hist = s.hist.data();
-  std::uint8_t* const live = s.live.size() == s.size() ? s.live.data() : nullptr;
+  const Rows rows(s);
   // Blocks of candidates: the touching ones are listed first (branch-free), the others cleared,
   // then the law runs over the list with no unpredictable branch between contacts, so that the
   // work of successive contacts overlaps. Each contact's arithmetic is independent of the others.
   constexpr std::size_t kBlock = 256;
   std::uint32_t list[kBlock], ended[kBlock];
   for (std::size_t b0 = begin; b0 < end; b0 += kBlock) {
-    std::size_t m = 0, m_end = 0;
-    list_block(touching, live, b0, std::min(end, b0 + kBlock), list, ended, m, m_end);
-    clear_ended<kRoll>(s, live, ended, m_end);
+    const std::size_t m = open_block<kRoll>(rows, b0, std::min(end, b0 + kBlock), list, ended);
     for (std::size_t q = 0; q < m; ++q) {
       const std::size_t i = list[q];
-      if (live) live[i] = 1;
-      double* h = stride ? &hist[i * static_cast<std::size_t>(stride)] : nullptr;
-      const ContactGeom& g = geom[i];
+      if (rows.live) rows.live[i] = 1;
+      double* h = rows.history(i);
+      const ContactGeom& g = rows.geom[i];
       Vec3 vrel;
       double m_eff = 0;
       std::uint32_t ba = 0, bb = 0;
-      relative_motion(in, g, A[i], B[i], wall_set, vrel, m_eff, ba, bb);
+      relative_motion(in, g, rows.a[i], rows.b[i], wall_set, vrel, m_eff, ba, bb);
       const double vn = vrel.dot(g.normal);
       double fe = 0, k = 0;
       N::elastic(p, g.overlap, g.r_eff, fe, k);
@@ -158,13 +176,13 @@ void run_law(const LawInput& in, const PairParams& p, ContactSet& s, bool wall_s
       const Vec3 vt = vrel - vn * g.normal;
       const double kt = N::tangential_stiffness(p, k, g.overlap, g.r_eff);
       const Vec3 ft = T::force(p, g.normal, vt, fn, kt, in.dt, h);
-      force[i] = fn * g.normal + ft;
+      rows.force[i] = fn * g.normal + ft;
       if constexpr (kRoll) {
         Vec3 wrel;
         double inv_ir = 0;
         relative_spin(in, ba, bb, wall_set, wrel, inv_ir);
         const Vec3 wr = wrel - g.normal * g.normal.dot(wrel);
-        couple[i] = R::couple(p, g.normal, wr, fn, g.r_eff, k, 1.0 / inv_ir, in.dt,
+        rows.couple[i] = R::couple(p, g.normal, wr, fn, g.r_eff, k, 1.0 / inv_ir, in.dt,
                               h ? h + kRollOffset : nullptr);
       }
     }
@@ -172,6 +190,13 @@ void run_law(const LawInput& in, const PairParams& p, ContactSet& s, bool wall_s
 }
 
 #if SS_LAW_LANES
+// Lane q of three lane arrays.
+SS_INLINE void put(double* x, double* y, double* z, std::size_t q, const law::D3& v) {
+  x[q] = v.x;
+  y[q] = v.y;
+  z[q] = v.z;
+}
+
 // The vector path: the same law over blocks of candidates in three loops. The touching ones are
 // listed and the others cleared, as above; the list's contacts are gathered from the bodies into
 // lanes (one array per quantity); the arithmetic runs over the lanes with no branch, 8 contacts
@@ -186,16 +211,8 @@ SS_LANES_TARGET void run_law_lanes(const LawInput& in, const PairParams& p, Cont
   // The lanes hold a 3-vector of history per model that has one.
   static_assert(T::history == 0 || T::history == 3, "a tangential model's history is 0 or 3 doubles (law lanes)");
   static_assert(R::history == 0 || R::history == 3, "a rolling model's history is 0 or 3 doubles (law lanes)");
-  const int stride = s.stride;
-  constexpr int kRollOffset = T::history;
-  const std::uint8_t* const touching = s.touching.data();
-  const ContactGeom* const geom = s.geom.data();
-  const std::uint32_t* const A = s.a.data();
-  const std::uint32_t* const B = s.b.data();
-  Vec3* const force = s.force.data();
-  Vec3* const couple = s.couple.data();
-  double* const hist = s.hist.data();
-  std::uint8_t* const live = s.live.size() == s.size() ? s.live.data() : nullptr;
+  constexpr int kRollOffset = T::history;  // history layout: tangential, then rolling
+  const Rows rows(s);
   const double dt = in.dt;
   constexpr std::size_t kBlock = 128;
   std::uint32_t list[kBlock], ended[kBlock];
@@ -207,16 +224,14 @@ SS_LANES_TARGET void run_law_lanes(const LawInput& in, const PairParams& p, Cont
   alignas(64) double wx[kBlock], wy[kBlock], wz[kBlock], ii[kBlock];
   alignas(64) double tx[kBlock], ty[kBlock], tz[kBlock], rx[kBlock], ry[kBlock], rz[kBlock];
   for (std::size_t b0 = begin; b0 < end; b0 += kBlock) {
-    std::size_t m = 0, m_end = 0;
-    list_block(touching, live, b0, std::min(end, b0 + kBlock), list, ended, m, m_end);
-    clear_ended<kRoll>(s, live, ended, m_end);
+    const std::size_t m = open_block<kRoll>(rows, b0, std::min(end, b0 + kBlock), list, ended);
     // Gather: the bodies' state at each contact, read by index.
     for (std::size_t q = 0; q < m; ++q) {
       const std::size_t i = list[q];
-      const ContactGeom& g = geom[i];
+      const ContactGeom& g = rows.geom[i];
       Vec3 vrel;
       std::uint32_t ba = 0, bb = 0;
-      relative_motion(in, g, A[i], B[i], wall_set, vrel, me[q], ba, bb);
+      relative_motion(in, g, rows.a[i], rows.b[i], wall_set, vrel, me[q], ba, bb);
       nx[q] = g.normal.x();
       ny[q] = g.normal.y();
       nz[q] = g.normal.z();
@@ -225,7 +240,7 @@ SS_LANES_TARGET void run_law_lanes(const LawInput& in, const PairParams& p, Cont
       vx[q] = vrel.x();
       vy[q] = vrel.y();
       vz[q] = vrel.z();
-      const double* h = stride ? &hist[i * static_cast<std::size_t>(stride)] : nullptr;
+      const double* h = rows.history(i);
       if constexpr (T::history == 3) {
         tx[q] = h[0];
         ty[q] = h[1];
@@ -261,43 +276,31 @@ SS_LANES_TARGET void run_law_lanes(const LawInput& in, const PairParams& p, Cont
       law::D3 xi{0.0, 0.0, 0.0};
       if constexpr (T::history == 3) xi = law::D3{tx[q], ty[q], tz[q]};
       const law::D3 f = fn * n + T::force_lanes(p, n, vt, fn, kt, dt, xi);
-      vx[q] = f.x;
-      vy[q] = f.y;
-      vz[q] = f.z;
-      if constexpr (T::history == 3) {
-        tx[q] = xi.x;
-        ty[q] = xi.y;
-        tz[q] = xi.z;
-      }
+      put(vx, vy, vz, q, f);
+      if constexpr (T::history == 3) put(tx, ty, tz, q, xi);
       if constexpr (kRoll) {
         const law::D3 wrel{wx[q], wy[q], wz[q]};
         const law::D3 wr = wrel - law::dot(n, wrel) * n;
         law::D3 mk{0.0, 0.0, 0.0};
         if constexpr (R::history == 3) mk = law::D3{rx[q], ry[q], rz[q]};
         const law::D3 mc = R::couple_lanes(p, n, wr, fn, r_eff, k, 1.0 / ii[q], dt, mk);
-        wx[q] = mc.x;
-        wy[q] = mc.y;
-        wz[q] = mc.z;
-        if constexpr (R::history == 3) {
-          rx[q] = mk.x;
-          ry[q] = mk.y;
-          rz[q] = mk.z;
-        }
+        put(wx, wy, wz, q, mc);
+        if constexpr (R::history == 3) put(rx, ry, rz, q, mk);
       }
     }
     // Back to the rows.
     for (std::size_t q = 0; q < m; ++q) {
       const std::size_t i = list[q];
-      if (live) live[i] = 1;
-      force[i] = Vec3(vx[q], vy[q], vz[q]);
-      double* h = stride ? &hist[i * static_cast<std::size_t>(stride)] : nullptr;
+      if (rows.live) rows.live[i] = 1;
+      rows.force[i] = Vec3(vx[q], vy[q], vz[q]);
+      double* h = rows.history(i);
       if constexpr (T::history == 3) {
         h[0] = tx[q];
         h[1] = ty[q];
         h[2] = tz[q];
       }
       if constexpr (kRoll) {
-        couple[i] = Vec3(wx[q], wy[q], wz[q]);
+        rows.couple[i] = Vec3(wx[q], wy[q], wz[q]);
         if constexpr (R::history == 3) {
           h[kRollOffset] = rx[q];
           h[kRollOffset + 1] = ry[q];
