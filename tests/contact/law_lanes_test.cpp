@@ -103,7 +103,10 @@ ss::PairParams params() {
   return p;
 }
 
-bool same_bits(const void* a, const void* b, std::size_t bytes) { return std::memcmp(a, b, bytes) == 0; }
+// (An empty array's data() may be null, which memcmp must not be given even for no bytes.)
+bool same_bits(const void* a, const void* b, std::size_t bytes) {
+  return bytes == 0 || std::memcmp(a, b, bytes) == 0;
+}
 
 TEST(LawLanes, BothPathsGiveTheSameBitsForEveryCombination) {
   if (!ss::law_lanes_available()) GTEST_SKIP() << "this CPU has no AVX-512: only the one-at-a-time path runs";
