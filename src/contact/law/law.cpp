@@ -2,22 +2,11 @@
 
 #include "contact/law/submodels.h"
 #include "core/error.h"
+#include "core/lanes.h"
 
 #include <algorithm>
 #include <cmath>
 #include <type_traits>
-
-// The law's vector path exists where the compiler can target AVX-512 for one function (GCC and
-// Clang on x86-64); it runs only where the CPU has it (select_law).
-#if defined(__x86_64__) && defined(__clang__)
-#define SS_LAW_LANES 1
-#define SS_LANES_TARGET __attribute__((target("avx512f,avx512dq,avx512vl"), min_vector_width(512)))
-#elif defined(__x86_64__) && defined(__GNUC__)
-#define SS_LAW_LANES 1
-#define SS_LANES_TARGET __attribute__((target("avx512f,avx512dq,avx512vl,prefer-vector-width=512")))
-#else
-#define SS_LAW_LANES 0
-#endif
 
 namespace ss {
 
@@ -189,7 +178,7 @@ void run_law(const LawInput& in, const PairParams& p, ContactSet& s, bool wall_s
   }
 }
 
-#if SS_LAW_LANES
+#if SS_LANES
 // Lane q of three lane arrays.
 SS_INLINE void put(double* x, double* y, double* z, std::size_t q, const law::D3& v) {
   x[q] = v.x;
@@ -310,7 +299,7 @@ SS_LANES_TARGET void run_law_lanes(const LawInput& in, const PairParams& p, Cont
     }
   }
 }
-#endif  // SS_LAW_LANES
+#endif  // SS_LANES
 
 // The sub-models of each slot: the one list that names them. Selection, allowed values, history
 // sizes and the couple flag all come from it, so they cannot drift apart.
@@ -363,15 +352,7 @@ LawFn pick(Models<Ms...> list, const std::string& name, const char* slot, F&& f)
 
 }  // namespace
 
-bool law_lanes_available() {
-#if SS_LAW_LANES
-  static const bool ok = __builtin_cpu_supports("avx512f") && __builtin_cpu_supports("avx512dq") &&
-                         __builtin_cpu_supports("avx512vl");
-  return ok;
-#else
-  return false;
-#endif
-}
+bool law_lanes_available() { return cpu_has_lanes(); }
 
 LawPath resolve_law_path(LawPath path) {
   if (path == LawPath::automatic) return law_lanes_available() ? LawPath::lanes : LawPath::scalar;
@@ -394,7 +375,7 @@ LawFn select_law(const LawChoice& c, LawPath path) {
     return pick(DampingModels{}, c.damping, "damping", [&]<class D>() {
       return pick(TangentialModels{}, c.tangential, "tangential", [&]<class T>() {
         return pick(RollingModels{}, c.rolling, "rolling", [&]<class R>() -> LawFn {
-#if SS_LAW_LANES
+#if SS_LANES
           if (lanes) return &run_law_lanes<N, D, T, R>;
 #endif
           return &run_law<N, D, T, R>;

@@ -1,8 +1,11 @@
 // Batch kernels of the sphere element: sphere-sphere and sphere against each wall kind.
+#include "contact/pairs/sphere_batch.h"
+
 #include "contact/pair_table.h"
 #include "contact/pairs/sphere_sphere.h"
 #include "contact/pairs/slots.h"
 #include "contact/pairs/sphere_wall.h"
+#include "core/lanes.h"
 
 #include <algorithm>
 
@@ -10,31 +13,43 @@ namespace ss {
 
 namespace {
 
+// Which candidates of rows [b0, b1) overlap (no data-dependent branch; most do not): their flags,
+// and their rows listed; returns how many.
+inline std::size_t overlapping(const std::uint32_t* A, const std::uint32_t* B, const Vec3* pos,
+                               const double* rad, std::uint8_t* touching, std::size_t b0, std::size_t b1,
+                               std::uint32_t* list) {
+  std::size_t m = 0;
+  for (std::size_t i = b0; i < b1; ++i) {
+    const std::uint32_t a = A[i], b = B[i];
+    const Vec3 d = pos[a] - pos[b];
+    const double sum = rad[a] + rad[b];
+    const bool t = d.squaredNorm() < sum * sum;
+    touching[i] = t;
+    list[m] = static_cast<std::uint32_t>(i);
+    m += t;
+  }
+  return m;
+}
+
+}  // namespace
+
+namespace pairs {
+
 // The array pointers are taken into locals first: a store to `touching` (bytes, which may alias
 // anything) would otherwise make the compiler reload every vector's data pointer per candidate.
-void batch_sphere_sphere(const NarrowInput& in, ContactSet& s, std::size_t begin, std::size_t end) {
+void batch_sphere_sphere_one(const NarrowInput& in, ContactSet& s, std::size_t begin, std::size_t end) {
   const std::uint32_t* const A = s.a.data();
   const std::uint32_t* const B = s.b.data();
   const Vec3* const pos = in.elem_pos;
   const double* const rad = in.elem_radius;
   ContactGeom* const geom = s.geom.data();
   std::uint8_t* const touching = s.touching.data();
-  // In blocks: first which candidates overlap (no data-dependent branch; most do not), then the
-  // geometry of those that do, by the same function as always (identical results).
+  // In blocks: first which candidates overlap, then the geometry of those that do, by the same
+  // function as always (identical results).
   constexpr std::size_t kBlock = 256;
   std::uint32_t list[kBlock];
   for (std::size_t b0 = begin; b0 < end; b0 += kBlock) {
-    const std::size_t b1 = std::min(end, b0 + kBlock);
-    std::size_t m = 0;
-    for (std::size_t i = b0; i < b1; ++i) {
-      const std::uint32_t a = A[i], b = B[i];
-      const Vec3 d = pos[a] - pos[b];
-      const double sum = rad[a] + rad[b];
-      const bool t = d.squaredNorm() < sum * sum;
-      touching[i] = t;
-      list[m] = static_cast<std::uint32_t>(i);
-      m += t;
-    }
+    const std::size_t m = overlapping(A, B, pos, rad, touching, b0, std::min(end, b0 + kBlock), list);
     for (std::size_t q = 0; q < m; ++q) {
       const std::size_t i = list[q];
       const std::uint32_t a = A[i], b = B[i];
@@ -42,6 +57,81 @@ void batch_sphere_sphere(const NarrowInput& in, ContactSet& s, std::size_t begin
     }
   }
 }
+
+#if SS_LANES
+// The same in lanes: the overlapping pairs' centres and radii gathered into one array per
+// quantity, sphere_sphere's arithmetic over them 8 at a time (both sides of its one choice, the
+// direction of coincident centres, computed and one picked), the results written back. Every
+// operation is sphere_sphere's in its order (Eigen's (x + y) + z for the squared norm), so the
+// bits are the same (tests/contact/sphere_lanes_test.cpp).
+SS_LANES_TARGET void batch_sphere_sphere_lanes(const NarrowInput& in, ContactSet& s, std::size_t begin,
+                                               std::size_t end) {
+  const std::uint32_t* const A = s.a.data();
+  const std::uint32_t* const B = s.b.data();
+  const Vec3* const pos = in.elem_pos;
+  const double* const rad = in.elem_radius;
+  ContactGeom* const geom = s.geom.data();
+  std::uint8_t* const touching = s.touching.data();
+  constexpr std::size_t kBlock = 256;
+  std::uint32_t list[kBlock];
+  // Lanes: a - b, b, the radii; then the normal, the point, the overlap and R*.
+  alignas(64) double dx[kBlock], dy[kBlock], dz[kBlock], bx[kBlock], by[kBlock], bz[kBlock];
+  alignas(64) double ra[kBlock], rb[kBlock], ov[kBlock], re[kBlock];
+  alignas(64) double hit[kBlock];  // 1 or 0 (a double, so that every lane array is 8 wide)
+  for (std::size_t b0 = begin; b0 < end; b0 += kBlock) {
+    const std::size_t m = overlapping(A, B, pos, rad, touching, b0, std::min(end, b0 + kBlock), list);
+    for (std::size_t q = 0; q < m; ++q) {
+      const std::size_t i = list[q];
+      const Vec3& ca = pos[A[i]];
+      const Vec3& cb = pos[B[i]];
+      const Vec3 d = ca - cb;
+      dx[q] = d.x();
+      dy[q] = d.y();
+      dz[q] = d.z();
+      bx[q] = cb.x();
+      by[q] = cb.y();
+      bz[q] = cb.z();
+      ra[q] = rad[A[i]];
+      rb[q] = rad[B[i]];
+    }
+#pragma omp simd
+    for (std::size_t q = 0; q < m; ++q) {
+      const double sum = ra[q] + rb[q];
+      const double d2 = (dx[q] * dx[q] + dy[q] * dy[q]) + dz[q] * dz[q];
+      hit[q] = d2 >= sum * sum ? 0.0 : 1.0;
+      const double dist = std::sqrt(d2);
+      // Coincident centres: any direction is as good; take +z so the result is defined.
+      const bool apart = dist > 1e-300;
+      const double nx = apart ? dx[q] / dist : 0.0, ny = apart ? dy[q] / dist : 0.0,
+                   nz = apart ? dz[q] / dist : 1.0;
+      const double overlap = sum - dist;
+      const double lever = rb[q] - 0.5 * overlap;
+      ov[q] = overlap;
+      re[q] = ra[q] * rb[q] / sum;
+      bx[q] += nx * lever;
+      by[q] += ny * lever;
+      bz[q] += nz * lever;
+      dx[q] = nx;
+      dy[q] = ny;
+      dz[q] = nz;
+    }
+    for (std::size_t q = 0; q < m; ++q) {
+      const std::size_t i = list[q];
+      touching[i] = hit[q] != 0.0;
+      if (hit[q] == 0.0) continue;  // as sphere_sphere, which leaves the geometry of a miss as it was
+      ContactGeom& g = geom[i];
+      g.normal = Vec3(dx[q], dy[q], dz[q]);
+      g.overlap = ov[q];
+      g.point = Vec3(bx[q], by[q], bz[q]);
+      g.r_eff = re[q];
+    }
+  }
+}
+#endif
+
+}  // namespace pairs
+
+namespace {
 
 template <bool (*K)(const Vec3&, double, const Wall&, ContactGeom&)>
 void batch_sphere_wall(const NarrowInput& in, ContactSet& s, std::size_t begin, std::size_t end) {
@@ -81,7 +171,12 @@ void batch_sphere_mesh(const NarrowInput& in, ContactSet& s, std::size_t begin, 
 
 void register_sphere_pairs(PairTable& t) {
   t.add_element_kind(kElemSphere, "sphere");
-  t.pp[kElemSphere][kElemSphere] = &batch_sphere_sphere;
+  // The vector kernel where the CPU has it (same bits, core/lanes.h).
+  t.pp[kElemSphere][kElemSphere] =
+#if SS_LANES
+      cpu_has_lanes() ? &pairs::batch_sphere_sphere_lanes :
+#endif
+                      &pairs::batch_sphere_sphere_one;
   t.pp_name[kElemSphere][kElemSphere] = "sphere-sphere";
   t.pw[kElemSphere][kWallPanel] = &batch_sphere_wall<&pairs::sphere_panel>;
   t.pw_name[kElemSphere][kWallPanel] = "sphere-panel";
