@@ -13,18 +13,30 @@ namespace ss {
 
 namespace {
 
+// A sphere set's arrays as plain pointers, taken once per range: a store to `touching` (bytes,
+// which may alias anything) would otherwise make the compiler reload every vector's data pointer
+// per candidate.
+struct SphereRows {
+  const std::uint32_t *A, *B;
+  const Vec3* pos;
+  const double* rad;
+  ContactGeom* geom;
+  std::uint8_t* touching;
+  SphereRows(const NarrowInput& in, ContactSet& s)
+      : A(s.a.data()), B(s.b.data()), pos(in.elem_pos), rad(in.elem_radius), geom(s.geom.data()),
+        touching(s.touching.data()) {}
+};
+
 // Which candidates of rows [b0, b1) overlap (no data-dependent branch; most do not): their flags,
 // and their rows listed; returns how many.
-inline std::size_t overlapping(const std::uint32_t* A, const std::uint32_t* B, const Vec3* pos,
-                               const double* rad, std::uint8_t* touching, std::size_t b0, std::size_t b1,
-                               std::uint32_t* list) {
+inline std::size_t overlapping(const SphereRows& r, std::size_t b0, std::size_t b1, std::uint32_t* list) {
   std::size_t m = 0;
   for (std::size_t i = b0; i < b1; ++i) {
-    const std::uint32_t a = A[i], b = B[i];
-    const Vec3 d = pos[a] - pos[b];
-    const double sum = rad[a] + rad[b];
+    const std::uint32_t a = r.A[i], b = r.B[i];
+    const Vec3 d = r.pos[a] - r.pos[b];
+    const double sum = r.rad[a] + r.rad[b];
     const bool t = d.squaredNorm() < sum * sum;
-    touching[i] = t;
+    r.touching[i] = t;
     list[m] = static_cast<std::uint32_t>(i);
     m += t;
   }
@@ -35,25 +47,18 @@ inline std::size_t overlapping(const std::uint32_t* A, const std::uint32_t* B, c
 
 namespace pairs {
 
-// The array pointers are taken into locals first: a store to `touching` (bytes, which may alias
-// anything) would otherwise make the compiler reload every vector's data pointer per candidate.
 void batch_sphere_sphere_one(const NarrowInput& in, ContactSet& s, std::size_t begin, std::size_t end) {
-  const std::uint32_t* const A = s.a.data();
-  const std::uint32_t* const B = s.b.data();
-  const Vec3* const pos = in.elem_pos;
-  const double* const rad = in.elem_radius;
-  ContactGeom* const geom = s.geom.data();
-  std::uint8_t* const touching = s.touching.data();
+  const SphereRows r(in, s);
   // In blocks: first which candidates overlap, then the geometry of those that do, by the same
   // function as always (identical results).
   constexpr std::size_t kBlock = 256;
   std::uint32_t list[kBlock];
   for (std::size_t b0 = begin; b0 < end; b0 += kBlock) {
-    const std::size_t m = overlapping(A, B, pos, rad, touching, b0, std::min(end, b0 + kBlock), list);
+    const std::size_t m = overlapping(r, b0, std::min(end, b0 + kBlock), list);
     for (std::size_t q = 0; q < m; ++q) {
       const std::size_t i = list[q];
-      const std::uint32_t a = A[i], b = B[i];
-      touching[i] = pairs::sphere_sphere(pos[a], rad[a], pos[b], rad[b], geom[i]);
+      const std::uint32_t a = r.A[i], b = r.B[i];
+      r.touching[i] = pairs::sphere_sphere(r.pos[a], r.rad[a], r.pos[b], r.rad[b], r.geom[i]);
     }
   }
 }
@@ -66,12 +71,7 @@ void batch_sphere_sphere_one(const NarrowInput& in, ContactSet& s, std::size_t b
 // bits are the same (tests/contact/sphere_lanes_test.cpp).
 SS_LANES_TARGET void batch_sphere_sphere_lanes(const NarrowInput& in, ContactSet& s, std::size_t begin,
                                                std::size_t end) {
-  const std::uint32_t* const A = s.a.data();
-  const std::uint32_t* const B = s.b.data();
-  const Vec3* const pos = in.elem_pos;
-  const double* const rad = in.elem_radius;
-  ContactGeom* const geom = s.geom.data();
-  std::uint8_t* const touching = s.touching.data();
+  const SphereRows r(in, s);
   constexpr std::size_t kBlock = 256;
   std::uint32_t list[kBlock];
   // Lanes: a - b, b, the radii; then the normal, the point, the overlap and R*.
@@ -79,11 +79,11 @@ SS_LANES_TARGET void batch_sphere_sphere_lanes(const NarrowInput& in, ContactSet
   alignas(64) double ra[kBlock], rb[kBlock], ov[kBlock], re[kBlock];
   alignas(64) double hit[kBlock];  // 1 or 0 (a double, so that every lane array is 8 wide)
   for (std::size_t b0 = begin; b0 < end; b0 += kBlock) {
-    const std::size_t m = overlapping(A, B, pos, rad, touching, b0, std::min(end, b0 + kBlock), list);
+    const std::size_t m = overlapping(r, b0, std::min(end, b0 + kBlock), list);
     for (std::size_t q = 0; q < m; ++q) {
       const std::size_t i = list[q];
-      const Vec3& ca = pos[A[i]];
-      const Vec3& cb = pos[B[i]];
+      const Vec3& ca = r.pos[r.A[i]];
+      const Vec3& cb = r.pos[r.B[i]];
       const Vec3 d = ca - cb;
       dx[q] = d.x();
       dy[q] = d.y();
@@ -91,8 +91,8 @@ SS_LANES_TARGET void batch_sphere_sphere_lanes(const NarrowInput& in, ContactSet
       bx[q] = cb.x();
       by[q] = cb.y();
       bz[q] = cb.z();
-      ra[q] = rad[A[i]];
-      rb[q] = rad[B[i]];
+      ra[q] = r.rad[r.A[i]];
+      rb[q] = r.rad[r.B[i]];
     }
 #pragma omp simd
     for (std::size_t q = 0; q < m; ++q) {
@@ -117,9 +117,9 @@ SS_LANES_TARGET void batch_sphere_sphere_lanes(const NarrowInput& in, ContactSet
     }
     for (std::size_t q = 0; q < m; ++q) {
       const std::size_t i = list[q];
-      touching[i] = hit[q] != 0.0;
+      r.touching[i] = hit[q] != 0.0;
       if (hit[q] == 0.0) continue;  // as sphere_sphere, which leaves the geometry of a miss as it was
-      ContactGeom& g = geom[i];
+      ContactGeom& g = r.geom[i];
       g.normal = Vec3(dx[q], dy[q], dz[q]);
       g.overlap = ov[q];
       g.point = Vec3(bx[q], by[q], bz[q]);
