@@ -39,9 +39,9 @@ find_package(MPI COMPONENTS CXX)
 
 set(SS_WARNINGS -Wall -Wextra -Wpedantic -Wshadow -Wconversion -Wno-sign-conversion)
 # Floating point: nothing here reads errno or the exception flags, so sqrt is one instruction and
-# a loop whose lanes compute both sides of a choice can run in vector registers (the contact
-# law's AVX-512 path, src/contact/law/law.cpp); and no multiply-add is fused, so that path, the
-# one-contact-at-a-time path and a build for another CPU round every operation alike. Each value
+# a loop whose lanes compute both sides of a choice can run in vector registers (the AVX-512
+# paths of the contact law and the sphere kernel, src/core/lanes.h); and no multiply-add is fused,
+# so those paths and the one-at-a-time code round every operation alike. Each value
 # is the same correctly rounded IEEE result (no reassociation, no fast-math).
 add_compile_options(-fno-math-errno -fno-trapping-math -ffp-contract=off)
 if(SS_NATIVE)

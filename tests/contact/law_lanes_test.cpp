@@ -6,6 +6,7 @@
 #include "contact/contact_set.h"
 #include "contact/law/law.h"
 #include "contact/wall.h"
+#include "core/lanes.h"
 
 #include <gtest/gtest.h>
 
@@ -109,7 +110,7 @@ bool same_bits(const void* a, const void* b, std::size_t bytes) {
 }
 
 TEST(LawLanes, BothPathsGiveTheSameBitsForEveryCombination) {
-  if (!ss::law_lanes_available()) GTEST_SKIP() << "this CPU has no AVX-512: only the one-at-a-time path runs";
+  if (!ss::cpu_has_lanes()) GTEST_SKIP() << "this CPU has no AVX-512: only the one-at-a-time path runs";
   std::mt19937_64 g(20261224);
   const Bodies b = random_bodies(g, 300);
   const ss::PairParams p = params();

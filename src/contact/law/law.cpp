@@ -352,11 +352,9 @@ LawFn pick(Models<Ms...> list, const std::string& name, const char* slot, F&& f)
 
 }  // namespace
 
-bool law_lanes_available() { return cpu_has_lanes(); }
-
 LawPath resolve_law_path(LawPath path) {
-  if (path == LawPath::automatic) return law_lanes_available() ? LawPath::lanes : LawPath::scalar;
-  if (path == LawPath::lanes && !law_lanes_available())
+  if (path == LawPath::automatic) return cpu_has_lanes() ? LawPath::lanes : LawPath::scalar;
+  if (path == LawPath::lanes && !cpu_has_lanes())
     throw RuntimeError("the contact law's vector path needs a CPU with AVX-512 (F, DQ, VL), which this one lacks");
   return path;
 }

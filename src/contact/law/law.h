@@ -49,10 +49,9 @@ using LawFn = void (*)(const LawInput& in, const PairParams& p, ContactSet& s, b
 
 /// How the law runs over a range of contacts: one contact at a time (`scalar`, every CPU), or in
 /// lanes of 8 contacts with AVX-512 (`lanes`, where the CPU has it), with the same bits
-/// (tests/contact/law_lanes_test.cpp). `automatic`: lanes where the CPU has them.
+/// (tests/contact/law_lanes_test.cpp). `automatic`: lanes where the CPU has them (cpu_has_lanes,
+/// core/lanes.h).
 enum class LawPath { automatic, scalar, lanes };
-/// Whether this build and CPU can run the lanes path.
-bool law_lanes_available();
 /// The path `automatic` stands for here; `lanes` where unavailable throws.
 LawPath resolve_law_path(LawPath path);
 /// A printable name of the path that runs (for `info` and the recorded pipeline).

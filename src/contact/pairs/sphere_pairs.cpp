@@ -68,7 +68,8 @@ void batch_sphere_sphere_one(const NarrowInput& in, ContactSet& s, std::size_t b
 // quantity, sphere_sphere's arithmetic over them 8 at a time (both sides of its one choice, the
 // direction of coincident centres, computed and one picked), the results written back. Every
 // operation is sphere_sphere's in its order (Eigen's (x + y) + z for the squared norm), so the
-// bits are the same (tests/contact/sphere_lanes_test.cpp).
+// bits are the same (tests/contact/sphere_lanes_test.cpp). Every listed pair overlaps: the first
+// pass found it so by that same arithmetic and set its flag.
 SS_LANES_TARGET void batch_sphere_sphere_lanes(const NarrowInput& in, ContactSet& s, std::size_t begin,
                                                std::size_t end) {
   const SphereRows r(in, s);
@@ -77,7 +78,6 @@ SS_LANES_TARGET void batch_sphere_sphere_lanes(const NarrowInput& in, ContactSet
   // Lanes: a - b, b, the radii; then the normal, the point, the overlap and R*.
   alignas(64) double dx[kBlock], dy[kBlock], dz[kBlock], bx[kBlock], by[kBlock], bz[kBlock];
   alignas(64) double ra[kBlock], rb[kBlock], ov[kBlock], re[kBlock];
-  alignas(64) double hit[kBlock];  // 1 or 0 (a double, so that every lane array is 8 wide)
   for (std::size_t b0 = begin; b0 < end; b0 += kBlock) {
     const std::size_t m = overlapping(r, b0, std::min(end, b0 + kBlock), list);
     for (std::size_t q = 0; q < m; ++q) {
@@ -98,7 +98,6 @@ SS_LANES_TARGET void batch_sphere_sphere_lanes(const NarrowInput& in, ContactSet
     for (std::size_t q = 0; q < m; ++q) {
       const double sum = ra[q] + rb[q];
       const double d2 = (dx[q] * dx[q] + dy[q] * dy[q]) + dz[q] * dz[q];
-      hit[q] = d2 >= sum * sum ? 0.0 : 1.0;
       const double dist = std::sqrt(d2);
       // Coincident centres: any direction is as good; take +z so the result is defined.
       const bool apart = dist > 1e-300;
@@ -116,10 +115,7 @@ SS_LANES_TARGET void batch_sphere_sphere_lanes(const NarrowInput& in, ContactSet
       dz[q] = nz;
     }
     for (std::size_t q = 0; q < m; ++q) {
-      const std::size_t i = list[q];
-      r.touching[i] = hit[q] != 0.0;
-      if (hit[q] == 0.0) continue;  // as sphere_sphere, which leaves the geometry of a miss as it was
-      ContactGeom& g = r.geom[i];
+      ContactGeom& g = r.geom[list[q]];
       g.normal = Vec3(dx[q], dy[q], dz[q]);
       g.overlap = ov[q];
       g.point = Vec3(bx[q], by[q], bz[q]);
