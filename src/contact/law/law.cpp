@@ -186,6 +186,80 @@ SS_INLINE void put(double* x, double* y, double* z, std::size_t q, const law::D3
   z[q] = v.z;
 }
 
+// The listed contacts' geometry and relative motion into lane arrays: relative_motion and
+// relative_spin, operation by operation, on plain doubles. One loop over the list with the wall
+// test hoisted out and no Eigen temporaries: 3 to 4 % off the settled sphere step, 1 to 2 % off
+// the clump step against gathering through relative_motion (docs/results.md). Written with AVX-512
+// gathers instead it was no faster.
+template <bool kWall, bool kRoll>
+SS_LANES_TARGET SS_INLINE void gather_lanes(const LawInput& in, const Rows& rows, const std::uint32_t* list,
+                                            std::size_t m, double* nx, double* ny, double* nz,
+                                            double* dl, double* re, double* vx, double* vy,
+                                            double* vz, double* me, double* wx, double* wy,
+                                            double* wz, double* ii) {
+  const double* const X = in.body_x->data();
+  const double* const V = in.body_v->data();
+  const double* const W = in.body_w->data();
+  const double* const I = in.body_inv_inertia->data();
+  const double* const M = in.body_mass;
+  const std::uint32_t* const eb = in.elem_body;
+  const std::uint32_t* const ra = rows.a;
+  const std::uint32_t* const rb = rows.b;
+  const ContactGeom* const G = rows.geom;
+  const Wall* const walls = in.walls;
+  for (std::size_t q = 0; q < m; ++q) {
+    const std::uint32_t i = list[q];
+    const ContactGeom& g = G[i];
+    const double px = g.point.x(), py = g.point.y(), pz = g.point.z();
+    nx[q] = g.normal.x();
+    ny[q] = g.normal.y();
+    nz[q] = g.normal.z();
+    dl[q] = g.overlap;
+    re[q] = g.r_eff;
+    const std::size_t ba = eb[ra[i]], a3 = 3 * ba;
+    // v_a + w_a x (p - x_a), as Eigen's cross product takes it.
+    double dx = px - X[a3], dy = py - X[a3 + 1], dz = pz - X[a3 + 2];
+    const double wax = W[a3], way = W[a3 + 1], waz = W[a3 + 2];
+    double ux = V[a3] + (way * dz - waz * dy);
+    double uy = V[a3 + 1] + (waz * dx - wax * dz);
+    double uz = V[a3 + 2] + (wax * dy - way * dx);
+    double ma = M[ba];
+    double sx = wax, sy = way, sz = waz;
+    double inv_i = std::max(std::max(I[a3], I[a3 + 1]), I[a3 + 2]);
+    if constexpr (kWall) {
+      const Vec3& wv = walls[rb[i]].velocity;
+      ux -= wv.x();
+      uy -= wv.y();
+      uz -= wv.z();
+    } else {
+      const std::size_t bb = eb[rb[i]], b3 = 3 * bb;
+      dx = px - X[b3];
+      dy = py - X[b3 + 1];
+      dz = pz - X[b3 + 2];
+      const double wbx = W[b3], wby = W[b3 + 1], wbz = W[b3 + 2];
+      ux -= V[b3] + (wby * dz - wbz * dy);
+      uy -= V[b3 + 1] + (wbz * dx - wbx * dz);
+      uz -= V[b3 + 2] + (wbx * dy - wby * dx);
+      const double mb = M[bb];
+      ma = ma * mb / (ma + mb);
+      sx -= wbx;
+      sy -= wby;
+      sz -= wbz;
+      inv_i += std::max(std::max(I[b3], I[b3 + 1]), I[b3 + 2]);
+    }
+    vx[q] = ux;
+    vy[q] = uy;
+    vz[q] = uz;
+    me[q] = ma;
+    if constexpr (kRoll) {
+      wx[q] = sx;
+      wy[q] = sy;
+      wz[q] = sz;
+      ii[q] = inv_i;
+    }
+  }
+}
+
 // The vector path: the same law over blocks of candidates in three loops. The touching ones are
 // listed and the others cleared, as above; the list's contacts are gathered from the bodies into
 // lanes (one array per quantity); the arithmetic runs over the lanes with no branch, 8 contacts
@@ -214,38 +288,22 @@ SS_LANES_TARGET void run_law_lanes(const LawInput& in, const PairParams& p, Cont
   alignas(64) double tx[kBlock], ty[kBlock], tz[kBlock], rx[kBlock], ry[kBlock], rz[kBlock];
   for (std::size_t b0 = begin; b0 < end; b0 += kBlock) {
     const std::size_t m = open_block<kRoll>(rows, b0, std::min(end, b0 + kBlock), list, ended);
-    // Gather: the bodies' state at each contact, read by index.
+    // Gather: the geometry and the bodies' state at each contact, read by index.
+    if (wall_set)
+      gather_lanes<true, kRoll>(in, rows, list, m, nx, ny, nz, dl, re, vx, vy, vz, me, wx, wy, wz, ii);
+    else
+      gather_lanes<false, kRoll>(in, rows, list, m, nx, ny, nz, dl, re, vx, vy, vz, me, wx, wy, wz, ii);
     for (std::size_t q = 0; q < m; ++q) {
-      const std::size_t i = list[q];
-      const ContactGeom& g = rows.geom[i];
-      Vec3 vrel;
-      std::uint32_t ba = 0, bb = 0;
-      relative_motion(in, g, rows.a[i], rows.b[i], wall_set, vrel, me[q], ba, bb);
-      nx[q] = g.normal.x();
-      ny[q] = g.normal.y();
-      nz[q] = g.normal.z();
-      dl[q] = g.overlap;
-      re[q] = g.r_eff;
-      vx[q] = vrel.x();
-      vy[q] = vrel.y();
-      vz[q] = vrel.z();
-      const double* h = rows.history(i);
+      const double* h = rows.history(list[q]);
       if constexpr (T::history == 3) {
         tx[q] = h[0];
         ty[q] = h[1];
         tz[q] = h[2];
       }
-      if constexpr (kRoll) {
-        Vec3 wrel;
-        relative_spin(in, ba, bb, wall_set, wrel, ii[q]);
-        wx[q] = wrel.x();
-        wy[q] = wrel.y();
-        wz[q] = wrel.z();
-        if constexpr (R::history == 3) {
-          rx[q] = h[kRollOffset];
-          ry[q] = h[kRollOffset + 1];
-          rz[q] = h[kRollOffset + 2];
-        }
+      if constexpr (R::history == 3) {
+        rx[q] = h[kRollOffset];
+        ry[q] = h[kRollOffset + 1];
+        rz[q] = h[kRollOffset + 2];
       }
     }
     // The arithmetic, lane by lane.
