@@ -1,5 +1,7 @@
 #include "solver/integrator.h"
 
+#include "core/lanes.h"
+
 #include <omp.h>
 
 #include <algorithm>
@@ -59,22 +61,28 @@ inline Quat rotation_increment(const BodyArrays& B, std::size_t i, double dt) {
   return exp_map(B.w[i] * dt);
 }
 
+// An isotropic body's rotation matrix and elements from its new orientation.
+inline void place_isotropic(BodyArrays& B, ElementArrays& E, std::size_t i) {
+  const std::uint32_t e0 = B.elem_begin[i], ne = B.elem_count[i];
+  // A single element at the centre of mass needs no rotation matrix for its position; only the
+  // kernels of a non-sphere element (a potential, level set or hull body) read it.
+  if (ne == 1 && E.local[e0].isZero(0.0)) {
+    E.pos[e0] = B.x[i];
+    if (E.kind[e0] != kElemSphere) B.R[i] = B.q[i].toRotationMatrix();
+    return;
+  }
+  const Mat3 R = B.q[i].toRotationMatrix();
+  B.R[i] = R;
+  for (std::uint32_t k = 0; k < ne; ++k) E.pos[e0 + k] = B.x[i] + R * E.local[e0 + k];
+}
+
 // `rot`: the rotation increment of an isotropic body (ignored for the others).
 inline void orient_body(BodyArrays& B, ElementArrays& E, std::size_t i, double dt, const Quat& rot) {
   const std::uint32_t e0 = B.elem_begin[i], ne = B.elem_count[i];
   if (B.isotropic[i]) {
     B.q[i] = rot * B.q[i];
     B.q[i].normalize();
-    // A single element at the centre of mass needs no rotation matrix for its position; only
-    // the kernels of a non-sphere element (a potential, level set or hull body) read it.
-    if (ne == 1 && E.local[e0].isZero(0.0)) {
-      E.pos[e0] = B.x[i];
-      if (E.kind[e0] != kElemSphere) B.R[i] = B.q[i].toRotationMatrix();
-      return;
-    }
-    const Mat3 R = B.q[i].toRotationMatrix();
-    B.R[i] = R;
-    for (std::uint32_t k = 0; k < ne; ++k) E.pos[e0 + k] = B.x[i] + R * E.local[e0 + k];
+    place_isotropic(B, E, i);
   } else {
     const Mat3 R0 = B.q[i].toRotationMatrix();
     Vec3 Lb = R0.transpose() * B.L[i];
@@ -214,6 +222,113 @@ void scatter_set(const ContactSet& S, const std::vector<std::uint32_t>& elem_bod
                  bool wall_set) {
   scatter_rows(S, nullptr, S.size(), elem_body, B, wall_set, 0, static_cast<std::uint32_t>(B.size()));
 }
+
+#if SS_LANES
+// The body pass of a chunk whose bodies are all alive, awake and isotropic, 8 bodies at a time in
+// AVX-512 registers: the arithmetic of translate_body (with gravity and local_damping before it)
+// and the quaternion part of orient_body, on plain doubles, operation by operation as Eigen does
+// them, so with the same bits (tests/solver/integrator_test.cpp compares both).
+static_assert(sizeof(Vec3) == 3 * sizeof(double), "Vec3: 3 packed doubles (body lanes)");
+static_assert(sizeof(Quat) == 4 * sizeof(double), "Quat: 4 packed doubles, x y z w (body lanes)");
+
+// Forces (gravity g when `gravity`, Cundall's damping a when `damping`) and the translation.
+SS_LANES_TARGET void translate_lanes(BodyArrays& B, std::size_t i0, std::size_t i1, double dt,
+                                     bool gravity, const Vec3& g, bool damping, double a) {
+  double* const F = B.f[0].data();
+  double* const T = B.t[0].data();
+  double* const V = B.v[0].data();
+  double* const X = B.x[0].data();
+  double* const Lm = B.L[0].data();
+  double* const W = B.w[0].data();
+  const double* const I = B.inv_inertia[0].data();
+  const double* const mass = B.mass.data();
+  const double* const inv_mass = B.inv_mass.data();
+  const double gx = gravity ? g.x() : 0.0, gy = gravity ? g.y() : 0.0, gz = gravity ? g.z() : 0.0;
+  // Damping: f_k - (a |f_k|) sign(v_k) where v_k != 0 (the same for t with w).
+  auto damp = [a](double f, double v) SS_LANES_TARGET {
+    const double d = f - a * std::abs(f) * (v > 0 ? 1.0 : -1.0);
+    return v != 0 ? d : f;
+  };
+#pragma omp simd
+  for (std::size_t i = i0; i < i1; ++i) {
+    const std::size_t k = 3 * i;
+    double fx = F[k], fy = F[k + 1], fz = F[k + 2];
+    double tx = T[k], ty = T[k + 1], tz = T[k + 2];
+    if (gravity) {
+      const double m = mass[i];
+      fx = fx + m * gx;
+      fy = fy + m * gy;
+      fz = fz + m * gz;
+    }
+    if (damping) {
+      fx = damp(fx, V[k]);
+      fy = damp(fy, V[k + 1]);
+      fz = damp(fz, V[k + 2]);
+      tx = damp(tx, W[k]);
+      ty = damp(ty, W[k + 1]);
+      tz = damp(tz, W[k + 2]);
+    }
+    F[k] = fx;
+    F[k + 1] = fy;
+    F[k + 2] = fz;
+    T[k] = tx;
+    T[k + 1] = ty;
+    T[k + 2] = tz;
+    const double sc = inv_mass[i] * dt;
+    const double vx = V[k] + fx * sc, vy = V[k + 1] + fy * sc, vz = V[k + 2] + fz * sc;
+    V[k] = vx;
+    V[k + 1] = vy;
+    V[k + 2] = vz;
+    X[k] = X[k] + vx * dt;
+    X[k + 1] = X[k + 1] + vy * dt;
+    X[k + 2] = X[k + 2] + vz * dt;
+    const double lx = Lm[k] + tx * dt, ly = Lm[k + 1] + ty * dt, lz = Lm[k + 2] + tz * dt;
+    Lm[k] = lx;
+    Lm[k + 1] = ly;
+    Lm[k + 2] = lz;
+    const double ii = I[k];
+    W[k] = lx * ii;
+    W[k + 1] = ly * ii;
+    W[k + 2] = lz * ii;
+  }
+}
+
+// q <- normalise(rot q) (Eigen's SSE2 quaternion product and its normalisation: the squared norm
+// as (x^2 + z^2) + (y^2 + w^2), each coefficient divided by its square root), and each body's
+// fastest point |v| + |w| lever into sp.
+SS_LANES_TARGET void orient_lanes(BodyArrays& B, std::size_t i0, std::size_t i1, const Quat* rot,
+                                  const double* lever, double* sp) {
+  double* const Q = B.q[0].coeffs().data();
+  const double* const Rt = rot[0].coeffs().data();
+  const double* const V = B.v[0].data();
+  const double* const W = B.w[0].data();
+#pragma omp simd
+  for (std::size_t i = i0; i < i1; ++i) {
+    const std::size_t k = 4 * i, r = 4 * (i - i0);
+    const double ax = Rt[r], ay = Rt[r + 1], az = Rt[r + 2], aw = Rt[r + 3];
+    const double bx = Q[k], by = Q[k + 1], bz = Q[k + 2], bw = Q[k + 3];
+    double x = (aw * bx + ay * bz) - (az * by - ax * bw);
+    double y = (aw * by + ay * bw) + (az * bx - ax * bz);
+    double z = (aw * bz - ay * bx) + (az * bw + ax * by);
+    double w = (aw * bw - ay * by) - (az * bz + ax * bx);
+    const double n2 = (x * x + z * z) + (y * y + w * w);
+    const double n = std::sqrt(n2);
+    const bool on = n2 > 0;
+    x = on ? x / n : x;
+    y = on ? y / n : y;
+    z = on ? z / n : z;
+    w = on ? w / n : w;
+    Q[k] = x;
+    Q[k + 1] = y;
+    Q[k + 2] = z;
+    Q[k + 3] = w;
+    const std::size_t j = 3 * i;
+    const double vn = std::sqrt((V[j] * V[j] + V[j + 1] * V[j + 1]) + V[j + 2] * V[j + 2]);
+    const double wn = std::sqrt((W[j] * W[j] + W[j + 1] * W[j + 1]) + W[j + 2] * W[j + 2]);
+    sp[i - i0] = vn + wn * lever[i - i0];
+  }
+}
+#endif
 
 }  // namespace
 
@@ -392,6 +507,7 @@ BodyStepResult step_bodies(World& w, const BodyStepOptions& o, const std::vector
   const ShapeTemplate* tmpl = w.templates.data();
   const std::uint8_t* const asleep = o.asleep;
   double* const speed_out = o.speed;
+  [[maybe_unused]] const bool lanes = o.lanes && cpu_has_lanes();
   // A chunk of bodies goes through three passes: forces and the translation; the rotation
   // increments of isotropic bodies (their sin and cos); the orientation and the elements. The
   // arithmetic per body is that of integrate_body, in the same order (bit-identical); split so
@@ -408,6 +524,33 @@ BodyStepResult step_bodies(World& w, const BodyStepOptions& o, const std::vector
   for (std::size_t i0 = lo; i0 < hi; i0 += kBodyChunk) {
     const std::size_t i1 = std::min(hi, i0 + kBodyChunk);
     Quat rot[kBodyChunk];
+#if SS_LANES
+    // A chunk of bodies all alive, awake and isotropic (a pile of spheres or clumps) runs its
+    // translation and orientation 8 bodies at a time.
+    bool plain = lanes;
+    for (std::size_t i = i0; plain && i < i1; ++i)
+      plain = B.alive[i] && B.isotropic[i] && !(asleep && asleep[i]);
+    if (plain) {
+      translate_lanes(B, i0, i1, dt, gravity, o.gravity, damping, o.global_damping);
+      for (std::size_t i = i0; i < i1; ++i) rot[i - i0] = rotation_increment(B, i, dt);
+      alignas(64) double lever[kBodyChunk], spd[kBodyChunk];
+      for (std::size_t i = i0; i < i1; ++i) lever[i - i0] = tmpl[B.tmpl[i]].lever_arm;
+      orient_lanes(B, i0, i1, rot, lever, spd);
+      for (std::size_t i = i0; i < i1; ++i) {
+        place_isotropic(B, E, i);
+        const double sp = spd[i - i0];
+        if (!(sp < 1e300) || !B.x[i].allFinite()) bad = 1;
+        speed = std::max(speed, sp);
+        if (speed_out) speed_out[i] = sp;
+        if (ref) {
+          const std::uint32_t e0 = B.elem_begin[i], ne = B.elem_count[i];
+          for (std::uint32_t k = 0; k < ne; ++k)
+            disp2 = std::max(disp2, (E.pos[e0 + k] - ref[e0 + k]).squaredNorm() * ia2[e0 + k]);
+        }
+      }
+      continue;
+    }
+#endif
     for (std::size_t i = i0; i < i1; ++i) {
       if (!B.alive[i] || (asleep && asleep[i])) {
         B.f[i].setZero();
