@@ -2,7 +2,7 @@
 // that one function, so the rest of the program stays baseline x86-64, and run only where the CPU
 // has AVX-512 F, DQ and VL. A lane computes what the one-at-a-time code computes, operation by
 // operation (no fused multiply-add: the project builds with -ffp-contract=off), so both give the
-// same bits; each vector path has a test that compares them (tests/contact/*lanes*_test.cpp).
+// same bits; each vector path has a test that compares them (tests/*/*lanes*_test.cpp).
 #pragma once
 
 #if defined(__x86_64__) && defined(__clang__)
