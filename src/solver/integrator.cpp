@@ -293,6 +293,36 @@ SS_LANES_TARGET void translate_lanes(BodyArrays& B, std::size_t i0, std::size_t 
   }
 }
 
+// The rotation increments exp(w dt) of the bodies [i0, i1) into rot (as exp_map): |w dt| and the
+// small-angle form (the quaternion (w dt / 2, 1) normalised) in lanes, the others' sin and cos one
+// body at a time through exp_map itself.
+SS_LANES_TARGET void rotation_lanes(const BodyArrays& B, std::size_t i0, std::size_t i1, double dt,
+                                    Quat* rot) {
+  const double* const W = B.w[0].data();
+  double* const Rt = rot[0].coeffs().data();
+  alignas(64) double angle[kBodyChunk];
+#pragma omp simd
+  for (std::size_t i = i0; i < i1; ++i) {
+    const std::size_t k = 3 * i, r = 4 * (i - i0);
+    const double px = W[k] * dt, py = W[k + 1] * dt, pz = W[k + 2] * dt;
+    angle[i - i0] = std::sqrt((px * px + py * py) + pz * pz);
+    double x = 0.5 * px, y = 0.5 * py, z = 0.5 * pz, w = 1.0;
+    const double n2 = (x * x + z * z) + (y * y + w * w);
+    const double n = std::sqrt(n2);
+    const bool on = n2 > 0;
+    x = on ? x / n : x;
+    y = on ? y / n : y;
+    z = on ? z / n : z;
+    w = on ? w / n : w;
+    Rt[r] = x;
+    Rt[r + 1] = y;
+    Rt[r + 2] = z;
+    Rt[r + 3] = w;
+  }
+  for (std::size_t i = i0; i < i1; ++i)
+    if (!(angle[i - i0] < 1e-12)) rot[i - i0] = exp_map(B.w[i] * dt);
+}
+
 // q <- normalise(rot q) (Eigen's SSE2 quaternion product and its normalisation: the squared norm
 // as (x^2 + z^2) + (y^2 + w^2), each coefficient divided by its square root), and each body's
 // fastest point |v| + |w| lever into sp.
@@ -532,7 +562,7 @@ BodyStepResult step_bodies(World& w, const BodyStepOptions& o, const std::vector
       plain = B.alive[i] && B.isotropic[i] && !(asleep && asleep[i]);
     if (plain) {
       translate_lanes(B, i0, i1, dt, gravity, o.gravity, damping, o.global_damping);
-      for (std::size_t i = i0; i < i1; ++i) rot[i - i0] = rotation_increment(B, i, dt);
+      rotation_lanes(B, i0, i1, dt, rot);
       alignas(64) double lever[kBodyChunk], spd[kBodyChunk];
       for (std::size_t i = i0; i < i1; ++i) lever[i - i0] = tmpl[B.tmpl[i]].lever_arm;
       orient_lanes(B, i0, i1, rot, lever, spd);

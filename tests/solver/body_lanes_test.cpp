@@ -48,7 +48,8 @@ ss::World random_world(std::mt19937_64& g) {
     Vec3 v = random_vec(g, 0.1), om = random_vec(g, 20.0);
     if (i % 7 == 0) v.x() = 0;       // damping leaves a component with zero velocity alone
     if (i % 11 == 0) om.y() = 0;
-    if (i % 5 == 0) om *= 1e-9;      // |w| dt far below the small-angle switch (1e-12)
+    // |w| dt far below the exponential map's small-angle switch (1e-12), and just above it.
+    if (i % 5 == 0) om *= i % 10 == 0 ? 1e-9 : 1e-4;
     const Quat q = Quat(Eigen::AngleAxisd(6.0 * u(g), random_vec(g, 1.0).normalized()));
     w.add_body(kinds[i % 3], Vec3(0.01 * i, 0.001 * (i % 13), 0), q, v, om);
   }
@@ -123,7 +124,7 @@ TEST(BodyLanes, BothFormsGiveTheSameBits) {
   // The bodies moved and turned (a fast spin by much more than a slow one).
   EXPECT_GT((a.bodies.x[1] - x0[1]).norm(), 1e-9);
   EXPECT_GT(a.bodies.q[1].angularDistance(q0[1]), 1e-4);
-  EXPECT_LT(a.bodies.q[5].angularDistance(q0[5]), 1e-9);
+  EXPECT_LT(a.bodies.q[10].angularDistance(q0[10]), 1e-9);
 }
 
 }  // namespace
