@@ -227,7 +227,7 @@ void scatter_set(const ContactSet& S, const std::vector<std::uint32_t>& elem_bod
 // The body pass of a chunk whose bodies are all alive, awake and isotropic, 8 bodies at a time in
 // AVX-512 registers: the arithmetic of translate_body (with gravity and local_damping before it)
 // and the quaternion part of orient_body, on plain doubles, operation by operation as Eigen does
-// them, so with the same bits (tests/solver/integrator_test.cpp compares both).
+// them, so with the same bits (tests/solver/body_lanes_test.cpp compares both).
 static_assert(sizeof(Vec3) == 3 * sizeof(double), "Vec3: 3 packed doubles (body lanes)");
 static_assert(sizeof(Quat) == 4 * sizeof(double), "Quat: 4 packed doubles, x y z w (body lanes)");
 
