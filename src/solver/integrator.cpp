@@ -293,6 +293,20 @@ SS_LANES_TARGET void translate_lanes(BodyArrays& B, std::size_t i0, std::size_t 
   }
 }
 
+// The quaternion (x, y, z, w) normalised as Eigen's normalize() does it (the squared norm as
+// (x^2 + z^2) + (y^2 + w^2), each coefficient divided by its square root) into q[0..3].
+SS_LANES_TARGET inline __attribute__((always_inline)) void put_normalised(double* q, double x,
+                                                                         double y, double z,
+                                                                         double w) {
+  const double n2 = (x * x + z * z) + (y * y + w * w);
+  const double n = std::sqrt(n2);
+  const bool on = n2 > 0;
+  q[0] = on ? x / n : x;
+  q[1] = on ? y / n : y;
+  q[2] = on ? z / n : z;
+  q[3] = on ? w / n : w;
+}
+
 // The rotation increments exp(w dt) of the bodies [i0, i1) into rot (as exp_map): |w dt| and the
 // small-angle form (the quaternion (w dt / 2, 1) normalised) in lanes, the others' sin and cos one
 // body at a time through exp_map itself.
@@ -306,26 +320,14 @@ SS_LANES_TARGET void rotation_lanes(const BodyArrays& B, std::size_t i0, std::si
     const std::size_t k = 3 * i, r = 4 * (i - i0);
     const double px = W[k] * dt, py = W[k + 1] * dt, pz = W[k + 2] * dt;
     angle[i - i0] = std::sqrt((px * px + py * py) + pz * pz);
-    double x = 0.5 * px, y = 0.5 * py, z = 0.5 * pz, w = 1.0;
-    const double n2 = (x * x + z * z) + (y * y + w * w);
-    const double n = std::sqrt(n2);
-    const bool on = n2 > 0;
-    x = on ? x / n : x;
-    y = on ? y / n : y;
-    z = on ? z / n : z;
-    w = on ? w / n : w;
-    Rt[r] = x;
-    Rt[r + 1] = y;
-    Rt[r + 2] = z;
-    Rt[r + 3] = w;
+    put_normalised(Rt + r, 0.5 * px, 0.5 * py, 0.5 * pz, 1.0);
   }
   for (std::size_t i = i0; i < i1; ++i)
     if (!(angle[i - i0] < 1e-12)) rot[i - i0] = exp_map(B.w[i] * dt);
 }
 
-// q <- normalise(rot q) (Eigen's SSE2 quaternion product and its normalisation: the squared norm
-// as (x^2 + z^2) + (y^2 + w^2), each coefficient divided by its square root), and each body's
-// fastest point |v| + |w| lever into sp.
+// q <- normalise(rot q) (Eigen's SSE2 quaternion product: two packets and an add-subtract), and
+// each body's fastest point |v| + |w| lever into sp.
 SS_LANES_TARGET void orient_lanes(BodyArrays& B, std::size_t i0, std::size_t i1, const Quat* rot,
                                   const double* lever, double* sp) {
   double* const Q = B.q[0].coeffs().data();
@@ -337,21 +339,10 @@ SS_LANES_TARGET void orient_lanes(BodyArrays& B, std::size_t i0, std::size_t i1,
     const std::size_t k = 4 * i, r = 4 * (i - i0);
     const double ax = Rt[r], ay = Rt[r + 1], az = Rt[r + 2], aw = Rt[r + 3];
     const double bx = Q[k], by = Q[k + 1], bz = Q[k + 2], bw = Q[k + 3];
-    double x = (aw * bx + ay * bz) - (az * by - ax * bw);
-    double y = (aw * by + ay * bw) + (az * bx - ax * bz);
-    double z = (aw * bz - ay * bx) + (az * bw + ax * by);
-    double w = (aw * bw - ay * by) - (az * bz + ax * bx);
-    const double n2 = (x * x + z * z) + (y * y + w * w);
-    const double n = std::sqrt(n2);
-    const bool on = n2 > 0;
-    x = on ? x / n : x;
-    y = on ? y / n : y;
-    z = on ? z / n : z;
-    w = on ? w / n : w;
-    Q[k] = x;
-    Q[k + 1] = y;
-    Q[k + 2] = z;
-    Q[k + 3] = w;
+    put_normalised(Q + k, (aw * bx + ay * bz) - (az * by - ax * bw),
+                   (aw * by + ay * bw) + (az * bx - ax * bz),
+                   (aw * bz - ay * bx) + (az * bw + ax * by),
+                   (aw * bw - ay * by) - (az * bz + ax * bx));
     const std::size_t j = 3 * i;
     const double vn = std::sqrt((V[j] * V[j] + V[j + 1] * V[j + 1]) + V[j + 2] * V[j + 2]);
     const double wn = std::sqrt((W[j] * W[j] + W[j + 1] * W[j + 1]) + W[j + 2] * W[j + 2]);
