@@ -188,19 +188,20 @@ SS_INLINE void put(double* x, double* y, double* z, std::size_t q, const law::D3
 
 // The listed contacts' geometry and relative motion into lane arrays: relative_motion and
 // relative_spin, operation by operation, on plain doubles. One loop over the list with the wall
-// test hoisted out and no Eigen temporaries: 3 to 4 % off the settled sphere step, 1 to 2 % off
-// the clump step against gathering through relative_motion (docs/results.md). Written with AVX-512
+// test hoisted out and no Eigen temporaries: 3 % off the settled sphere step, the clump step
+// unchanged, against gathering through relative_motion (docs/results.md). Written with AVX-512
 // gathers instead it was no faster.
+static_assert(sizeof(Vec3) == 3 * sizeof(double), "Vec3: 3 packed doubles (law lanes)");
 template <bool kWall, bool kRoll>
 SS_LANES_TARGET SS_INLINE void gather_lanes(const LawInput& in, const Rows& rows, const std::uint32_t* list,
                                             std::size_t m, double* nx, double* ny, double* nz,
                                             double* dl, double* re, double* vx, double* vy,
                                             double* vz, double* me, double* wx, double* wy,
                                             double* wz, double* ii) {
-  const double* const X = in.body_x->data();
-  const double* const V = in.body_v->data();
-  const double* const W = in.body_w->data();
-  const double* const I = in.body_inv_inertia->data();
+  const double* const X = reinterpret_cast<const double*>(in.body_x);
+  const double* const V = reinterpret_cast<const double*>(in.body_v);
+  const double* const W = reinterpret_cast<const double*>(in.body_w);
+  const double* const I = reinterpret_cast<const double*>(in.body_inv_inertia);
   const double* const M = in.body_mass;
   const std::uint32_t* const eb = in.elem_body;
   const std::uint32_t* const ra = rows.a;
