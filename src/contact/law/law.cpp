@@ -225,8 +225,9 @@ SS_LANES_TARGET SS_INLINE void gather_lanes(const LawInput& in, const Rows& rows
     double uy = V[a3 + 1] + (waz * dx - wax * dz);
     double uz = V[a3 + 2] + (wax * dy - way * dx);
     double ma = M[ba];
-    double sx = wax, sy = way, sz = waz;
-    double inv_i = std::max(std::max(I[a3], I[a3 + 1]), I[a3 + 2]);
+    // The spin and 1/I only with rolling: a law without it need not be given the inertia.
+    double sx = wax, sy = way, sz = waz, inv_i = 0;
+    if constexpr (kRoll) inv_i = std::max(std::max(I[a3], I[a3 + 1]), I[a3 + 2]);
     if constexpr (kWall) {
       const Vec3& wv = walls[rb[i]].velocity;
       ux -= wv.x();
@@ -246,7 +247,7 @@ SS_LANES_TARGET SS_INLINE void gather_lanes(const LawInput& in, const Rows& rows
       sx -= wbx;
       sy -= wby;
       sz -= wbz;
-      inv_i += std::max(std::max(I[b3], I[b3 + 1]), I[b3 + 2]);
+      if constexpr (kRoll) inv_i += std::max(std::max(I[b3], I[b3 + 1]), I[b3 + 2]);
     }
     vx[q] = ux;
     vy[q] = uy;
