@@ -2,7 +2,7 @@
 // bodies all alive, awake and isotropic), give the same bits: spheres, TC105 clumps and isotropic
 // one-element potentials under random contact forces and torques, gravity and local damping,
 // with velocity components that are exactly zero (damping's sign test), rotation increments
-// below the exponential map's small-angle switch and far above it, chunks that hold a dead or a
+// below the exponential map's small-angle switch, just above it and far above it, chunks that hold a dead or a
 // sleeping body (the one-at-a-time form) and a last chunk that ends inside a lane group.
 #include "contact/contact_set.h"
 #include "core/lanes.h"

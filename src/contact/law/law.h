@@ -20,7 +20,9 @@ struct LawInput {
   const Vec3* body_v = nullptr;
   const Vec3* body_w = nullptr;
   const double* body_mass = nullptr;
-  const Vec3* body_inv_inertia = nullptr;  ///< principal 1/I (rolling inertia: the largest 1/I)
+  /// Principal 1/I (rolling inertia: the largest 1/I); read only by a law with a rolling model,
+  /// so a law without one may be given none (both paths keep to that).
+  const Vec3* body_inv_inertia = nullptr;
   const std::uint32_t* elem_body = nullptr;
   const Wall* walls = nullptr;
   double dt = 0;
