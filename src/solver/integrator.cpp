@@ -224,14 +224,17 @@ void scatter_set(const ContactSet& S, const std::vector<std::uint32_t>& elem_bod
 }
 
 #if SS_LANES
-// The body pass of a chunk whose bodies are all alive, awake and isotropic, 8 bodies at a time in
+// The body pass of a chunk whose live bodies are all awake and isotropic, 8 bodies at a time in
 // AVX-512 registers: the arithmetic of translate_body (with gravity and local_damping before it)
 // and the quaternion part of orient_body, on plain doubles, operation by operation as Eigen does
 // them, so with the same bits (tests/solver/body_lanes_test.cpp compares both).
 static_assert(sizeof(Vec3) == 3 * sizeof(double), "Vec3: 3 packed doubles (body lanes)");
 static_assert(sizeof(Quat) == 4 * sizeof(double), "Quat: 4 packed doubles, x y z w (body lanes)");
 
-// Forces (gravity g when `gravity`, Cundall's damping a when `damping`) and the translation.
+// Forces (gravity g when `gravity`, Cundall's damping a when `damping`) and the translation. With
+// kDead, a dead body (alive[i] 0) only has its force and torque cleared, as the one-at-a-time
+// form does (its lanes' values are computed and not stored).
+template <bool kDead>
 SS_LANES_TARGET void translate_lanes(BodyArrays& B, std::size_t i0, std::size_t i1, double dt,
                                      bool gravity, const Vec3& g, bool damping, double a) {
   double* const F = B.f[0].data();
@@ -243,6 +246,7 @@ SS_LANES_TARGET void translate_lanes(BodyArrays& B, std::size_t i0, std::size_t 
   const double* const I = B.inv_inertia[0].data();
   const double* const mass = B.mass.data();
   const double* const inv_mass = B.inv_mass.data();
+  [[maybe_unused]] const std::uint8_t* const alive = B.alive.data();
   const double gx = gravity ? g.x() : 0.0, gy = gravity ? g.y() : 0.0, gz = gravity ? g.z() : 0.0;
   // Damping: f_k - (a |f_k|) sign(v_k) where v_k != 0 (the same for t with w).
   auto damp = [a](double f, double v) SS_LANES_TARGET {
@@ -268,21 +272,26 @@ SS_LANES_TARGET void translate_lanes(BodyArrays& B, std::size_t i0, std::size_t 
       ty = damp(ty, W[k + 1]);
       tz = damp(tz, W[k + 2]);
     }
+    const double sc = inv_mass[i] * dt;
+    const double vx = V[k] + fx * sc, vy = V[k + 1] + fy * sc, vz = V[k + 2] + fz * sc;
+    const double lx = Lm[k] + tx * dt, ly = Lm[k + 1] + ty * dt, lz = Lm[k + 2] + tz * dt;
+    if (kDead && !alive[i]) {
+      F[k] = F[k + 1] = F[k + 2] = 0.0;
+      T[k] = T[k + 1] = T[k + 2] = 0.0;
+      continue;
+    }
     F[k] = fx;
     F[k + 1] = fy;
     F[k + 2] = fz;
     T[k] = tx;
     T[k + 1] = ty;
     T[k + 2] = tz;
-    const double sc = inv_mass[i] * dt;
-    const double vx = V[k] + fx * sc, vy = V[k + 1] + fy * sc, vz = V[k + 2] + fz * sc;
     V[k] = vx;
     V[k + 1] = vy;
     V[k + 2] = vz;
     X[k] = X[k] + vx * dt;
     X[k + 1] = X[k + 1] + vy * dt;
     X[k + 2] = X[k + 2] + vz * dt;
-    const double lx = Lm[k] + tx * dt, ly = Lm[k + 1] + ty * dt, lz = Lm[k + 2] + tz * dt;
     Lm[k] = lx;
     Lm[k + 1] = ly;
     Lm[k + 2] = lz;
@@ -323,26 +332,29 @@ SS_LANES_TARGET void rotation_lanes(const BodyArrays& B, std::size_t i0, std::si
     put_normalised(Rt + r, 0.5 * px, 0.5 * py, 0.5 * pz, 1.0);
   }
   for (std::size_t i = i0; i < i1; ++i)
-    if (!(angle[i - i0] < 1e-12)) rot[i - i0] = exp_map(B.w[i] * dt);
+    if (!(angle[i - i0] < 1e-12) && B.alive[i]) rot[i - i0] = exp_map(B.w[i] * dt);
 }
 
 // q <- normalise(rot q) (Eigen's SSE2 quaternion product: two packets and an add-subtract), and
-// each body's fastest point |v| + |w| lever into sp.
+// each body's fastest point |v| + |w| lever into sp; with kDead, a dead body's q is left.
+template <bool kDead>
 SS_LANES_TARGET void orient_lanes(BodyArrays& B, std::size_t i0, std::size_t i1, const Quat* rot,
                                   const double* lever, double* sp) {
   double* const Q = B.q[0].coeffs().data();
   const double* const Rt = rot[0].coeffs().data();
   const double* const V = B.v[0].data();
   const double* const W = B.w[0].data();
+  [[maybe_unused]] const std::uint8_t* const alive = B.alive.data();
 #pragma omp simd
   for (std::size_t i = i0; i < i1; ++i) {
     const std::size_t k = 4 * i, r = 4 * (i - i0);
     const double ax = Rt[r], ay = Rt[r + 1], az = Rt[r + 2], aw = Rt[r + 3];
     const double bx = Q[k], by = Q[k + 1], bz = Q[k + 2], bw = Q[k + 3];
-    put_normalised(Q + k, (aw * bx + ay * bz) - (az * by - ax * bw),
-                   (aw * by + ay * bw) + (az * bx - ax * bz),
-                   (aw * bz - ay * bx) + (az * bw + ax * by),
-                   (aw * bw - ay * by) - (az * bz + ax * bx));
+    if (!kDead || alive[i])
+      put_normalised(Q + k, (aw * bx + ay * bz) - (az * by - ax * bw),
+                     (aw * by + ay * bw) + (az * bx - ax * bz),
+                     (aw * bz - ay * bx) + (az * bw + ax * by),
+                     (aw * bw - ay * by) - (az * bz + ax * bx));
     const std::size_t j = 3 * i;
     const double vn = std::sqrt((V[j] * V[j] + V[j + 1] * V[j + 1]) + V[j + 2] * V[j + 2]);
     const double wn = std::sqrt((W[j] * W[j] + W[j + 1] * W[j + 1]) + W[j + 2] * W[j + 2]);
@@ -546,18 +558,33 @@ BodyStepResult step_bodies(World& w, const BodyStepOptions& o, const std::vector
     const std::size_t i1 = std::min(hi, i0 + kBodyChunk);
     Quat rot[kBodyChunk];
 #if SS_LANES
-    // A chunk of bodies all alive, awake and isotropic (a pile of spheres or clumps) runs its
-    // translation and orientation 8 bodies at a time.
+    // A chunk whose live bodies are all awake and isotropic (a pile of spheres or clumps, and
+    // the bodies that sank from it) runs its translation and orientation 8 bodies at a time.
     bool plain = lanes;
-    for (std::size_t i = i0; plain && i < i1; ++i)
-      plain = B.alive[i] && B.isotropic[i] && !(asleep && asleep[i]);
+    std::size_t dead = 0;
+    for (std::size_t i = i0; plain && i < i1; ++i) {
+      dead += !B.alive[i];
+      plain = !B.alive[i] || (B.isotropic[i] && !(asleep && asleep[i]));
+    }
+    // Dead lanes cost as much as live ones: a chunk mostly dead is cheaper one body at a time.
+    if (plain && 2 * dead > i1 - i0) plain = false;
     if (plain) {
-      translate_lanes(B, i0, i1, dt, gravity, o.gravity, damping, o.global_damping);
-      rotation_lanes(B, i0, i1, dt, rot);
       alignas(64) double lever[kBodyChunk], spd[kBodyChunk];
       for (std::size_t i = i0; i < i1; ++i) lever[i - i0] = tmpl[B.tmpl[i]].lever_arm;
-      orient_lanes(B, i0, i1, rot, lever, spd);
+      if (dead == 0) {
+        translate_lanes<false>(B, i0, i1, dt, gravity, o.gravity, damping, o.global_damping);
+        rotation_lanes(B, i0, i1, dt, rot);
+        orient_lanes<false>(B, i0, i1, rot, lever, spd);
+      } else {
+        translate_lanes<true>(B, i0, i1, dt, gravity, o.gravity, damping, o.global_damping);
+        rotation_lanes(B, i0, i1, dt, rot);
+        orient_lanes<true>(B, i0, i1, rot, lever, spd);
+      }
       for (std::size_t i = i0; i < i1; ++i) {
+        if (!B.alive[i]) {  // as the one-at-a-time form: no speed, nothing placed or checked
+          if (speed_out) speed_out[i] = 0;
+          continue;
+        }
         place_isotropic(B, E, i);
         const double sp = spd[i - i0];
         if (!(sp < 1e300) || !B.x[i].allFinite()) bad = 1;

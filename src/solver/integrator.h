@@ -80,8 +80,9 @@ struct BodyStepOptions {
   /// threads' writes apart); nullptr: not timed.
   double* thread_busy_s = nullptr;
   std::size_t thread_busy_stride = 1;
-  /// Chunks of bodies all alive, awake and isotropic run their translation and orientation 8 at
-  /// a time where the CPU has AVX-512 (core/lanes.h), with the same bits; false: one at a time.
+  /// Chunks whose live bodies are all awake and isotropic, and at least half alive, run their
+  /// translation and orientation 8 at a time where the CPU has AVX-512 (core/lanes.h), with the
+  /// same bits (a dead body's lanes are computed and not stored); false: one at a time.
   bool lanes = true;
 };
 

@@ -1,9 +1,11 @@
-// The body pass's two forms, one body at a time and 8 at once (AVX-512 lanes, for chunks of
-// bodies all alive, awake and isotropic), give the same bits: spheres, TC105 clumps and isotropic
-// one-element potentials under random contact forces and torques, gravity and local damping,
-// with velocity components that are exactly zero (damping's sign test), rotation increments
-// below the exponential map's small-angle switch, just above it and far above it, chunks that hold a dead or a
-// sleeping body (the one-at-a-time form) and a last chunk that ends inside a lane group.
+// The body pass's two forms, one body at a time and 8 at once (AVX-512 lanes, for chunks whose
+// live bodies are all awake and isotropic), give the same bits: spheres, TC105 clumps and
+// isotropic one-element potentials under random contact forces and torques, gravity and local
+// damping, with velocity components that are exactly zero (damping's sign test), rotation
+// increments below the exponential map's small-angle switch, just above it and far above it, a
+// chunk with one dead body (the lanes leave it as the one-at-a-time form does), one with most of
+// its bodies dead and one with a sleeping body (both the one-at-a-time form), and a last chunk
+// that ends inside a lane group.
 #include "contact/contact_set.h"
 #include "core/lanes.h"
 #include "shapes/clump/clump_shape.h"
@@ -54,7 +56,9 @@ ss::World random_world(std::mt19937_64& g) {
     w.add_body(kinds[i % 3], Vec3(0.01 * i, 0.001 * (i % 13), 0), q, v, om);
   }
   EXPECT_TRUE(w.bodies.isotropic[0] && w.bodies.isotropic[1] && w.bodies.isotropic[2]);
-  w.kill_body(200);  // chunk 1 takes the one-at-a-time form
+  w.kill_body(200);  // chunk 1: one dead body among the lanes
+  for (int i = 512; i < 640; ++i)  // chunk 4: most bodies dead (one at a time), as after a pile sank
+    if (i % 9 != 0) w.kill_body(static_cast<std::uint32_t>(i));
   w.dt = 1e-5;
   // Rows that carry random forces and torques into the sums (body i against body i + 1).
   ss::ContactSet& S = w.pp;
