@@ -599,6 +599,22 @@ Vec3 wall_min(const WorldPotential& A, const WallMap& m, double* p, double L, st
     }
     return v;
   };
+  // The line search tests its points on the value alone; the gradient and Hessian are made at the
+  // point it accepts (the same operations as eval's, so the same bits).
+  auto value = [&](const WallMap::At& a) {
+    const Vec3& x = a.x;
+    double v = A.eval(x);
+    if (eps > 0) v += 0.5 * eps * (x - xref).squaredNorm();
+    return v;
+  };
+  auto grad_hess = [&](const WallMap::At& a, Vec3& gg, Mat3& HH) {
+    const Vec3& x = a.x;
+    A.grad_hess(x, gg, HH);
+    if (eps > 0) {
+      gg += eps * (x - xref);
+      HH += eps * Mat3::Identity();
+    }
+  };
   double f = eval(ap, g, H);
   for (int it = 0; it < 60; ++it) {
     ++iters;
@@ -634,14 +650,12 @@ Vec3 wall_min(const WorldPotential& A, const WallMap& m, double* p, double L, st
     }
     double t = 1, pn[2];
     double fn = 0;
-    Vec3 gn;
-    Mat3 Hn;
     WallMap::At an;
     bool ok = false;
     for (int ls = 0; ls < 40; ++ls) {
       for (int i = 0; i < 2; ++i) pn[i] = std::clamp(p[i] + t * step[i], m.lo[i], m.hi[i]);
       an = m.at(pn);
-      fn = eval(an, gn, Hn);
+      fn = value(an);
       const double dec = g2[0] * (pn[0] - p[0]) + g2[1] * (pn[1] - p[1]);
       if (fn <= f + 1e-4 * dec) {
         ok = true;
@@ -655,9 +669,8 @@ Vec3 wall_min(const WorldPotential& A, const WallMap& m, double* p, double L, st
     p[1] = pn[1];
     ap = an;
     f = fn;
-    g = gn;
-    H = Hn;
     if (move <= 1e-14 * L) break;
+    grad_hess(ap, g, H);  // only for the next iteration
   }
   return ap.x;
 }
