@@ -6,6 +6,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <type_traits>
 
 namespace ss {
 
@@ -571,15 +572,17 @@ BodyStepResult step_bodies(World& w, const BodyStepOptions& o, const std::vector
     if (plain) {
       alignas(64) double lever[kBodyChunk], spd[kBodyChunk];
       for (std::size_t i = i0; i < i1; ++i) lever[i - i0] = tmpl[B.tmpl[i]].lever_arm;
-      if (dead == 0) {
-        translate_lanes<false>(B, i0, i1, dt, gravity, o.gravity, damping, o.global_damping);
+      // The dead-body test only where there are dead bodies: in every lane it costs 1 to 3 %.
+      auto run = [&](auto dead_bodies) {
+        constexpr bool kDead = decltype(dead_bodies)::value;
+        translate_lanes<kDead>(B, i0, i1, dt, gravity, o.gravity, damping, o.global_damping);
         rotation_lanes(B, i0, i1, dt, rot);
-        orient_lanes<false>(B, i0, i1, rot, lever, spd);
-      } else {
-        translate_lanes<true>(B, i0, i1, dt, gravity, o.gravity, damping, o.global_damping);
-        rotation_lanes(B, i0, i1, dt, rot);
-        orient_lanes<true>(B, i0, i1, rot, lever, spd);
-      }
+        orient_lanes<kDead>(B, i0, i1, rot, lever, spd);
+      };
+      if (dead == 0)
+        run(std::false_type{});
+      else
+        run(std::true_type{});
       for (std::size_t i = i0; i < i1; ++i) {
         if (!B.alive[i]) {  // as the one-at-a-time form: no speed, nothing placed or checked
           if (speed_out) speed_out[i] = 0;

@@ -13,7 +13,6 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
-#include <cstring>
 #include <random>
 #include <stdexcept>
 
@@ -40,35 +39,6 @@ TEST(PotentialShape, FunctionAndGradientByHand) {
   Hexp(0, 0) += 1.4;
   Hexp(1, 1) += 1.4;
   EXPECT_LT((H - Hexp).norm(), 1e-14);
-}
-
-// potential_grad_hess gives potential_eval's gradient and Hessian to the bit (the wall search
-// asks for them apart from the value): the TC105 potential (planes at angles, so the order of the
-// terms shows) and rounded cubes with k = 0 to 1, at points inside, outside and on a plane.
-TEST(PotentialShape, GradientAndHessianAloneAreTheSameBits) {
-  std::mt19937_64 rng(5);
-  std::uniform_real_distribution<double> U(-1, 1);
-  int checked = 0;
-  Config c = test::tc105_case();
-  const ShapeTemplate tc = build_potential(c);
-  std::vector<PotentialGeometry> gs = {tc.geometry.as<PotentialGeometry>()};  // planes at angles
-  for (double k : {0.0, 0.05, 1.0}) gs.push_back(test::geometry(test::cube_spec(0.5, 0.1, k, 0.7), 1.0));
-  for (const PotentialGeometry& g : gs) {
-    const double L = g.bound_radius;
-    for (int i = 0; i < 20000; ++i) {
-      Vec3 x = L * Vec3(U(rng), U(rng), U(rng));
-      if (i % 10 == 0) x += g.normals[0] * (g.offsets[0] - g.normals[0].dot(x));  // on a plane
-      Vec3 g1, g2;
-      Mat3 H1, H2;
-      potential_eval(g, x, &g1, &H1);
-      potential_grad_hess(g.normals.data(), g.offsets.data(), static_cast<int>(g.normals.size()), g.k,
-                          g.o, x, g2, H2);
-      ASSERT_EQ(std::memcmp(g1.data(), g2.data(), sizeof(Vec3)), 0) << g.k << " " << i;
-      ASSERT_EQ(std::memcmp(H1.data(), H2.data(), sizeof(Mat3)), 0) << g.k << " " << i;
-      ++checked;
-    }
-  }
-  EXPECT_EQ(checked, 80000);
 }
 
 // The hull of the 8 corners of a box: 6 planes (12 triangles merged), outward, right offsets.

@@ -599,21 +599,14 @@ Vec3 wall_min(const WorldPotential& A, const WallMap& m, double* p, double L, st
     }
     return v;
   };
-  // The line search tests its points on the value alone; the gradient and Hessian are made at the
-  // point it accepts (the same operations as eval's, so the same bits).
+  // The line search tests its points on the value alone; eval makes the gradient and Hessian at
+  // the point it goes on from (the value again with them: a few products, against two thirds of
+  // an evaluation for every point tried).
   auto value = [&](const WallMap::At& a) {
     const Vec3& x = a.x;
     double v = A.eval(x);
     if (eps > 0) v += 0.5 * eps * (x - xref).squaredNorm();
     return v;
-  };
-  auto grad_hess = [&](const WallMap::At& a, Vec3& gg, Mat3& HH) {
-    const Vec3& x = a.x;
-    A.grad_hess(x, gg, HH);
-    if (eps > 0) {
-      gg += eps * (x - xref);
-      HH += eps * Mat3::Identity();
-    }
   };
   double f = eval(ap, g, H);
   for (int it = 0; it < 60; ++it) {
@@ -670,7 +663,7 @@ Vec3 wall_min(const WorldPotential& A, const WallMap& m, double* p, double L, st
     ap = an;
     f = fn;
     if (move <= 1e-14 * L) break;
-    grad_hess(ap, g, H);  // only for the next iteration
+    eval(ap, g, H);  // for the next iteration (its value is f)
   }
   return ap.x;
 }

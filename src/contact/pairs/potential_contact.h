@@ -56,10 +56,6 @@ struct WorldPotential {
   [[gnu::always_inline]] double eval(const Vec3& x, Vec3* g = nullptr, Mat3* H = nullptr) const {
     return potential_eval(nrm, d, n, r, k, R, o, x, g, H);
   }
-  /// eval's g and H alone (the same bits).
-  [[gnu::always_inline]] void grad_hess(const Vec3& x, Vec3& g, Mat3& H) const {
-    potential_grad_hess(nrm, d, n, k, o, x, g, H);
-  }
 };
 
 /// Geometry `g` (body frame) at pose (x, Rm).

@@ -89,26 +89,6 @@ std::vector<std::array<int, 2>> potential_edges(const std::vector<Vec3>& normals
   return (1.0 - k) * (s - r * r) + k * (dy.squaredNorm() - R * R);
 }
 
-/// The gradient and Hessian of potential_eval alone, with the same operations in the same order
-/// (so the same bits as its g and H): a search that tests points on f alone asks for them only
-/// at the point it accepts.
-[[gnu::always_inline]] inline void potential_grad_hess(const Vec3* n, const double* d, int np,
-                                                       double k, const Vec3& o, const Vec3& y,
-                                                       Vec3& g, Mat3& H) {
-  Vec3 gp = Vec3::Zero();
-  Mat3 hp = Mat3::Zero();
-  for (int i = 0; i < np; ++i) {
-    const double a = n[i].dot(y) - d[i];
-    if (a > 0) {
-      gp += a * n[i];
-      hp.noalias() += n[i] * n[i].transpose();
-    }
-  }
-  const Vec3 dy = y - o;
-  g = 2.0 * ((1.0 - k) * gp + k * dy);
-  H = 2.0 * ((1.0 - k) * hp + k * Mat3::Identity());
-}
-
 inline double potential_eval(const PotentialGeometry& p, const Vec3& y, Vec3* g = nullptr,
                              Mat3* H = nullptr) {
   return potential_eval(p.normals.data(), p.offsets.data(), static_cast<int>(p.normals.size()),
