@@ -25,17 +25,36 @@ inline void rotate_axis(Quat& q, Vec3& Lb, int k, double phi) {
   Lb[j] = -sp * li + cp * lj;
 }
 
+// cos(a / 2) and sin(a / 2) / a from a^2 by their Taylor series to (a / 2)^6, for a below
+// kSeriesAngle: there the first term left out is below 2^-63 of the first, so both are at least
+// as close to the true values as libm's sin and cos (tests/solver/integrator_test.cpp, against
+// long double: within 0.50 and 0.95 units in the last place, libm 0.52 and 1.48), with no call,
+// no branch and the same bits on every libm. Written once for the one at a time and the lane
+// forms. (This replaced libm's sin and cos and the normalised (1, phi / 2) below 1e-12, which the
+// series gives to the bit there: 7 % of the settled sphere step went to sincos.)
+constexpr double kSeriesAngle = 1.0 / 128;
+[[gnu::always_inline]] inline void half_angle_series(double a2, double& c, double& s) {
+  const double h2 = 0.25 * a2;
+  c = 1.0 + h2 * (-0.5 + h2 * (1.0 / 24.0 + h2 * (-1.0 / 720.0)));
+  s = 0.5 * (1.0 + h2 * (-1.0 / 6.0 + h2 * (1.0 / 120.0 + h2 * (-1.0 / 5040.0))));
+}
+
 inline Quat exp_map(const Vec3& phi) {
-  const double a = phi.norm();
-  if (a < 1e-12) {
-    Quat r(1.0, 0.5 * phi.x(), 0.5 * phi.y(), 0.5 * phi.z());
-    return r.normalized();
+  const double a2 = (phi.x() * phi.x() + phi.y() * phi.y()) + phi.z() * phi.z();
+  const double a = std::sqrt(a2);
+  double c, s;
+  if (a < kSeriesAngle) {
+    half_angle_series(a2, c, s);
+  } else {
+    c = std::cos(0.5 * a);
+    s = std::sin(0.5 * a) / a;
   }
-  const double s = std::sin(0.5 * a) / a;
-  return Quat(std::cos(0.5 * a), s * phi.x(), s * phi.y(), s * phi.z());
+  return Quat(c, s * phi.x(), s * phi.y(), s * phi.z());
 }
 
 }  // namespace
+
+Quat rotation_exp(const Vec3& phi) { return exp_map(phi); }
 
 void dlm_free_rotation(Quat& q, Vec3& Lb, const Vec3& inv_I, double h) {
   rotate_axis(q, Lb, 0, 0.5 * h * Lb[0] * inv_I[0]);
@@ -318,8 +337,8 @@ SS_LANES_TARGET inline __attribute__((always_inline)) void put_normalised(double
 }
 
 // The rotation increments exp(w dt) of the bodies [i0, i1) into rot (as exp_map): |w dt| and the
-// small-angle form (the quaternion (w dt / 2, 1) normalised) in lanes, the others' sin and cos one
-// body at a time through exp_map itself.
+// series form in lanes, the sin and cos of the few larger increments one body at a time through
+// exp_map itself.
 SS_LANES_TARGET void rotation_lanes(const BodyArrays& B, std::size_t i0, std::size_t i1, double dt,
                                     Quat* rot) {
   const double* const W = B.w[0].data();
@@ -329,11 +348,17 @@ SS_LANES_TARGET void rotation_lanes(const BodyArrays& B, std::size_t i0, std::si
   for (std::size_t i = i0; i < i1; ++i) {
     const std::size_t k = 3 * i, r = 4 * (i - i0);
     const double px = W[k] * dt, py = W[k + 1] * dt, pz = W[k + 2] * dt;
-    angle[i - i0] = std::sqrt((px * px + py * py) + pz * pz);
-    put_normalised(Rt + r, 0.5 * px, 0.5 * py, 0.5 * pz, 1.0);
+    const double a2 = (px * px + py * py) + pz * pz;
+    angle[i - i0] = std::sqrt(a2);
+    double c, s;
+    half_angle_series(a2, c, s);
+    Rt[r] = s * px;
+    Rt[r + 1] = s * py;
+    Rt[r + 2] = s * pz;
+    Rt[r + 3] = c;
   }
   for (std::size_t i = i0; i < i1; ++i)
-    if (!(angle[i - i0] < 1e-12) && B.alive[i]) rot[i - i0] = exp_map(B.w[i] * dt);
+    if (!(angle[i - i0] < kSeriesAngle) && B.alive[i]) rot[i - i0] = exp_map(B.w[i] * dt);
 }
 
 // q <- normalise(rot q) (Eigen's SSE2 quaternion product: two packets and an add-subtract), and

@@ -17,6 +17,11 @@ namespace ss {
 /// One step of every live body; updates element positions.
 void integrate_bodies(World& w);
 
+/// The rotation increment exp(phi) of an isotropic body (phi = w dt) as the integrator makes it,
+/// as a unit quaternion (exposed for tests): cos and sin of |phi| / 2 by their series below an
+/// angle of 1/128, by libm above.
+Quat rotation_exp(const Vec3& phi);
+
 /// Free rotation of one body over h by the DLM splitting (exposed for tests): q is the
 /// orientation, Lb the angular momentum in the body frame, inv_I the inverse principal moments.
 void dlm_free_rotation(Quat& q, Vec3& Lb, const Vec3& inv_I, double h);

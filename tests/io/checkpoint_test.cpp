@@ -7,11 +7,14 @@
 
 #include <gtest/gtest.h>
 
+#include <array>
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
 #include <functional>
 #include <fstream>
+#include <map>
+#include <utility>
 
 namespace ss {
 namespace {
@@ -106,6 +109,16 @@ INSTANTIATE_TEST_SUITE_P(Checkpoint, CheckpointShape,
                                            CheckpointSize{"potential", 120, 9000, 13000}),
                          [](const ::testing::TestParamInfo<CheckpointSize>& tp) { return std::string(tp.param.shape); });
 
+// The force and touching flag of every candidate that touches or holds a force, by (a, b).
+std::map<std::pair<std::uint32_t, std::uint32_t>, std::pair<std::array<double, 3>, int>> forces_by_pair(
+    const ContactSet& s) {
+  std::map<std::pair<std::uint32_t, std::uint32_t>, std::pair<std::array<double, 3>, int>> m;
+  for (std::size_t i = 0; i < s.size(); ++i)
+    if (s.touching[i] || !s.force[i].isZero(0.0))
+      m[{s.a[i], s.b[i]}] = {{s.force[i].x(), s.force[i].y(), s.force[i].z()}, s.touching[i]};
+  return m;
+}
+
 // With deactivation the sleepers, their rest counts and the wall velocities they were put to
 // sleep under are part of the state: a resume ends on the same bits, with the same sleepers.
 TEST(Checkpoint, ResumeWithSleepersMatchesUninterruptedRun) {
@@ -122,8 +135,11 @@ TEST(Checkpoint, ResumeWithSleepersMatchesUninterruptedRun) {
         // The frozen rows' forces and touching flags come back too: the series go on alike.
         EXPECT_EQ(a.record().series.wall_force, r.record().series.wall_force);
         EXPECT_EQ(a.record().series.contacts, r.record().series.contacts);
-        EXPECT_EQ(a.world().pw.force, r.world().pw.force);
-        EXPECT_EQ(a.world().pp.force, r.world().pp.force);
+        // Keyed by pair: which candidates exist may differ (a resume gives every element half
+        // the skin again, so its rebuilds may fall on other steps), the forces may not.
+        EXPECT_EQ(forces_by_pair(a.world().pw), forces_by_pair(r.world().pw));
+        EXPECT_EQ(forces_by_pair(a.world().pp), forces_by_pair(r.world().pp));
+        EXPECT_FALSE(forces_by_pair(a.world().pp).empty());
         EXPECT_EQ(a.simulation().profile().asleep_body_steps, r.simulation().profile().asleep_body_steps);
       });
 }

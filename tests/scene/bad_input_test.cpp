@@ -427,10 +427,12 @@ TEST_F(BadInput, ARunThatBlowsUpStopsWithExitThreeAndAFailedResult) {
 }
 
 TEST_F(BadInput, AJammedHopperIsAFailedTrialNotAnAngle) {
-  // 50 particles in the reduced Device II: with seed 3 the hopper arches and holds 44 of them;
-  // before, the trial reported an AOR of 76 deg with no warning.
+  // 50 particles in the reduced Device II: with seed 10 the hopper arches and holds 43 of them;
+  // before, such a trial reported an AOR of 76 deg with no warning. Which seeds arch is a chance
+  // of the trajectory (10, 20, 24 and 29 of the first 30 at the build that chose seed 10; seed 3
+  // until the rotation increment's series): a change of the trajectory's bits may need another.
   const std::string out = file("jam.h5");
-  const Cmd c = app("--particles 50 --seed 3 --threads 1 --quiet --out " + out);
+  const Cmd c = app("--particles 50 --seed 10 --threads 1 --quiet --out " + out);
   EXPECT_EQ(c.rc, 3) << c.out;
   EXPECT_NE(c.out.find("hopper jammed"), std::string::npos) << c.out;
   io::H5Reader r(out);

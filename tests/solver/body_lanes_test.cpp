@@ -2,7 +2,7 @@
 // live bodies are all awake and isotropic), give the same bits: spheres, TC105 clumps and
 // isotropic one-element potentials under random contact forces and torques, gravity and local
 // damping, with velocity components that are exactly zero (damping's sign test), rotation
-// increments below the exponential map's small-angle switch, just above it and far above it, a
+// increments from 1e-13 to 0.05, on both sides of the increment's series switch and far above it, a
 // chunk with one dead body (the lanes leave it as the one-at-a-time form does), one with most of
 // its bodies dead and one with a sleeping body (both the one-at-a-time form), and a last chunk
 // that ends inside a lane group.
@@ -50,8 +50,11 @@ ss::World random_world(std::mt19937_64& g) {
     Vec3 v = random_vec(g, 0.1), om = random_vec(g, 20.0);
     if (i % 7 == 0) v.x() = 0;       // damping leaves a component with zero velocity alone
     if (i % 11 == 0) om.y() = 0;
-    // |w| dt far below the exponential map's small-angle switch (1e-12), and just above it.
+    // |w| dt = 1e-13 and 1e-8 (slow spins of a settled pile), about 3e-4 (the rest), on both
+    // sides of the rotation increment's series switch (1/128 at |w| = 781.25 rad/s) and far
+    // above it (0.05: sin and cos one body at a time).
     if (i % 5 == 0) om *= i % 10 == 0 ? 1e-9 : 1e-4;
+    if (i % 13 == 0) om = om.normalized() * (i % 39 == 0 ? 5000.0 : i % 2 ? 775.0 : 787.0);
     const Quat q = Quat(Eigen::AngleAxisd(6.0 * u(g), random_vec(g, 1.0).normalized()));
     w.add_body(kinds[i % 3], Vec3(0.01 * i, 0.001 * (i % 13), 0), q, v, om);
   }
@@ -77,7 +80,7 @@ void random_forces(std::mt19937_64& g, ss::World& w) {
   for (std::size_t p = 0; p < S.size(); ++p) {
     S.touching[p] = p % 9 != 0;
     S.force[p] = random_vec(g, 1e-3);
-    // No torque on every fifth body, so that its slow spin stays below the small-angle switch.
+    // No torque on every fifth body, so that its slow spin stays slow.
     if (p % 5 == 0 || (p + 1) % 5 == 0) S.force[p].setZero();
     S.geom[p].point = w.elems.pos[S.a[p]] + random_vec(g, 1e-3);
   }

@@ -18,6 +18,8 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
+#include <random>
 
 namespace {
 
@@ -251,6 +253,50 @@ TEST(Integrator, DlmSplittingIsTimeReversible) {
   ss::dlm_free_rotation(q, Lb, inv_I, h);
   EXPECT_LT(q.angularDistance(q0), 1e-12);
   EXPECT_LT((Lb + Lb0).norm(), 1e-12 * Lb0.norm());
+}
+
+// The rotation increment exp(phi) is as close to the true rotation as libm's sin and cos make
+// it, on both sides of the angle (1/128) below which it takes cos and sin of |phi| / 2 from their
+// series: cos within one unit in the last place of the long double value, the vector part s phi
+// (two roundings, each up to half a unit of a relative size that spans a factor 2) within two,
+// over angles from 1e-14 to 1 about random axes, in both ranges.
+// Dropping the series' (a / 2)^4 term makes it 1e-11 off at the switch.
+TEST(Integrator, RotationIncrementIsExactToTheLastPlace) {
+  std::mt19937_64 g(3);
+  std::normal_distribution<double> n(0, 1);
+  auto ulps = [](double x, long double ref) {
+    const double r = static_cast<double>(ref);
+    const double ulp = std::nextafter(std::fabs(r), INFINITY) - std::fabs(r);
+    return static_cast<double>(std::fabs(static_cast<long double>(x) - ref) / ulp);
+  };
+  double worst_c[2] = {0, 0}, worst_v[2] = {0, 0};  // [series, libm]
+  int count[2] = {0, 0};
+  for (int k = 0; k < 4000; ++k) {
+    const double a = std::pow(10.0, -14.0 + 14.0 * (k / 3999.0));
+    const Vec3 phi = a * Vec3(n(g), n(g), n(g)).normalized();
+    const int r = a < 1.0 / 128 ? 0 : 1;
+    ++count[r];
+    const Quat q = ss::rotation_exp(phi);
+    const long double al = std::sqrt(static_cast<long double>(phi.x()) * phi.x() +
+                                     static_cast<long double>(phi.y()) * phi.y() +
+                                     static_cast<long double>(phi.z()) * phi.z());
+    const long double s = std::sin(al / 2) / al;
+    worst_c[r] = std::max(worst_c[r], ulps(q.w(), std::cos(al / 2)));
+    for (int i = 0; i < 3; ++i) worst_v[r] = std::max(worst_v[r], ulps(q.vec()[i], s * phi[i]));
+    ASSERT_LT(std::fabs(q.norm() - 1.0), 3e-16) << "angle " << a;
+  }
+  EXPECT_GT(count[0], 1000);
+  EXPECT_GT(count[1], 100);
+  for (int r = 0; r < 2; ++r) {
+    std::printf("%s: worst cos %.3f, worst vector part %.3f units in the last place\n",
+                r == 0 ? "series" : "libm", worst_c[r], worst_v[r]);
+    EXPECT_LE(worst_c[r], 1.0) << r;
+    EXPECT_LE(worst_v[r], 2.0) << r;
+  }
+  // At no angle at all: the identity.
+  const Quat id = ss::rotation_exp(Vec3::Zero());
+  EXPECT_EQ(id.w(), 1.0);
+  EXPECT_EQ(id.vec(), Vec3::Zero());
 }
 
 // The rotation matrix kept per body (BodyArrays::R) is q's, bit for bit, after add_body, every
