@@ -308,9 +308,23 @@ SS_LANES_TARGET void run_law_lanes(const LawInput& in, const PairParams& p, Cont
         rz[q] = h[kRollOffset + 2];
       }
     }
-    // The arithmetic, lane by lane.
+    // The arithmetic, lane by lane, in whole groups of 8: the lanes past the list repeat its last
+    // contact and are not written back, so no contact takes a scalar remainder loop (7 % of the
+    // law's time in the settled sphere pile went to it).
+    const std::size_t m8 = (m + 7) & ~std::size_t{7};
+    for (std::size_t q = m; q < m8; ++q) {
+      for (double* a : {nx, ny, nz, dl, re, vx, vy, vz, me}) a[q] = a[m - 1];
+      if constexpr (kRoll)
+        for (double* a : {wx, wy, wz, ii}) a[q] = a[m - 1];
+      if constexpr (T::history == 3)
+        for (double* a : {tx, ty, tz}) a[q] = a[m - 1];
+      if constexpr (R::history == 3)
+        for (double* a : {rx, ry, rz}) a[q] = a[m - 1];
+    }
+    for (std::size_t q0 = 0; q0 < m8; q0 += 8)
 #pragma omp simd
-    for (std::size_t q = 0; q < m; ++q) {
+    for (int j = 0; j < 8; ++j) {
+      const std::size_t q = q0 + static_cast<std::size_t>(j);
       const law::D3 n{nx[q], ny[q], nz[q]};
       const law::D3 vrel{vx[q], vy[q], vz[q]};
       const double delta = dl[q], r_eff = re[q];

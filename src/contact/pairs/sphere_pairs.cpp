@@ -94,8 +94,15 @@ SS_LANES_TARGET void batch_sphere_sphere_lanes(const NarrowInput& in, ContactSet
       ra[q] = r.rad[r.A[i]];
       rb[q] = r.rad[r.B[i]];
     }
+    // In whole groups of 8 (as the law's lanes): the lanes past the list repeat its last pair and
+    // are not written back, so no pair takes a scalar remainder loop.
+    const std::size_t m8 = (m + 7) & ~std::size_t{7};
+    for (std::size_t q = m; q < m8; ++q)
+      for (double* a : {dx, dy, dz, bx, by, bz, ra, rb}) a[q] = a[m - 1];
+    for (std::size_t q0 = 0; q0 < m8; q0 += 8)
 #pragma omp simd
-    for (std::size_t q = 0; q < m; ++q) {
+    for (int j = 0; j < 8; ++j) {
+      const std::size_t q = q0 + static_cast<std::size_t>(j);
       const double sum = ra[q] + rb[q];
       const double d2 = (dx[q] * dx[q] + dy[q] * dy[q]) + dz[q] * dz[q];
       const double dist = std::sqrt(d2);
