@@ -254,9 +254,12 @@ static_assert(sizeof(Quat) == 4 * sizeof(double), "Quat: 4 packed doubles, x y z
 // Forces (gravity g when `gravity`, Cundall's damping a when `damping`) and the translation. With
 // kDead, a dead body (alive[i] 0) only has its force and torque cleared, as the one-at-a-time
 // form does (its lanes' values are computed and not stored).
-template <bool kDead>
+// Gravity and damping are template arguments: tested in the loop, even as selects, they keep
+// GCC 12 from vectorising it at all. (With kDead it stays one body at a time all the same: the
+// stores made only where alive are groups of 3, which GCC 12 does not mask.)
+template <bool kDead, bool kGravity, bool kDamping>
 SS_LANES_TARGET void translate_lanes(BodyArrays& B, std::size_t i0, std::size_t i1, double dt,
-                                     bool gravity, const Vec3& g, bool damping, double a) {
+                                     const Vec3& g, double a) {
   double* const F = B.f[0].data();
   double* const T = B.t[0].data();
   double* const V = B.v[0].data();
@@ -267,7 +270,7 @@ SS_LANES_TARGET void translate_lanes(BodyArrays& B, std::size_t i0, std::size_t 
   const double* const mass = B.mass.data();
   const double* const inv_mass = B.inv_mass.data();
   [[maybe_unused]] const std::uint8_t* const alive = B.alive.data();
-  const double gx = gravity ? g.x() : 0.0, gy = gravity ? g.y() : 0.0, gz = gravity ? g.z() : 0.0;
+  const double gx = g.x(), gy = g.y(), gz = g.z();
   // Damping: f_k - (a |f_k|) sign(v_k) where v_k != 0 (the same for t with w).
   auto damp = [a](double f, double v) SS_LANES_TARGET {
     const double d = f - a * std::abs(f) * (v > 0 ? 1.0 : -1.0);
@@ -278,13 +281,13 @@ SS_LANES_TARGET void translate_lanes(BodyArrays& B, std::size_t i0, std::size_t 
     const std::size_t k = 3 * i;
     double fx = F[k], fy = F[k + 1], fz = F[k + 2];
     double tx = T[k], ty = T[k + 1], tz = T[k + 2];
-    if (gravity) {
+    if constexpr (kGravity) {
       const double m = mass[i];
       fx = fx + m * gx;
       fy = fy + m * gy;
       fz = fz + m * gz;
     }
-    if (damping) {
+    if constexpr (kDamping) {
       fx = damp(fx, V[k]);
       fy = damp(fy, V[k + 1]);
       fz = damp(fz, V[k + 2]);
@@ -598,16 +601,25 @@ BodyStepResult step_bodies(World& w, const BodyStepOptions& o, const std::vector
       alignas(64) double lever[kBodyChunk], spd[kBodyChunk];
       for (std::size_t i = i0; i < i1; ++i) lever[i - i0] = tmpl[B.tmpl[i]].lever_arm;
       // The dead-body test only where there are dead bodies: in every lane it costs 1 to 3 %.
-      auto run = [&](auto dead_bodies) {
+      auto run = [&](auto dead_bodies, auto with_gravity, auto with_damping) {
         constexpr bool kDead = decltype(dead_bodies)::value;
-        translate_lanes<kDead>(B, i0, i1, dt, gravity, o.gravity, damping, o.global_damping);
+        translate_lanes<kDead, decltype(with_gravity)::value, decltype(with_damping)::value>(
+            B, i0, i1, dt, o.gravity, o.global_damping);
         rotation_lanes(B, i0, i1, dt, rot);
         orient_lanes<kDead>(B, i0, i1, rot, lever, spd);
       };
+      auto with = [&](auto dead_bodies) {
+        if (gravity)
+          damping ? run(dead_bodies, std::true_type{}, std::true_type{})
+                  : run(dead_bodies, std::true_type{}, std::false_type{});
+        else
+          damping ? run(dead_bodies, std::false_type{}, std::true_type{})
+                  : run(dead_bodies, std::false_type{}, std::false_type{});
+      };
       if (dead == 0)
-        run(std::false_type{});
+        with(std::false_type{});
       else
-        run(std::true_type{});
+        with(std::true_type{});
       for (std::size_t i = i0; i < i1; ++i) {
         if (!B.alive[i]) {  // as the one-at-a-time form: no speed, nothing placed or checked
           if (speed_out) speed_out[i] = 0;
