@@ -390,6 +390,39 @@ SS_LANES_TARGET void orient_lanes(BodyArrays& B, std::size_t i0, std::size_t i1,
     sp[i - i0] = vn + wn * lever[i - i0];
   }
 }
+
+// The elements of a chunk of point spheres (each body one sphere at its centre, with no rotation
+// matrix) placed at their centres, 8 bodies at a time, with the largest displacement ratio
+// |x_e - ref_e|^2 / allowance_e^2 into disp2 (kRef false: none; a test in the loop keeps GCC 12
+// from vectorising it), the squared norm summed as Eigen's, (x^2 + y^2) + z^2: the same bits as
+// place_isotropic and the one-at-a-time displacement (tests/solver/body_lanes_test.cpp). Every
+// body of the chunk alive, their elements in a row from the first body's (elements read by an
+// index array keep GCC 12 from vectorising). (TC105 clumps one body at a time: GCC 12 fuses the
+// rotation matrix's products into multiply-adds in their lane form, against -ffp-contract=off.)
+template <bool kRef>
+SS_LANES_TARGET void place_point_lanes(BodyArrays& B, ElementArrays& E, std::size_t i0,
+                                       std::size_t i1, const Vec3* ref, const double* ia2,
+                                       double& disp2) {
+  const double* const X = B.x[0].data();
+  double* const P = E.pos[0].data();
+  const double* const Rf = ref ? ref[0].data() : nullptr;
+  const std::size_t eb0 = B.elem_begin[i0];
+  double m = disp2;
+#pragma omp simd reduction(max : m)
+  for (std::size_t i = i0; i < i1; ++i) {
+    const std::size_t j = 3 * i, e = eb0 + (i - i0), c = 3 * e;
+    const double px = X[j], py = X[j + 1], pz = X[j + 2];
+    P[c] = px;
+    P[c + 1] = py;
+    P[c + 2] = pz;
+    if constexpr (kRef) {
+      const double dx = px - Rf[c], dy = py - Rf[c + 1], dz = pz - Rf[c + 2];
+      const double d = ((dx * dx + dy * dy) + dz * dz) * ia2[e];
+      m = m < d ? d : m;
+    }
+  }
+  disp2 = m;
+}
 #endif
 
 }  // namespace
@@ -620,16 +653,26 @@ BodyStepResult step_bodies(World& w, const BodyStepOptions& o, const std::vector
         with(std::false_type{});
       else
         with(std::true_type{});
+      // The elements too, in a chunk of live point spheres (a pile of single spheres).
+      bool placed = dead == 0;
+      const std::uint32_t eb0 = B.elem_begin[i0];
+      for (std::size_t i = i0; placed && i < i1; ++i)
+        placed = B.elem_begin[i] == eb0 + (i - i0) && B.elem_count[i] == 1 &&
+                 !keeps_rotation(B, E.local, E.kind, i);
+      if (placed)
+        ref ? place_point_lanes<true>(B, E, i0, i1, ref, ia2, disp2)
+            : place_point_lanes<false>(B, E, i0, i1, ref, ia2, disp2);
       for (std::size_t i = i0; i < i1; ++i) {
         if (!B.alive[i]) {  // as the one-at-a-time form: no speed, nothing placed or checked
           if (speed_out) speed_out[i] = 0;
           continue;
         }
-        place_isotropic(B, E, i);
         const double sp = spd[i - i0];
         if (!(sp < 1e300) || !B.x[i].allFinite()) bad = 1;
         speed = std::max(speed, sp);
         if (speed_out) speed_out[i] = sp;
+        if (placed) continue;
+        place_isotropic(B, E, i);
         if (ref) {
           const std::uint32_t e0 = B.elem_begin[i], ne = B.elem_count[i];
           for (std::uint32_t k = 0; k < ne; ++k)

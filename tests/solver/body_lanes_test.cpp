@@ -19,6 +19,7 @@
 
 #include <cstring>
 #include <random>
+#include <string>
 #include <vector>
 
 namespace {
@@ -36,8 +37,10 @@ Vec3 random_vec(std::mt19937_64& g, double scale) {
   return Vec3(n(g), n(g), n(g));
 }
 
-// 700 bodies (5 full chunks of 128 and one of 60) in a row, cycling sphere, clump, potential.
-ss::World random_world(std::mt19937_64& g) {
+// 700 bodies (5 full chunks of 128 and one of 60) in a row, cycling sphere, clump, potential
+// (`only` < 0), or all of one of them (0, 1, 2; chunks of spheres have their elements placed in
+// lanes too).
+ss::World random_world(std::mt19937_64& g, int only = -1) {
   ss::World w;
   const auto ts = w.add_template(ss::test::sphere_template(1e-3, 1000));
   ss::Config cfg = ss::test::tc105_case();
@@ -56,7 +59,7 @@ ss::World random_world(std::mt19937_64& g) {
     if (i % 5 == 0) om *= i % 10 == 0 ? 1e-9 : 1e-4;
     if (i % 13 == 0) om = om.normalized() * (i % 39 == 0 ? 5000.0 : i % 2 ? 775.0 : 787.0);
     const Quat q = Quat(Eigen::AngleAxisd(6.0 * u(g), random_vec(g, 1.0).normalized()));
-    w.add_body(kinds[i % 3], Vec3(0.01 * i, 0.001 * (i % 13), 0), q, v, om);
+    w.add_body(kinds[only < 0 ? i % 3 : only], Vec3(0.01 * i, 0.001 * (i % 13), 0), q, v, om);
   }
   EXPECT_TRUE(w.bodies.isotropic[0] && w.bodies.isotropic[1] && w.bodies.isotropic[2]);
   w.kill_body(200);  // chunk 1: one dead body among the lanes
@@ -86,11 +89,13 @@ void random_forces(std::mt19937_64& g, ss::World& w) {
   }
 }
 
-TEST(BodyLanes, BothFormsGiveTheSameBits) {
+class BodyLanes : public ::testing::TestWithParam<int> {};
+
+TEST_P(BodyLanes, BothFormsGiveTheSameBits) {
   if (!ss::cpu_has_lanes()) GTEST_SKIP() << "this CPU has no AVX-512: the lanes never run";
   const ss::test::OneThread one;
   std::mt19937_64 g(12);
-  ss::World a = random_world(g);
+  ss::World a = random_world(g, GetParam());
   ss::World b = a;
   std::vector<std::uint8_t> asleep(a.bodies.size(), 0);
   asleep[400] = 1;  // chunk 3 takes the one-at-a-time form
@@ -109,10 +114,12 @@ TEST(BodyLanes, BothFormsGiveTheSameBits) {
     random_forces(gb, b);
     o.lanes = true;
     o.speed = speed_a.data();
-    const ss::BodyStepResult ra = ss::step_bodies(a, o, &ref, &ia2);
+    // Every fifth step with no displacement to measure (the broad phase asked for none).
+    const bool measure = step % 5 != 4;
+    const ss::BodyStepResult ra = ss::step_bodies(a, o, measure ? &ref : nullptr, measure ? &ia2 : nullptr);
     o.lanes = false;
     o.speed = speed_b.data();
-    const ss::BodyStepResult rb = ss::step_bodies(b, o, &ref, &ia2);
+    const ss::BodyStepResult rb = ss::step_bodies(b, o, measure ? &ref : nullptr, measure ? &ia2 : nullptr);
     ASSERT_EQ(std::memcmp(&ra.max_ratio2, &rb.max_ratio2, sizeof(double)), 0) << "step " << step;
     ASSERT_EQ(std::memcmp(&ra.max_speed, &rb.max_speed, sizeof(double)), 0) << "step " << step;
     ASSERT_EQ(ra.finite, rb.finite);
@@ -133,5 +140,13 @@ TEST(BodyLanes, BothFormsGiveTheSameBits) {
   EXPECT_GT(a.bodies.q[1].angularDistance(q0[1]), 1e-4);
   EXPECT_LT(a.bodies.q[10].angularDistance(q0[10]), 1e-9);
 }
+
+// Mixed chunks; then piles of one template: spheres (their elements placed in lanes), TC105
+// clumps and potentials.
+std::string pile_name(const ::testing::TestParamInfo<int>& info) {
+  static const char* const names[] = {"Mixed", "Spheres", "Clumps", "Potentials"};
+  return names[info.param + 1];
+}
+INSTANTIATE_TEST_SUITE_P(BodyLanes, BodyLanes, ::testing::Values(-1, 0, 1, 2), pile_name);
 
 }  // namespace
