@@ -196,7 +196,7 @@ template <bool kWall, bool kRoll>
 SS_LANES_TARGET SS_INLINE void gather_lanes(const LawInput& in, const Rows& rows, const std::uint32_t* list,
                                             std::size_t m, double* nx, double* ny, double* nz,
                                             double* dl, double* re, double* vx, double* vy,
-                                            double* vz, double* me, double* wx, double* wy,
+                                            double* vz, double* me, double* mo, double* wx, double* wy,
                                             double* wz, double* ii) {
   const double* const X = reinterpret_cast<const double*>(in.body_x);
   const double* const V = reinterpret_cast<const double*>(in.body_v);
@@ -224,7 +224,7 @@ SS_LANES_TARGET SS_INLINE void gather_lanes(const LawInput& in, const Rows& rows
     double ux = V[a3] + (way * dz - waz * dy);
     double uy = V[a3 + 1] + (waz * dx - wax * dz);
     double uz = V[a3 + 2] + (wax * dy - way * dx);
-    double ma = M[ba];
+    double ma = M[ba], mb = 0;  // m* = ma mb / (ma + mb) in the lanes (a wall: mb 0, m* = ma)
     // The spin and 1/I only with rolling: a law without it need not be given the inertia.
     double sx = wax, sy = way, sz = waz, inv_i = 0;
     if constexpr (kRoll) inv_i = std::max(std::max(I[a3], I[a3 + 1]), I[a3 + 2]);
@@ -242,8 +242,7 @@ SS_LANES_TARGET SS_INLINE void gather_lanes(const LawInput& in, const Rows& rows
       ux -= V[b3] + (wby * dz - wbz * dy);
       uy -= V[b3 + 1] + (wbz * dx - wbx * dz);
       uz -= V[b3 + 2] + (wbx * dy - wby * dx);
-      const double mb = M[bb];
-      ma = ma * mb / (ma + mb);
+      mb = M[bb];
       sx -= wbx;
       sy -= wby;
       sz -= wbz;
@@ -253,6 +252,7 @@ SS_LANES_TARGET SS_INLINE void gather_lanes(const LawInput& in, const Rows& rows
     vy[q] = uy;
     vz[q] = uz;
     me[q] = ma;
+    mo[q] = mb;
     if constexpr (kRoll) {
       wx[q] = sx;
       wy[q] = sy;
@@ -285,16 +285,16 @@ SS_LANES_TARGET void run_law_lanes(const LawInput& in, const PairParams& p, Cont
   // rolling; the tangential and rolling history. The force goes back into the velocity lanes, the
   // couple into the spin lanes.
   alignas(64) double nx[kBlock], ny[kBlock], nz[kBlock], dl[kBlock], re[kBlock];
-  alignas(64) double vx[kBlock], vy[kBlock], vz[kBlock], me[kBlock];
+  alignas(64) double vx[kBlock], vy[kBlock], vz[kBlock], me[kBlock], mo[kBlock];
   alignas(64) double wx[kBlock], wy[kBlock], wz[kBlock], ii[kBlock];
   alignas(64) double tx[kBlock], ty[kBlock], tz[kBlock], rx[kBlock], ry[kBlock], rz[kBlock];
   for (std::size_t b0 = begin; b0 < end; b0 += kBlock) {
     const std::size_t m = open_block<kRoll>(rows, b0, std::min(end, b0 + kBlock), list, ended);
     // Gather: the geometry and the bodies' state at each contact, read by index.
     if (wall_set)
-      gather_lanes<true, kRoll>(in, rows, list, m, nx, ny, nz, dl, re, vx, vy, vz, me, wx, wy, wz, ii);
+      gather_lanes<true, kRoll>(in, rows, list, m, nx, ny, nz, dl, re, vx, vy, vz, me, mo, wx, wy, wz, ii);
     else
-      gather_lanes<false, kRoll>(in, rows, list, m, nx, ny, nz, dl, re, vx, vy, vz, me, wx, wy, wz, ii);
+      gather_lanes<false, kRoll>(in, rows, list, m, nx, ny, nz, dl, re, vx, vy, vz, me, mo, wx, wy, wz, ii);
     for (std::size_t q = 0; q < m; ++q) {
       const double* h = rows.history(list[q]);
       if constexpr (T::history == 3) {
@@ -313,7 +313,7 @@ SS_LANES_TARGET void run_law_lanes(const LawInput& in, const PairParams& p, Cont
     // law's time in the settled sphere pile went to it).
     const std::size_t m8 = (m + 7) & ~std::size_t{7};
     for (std::size_t q = m; q < m8; ++q) {
-      for (double* a : {nx, ny, nz, dl, re, vx, vy, vz, me}) a[q] = a[m - 1];
+      for (double* a : {nx, ny, nz, dl, re, vx, vy, vz, me, mo}) a[q] = a[m - 1];
       if constexpr (kRoll)
         for (double* a : {wx, wy, wz, ii}) a[q] = a[m - 1];
       if constexpr (T::history == 3)
@@ -331,7 +331,8 @@ SS_LANES_TARGET void run_law_lanes(const LawInput& in, const PairParams& p, Cont
       const double vn = law::dot(vrel, n);
       double fe = 0, k = 0;
       N::elastic(p, delta, r_eff, fe, k);
-      const double c = D::coefficient(p, k, me[q], N::damping_scale);
+      const double ma = me[q], mb = mo[q];
+      const double c = D::coefficient(p, k, mb > 0 ? ma * mb / (ma + mb) : ma, N::damping_scale);
       // No attractive force at the end of unloading.
       const double fn = std::max(0.0, fe - c * vn);
       const law::D3 vt = vrel - vn * n;
