@@ -216,6 +216,12 @@ void scatter_rows(const ContactSet& S, const std::uint32_t* rows, std::size_t co
   const Vec3* const x = B.x.data();
   Vec3* const f = B.f.data();
   Vec3* const t = B.t.data();
+  // The sums of the body of the current run of rows with the same A (the rows come sorted by A)
+  // are kept in registers and stored when the run ends: summed in memory, each row's adds waited
+  // for the last row's stores. The same terms in the same order, so the same bits.
+  constexpr std::uint32_t kNone = ~std::uint32_t{0};
+  std::uint32_t cur = kNone;
+  Vec3 fc = Vec3::Zero(), tc = Vec3::Zero();
   for (std::size_t r = 0; r < count; ++r) {
     const std::size_t p = rows ? rows[r] : r;
     if (!touching[p]) continue;
@@ -223,17 +229,36 @@ void scatter_rows(const ContactSet& S, const std::uint32_t* rows, std::size_t co
     const Vec3& P = geom[p].point;
     const std::uint32_t ia = body[ea[p]];
     if (ia - lo < span) {
-      f[ia] += F;
-      t[ia] += (P - x[ia]).cross(F);
-      if (couple) t[ia] += couple[p];
+      if (ia != cur) {
+        if (cur != kNone) {
+          f[cur] = fc;
+          t[cur] = tc;
+        }
+        cur = ia;
+        fc = f[ia];
+        tc = t[ia];
+      }
+      fc += F;
+      tc += (P - x[ia]).cross(F);
+      if (couple) tc += couple[p];
     }
     if (wall_set) continue;
     const std::uint32_t ib = body[eb[p]];
     if (ib - lo < span) {
-      f[ib] -= F;
-      t[ib] -= (P - x[ib]).cross(F);
-      if (couple) t[ib] -= couple[p];
+      if (ib == cur) {  // B is the body of the run (its A outside [lo, lo + span))
+        fc -= F;
+        tc -= (P - x[ib]).cross(F);
+        if (couple) tc -= couple[p];
+      } else {
+        f[ib] -= F;
+        t[ib] -= (P - x[ib]).cross(F);
+        if (couple) t[ib] -= couple[p];
+      }
     }
+  }
+  if (cur != kNone) {
+    f[cur] = fc;
+    t[cur] = tc;
   }
 }
 
@@ -571,6 +596,10 @@ void scatter_contact_forces(World& w) {
   std::fill(B.t.begin(), B.t.end(), Vec3::Zero());
   scatter_set(w.pp, w.elems.body, B, false);
   scatter_set(w.pw, w.elems.body, B, true);
+}
+
+void scatter_contact_forces_by_parts(World& w, const BodyPartition& P) {
+  for (std::size_t k = 0; k < static_cast<std::size_t>(P.parts); ++k) scatter_part(w, P, k);
 }
 
 BodyStepResult step_bodies(World& w, const BodyStepOptions& o, const std::vector<Vec3>* elem_ref,

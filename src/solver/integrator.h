@@ -99,6 +99,11 @@ struct BodyStepOptions {
 /// (step_bodies uses it wherever it runs on one thread).
 void scatter_contact_forces(World& w);
 
+/// The same sums as the parallel body pass makes them, its parts one after another: part k clears
+/// its bodies' sums and adds the rows of its lists that involve them, in row order (exposed for
+/// tests: the same bits as scatter_contact_forces for any partition that fits).
+void scatter_contact_forces_by_parts(World& w, const BodyPartition& P);
+
 /// The whole per-body part of a step in one pass (one parallel region): the contact sums (on
 /// one thread, or at most kOmpMinBodies bodies, scatter_contact_forces; on more, each part of the
 /// BodyPartition sums its own bodies' rows), then gravity and damping, integration and the

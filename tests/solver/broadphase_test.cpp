@@ -733,6 +733,63 @@ TEST(BroadPhase, BodyPartitionListsEveryRowOfEachPartInRowOrder) {
   EXPECT_FALSE(P.fits(w, 2));
 }
 
+// Each part of the body pass sums its own bodies' rows, the run of rows of one body as A in
+// registers: a row turned round (its B the body of the run, its A in another part, as mixed-kind
+// categories hold them) must go into the run's sums, not into memory that the run's store then
+// overwrites. By parts, the same bits as the one pass over all rows, for every partition.
+TEST(BroadPhase, ContactSumsByPartsEqualTheOnePassWithRowsTurnedRound) {
+  RefreshedCloud c(33);
+  ss::World& w = c.w;
+  // Turned round: every row that crosses the parts of a partition in two and three.
+  for (int parts : {2, 3}) {
+    ss::BodyPartition P;
+    ss::plan_body_partition(w, parts, P);
+    for (const std::uint32_t p : P.cross_rows) std::swap(w.pp.a[p], w.pp.b[p]);
+  }
+  // Forces of every size on the rows (the sums' arithmetic is all that is tested), a couple
+  // where the set has them.
+  std::size_t touching = 0;
+  std::mt19937_64 rng(7);
+  std::uniform_real_distribution<double> U(-1.0, 1.0);
+  for (ss::ContactSet* S : {&w.pp, &w.pw})
+    for (std::size_t p = 0; p < S->size(); ++p) {
+      touching += S->touching[p];
+      S->force[p] = Vec3(U(rng), U(rng), U(rng));
+      if (S->has_couple) S->couple[p] = Vec3(U(rng), U(rng), U(rng));
+    }
+  ASSERT_GT(touching, 100u);
+  ss::scatter_contact_forces(w);
+  const std::vector<Vec3> f1 = w.bodies.f, t1 = w.bodies.t;
+  for (int parts : {2, 3, 5}) {
+    ss::BodyPartition P;
+    ss::plan_body_partition(w, parts, P);
+    ASSERT_TRUE(P.fits(w, parts));
+    // The case is there: a touching row of a part whose A lies outside it and whose B is the
+    // body of the part's last touching row as A.
+    std::size_t into_run = 0;
+    for (int k = 0; k < parts; ++k) {
+      std::uint32_t run = ~0u;
+      for (std::uint32_t r = P.pp_off[k]; r < P.pp_off[k + 1]; ++r) {
+        const std::uint32_t p = P.pp_rows[r];
+        if (!w.pp.touching[p]) continue;
+        const std::uint32_t ia = w.elems.body[w.pp.a[p]], ib = w.elems.body[w.pp.b[p]];
+        if (P.owner[ia] == k) run = ia;
+        else into_run += ib == run;
+      }
+    }
+    if (parts < 5) EXPECT_GT(into_run, 0u) << parts << " parts";
+    for (auto& f : w.bodies.f) f = Vec3::Constant(1.0);  // stale values must not leak in
+    for (auto& t : w.bodies.t) t = Vec3::Constant(1.0);
+    ss::scatter_contact_forces_by_parts(w, P);
+    std::size_t differ = 0;
+    for (std::size_t i = 0; i < w.bodies.size(); ++i)
+      for (int k = 0; k < 3; ++k)
+        differ += std::memcmp(&f1[i][k], &w.bodies.f[i][k], sizeof(double)) != 0 ||
+                  std::memcmp(&t1[i][k], &w.bodies.t[i][k], sizeof(double)) != 0;
+    EXPECT_EQ(differ, 0u) << parts << " parts";
+  }
+}
+
 // A contact chunk never runs rows of two parts: it ends at the first row whose element a lies in
 // the next part (rows ordered by a, as the broad phase makes them).
 TEST(BroadPhase, ContactChunksEndWhereTheirPartDoes) {
