@@ -192,12 +192,21 @@ SS_INLINE void put(double* x, double* y, double* z, std::size_t q, const law::D3
 // unchanged, against gathering through relative_motion (docs/results.md). Written with AVX-512
 // gathers instead it was no faster.
 static_assert(sizeof(Vec3) == 3 * sizeof(double), "Vec3: 3 packed doubles (law lanes)");
+// The lanes of a block of contacts, one array per quantity, in one object: its arrays are reached
+// from one base register, where 20 separate arrays had GCC 12 keep their addresses in registers and
+// reload them from the stack for every contact of the gather.
+constexpr std::size_t kLawBlock = 128;
+struct LawLanes {
+  // Normal, overlap, R*, relative velocity, the masses; relative spin and the sum of 1/I with
+  // rolling; the tangential and rolling history.
+  alignas(64) double nx[kLawBlock], ny[kLawBlock], nz[kLawBlock], dl[kLawBlock], re[kLawBlock];
+  alignas(64) double vx[kLawBlock], vy[kLawBlock], vz[kLawBlock], me[kLawBlock], mo[kLawBlock];
+  alignas(64) double wx[kLawBlock], wy[kLawBlock], wz[kLawBlock], ii[kLawBlock];
+  alignas(64) double tx[kLawBlock], ty[kLawBlock], tz[kLawBlock], rx[kLawBlock], ry[kLawBlock], rz[kLawBlock];
+};
 template <bool kWall, bool kRoll>
 SS_LANES_TARGET SS_INLINE void gather_lanes(const LawInput& in, const Rows& rows, const std::uint32_t* list,
-                                            std::size_t m, double* nx, double* ny, double* nz,
-                                            double* dl, double* re, double* vx, double* vy,
-                                            double* vz, double* me, double* mo, double* wx, double* wy,
-                                            double* wz, double* ii) {
+                                            std::size_t m, LawLanes& L) {
   const double* const X = reinterpret_cast<const double*>(in.body_x);
   const double* const V = reinterpret_cast<const double*>(in.body_v);
   const double* const W = reinterpret_cast<const double*>(in.body_w);
@@ -212,11 +221,11 @@ SS_LANES_TARGET SS_INLINE void gather_lanes(const LawInput& in, const Rows& rows
     const std::uint32_t i = list[q];
     const ContactGeom& g = G[i];
     const double px = g.point.x(), py = g.point.y(), pz = g.point.z();
-    nx[q] = g.normal.x();
-    ny[q] = g.normal.y();
-    nz[q] = g.normal.z();
-    dl[q] = g.overlap;
-    re[q] = g.r_eff;
+    L.nx[q] = g.normal.x();
+    L.ny[q] = g.normal.y();
+    L.nz[q] = g.normal.z();
+    L.dl[q] = g.overlap;
+    L.re[q] = g.r_eff;
     const std::size_t ba = eb[ra[i]], a3 = 3 * ba;
     // v_a + w_a x (p - x_a), as Eigen's cross product takes it.
     double dx = px - X[a3], dy = py - X[a3 + 1], dz = pz - X[a3 + 2];
@@ -248,16 +257,16 @@ SS_LANES_TARGET SS_INLINE void gather_lanes(const LawInput& in, const Rows& rows
       sz -= wbz;
       if constexpr (kRoll) inv_i += std::max(std::max(I[b3], I[b3 + 1]), I[b3 + 2]);
     }
-    vx[q] = ux;
-    vy[q] = uy;
-    vz[q] = uz;
-    me[q] = ma;
-    mo[q] = mb;
+    L.vx[q] = ux;
+    L.vy[q] = uy;
+    L.vz[q] = uz;
+    L.me[q] = ma;
+    L.mo[q] = mb;
     if constexpr (kRoll) {
-      wx[q] = sx;
-      wy[q] = sy;
-      wz[q] = sz;
-      ii[q] = inv_i;
+      L.wx[q] = sx;
+      L.wy[q] = sy;
+      L.wz[q] = sz;
+      L.ii[q] = inv_i;
     }
   }
 }
@@ -279,22 +288,25 @@ SS_LANES_TARGET void run_law_lanes(const LawInput& in, const PairParams& p, Cont
   constexpr int kRollOffset = T::history;  // history layout: tangential, then rolling
   const Rows rows(s);
   const double dt = in.dt;
-  constexpr std::size_t kBlock = 128;
+  constexpr std::size_t kBlock = kLawBlock;
   std::uint32_t list[kBlock], ended[kBlock];
-  // Lanes: normal, overlap, R*, relative velocity, m*; relative spin and the sum of 1/I with
-  // rolling; the tangential and rolling history. The force goes back into the velocity lanes, the
-  // couple into the spin lanes.
-  alignas(64) double nx[kBlock], ny[kBlock], nz[kBlock], dl[kBlock], re[kBlock];
-  alignas(64) double vx[kBlock], vy[kBlock], vz[kBlock], me[kBlock], mo[kBlock];
-  alignas(64) double wx[kBlock], wy[kBlock], wz[kBlock], ii[kBlock];
-  alignas(64) double tx[kBlock], ty[kBlock], tz[kBlock], rx[kBlock], ry[kBlock], rz[kBlock];
+  // The lanes (LawLanes). The force goes back into the velocity lanes, the couple into the spin
+  // lanes.
+  LawLanes L;
+  double* const nx = L.nx; double* const ny = L.ny; double* const nz = L.nz;
+  double* const dl = L.dl; double* const re = L.re;
+  double* const vx = L.vx; double* const vy = L.vy; double* const vz = L.vz;
+  double* const me = L.me; double* const mo = L.mo;
+  double* const wx = L.wx; double* const wy = L.wy; double* const wz = L.wz; double* const ii = L.ii;
+  double* const tx = L.tx; double* const ty = L.ty; double* const tz = L.tz;
+  double* const rx = L.rx; double* const ry = L.ry; double* const rz = L.rz;
   for (std::size_t b0 = begin; b0 < end; b0 += kBlock) {
     const std::size_t m = open_block<kRoll>(rows, b0, std::min(end, b0 + kBlock), list, ended);
     // Gather: the geometry and the bodies' state at each contact, read by index.
     if (wall_set)
-      gather_lanes<true, kRoll>(in, rows, list, m, nx, ny, nz, dl, re, vx, vy, vz, me, mo, wx, wy, wz, ii);
+      gather_lanes<true, kRoll>(in, rows, list, m, L);
     else
-      gather_lanes<false, kRoll>(in, rows, list, m, nx, ny, nz, dl, re, vx, vy, vz, me, mo, wx, wy, wz, ii);
+      gather_lanes<false, kRoll>(in, rows, list, m, L);
     for (std::size_t q = 0; q < m; ++q) {
       const double* h = rows.history(list[q]);
       if constexpr (T::history == 3) {
