@@ -204,7 +204,7 @@ struct LawLanes {
   alignas(64) double wx[kLawBlock], wy[kLawBlock], wz[kLawBlock], ii[kLawBlock];
   alignas(64) double tx[kLawBlock], ty[kLawBlock], tz[kLawBlock], rx[kLawBlock], ry[kLawBlock], rz[kLawBlock];
 };
-template <bool kWall, bool kRoll>
+template <bool kWall, bool kRoll, int kTh, int kRh>
 SS_LANES_TARGET SS_INLINE void gather_lanes(const LawInput& in, const Rows& rows, const std::uint32_t* list,
                                             std::size_t m, LawLanes& L) {
   const double* const X = reinterpret_cast<const double*>(in.body_x);
@@ -219,6 +219,20 @@ SS_LANES_TARGET SS_INLINE void gather_lanes(const LawInput& in, const Rows& rows
   const Wall* const walls = in.walls;
   for (std::size_t q = 0; q < m; ++q) {
     const std::uint32_t i = list[q];
+    // The history: tangential, then rolling.
+    if constexpr (kTh == 3 || kRh == 3) {
+      const double* h = rows.history(i);
+      if constexpr (kTh == 3) {
+        L.tx[q] = h[0];
+        L.ty[q] = h[1];
+        L.tz[q] = h[2];
+      }
+      if constexpr (kRh == 3) {
+        L.rx[q] = h[kTh];
+        L.ry[q] = h[kTh + 1];
+        L.rz[q] = h[kTh + 2];
+      }
+    }
     const ContactGeom& g = G[i];
     const double px = g.point.x(), py = g.point.y(), pz = g.point.z();
     L.nx[q] = g.normal.x();
@@ -302,24 +316,11 @@ SS_LANES_TARGET void run_law_lanes(const LawInput& in, const PairParams& p, Cont
   double* const rx = L.rx; double* const ry = L.ry; double* const rz = L.rz;
   for (std::size_t b0 = begin; b0 < end; b0 += kBlock) {
     const std::size_t m = open_block<kRoll>(rows, b0, std::min(end, b0 + kBlock), list, ended);
-    // Gather: the geometry and the bodies' state at each contact, read by index.
+    // Gather: the geometry, the bodies' state at each contact and the history, read by index.
     if (wall_set)
-      gather_lanes<true, kRoll>(in, rows, list, m, L);
+      gather_lanes<true, kRoll, T::history, R::history>(in, rows, list, m, L);
     else
-      gather_lanes<false, kRoll>(in, rows, list, m, L);
-    for (std::size_t q = 0; q < m; ++q) {
-      const double* h = rows.history(list[q]);
-      if constexpr (T::history == 3) {
-        tx[q] = h[0];
-        ty[q] = h[1];
-        tz[q] = h[2];
-      }
-      if constexpr (R::history == 3) {
-        rx[q] = h[kRollOffset];
-        ry[q] = h[kRollOffset + 1];
-        rz[q] = h[kRollOffset + 2];
-      }
-    }
+      gather_lanes<false, kRoll, T::history, R::history>(in, rows, list, m, L);
     // The arithmetic, lane by lane, in whole groups of 8: the lanes past the list repeat its last
     // contact and are not written back, so no contact takes a scalar remainder loop (7 % of the
     // law's time in the settled sphere pile went to it).
