@@ -202,14 +202,17 @@ namespace {
 // order to the sums of those of their bodies that lie in [lo, lo + span): force on A, its torque
 // about A's centre and the couple; the opposite on B. A set whose lists were not built for these
 // bodies (no rebuild since bodies were added) adds nothing.
-void scatter_rows(const ContactSet& S, const std::uint32_t* rows, std::size_t count,
-                  const std::vector<std::uint32_t>& elem_body, BodyArrays& B, bool wall_set,
-                  std::uint32_t lo, std::uint32_t span) {
-  if (S.gather_offset.size() != B.size() + 1) return;
+// (The row list, the couple and the wall set as template arguments: tested at run time, they and
+// the eleven arrays left too few registers, and the arrays' addresses were read from the stack
+// for every row.)
+template <bool kRows, bool kCouple, bool kWall>
+void scatter_rows_as(const ContactSet& S, const std::uint32_t* rows, std::size_t count,
+                     const std::vector<std::uint32_t>& elem_body, BodyArrays& B, std::uint32_t lo,
+                     std::uint32_t span) {
   const std::uint8_t* const touching = S.touching.data();
   const Vec3* const force = S.force.data();
   const ContactGeom* const geom = S.geom.data();
-  const Vec3* const couple = S.has_couple ? S.couple.data() : nullptr;
+  [[maybe_unused]] const Vec3* const couple = kCouple ? S.couple.data() : nullptr;
   const std::uint32_t* const ea = S.a.data();
   const std::uint32_t* const eb = S.b.data();
   const std::uint32_t* const body = elem_body.data();
@@ -223,7 +226,7 @@ void scatter_rows(const ContactSet& S, const std::uint32_t* rows, std::size_t co
   std::uint32_t cur = kNone;
   Vec3 fc = Vec3::Zero(), tc = Vec3::Zero();
   for (std::size_t r = 0; r < count; ++r) {
-    const std::size_t p = rows ? rows[r] : r;
+    const std::size_t p = kRows ? rows[r] : r;
     if (!touching[p]) continue;
     const Vec3& F = force[p];
     const Vec3& P = geom[p].point;
@@ -240,19 +243,19 @@ void scatter_rows(const ContactSet& S, const std::uint32_t* rows, std::size_t co
       }
       fc += F;
       tc += (P - x[ia]).cross(F);
-      if (couple) tc += couple[p];
+      if constexpr (kCouple) tc += couple[p];
     }
-    if (wall_set) continue;
+    if constexpr (kWall) continue;
     const std::uint32_t ib = body[eb[p]];
     if (ib - lo < span) {
       if (ib == cur) {  // B is the body of the run (its A outside [lo, lo + span))
         fc -= F;
         tc -= (P - x[ib]).cross(F);
-        if (couple) tc -= couple[p];
+        if constexpr (kCouple) tc -= couple[p];
       } else {
         f[ib] -= F;
         t[ib] -= (P - x[ib]).cross(F);
-        if (couple) t[ib] -= couple[p];
+        if constexpr (kCouple) t[ib] -= couple[p];
       }
     }
   }
@@ -260,6 +263,23 @@ void scatter_rows(const ContactSet& S, const std::uint32_t* rows, std::size_t co
     f[cur] = fc;
     t[cur] = tc;
   }
+}
+
+void scatter_rows(const ContactSet& S, const std::uint32_t* rows, std::size_t count,
+                  const std::vector<std::uint32_t>& elem_body, BodyArrays& B, bool wall_set,
+                  std::uint32_t lo, std::uint32_t span) {
+  if (S.gather_offset.size() != B.size() + 1) return;
+  auto run = [&](auto with_rows, auto with_couple, auto wall) {
+    scatter_rows_as<decltype(with_rows)::value, decltype(with_couple)::value, decltype(wall)::value>(
+        S, rows, count, elem_body, B, lo, span);
+  };
+  auto by_wall = [&](auto with_rows, auto with_couple) {
+    wall_set ? run(with_rows, with_couple, std::true_type{}) : run(with_rows, with_couple, std::false_type{});
+  };
+  auto by_couple = [&](auto with_rows) {
+    S.has_couple ? by_wall(with_rows, std::true_type{}) : by_wall(with_rows, std::false_type{});
+  };
+  rows ? by_couple(std::true_type{}) : by_couple(std::false_type{});
 }
 
 // One set's rows added to the sums of both bodies of each touching row, in row order.
