@@ -468,6 +468,30 @@ SS_LANES_TARGET void place_point_lanes(BodyArrays& B, ElementArrays& E, std::siz
   }
   disp2 = m;
 }
+
+// The checks of a chunk of live bodies, 8 at a time: any speed not below 1e300 or position not
+// finite sets bad, the largest speed into speed (as std::max, body by body), the speeds into
+// speed_out where asked.
+SS_LANES_TARGET void check_chunk_lanes(const BodyArrays& B, std::size_t i0, std::size_t i1,
+                                       const double* spd, double& speed, int& bad,
+                                       double* speed_out) {
+  const double* const X = B.x[0].data();
+  double s = speed;
+  int b = 0;
+#pragma omp simd reduction(max : s) reduction(| : b)
+  for (std::size_t i = i0; i < i1; ++i) {
+    const double sp = spd[i - i0];
+    const std::size_t k = 3 * i;
+    const double x0 = X[k], x1 = X[k + 1], x2 = X[k + 2];
+    // Finite as Eigen's allFinite: x - x is 0 for a finite x, NaN for an infinite or NaN one.
+    b |= static_cast<int>(!(sp < 1e300)) | static_cast<int>(!(x0 - x0 == 0.0)) |
+         static_cast<int>(!(x1 - x1 == 0.0)) | static_cast<int>(!(x2 - x2 == 0.0));
+    s = s < sp ? sp : s;
+  }
+  speed = s;
+  bad |= b;
+  if (speed_out) std::copy(spd, spd + (i1 - i0), speed_out + i0);
+}
 #endif
 
 }  // namespace
@@ -708,9 +732,12 @@ BodyStepResult step_bodies(World& w, const BodyStepOptions& o, const std::vector
       for (std::size_t i = i0; placed && i < i1; ++i)
         placed = B.elem_begin[i] == eb0 + (i - i0) && B.elem_count[i] == 1 &&
                  !keeps_rotation(B, E.local, E.kind, i);
-      if (placed)
+      if (placed) {  // every body of the chunk alive, and all placed
         ref ? place_point_lanes<true>(B, E, i0, i1, ref, ia2, disp2)
             : place_point_lanes<false>(B, E, i0, i1, ref, ia2, disp2);
+        check_chunk_lanes(B, i0, i1, spd, speed, bad, speed_out);
+        continue;
+      }
       for (std::size_t i = i0; i < i1; ++i) {
         if (!B.alive[i]) {  // as the one-at-a-time form: no speed, nothing placed or checked
           if (speed_out) speed_out[i] = 0;
@@ -720,7 +747,6 @@ BodyStepResult step_bodies(World& w, const BodyStepOptions& o, const std::vector
         if (!(sp < 1e300) || !B.x[i].allFinite()) bad = 1;
         speed = std::max(speed, sp);
         if (speed_out) speed_out[i] = sp;
-        if (placed) continue;
         place_isotropic(B, E, i);
         if (ref) {
           const std::uint32_t e0 = B.elem_begin[i], ne = B.elem_count[i];

@@ -18,6 +18,7 @@
 #include <gtest/gtest.h>
 
 #include <cstring>
+#include <limits>
 #include <random>
 #include <string>
 #include <vector>
@@ -147,6 +148,40 @@ std::string pile_name(const ::testing::TestParamInfo<int>& info) {
   static const char* const names[] = {"Mixed", "Spheres", "Clumps", "Potentials"};
   return names[info.param + 1];
 }
+// A body that went wrong is reported by both forms, in a chunk that runs in lanes (chunk 0: all
+// alive; in a pile of spheres its elements and checks are in lanes too) and in one with a dead
+// body (chunk 1): an infinite velocity, a position that is not a number, a speed of 1e301.
+TEST_P(BodyLanes, BothFormsReportABodyThatWentWrong) {
+  if (!ss::cpu_has_lanes()) GTEST_SKIP() << "this CPU has no AVX-512: the lanes never run";
+  const ss::test::OneThread one;
+  std::mt19937_64 g(12);
+  const ss::World w0 = random_world(g, GetParam());
+  ss::BodyStepOptions o;
+  o.gravity = Vec3(0, 0, -9.81);
+  std::vector<Vec3> ref = w0.elems.pos;
+  std::vector<double> ia2(ref.size(), 1e4);
+  for (const std::uint32_t body : {5u, 131u})
+    for (int how = 0; how < 3; ++how) {
+      for (const bool lanes : {true, false}) {
+        ss::World w = w0;
+        std::mt19937_64 gf(7);
+        random_forces(gf, w);
+        if (how == 0) w.bodies.v[body].y() = std::numeric_limits<double>::infinity();
+        if (how == 1) w.bodies.x[body].z() = std::numeric_limits<double>::quiet_NaN();
+        if (how == 2) w.bodies.v[body].x() = 1e301;
+        o.lanes = lanes;
+        const ss::BodyStepResult r = ss::step_bodies(w, o, &ref, &ia2);
+        EXPECT_FALSE(r.finite) << "body " << body << ", case " << how << (lanes ? ", lanes" : ", one at a time");
+      }
+      // The same world with nothing wrong passes.
+      ss::World w = w0;
+      std::mt19937_64 gf(7);
+      random_forces(gf, w);
+      o.lanes = true;
+      EXPECT_TRUE(ss::step_bodies(w, o, &ref, &ia2).finite);
+    }
+}
+
 INSTANTIATE_TEST_SUITE_P(BodyLanes, BodyLanes, ::testing::Values(-1, 0, 1, 2), pile_name);
 
 }  // namespace
