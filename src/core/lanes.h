@@ -5,6 +5,8 @@
 // same bits; each vector path has a test that compares them (tests/*/*lanes*_test.cpp).
 #pragma once
 
+#include <cstddef>
+
 #if defined(__x86_64__) && defined(__clang__)
 #define SS_LANES 1
 #define SS_LANES_TARGET __attribute__((target("avx512f,avx512dq,avx512vl"), min_vector_width(512)))
@@ -30,6 +32,17 @@ inline bool cpu_has_lanes() {
 #else
   return false;
 #endif
+}
+
+/// Pads lane arrays holding m entries to whole groups of 8: entries m up to the next
+/// multiple of 8 copy entry m - 1. A vector loop then runs groups of 8 only, and no entry takes the
+/// scalar copy of the whole loop that GCC adds for the last m mod 8; the padded lanes are
+/// computed and not written back. Returns the padded count (0 for m = 0).
+template <class... Arrays>
+[[gnu::always_inline]] inline std::size_t pad_lanes(std::size_t m, Arrays*... arrays) {
+  const std::size_t m8 = (m + 7) & ~std::size_t{7};
+  for (std::size_t q = m; q < m8; ++q) ((arrays[q] = arrays[m - 1]), ...);
+  return m8;
 }
 
 }  // namespace ss

@@ -198,6 +198,20 @@ void gather_contact_forces(World& w) {
 
 namespace {
 
+// f(std::bool_constant<b>...) for the run-time flags b...: a loop that tests a flag inside it
+// takes it as a template argument instead (docs/architecture.md, the lane-loop rules).
+template <class F>
+void with_flags(F&& f) {
+  f();
+}
+template <class F, class... Bs>
+void with_flags(F&& f, bool b, Bs... bs) {
+  if (b)
+    with_flags([&](auto... c) { f(std::true_type{}, c...); }, bs...);
+  else
+    with_flags([&](auto... c) { f(std::false_type{}, c...); }, bs...);
+}
+
 // The touching rows among `rows` (every row of the set, in order, when rows is null) added in that
 // order to the sums of those of their bodies that lie in [lo, lo + span): force on A, its torque
 // about A's centre and the couple; the opposite on B. A set whose lists were not built for these
@@ -269,17 +283,12 @@ void scatter_rows(const ContactSet& S, const std::uint32_t* rows, std::size_t co
                   const std::vector<std::uint32_t>& elem_body, BodyArrays& B, bool wall_set,
                   std::uint32_t lo, std::uint32_t span) {
   if (S.gather_offset.size() != B.size() + 1) return;
-  auto run = [&](auto with_rows, auto with_couple, auto wall) {
-    scatter_rows_as<decltype(with_rows)::value, decltype(with_couple)::value, decltype(wall)::value>(
-        S, rows, count, elem_body, B, lo, span);
-  };
-  auto by_wall = [&](auto with_rows, auto with_couple) {
-    wall_set ? run(with_rows, with_couple, std::true_type{}) : run(with_rows, with_couple, std::false_type{});
-  };
-  auto by_couple = [&](auto with_rows) {
-    S.has_couple ? by_wall(with_rows, std::true_type{}) : by_wall(with_rows, std::false_type{});
-  };
-  rows ? by_couple(std::true_type{}) : by_couple(std::false_type{});
+  with_flags(
+      [&](auto with_rows, auto with_couple, auto wall) {
+        scatter_rows_as<decltype(with_rows)::value, decltype(with_couple)::value, decltype(wall)::value>(
+            S, rows, count, elem_body, B, lo, span);
+      },
+      rows != nullptr, S.has_couple, wall_set);
 }
 
 // One set's rows added to the sums of both bodies of each touching row, in row order.
@@ -469,28 +478,40 @@ SS_LANES_TARGET void place_point_lanes(BodyArrays& B, ElementArrays& E, std::siz
   disp2 = m;
 }
 
-// The checks of a chunk of live bodies, 8 at a time: any speed not below 1e300 or position not
-// finite sets bad, the largest speed into speed (as std::max, body by body), the speeds into
-// speed_out where asked.
+// The checks of a chunk's live bodies after they moved, 8 at a time, as the one-at-a-time form
+// makes them: a speed not below 1e300 or a position not finite sets bad, the largest speed goes
+// into speed (as std::max, body by body), and the speeds into speed_out where asked (0 for a dead
+// body, which is not checked).
+template <bool kDead>
 SS_LANES_TARGET void check_chunk_lanes(const BodyArrays& B, std::size_t i0, std::size_t i1,
                                        const double* spd, double& speed, int& bad,
                                        double* speed_out) {
   const double* const X = B.x[0].data();
-  double s = speed;
-  int b = 0;
-#pragma omp simd reduction(max : s) reduction(| : b)
+  const std::uint8_t* const alive = B.alive.data();
+  // Alive as doubles first, and the flag of a wrong body a double too: bytes or ints among the
+  // doubles keep GCC 12 from vectorising the checks. A dead body counts as speed 0 (below every
+  // speed) and as right.
+  alignas(64) double lv[kBodyChunk];
+  if constexpr (kDead)
+    for (std::size_t i = i0; i < i1; ++i) lv[i - i0] = alive[i] ? 1.0 : 0.0;
+  double s = speed, wrong = 0;
+#pragma omp simd reduction(max : s, wrong)
   for (std::size_t i = i0; i < i1; ++i) {
+    const bool live = !kDead || lv[i - i0] > 0;
     const double sp = spd[i - i0];
     const std::size_t k = 3 * i;
     const double x0 = X[k], x1 = X[k + 1], x2 = X[k + 2];
     // Finite as Eigen's allFinite: x - x is 0 for a finite x, NaN for an infinite or NaN one.
-    b |= static_cast<int>(!(sp < 1e300)) | static_cast<int>(!(x0 - x0 == 0.0)) |
-         static_cast<int>(!(x1 - x1 == 0.0)) | static_cast<int>(!(x2 - x2 == 0.0));
-    s = s < sp ? sp : s;
+    const bool right = (sp < 1e300) & (x0 - x0 == 0.0) & (x1 - x1 == 0.0) & (x2 - x2 == 0.0);
+    const double w = live && !right ? 1.0 : 0.0;
+    wrong = wrong < w ? w : wrong;
+    const double sl = live ? sp : 0.0;
+    s = s < sl ? sl : s;
   }
   speed = s;
-  bad |= b;
-  if (speed_out) std::copy(spd, spd + (i1 - i0), speed_out + i0);
+  if (wrong > 0) bad = 1;
+  if (speed_out)
+    for (std::size_t i = i0; i < i1; ++i) speed_out[i] = !kDead || alive[i] ? spd[i - i0] : 0.0;
 }
 #endif
 
@@ -695,11 +716,16 @@ BodyStepResult step_bodies(World& w, const BodyStepOptions& o, const std::vector
 #if SS_LANES
     // A chunk whose live bodies are all awake and isotropic (a pile of spheres or clumps, and
     // the bodies that sank from it) runs its translation and orientation 8 bodies at a time.
-    bool plain = lanes;
+    // In the same pass: whether they are all point spheres whose elements lie in a row, as in a
+    // pile of single spheres (their elements are then placed in lanes too).
+    bool plain = lanes, points = true;
     std::size_t dead = 0;
+    const std::uint32_t eb0 = B.elem_begin[i0];
     for (std::size_t i = i0; plain && i < i1; ++i) {
       dead += !B.alive[i];
       plain = !B.alive[i] || (B.isotropic[i] && !(asleep && asleep[i]));
+      points = points && B.elem_begin[i] == eb0 + (i - i0) && B.elem_count[i] == 1 &&
+               !keeps_rotation(B, E.local, E.kind, i);
     }
     // Dead lanes cost as much as live ones: a chunk mostly dead is cheaper one body at a time.
     if (plain && 2 * dead > i1 - i0) plain = false;
@@ -707,46 +733,24 @@ BodyStepResult step_bodies(World& w, const BodyStepOptions& o, const std::vector
       alignas(64) double lever[kBodyChunk], spd[kBodyChunk];
       for (std::size_t i = i0; i < i1; ++i) lever[i - i0] = tmpl[B.tmpl[i]].lever_arm;
       // The dead-body test only where there are dead bodies: in every lane it costs 1 to 3 %.
-      auto run = [&](auto dead_bodies, auto with_gravity, auto with_damping) {
-        constexpr bool kDead = decltype(dead_bodies)::value;
-        translate_lanes<kDead, decltype(with_gravity)::value, decltype(with_damping)::value>(
-            B, i0, i1, dt, o.gravity, o.global_damping);
-        rotation_lanes(B, i0, i1, dt, rot);
-        orient_lanes<kDead>(B, i0, i1, rot, lever, spd);
-      };
-      auto with = [&](auto dead_bodies) {
-        if (gravity)
-          damping ? run(dead_bodies, std::true_type{}, std::true_type{})
-                  : run(dead_bodies, std::true_type{}, std::false_type{});
-        else
-          damping ? run(dead_bodies, std::false_type{}, std::true_type{})
-                  : run(dead_bodies, std::false_type{}, std::false_type{});
-      };
-      if (dead == 0)
-        with(std::false_type{});
-      else
-        with(std::true_type{});
-      // The elements too, in a chunk of live point spheres (a pile of single spheres).
-      bool placed = dead == 0;
-      const std::uint32_t eb0 = B.elem_begin[i0];
-      for (std::size_t i = i0; placed && i < i1; ++i)
-        placed = B.elem_begin[i] == eb0 + (i - i0) && B.elem_count[i] == 1 &&
-                 !keeps_rotation(B, E.local, E.kind, i);
-      if (placed) {  // every body of the chunk alive, and all placed
+      with_flags(
+          [&](auto dead_bodies, auto with_gravity, auto with_damping) {
+            constexpr bool kDead = decltype(dead_bodies)::value;
+            translate_lanes<kDead, decltype(with_gravity)::value, decltype(with_damping)::value>(
+                B, i0, i1, dt, o.gravity, o.global_damping);
+            rotation_lanes(B, i0, i1, dt, rot);
+            orient_lanes<kDead>(B, i0, i1, rot, lever, spd);
+            check_chunk_lanes<kDead>(B, i0, i1, spd, speed, bad, speed_out);
+          },
+          dead > 0, gravity, damping);
+      // The elements: in lanes in a chunk of live point spheres, else one body at a time.
+      if (dead == 0 && points) {
         ref ? place_point_lanes<true>(B, E, i0, i1, ref, ia2, disp2)
             : place_point_lanes<false>(B, E, i0, i1, ref, ia2, disp2);
-        check_chunk_lanes(B, i0, i1, spd, speed, bad, speed_out);
         continue;
       }
       for (std::size_t i = i0; i < i1; ++i) {
-        if (!B.alive[i]) {  // as the one-at-a-time form: no speed, nothing placed or checked
-          if (speed_out) speed_out[i] = 0;
-          continue;
-        }
-        const double sp = spd[i - i0];
-        if (!(sp < 1e300) || !B.x[i].allFinite()) bad = 1;
-        speed = std::max(speed, sp);
-        if (speed_out) speed_out[i] = sp;
+        if (!B.alive[i]) continue;  // as the one-at-a-time form: nothing placed or measured
         place_isotropic(B, E, i);
         if (ref) {
           const std::uint32_t e0 = B.elem_begin[i], ne = B.elem_count[i];

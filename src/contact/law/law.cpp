@@ -321,19 +321,12 @@ SS_LANES_TARGET void run_law_lanes(const LawInput& in, const PairParams& p, Cont
       gather_lanes<true, kRoll, T::history, R::history>(in, rows, list, m, L);
     else
       gather_lanes<false, kRoll, T::history, R::history>(in, rows, list, m, L);
-    // The arithmetic, lane by lane, in whole groups of 8: the lanes past the list repeat its last
-    // contact and are not written back, so no contact takes a scalar remainder loop (7 % of the
-    // law's time in the settled sphere pile went to it).
-    const std::size_t m8 = (m + 7) & ~std::size_t{7};
-    for (std::size_t q = m; q < m8; ++q) {
-      for (double* a : {nx, ny, nz, dl, re, vx, vy, vz, me, mo}) a[q] = a[m - 1];
-      if constexpr (kRoll)
-        for (double* a : {wx, wy, wz, ii}) a[q] = a[m - 1];
-      if constexpr (T::history == 3)
-        for (double* a : {tx, ty, tz}) a[q] = a[m - 1];
-      if constexpr (R::history == 3)
-        for (double* a : {rx, ry, rz}) a[q] = a[m - 1];
-    }
+    // The arithmetic, lane by lane, in whole groups of 8 (pad_lanes): no contact takes a scalar
+    // remainder loop (7 % of the law's time in the settled sphere pile went to it).
+    const std::size_t m8 = pad_lanes(m, nx, ny, nz, dl, re, vx, vy, vz, me, mo);
+    if constexpr (kRoll) pad_lanes(m, wx, wy, wz, ii);
+    if constexpr (T::history == 3) pad_lanes(m, tx, ty, tz);
+    if constexpr (R::history == 3) pad_lanes(m, rx, ry, rz);
     for (std::size_t q0 = 0; q0 < m8; q0 += 8)
 #pragma omp simd
     for (int j = 0; j < 8; ++j) {

@@ -94,11 +94,8 @@ SS_LANES_TARGET void batch_sphere_sphere_lanes(const NarrowInput& in, ContactSet
       ra[q] = r.rad[r.A[i]];
       rb[q] = r.rad[r.B[i]];
     }
-    // In whole groups of 8 (as the law's lanes): the lanes past the list repeat its last pair and
-    // are not written back, so no pair takes a scalar remainder loop.
-    const std::size_t m8 = (m + 7) & ~std::size_t{7};
-    for (std::size_t q = m; q < m8; ++q)
-      for (double* a : {dx, dy, dz, bx, by, bz, ra, rb}) a[q] = a[m - 1];
+    // In whole groups of 8 (pad_lanes): no pair takes a scalar remainder loop.
+    const std::size_t m8 = pad_lanes(m, dx, dy, dz, bx, by, bz, ra, rb);
     for (std::size_t q0 = 0; q0 < m8; q0 += 8)
 #pragma omp simd
     for (int j = 0; j < 8; ++j) {
