@@ -2,11 +2,19 @@
 
 #include "contact/mesh_query.h"
 #include "core/chol3.h"
+#include "core/lanes.h"
+
+#if SS_LANES
+#include <immintrin.h>
+#endif
 
 #include <Eigen/Cholesky>
 
 #include <algorithm>
 #include <cmath>
+#include <cstring>
+#include <limits>
+#include <utility>
 
 namespace ss::pairs {
 
@@ -447,26 +455,38 @@ bool feature_pair_contact(const WorldPotential& A, const WorldPotential& B, Cont
 
 }  // namespace
 
-bool potential_pair(const WorldPotential& A, const WorldPotential& B, ContactGeom& g,
-                    PairWarm& warm, PotentialStats& st) {
+namespace {
+
+/// potential_pair up to its iterative solve: true (and `done` the pair's result) when the
+/// bounding spheres or the features of two k = 0 bodies settle it; false when the KKT Newton is
+/// to run from `in.x` and `w` (set here, with L and the cold start).
+bool pair_prologue(const WorldPotential& A, const WorldPotential& B, ContactGeom& g, PairWarm& warm,
+                   PotentialStats& st, bool& done, double& L, Vec3& cold_x, Inner& in, double& w) {
   const Vec3 dc = A.centre - B.centre;
   const double rs = A.bound + B.bound;
   if (dc.squaredNorm() >= rs * rs) {  // bounding spheres apart
     warm.w = 0;
-    return false;
+    done = false;
+    return true;
   }
   if (A.nv > 0 && B.nv > 0) {  // two rounded polytopes (k = 0): features, no iteration
     ++st.solves;
     warm.w = 0;
-    return feature_pair_contact(A, B, g);
+    done = feature_pair_contact(A, B, g);
+    return true;
   }
   ++st.solves;
-  const double L = std::max(A.bound, B.bound);
-  const Vec3 cold_x = B.centre + dc * (B.bound / rs);
-  Inner in;
-  double w = warm.w > 0 ? warm.w : 0.5;
+  L = std::max(A.bound, B.bound);
+  cold_x = B.centre + dc * (B.bound / rs);
+  w = warm.w > 0 ? warm.w : 0.5;
   in.x = warm.w > 0 ? warm.x : cold_x;
-  Solve s = kkt_newton(A, B, L, in, w, st.iterations);
+  return false;
+}
+
+/// potential_pair after the KKT Newton gave `s` (with `in` and `w`): the nested solves where it
+/// failed, the warm start kept, and the contact's normal, overlap and point.
+bool pair_finish(const WorldPotential& A, const WorldPotential& B, ContactGeom& g, PairWarm& warm,
+                 PotentialStats& st, double L, const Vec3& cold_x, Solve s, Inner& in, double w) {
   if (s != Solve::kFailed) {
     ++st.fast;
   } else if (warm.w > 0) {
@@ -496,7 +516,7 @@ bool potential_pair(const WorldPotential& A, const WorldPotential& B, ContactGeo
   else if (na > gtiny)
     n = -in.gA;
   else
-    n = dc;
+    n = A.centre - B.centre;
   if (!(n.norm() > 0)) n = Vec3::UnitZ();
   n.normalize();
   const double sB = potential_line_root(B, x, n);
@@ -506,6 +526,322 @@ bool potential_pair(const WorldPotential& A, const WorldPotential& B, ContactGeo
   g.point = x + n * (0.5 * (sB - sA));
   g.r_eff = A.curv * B.curv / (A.curv + B.curv);
   return g.overlap > 0;
+}
+
+}  // namespace
+
+bool potential_pair(const WorldPotential& A, const WorldPotential& B, ContactGeom& g,
+                    PairWarm& warm, PotentialStats& st) {
+  bool done = false;
+  double L = 0, w = 0;
+  Vec3 cold_x;
+  Inner in;
+  if (pair_prologue(A, B, g, warm, st, done, L, cold_x, in, w)) return done;
+  const Solve s = kkt_newton(A, B, L, in, w, st.iterations);
+  return pair_finish(A, B, g, warm, st, L, cold_x, s, in, w);
+}
+
+#if SS_LANES
+namespace {
+
+// kkt_newton for up to 8 pairs at once, one per lane of AVX-512 registers: every operation of the
+// one-pair form on plain doubles, in the same order, with no branch (both sides of a test computed
+// and one kept), so each lane ends on the one-pair form's bits (no fused multiply-add: the project
+// builds with -ffp-contract=off; tests/contact/potential_lanes_test.cpp compares both). A plane
+// that does not hold the point adds an exact +0 to the sums instead of nothing, which leaves them
+// as they are (they start at +0 and never become -0). The bodies' planes are padded to NP with
+// planes no point is outside of (n = 0, d = 1).
+template <int NP>
+struct KktLanes {
+  alignas(64) double anx[NP][8], any[NP][8], anz[NP][8], ad[NP][8];
+  alignas(64) double bnx[NP][8], bny[NP][8], bnz[NP][8], bd[NP][8];
+  alignas(64) double ak[8], ar[8], aR[8], aox[8], aoy[8], aoz[8];
+  alignas(64) double bk[8], br[8], bR[8], box[8], boy[8], boz[8];
+  alignas(64) double L[8], tstep[8], tweight[8];
+  // The iterate, and the values and gradients kkt_newton's `in` holds after the lane's last
+  // iteration.
+  alignas(64) double x[8], y[8], z[8], w[8];
+  alignas(64) double fa[8], fb[8], gax[8], gay[8], gaz[8], gbx[8], gby[8], gbz[8];
+  // 1 while the lane iterates; what its last iteration found: 0 go on, 1 apart, 2 failed (the
+  // nested solve takes over), 3 converged. Doubles, not bytes: GCC 12 leaves a lane loop with
+  // bytes among its doubles scalar.
+  alignas(64) double run[8], code[8];
+};
+
+// 8 doubles in one AVX-512 register, and a mask of 8 (-1 where true), as GCC's vector extensions:
+// each operation is the lanes' IEEE operation, so no auto-vectoriser decides whether the lanes run
+// (GCC 12 left this loop scalar, its tests being too many branches to convert).
+typedef double V8 __attribute__((vector_size(64)));
+typedef long long M8 __attribute__((vector_size(64)));
+
+SS_LANES_TARGET [[gnu::always_inline]] inline V8 ld(const double* p) {
+  V8 v;
+  std::memcpy(&v, p, sizeof v);
+  return v;
+}
+SS_LANES_TARGET [[gnu::always_inline]] inline void st8(double* p, V8 v) { std::memcpy(p, &v, sizeof v); }
+SS_LANES_TARGET [[gnu::always_inline]] inline V8 splat(double x) { return V8{} + x; }
+SS_LANES_TARGET [[gnu::always_inline]] inline V8 sel(M8 m, V8 a, V8 b) { return m ? a : b; }
+SS_LANES_TARGET [[gnu::always_inline]] inline V8 vsqrt(V8 x) {
+#if defined(__clang__)
+  return reinterpret_cast<V8>(_mm512_sqrt_pd(reinterpret_cast<__m512d>(x)));
+#else
+  // _mm512_sqrt_pd through its builtin: GCC 12's header warns of its undefined pass-through.
+  return __builtin_ia32_sqrtpd512_mask(x, x, static_cast<unsigned char>(0xff), _MM_FROUND_CUR_DIRECTION);
+#endif
+}
+// |x| <= the largest double: x is finite.
+SS_LANES_TARGET [[gnu::always_inline]] inline M8 finite8(V8 x) {
+  constexpr double kBig = std::numeric_limits<double>::max();
+  return (x <= kBig) & (x >= -kBig);
+}
+SS_LANES_TARGET [[gnu::always_inline]] inline bool any8(M8 m) {
+  bool r = false;
+  for (int j = 0; j < 8; ++j) r |= m[j] != 0;
+  return r;
+}
+
+// potential_eval in 8 lanes (the side's planes): the value, the gradient and, with kH, the
+// Hessian's lower triangle (00, 10, 20, 11, 21, 22).
+template <int NP, bool kH>
+SS_LANES_TARGET [[gnu::always_inline]] inline V8 eval8(
+    const double (&nx)[NP][8], const double (&ny)[NP][8], const double (&nz)[NP][8],
+    const double (&d)[NP][8], V8 k, V8 r, V8 R, V8 ox, V8 oy, V8 oz, V8 x, V8 y, V8 z, V8& gx,
+    V8& gy, V8& gz, V8* H) {
+  const V8 zero{};
+  V8 s{}, px{}, py{}, pz{};
+  V8 h00{}, h10{}, h20{}, h11{}, h21{}, h22{};
+  for (int i = 0; i < NP; ++i) {
+    const V8 cx = ld(nx[i]), cy = ld(ny[i]), cz = ld(nz[i]);
+    const V8 a = ((cx * x + cy * y) + cz * z) - ld(d[i]);
+    const M8 on = a > 0.0;
+    s += sel(on, a * a, zero);
+    px += sel(on, a * cx, zero);
+    py += sel(on, a * cy, zero);
+    pz += sel(on, a * cz, zero);
+    if constexpr (kH) {
+      h00 += sel(on, cx * cx, zero);
+      h10 += sel(on, cy * cx, zero);
+      h20 += sel(on, cz * cx, zero);
+      h11 += sel(on, cy * cy, zero);
+      h21 += sel(on, cz * cy, zero);
+      h22 += sel(on, cz * cz, zero);
+    }
+  }
+  const V8 dx = x - ox, dy = y - oy, dz = z - oz;
+  const V8 k1 = 1.0 - k;
+  gx = 2.0 * (k1 * px + k * dx);
+  gy = 2.0 * (k1 * py + k * dy);
+  gz = 2.0 * (k1 * pz + k * dz);
+  if constexpr (kH) {
+    H[0] = 2.0 * (k1 * h00 + k * 1.0);
+    H[1] = 2.0 * (k1 * h10 + k * 0.0);
+    H[2] = 2.0 * (k1 * h20 + k * 0.0);
+    H[3] = 2.0 * (k1 * h11 + k * 1.0);
+    H[4] = 2.0 * (k1 * h21 + k * 0.0);
+    H[5] = 2.0 * (k1 * h22 + k * 1.0);
+  }
+  return k1 * (s - r * r) + k * (((dx * dx + dy * dy) + dz * dz) - R * R);
+}
+
+template <int NP>
+SS_LANES_TARGET void kkt_lanes(KktLanes<NP>& K, std::uint64_t& iters) {
+  const V8 ak = ld(K.ak), ar = ld(K.ar), aR = ld(K.aR), aox = ld(K.aox), aoy = ld(K.aoy), aoz = ld(K.aoz);
+  const V8 bk = ld(K.bk), br = ld(K.br), bR = ld(K.bR), box = ld(K.box), boy = ld(K.boy), boz = ld(K.boz);
+  const V8 L = ld(K.L), tstep = ld(K.tstep), tweight = ld(K.tweight);
+  V8 X = ld(K.x), Y = ld(K.y), Z = ld(K.z), W = ld(K.w);
+  V8 FA = ld(K.fa), FB = ld(K.fb), GAX = ld(K.gax), GAY = ld(K.gay), GAZ = ld(K.gaz);
+  V8 GBX = ld(K.gbx), GBY = ld(K.gby), GBZ = ld(K.gbz);
+  V8 code = ld(K.code);
+  M8 run = ld(K.run) > 0.0;
+  for (int it = 0; it < 12; ++it) {
+    int running = 0;
+    for (int j = 0; j < 8; ++j) running += run[j] != 0;
+    if (running == 0) break;
+    iters += static_cast<std::uint64_t>(running);
+    V8 gax, gay, gaz, gbx, gby, gbz, HA[6], HB[6];
+    const V8 fa = eval8<NP, true>(K.anx, K.any, K.anz, K.ad, ak, ar, aR, aox, aoy, aoz, X, Y, Z, gax, gay, gaz, HA);
+    const V8 fb = eval8<NP, true>(K.bnx, K.bny, K.bnz, K.bd, bk, br, bR, box, boy, boz, X, Y, Z, gbx, gby, gbz, HB);
+    const V8 w1 = 1.0 - W;
+    V8 H[6];
+    for (int e = 0; e < 6; ++e) H[e] = w1 * HA[e] + W * HB[e];
+    const V8 F1x = w1 * gax + W * gbx, F1y = w1 * gay + W * gby, F1z = w1 * gaz + W * gbz;
+    const V8 F2 = fb - fa;
+    const V8 m = 2.0 * ((1.0 - W) * ak + W * bk);
+    const V8 lower = w1 * fa + W * fb - ((F1x * F1x + F1y * F1y) + F1z * F1z) / (2.0 * m);
+    const M8 apart = (m > 0.0) & (lower > 1e-12 * L * L);
+    const V8 ux = gbx - gax, uy = gby - gay, uz = gbz - gaz;
+    // Chol3, every pivot computed (a lane whose pivot fails keeps none of it).
+    const V8 x0 = H[0];
+    const V8 l00 = vsqrt(x0), l10 = H[1] / l00, l20 = H[2] / l00;
+    const V8 x1 = H[3] - l10 * l10;
+    const V8 l11 = vsqrt(x1), l21 = (H[4] - l20 * l10) / l11;
+    const V8 x2 = H[5] - (l20 * l20 + l21 * l21);
+    const V8 l22 = vsqrt(x2);
+    const M8 ok = ~(x0 <= 0.0) & ~(x1 <= 0.0) & ~(x2 <= 0.0);
+    auto solve = [&](V8 bx, V8 by, V8 bz, V8& ox, V8& oy, V8& oz) {
+      const V8 y0 = bx / l00;
+      const V8 y1 = (by - l10 * y0) / l11;
+      const V8 y2 = (bz - (l20 * y0 + l21 * y1)) / l22;
+      oz = y2 / l22;
+      oy = (y1 - l21 * oz) / l11;
+      ox = (y0 - (l10 * oy + l20 * oz)) / l00;
+    };
+    V8 hFx, hFy, hFz, hux, huy, huz;
+    solve(F1x, F1y, F1z, hFx, hFy, hFz);
+    solve(ux, uy, uz, hux, huy, huz);
+    const V8 s = (ux * hux + uy * huy) + uz * huz;
+    const M8 s_ok = (s > 0.0) & finite8(s);
+    const V8 dw = (F2 - ((ux * hFx + uy * hFy) + uz * hFz)) / s;
+    const V8 px = -(hFx + hux * dw), py = -(hFy + huy * dw), pz = -(hFz + huz * dw);
+    const V8 wn = W + dw;
+    const M8 w_ok = (wn > 0.0) & (wn < 1.0) & finite8(px) & finite8(py) & finite8(pz);
+    const M8 conv = (vsqrt((px * px + py * py) + pz * pz) <= tstep * L) & ((dw <= tweight) & (dw >= -tweight));
+    const M8 good = ok & s_ok & w_ok;
+    const V8 c = sel(apart, splat(1.0), sel(good, sel(conv, splat(3.0), splat(0.0)), splat(2.0)));
+    const M8 step = run & ~apart & good;
+    FA = sel(run, fa, FA);
+    FB = sel(run, fb, FB);
+    GAX = sel(run, gax, GAX);
+    GAY = sel(run, gay, GAY);
+    GAZ = sel(run, gaz, GAZ);
+    GBX = sel(run, gbx, GBX);
+    GBY = sel(run, gby, GBY);
+    GBZ = sel(run, gbz, GBZ);
+    X = sel(step, X + px, X);
+    Y = sel(step, Y + py, Y);
+    Z = sel(step, Z + pz, Z);
+    W = sel(step, wn, W);
+    code = sel(run, c, code);
+    const M8 fin = step & conv;
+    if (any8(fin)) {
+      // Values and gradients at the final point, as kkt_newton (no Hessian).
+      V8 ga2x, ga2y, ga2z, gb2x, gb2y, gb2z;
+      const V8 fa2 = eval8<NP, false>(K.anx, K.any, K.anz, K.ad, ak, ar, aR, aox, aoy, aoz, X, Y, Z, ga2x, ga2y, ga2z, nullptr);
+      const V8 fb2 = eval8<NP, false>(K.bnx, K.bny, K.bnz, K.bd, bk, br, bR, box, boy, boz, X, Y, Z, gb2x, gb2y, gb2z, nullptr);
+      FA = sel(fin, fa2, FA);
+      FB = sel(fin, fb2, FB);
+      GAX = sel(fin, ga2x, GAX);
+      GAY = sel(fin, ga2y, GAY);
+      GAZ = sel(fin, ga2z, GAZ);
+      GBX = sel(fin, gb2x, GBX);
+      GBY = sel(fin, gb2y, GBY);
+      GBZ = sel(fin, gb2z, GBZ);
+    }
+    run = run & (c == 0.0);
+  }
+  // Lanes still iterating after 12 iterations: failed, as kkt_newton.
+  code = sel(run, splat(2.0), code);
+  st8(K.x, X); st8(K.y, Y); st8(K.z, Z); st8(K.w, W);
+  st8(K.fa, FA); st8(K.fb, FB);
+  st8(K.gax, GAX); st8(K.gay, GAY); st8(K.gaz, GAZ);
+  st8(K.gbx, GBX); st8(K.gby, GBY); st8(K.gbz, GBZ);
+  st8(K.code, code);
+}
+
+// One side's planes and blend into lane j.
+template <int NP>
+void put_side(const WorldPotential& P, int j, double (&nx)[NP][8], double (&ny)[NP][8],
+              double (&nz)[NP][8], double (&d)[NP][8], double* k, double* r, double* R, double* ox,
+              double* oy, double* oz) {
+  for (int i = 0; i < NP; ++i) {
+    const bool real = i < P.n;
+    nx[i][j] = real ? P.nrm[i].x() : 0.0;
+    ny[i][j] = real ? P.nrm[i].y() : 0.0;
+    nz[i][j] = real ? P.nrm[i].z() : 0.0;
+    d[i][j] = real ? P.d[i] : 1.0;
+  }
+  k[j] = P.k;
+  r[j] = P.r;
+  R[j] = P.R;
+  ox[j] = P.o.x();
+  oy[j] = P.o.y();
+  oz[j] = P.o.z();
+}
+
+// The pairs idx[0..nl) of (A, B) through kkt_lanes; their results into in, w and s.
+template <int NP>
+void kkt_group(const WorldPotential* const A[], const WorldPotential* const B[], const int* idx,
+               int nl, const double* L, Inner* in, double* w, Solve* s, std::uint64_t& iters) {
+  KktLanes<NP> K;
+  for (int j = 0; j < 8; ++j) {
+    const int q = idx[j < nl ? j : 0];  // lanes past nl copy the first pair, and do not run
+    put_side<NP>(*A[q], j, K.anx, K.any, K.anz, K.ad, K.ak, K.ar, K.aR, K.aox, K.aoy, K.aoz);
+    put_side<NP>(*B[q], j, K.bnx, K.bny, K.bnz, K.bd, K.bk, K.br, K.bR, K.box, K.boy, K.boz);
+    const SolveTol tol = solve_tol(A[q]->tol, B[q]->tol);
+    K.L[j] = L[q];
+    K.tstep[j] = tol.step;
+    K.tweight[j] = tol.weight;
+    K.x[j] = in[q].x.x();
+    K.y[j] = in[q].x.y();
+    K.z[j] = in[q].x.z();
+    K.w[j] = w[q];
+    K.fa[j] = K.fb[j] = K.gax[j] = K.gay[j] = K.gaz[j] = K.gbx[j] = K.gby[j] = K.gbz[j] = 0.0;
+    K.run[j] = j < nl ? 1.0 : 0.0;
+    K.code[j] = 0.0;
+  }
+  kkt_lanes<NP>(K, iters);
+  for (int j = 0; j < nl; ++j) {
+    const int q = idx[j];
+    Inner& r = in[q];
+    r.x = Vec3(K.x[j], K.y[j], K.z[j]);
+    r.fA = K.fa[j];
+    r.fB = K.fb[j];
+    r.gA = Vec3(K.gax[j], K.gay[j], K.gaz[j]);
+    r.gB = Vec3(K.gbx[j], K.gby[j], K.gbz[j]);
+    w[q] = K.w[j];
+    const double c = K.code[j];
+    s[q] = c == 1.0   ? Solve::kApart
+           : c == 2.0 ? Solve::kFailed
+                      : (std::max(r.fA, r.fB) < 0 ? Solve::kOverlap : Solve::kApart);
+  }
+}
+
+}  // namespace
+#endif  // SS_LANES
+
+void potential_pairs(const WorldPotential* const A[], const WorldPotential* const B[], int m,
+                     ContactGeom* const g[], PairWarm warm[], bool touching[], PotentialStats& st,
+                     bool lanes) {
+#if SS_LANES
+  if (lanes && m > 1 && cpu_has_lanes()) {
+    double L[kPairLanes];
+    Vec3 cold[kPairLanes];
+    Inner in[kPairLanes];
+    double w[kPairLanes];
+    Solve s[kPairLanes];
+    int idx[kPairLanes];
+    int nl = 0, np = 0;
+    for (int j = 0; j < m; ++j) {
+      bool done = false;
+      if (pair_prologue(*A[j], *B[j], *g[j], warm[j], st, done, L[j], cold[j], in[j], w[j])) {
+        touching[j] = done;
+        continue;
+      }
+      idx[nl++] = j;
+      np = std::max({np, A[j]->n, B[j]->n});
+    }
+    if (nl == 1) {
+      const int j = idx[0];
+      s[j] = kkt_newton(*A[j], *B[j], L[j], in[j], w[j], st.iterations);
+    } else if (nl > 1) {
+      if (np <= 4)
+        kkt_group<4>(A, B, idx, nl, L, in, w, s, st.iterations);
+      else if (np <= 8)
+        kkt_group<8>(A, B, idx, nl, L, in, w, s, st.iterations);
+      else if (np <= 16)
+        kkt_group<16>(A, B, idx, nl, L, in, w, s, st.iterations);
+      else
+        kkt_group<kMaxPotentialPlanes>(A, B, idx, nl, L, in, w, s, st.iterations);
+    }
+    for (int q = 0; q < nl; ++q) {
+      const int j = idx[q];
+      touching[j] = pair_finish(*A[j], *B[j], *g[j], warm[j], st, L[j], cold[j], s[j], in[j], w[j]);
+    }
+    return;
+  }
+#endif
+  for (int j = 0; j < m; ++j) touching[j] = potential_pair(*A[j], *B[j], *g[j], warm[j], st);
 }
 
 namespace {

@@ -96,6 +96,15 @@ struct PairWarm {
 bool potential_pair(const WorldPotential& A, const WorldPotential& B, ContactGeom& g,
                     PairWarm& warm, PotentialStats& st);
 
+/// The most pairs potential_pairs takes at once.
+constexpr int kPairLanes = 8;
+/// potential_pair of the m <= kPairLanes pairs (A[j], B[j]) in turn, with the same results, warm
+/// starts and counts to the bit; with `lanes` and a CPU with AVX-512 their warm-started KKT Newton
+/// solves run together, one pair per lane (core/lanes.h).
+void potential_pairs(const WorldPotential* const A[], const WorldPotential* const B[], int m,
+                     ContactGeom* const g[], PairWarm warm[], bool touching[], PotentialStats& st,
+                     bool lanes = true);
+
 /// Warm start of a wall solve (world points): q* on the wall (valid), and the deepest point p of
 /// the particle with its multiplier mu (valid when mu > 0).
 struct WallWarm {

@@ -44,9 +44,37 @@ template <bool kSphereA>
 void batch_pair(const NarrowInput& in, ContactSet& s, std::size_t begin, std::size_t end) {
   const auto ks = static_cast<std::size_t>(s.kernel_stride);
   pairs::PotentialStats total;
-  // Candidates come grouped by a (the broad phase's order): A is posed once per run of rows.
-  pairs::WorldPotential A, B;
+  // The candidates whose bounding spheres overlap are solved pairs::kPairLanes at a time
+  // (pairs::potential_pairs: their KKT Newton in vector lanes). Candidates come grouped by a (the
+  // broad phase's order): A is posed once per run of rows in a group.
+  constexpr int kG = pairs::kPairLanes;
+  pairs::WorldPotential As[kG], Bs[kG];
+  const pairs::WorldPotential* Ap[kG];
+  const pairs::WorldPotential* Bp[kG];
+  ContactGeom* gp[kG];
+  pairs::PairWarm warm[kG];
+  bool touch[kG];
+  std::size_t row[kG];
+  int m = 0, na = 0;
   std::uint32_t posed_a = ~0u;
+  auto flush = [&] {
+    pairs::potential_pairs(Ap, Bp, m, gp, warm, touch, total);
+    for (int j = 0; j < m; ++j) {
+      const std::size_t i = row[j];
+      s.touching[i] = touch[j];
+      if (ks >= 4) {
+        const std::uint32_t body_b = in.elem_body[s.b[i]];
+        const Vec3 loc = in.body_R[body_b].transpose() * (warm[j].x - in.body_x[body_b]);
+        double* st = &s.kernel_state[i * ks];
+        st[0] = loc.x();
+        st[1] = loc.y();
+        st[2] = loc.z();
+        st[3] = warm[j].w;
+      }
+    }
+    m = na = 0;
+    posed_a = ~0u;
+  };
   for (std::size_t i = begin; i < end; ++i) {
     const std::uint32_t a = s.a[i], b = s.b[i];
     const std::uint32_t body_b = in.elem_body[b];
@@ -59,31 +87,26 @@ void batch_pair(const NarrowInput& in, ContactSet& s, std::size_t begin, std::si
     }
     if (a != posed_a) {
       if (kSphereA)
-        pairs::pose_sphere_potential(in.elem_pos[a], in.elem_radius[a], A);
+        pairs::pose_sphere_potential(in.elem_pos[a], in.elem_radius[a], As[na]);
       else
-        pose_element(in, a, A);
+        pose_element(in, a, As[na]);
+      ++na;
       posed_a = a;
     }
-    pose_element(in, b, B);
-    const Mat3& Rb = in.body_R[body_b];
-    const Vec3 xb = in.body_x[body_b];
-    pairs::PairWarm warm;
-    double* st = ks >= 4 ? &s.kernel_state[i * ks] : nullptr;
+    pose_element(in, b, Bs[m]);
+    warm[m] = pairs::PairWarm{};
+    const double* st = ks >= 4 ? &s.kernel_state[i * ks] : nullptr;
     if (st && st[3] > 0) {
-      warm.x = xb + Rb * Vec3(st[0], st[1], st[2]);
-      warm.w = st[3];
+      warm[m].x = in.body_x[body_b] + in.body_R[body_b] * Vec3(st[0], st[1], st[2]);
+      warm[m].w = st[3];
     }
-    pairs::PotentialStats ps;
-    s.touching[i] = pairs::potential_pair(A, B, s.geom[i], warm, ps);
-    if (st) {
-      const Vec3 loc = Rb.transpose() * (warm.x - xb);
-      st[0] = loc.x();
-      st[1] = loc.y();
-      st[2] = loc.z();
-      st[3] = warm.w;
-    }
-    total += ps;
+    Ap[m] = &As[na - 1];
+    Bp[m] = &Bs[m];
+    gp[m] = &s.geom[i];
+    row[m] = i;
+    if (++m == kG) flush();
   }
+  if (m > 0) flush();
   add(total);
 }
 
