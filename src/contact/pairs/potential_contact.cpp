@@ -558,14 +558,18 @@ struct KktLanes {
   alignas(64) double ak[8], ar[8], aR[8], aox[8], aoy[8], aoz[8];
   alignas(64) double bk[8], br[8], bR[8], box[8], boy[8], boz[8];
   alignas(64) double L[8], tstep[8], tweight[8];
-  // The iterate, and the values and gradients kkt_newton's `in` holds after the lane's last
-  // iteration.
+  // The iterate (in), and the values and gradients kkt_newton's `in` holds after the lane's last
+  // iteration (out).
   alignas(64) double x[8], y[8], z[8], w[8];
   alignas(64) double fa[8], fb[8], gax[8], gay[8], gaz[8], gbx[8], gby[8], gbz[8];
-  // 1 while the lane iterates; what its last iteration found: 0 go on, 1 apart, 2 failed (the
-  // nested solve takes over), 3 converged. Doubles, not bytes: GCC 12 leaves a lane loop with
-  // bytes among its doubles scalar.
+  // 1 for a lane that runs (in); what its last iteration found (out): 1 apart, 2 failed (the
+  // nested solve takes over), 3 converged.
   alignas(64) double run[8], code[8];
+  // A's centre less B's (in: the normal where both gradients vanish); a converged overlap's
+  // normal, overlap and point (out), and 1 where the lanes made them (fin), 0 where pair_finish
+  // must (a line root past a switch point of its piecewise quadratic).
+  alignas(64) double dcx[8], dcy[8], dcz[8];
+  alignas(64) double nx[8], ny[8], nz[8], ovl[8], ptx[8], pty[8], ptz[8], fin[8];
 };
 
 // 8 doubles in one AVX-512 register, and a mask of 8 (-1 where true), as GCC's vector extensions:
@@ -644,15 +648,100 @@ SS_LANES_TARGET [[gnu::always_inline]] inline V8 eval8(
   return k1 * (s - r * r) + k * (((dx * dx + dy * dy) + dz * dz) - R * R);
 }
 
+// potential_line_root in 8 lanes where the root lies in the first piece of the line's piecewise
+// quadratic (before its first switch point, or with none: most contacts); `ok` is clear where
+// it lies further on and the one-lane form must walk the switch points. The sums take their
+// terms in the planes' order, as the one-lane form's first pass; a plane off the line adds -0,
+// which leaves any sum as it is.
+template <int NP>
+SS_LANES_TARGET [[gnu::always_inline]] inline V8 root8(
+    const double (&nx)[NP][8], const double (&ny)[NP][8], const double (&nz)[NP][8],
+    const double (&d)[NP][8], V8 k, V8 r, V8 R, V8 ox, V8 oy, V8 oz, V8 x, V8 y, V8 z, V8 ux,
+    V8 uy, V8 uz, M8& ok) {
+  const V8 neg0 = splat(-0.0), inf = splat(std::numeric_limits<double>::infinity());
+  const V8 w = 1.0 - k;
+  const V8 dx = x - ox, dy = y - oy, dz = z - oz;
+  const V8 q2 = k * ((ux * ux + uy * uy) + uz * uz);
+  const V8 q1 = 2.0 * k * ((dx * ux + dy * uy) + dz * uz);
+  const V8 q0 = k * (((dx * dx + dy * dy) + dz * dz) - R * R) - w * r * r;
+  V8 A = q2, B = q1, C = q0, tmin = inf;
+  M8 any = V8{} != V8{};
+  for (int i = 0; i < NP; ++i) {
+    const V8 cx = ld(nx[i]), cy = ld(ny[i]), cz = ld(nz[i]);
+    const V8 a = ((cx * x + cy * y) + cz * z) - ld(d[i]);
+    const V8 b = (cx * ux + cy * uy) + cz * uz;
+    const M8 on = (a > 0.0) | ((a == 0.0) & (b > 0.0));
+    A += sel(on, w * b * b, neg0);
+    B += sel(on, 2.0 * w * a * b, neg0);
+    C += sel(on, w * a * a, neg0);
+    const M8 sw = ((a > 0.0) & (b < 0.0)) | ((a < 0.0) & (b > 0.0));
+    const V8 ti = -a / b;
+    tmin = sel(sw & (ti < tmin), ti, tmin);
+    any |= sw;
+  }
+  const M8 inside = C < 0.0;
+  const M8 first = ~any | ((A * tmin + B) * tmin + C >= 0.0);
+  ok = ~inside | first;
+  const V8 lo{}, hi = sel(any, tmin, splat(-1.0));
+  const V8 disc = B * B - 4.0 * A * C;
+  const V8 sq = vsqrt(sel(disc < 0.0, V8{}, disc));
+  const V8 s_pos = sel(B < 0.0, (sq - B) / (2.0 * A), sel(B + sq > 0.0, -2.0 * C / (B + sq), V8{}));
+  const V8 s_neg = sel(B > 0.0, -C / B, lo);
+  V8 s = sel(A > 0.0, s_pos, s_neg);
+  s = sel(s < lo, lo, s);
+  s = sel((hi >= 0.0) & (hi < s), hi, s);
+  return sel(inside, s, V8{});
+}
+
+// pair_finish of the lanes that converged to an overlap, where both line roots lie in their
+// first piece: the normal from the gradients, the two line roots, the overlap and the point.
+template <int NP>
+SS_LANES_TARGET void finish_lanes(KktLanes<NP>& K) {
+  const V8 X = ld(K.x), Y = ld(K.y), Z = ld(K.z), L = ld(K.L);
+  const V8 gax = ld(K.gax), gay = ld(K.gay), gaz = ld(K.gaz);
+  const V8 gbx = ld(K.gbx), gby = ld(K.gby), gbz = ld(K.gbz);
+  const V8 fa = ld(K.fa), fb = ld(K.fb);
+  const M8 overlap = (ld(K.code) == 3.0) & (sel(fa < fb, fb, fa) < 0.0);
+  const V8 na = vsqrt((gax * gax + gay * gay) + gaz * gaz), nb = vsqrt((gbx * gbx + gby * gby) + gbz * gbz);
+  const V8 gtiny = 1e-12 * L;
+  const M8 ha = na > gtiny, hb = nb > gtiny;
+  V8 nx = sel(ha & hb, gbx / nb - gax / na, sel(hb, gbx, sel(ha, -gax, ld(K.dcx))));
+  V8 ny = sel(ha & hb, gby / nb - gay / na, sel(hb, gby, sel(ha, -gay, ld(K.dcy))));
+  V8 nz = sel(ha & hb, gbz / nb - gaz / na, sel(hb, gbz, sel(ha, -gaz, ld(K.dcz))));
+  const M8 none = ~(vsqrt((nx * nx + ny * ny) + nz * nz) > 0.0);
+  nx = sel(none, V8{}, nx);
+  ny = sel(none, V8{}, ny);
+  nz = sel(none, splat(1.0), nz);
+  const V8 z2 = (nx * nx + ny * ny) + nz * nz;
+  const M8 pos = z2 > 0.0;
+  const V8 zn = vsqrt(z2);
+  nx = sel(pos, nx / zn, nx);
+  ny = sel(pos, ny / zn, ny);
+  nz = sel(pos, nz / zn, nz);
+  M8 ok_b, ok_a;
+  const V8 sB = root8<NP>(K.bnx, K.bny, K.bnz, K.bd, ld(K.bk), ld(K.br), ld(K.bR), ld(K.box), ld(K.boy),
+                          ld(K.boz), X, Y, Z, nx, ny, nz, ok_b);
+  const V8 sA = root8<NP>(K.anx, K.any, K.anz, K.ad, ld(K.ak), ld(K.ar), ld(K.aR), ld(K.aox), ld(K.aoy),
+                          ld(K.aoz), X, Y, Z, -nx, -ny, -nz, ok_a);
+  const V8 half = 0.5 * (sB - sA);
+  st8(K.nx, nx);
+  st8(K.ny, ny);
+  st8(K.nz, nz);
+  st8(K.ovl, sA + sB);
+  st8(K.ptx, X + nx * half);
+  st8(K.pty, Y + ny * half);
+  st8(K.ptz, Z + nz * half);
+  st8(K.fin, sel(overlap & ok_a & ok_b, splat(1.0), V8{}));
+}
+
 template <int NP>
 SS_LANES_TARGET void kkt_lanes(KktLanes<NP>& K, std::uint64_t& iters) {
   const V8 ak = ld(K.ak), ar = ld(K.ar), aR = ld(K.aR), aox = ld(K.aox), aoy = ld(K.aoy), aoz = ld(K.aoz);
   const V8 bk = ld(K.bk), br = ld(K.br), bR = ld(K.bR), box = ld(K.box), boy = ld(K.boy), boz = ld(K.boz);
   const V8 L = ld(K.L), tstep = ld(K.tstep), tweight = ld(K.tweight);
   V8 X = ld(K.x), Y = ld(K.y), Z = ld(K.z), W = ld(K.w);
-  V8 FA = ld(K.fa), FB = ld(K.fb), GAX = ld(K.gax), GAY = ld(K.gay), GAZ = ld(K.gaz);
-  V8 GBX = ld(K.gbx), GBY = ld(K.gby), GBZ = ld(K.gbz);
-  V8 code = ld(K.code);
+  // Every running lane sets these in its first iteration; the others are not read back.
+  V8 FA{}, FB{}, GAX{}, GAY{}, GAZ{}, GBX{}, GBY{}, GBZ{}, code{};
   M8 run = ld(K.run) > 0.0;
   for (int it = 0; it < 12; ++it) {
     int running = 0;
@@ -759,10 +848,12 @@ void put_side(const WorldPotential& P, int j, double (&nx)[NP][8], double (&ny)[
   oz[j] = P.o.z();
 }
 
-// The pairs idx[0..nl) of (A, B) through kkt_lanes; their results into in, w and s.
+// The pairs idx[0..nl) of (A, B) through kkt_lanes; their results into in, w and s, and for
+// those whose contact the lanes finished (fin) its geometry into g.
 template <int NP>
 void kkt_group(const WorldPotential* const A[], const WorldPotential* const B[], const int* idx,
-               int nl, const double* L, Inner* in, double* w, Solve* s, std::uint64_t& iters) {
+               int nl, const double* L, Inner* in, double* w, Solve* s, bool* fin,
+               ContactGeom* const g[], std::uint64_t& iters) {
   KktLanes<NP> K;
   for (int j = 0; j < 8; ++j) {
     const int q = idx[j < nl ? j : 0];  // lanes past nl copy the first pair, and do not run
@@ -776,11 +867,14 @@ void kkt_group(const WorldPotential* const A[], const WorldPotential* const B[],
     K.y[j] = in[q].x.y();
     K.z[j] = in[q].x.z();
     K.w[j] = w[q];
-    K.fa[j] = K.fb[j] = K.gax[j] = K.gay[j] = K.gaz[j] = K.gbx[j] = K.gby[j] = K.gbz[j] = 0.0;
     K.run[j] = j < nl ? 1.0 : 0.0;
-    K.code[j] = 0.0;
+    const Vec3 dc = A[q]->centre - B[q]->centre;
+    K.dcx[j] = dc.x();
+    K.dcy[j] = dc.y();
+    K.dcz[j] = dc.z();
   }
   kkt_lanes<NP>(K, iters);
+  finish_lanes<NP>(K);
   for (int j = 0; j < nl; ++j) {
     const int q = idx[j];
     Inner& r = in[q];
@@ -794,6 +888,14 @@ void kkt_group(const WorldPotential* const A[], const WorldPotential* const B[],
     s[q] = c == 1.0   ? Solve::kApart
            : c == 2.0 ? Solve::kFailed
                       : (std::max(r.fA, r.fB) < 0 ? Solve::kOverlap : Solve::kApart);
+    fin[q] = K.fin[j] > 0;
+    if (fin[q]) {
+      ContactGeom& gq = *g[q];
+      gq.normal = Vec3(K.nx[j], K.ny[j], K.nz[j]);
+      gq.overlap = K.ovl[j];
+      gq.point = Vec3(K.ptx[j], K.pty[j], K.ptz[j]);
+      gq.r_eff = A[q]->curv * B[q]->curv / (A[q]->curv + B[q]->curv);
+    }
   }
 }
 
@@ -810,6 +912,7 @@ void potential_pairs(const WorldPotential* const A[], const WorldPotential* cons
     Inner in[kPairLanes];
     double w[kPairLanes];
     Solve s[kPairLanes];
+    bool fin[kPairLanes] = {};
     int idx[kPairLanes];
     int nl = 0, np = 0;
     for (int j = 0; j < m; ++j) {
@@ -826,17 +929,24 @@ void potential_pairs(const WorldPotential* const A[], const WorldPotential* cons
       s[j] = kkt_newton(*A[j], *B[j], L[j], in[j], w[j], st.iterations);
     } else if (nl > 1) {
       if (np <= 4)
-        kkt_group<4>(A, B, idx, nl, L, in, w, s, st.iterations);
+        kkt_group<4>(A, B, idx, nl, L, in, w, s, fin, g, st.iterations);
       else if (np <= 8)
-        kkt_group<8>(A, B, idx, nl, L, in, w, s, st.iterations);
+        kkt_group<8>(A, B, idx, nl, L, in, w, s, fin, g, st.iterations);
       else if (np <= 16)
-        kkt_group<16>(A, B, idx, nl, L, in, w, s, st.iterations);
+        kkt_group<16>(A, B, idx, nl, L, in, w, s, fin, g, st.iterations);
       else
-        kkt_group<kMaxPotentialPlanes>(A, B, idx, nl, L, in, w, s, st.iterations);
+        kkt_group<kMaxPotentialPlanes>(A, B, idx, nl, L, in, w, s, fin, g, st.iterations);
     }
     for (int q = 0; q < nl; ++q) {
       const int j = idx[q];
-      touching[j] = pair_finish(*A[j], *B[j], *g[j], warm[j], st, L[j], cold[j], s[j], in[j], w[j]);
+      if (fin[j]) {  // pair_finish of a fast overlap, its geometry made in the lanes
+        ++st.fast;
+        warm[j].x = in[j].x;
+        warm[j].w = std::max(w[j], 1e-12);
+        touching[j] = g[j]->overlap > 0;
+      } else {
+        touching[j] = pair_finish(*A[j], *B[j], *g[j], warm[j], st, L[j], cold[j], s[j], in[j], w[j]);
+      }
     }
     return;
   }

@@ -48,14 +48,16 @@ void batch_pair(const NarrowInput& in, ContactSet& s, std::size_t begin, std::si
   // (pairs::potential_pairs: their KKT Newton in vector lanes). Candidates come grouped by a (the
   // broad phase's order): A is posed once per run of rows in a group.
   constexpr int kG = pairs::kPairLanes;
-  pairs::WorldPotential As[kG], Bs[kG];
+  // A's poses in a ring of kG + 1: a group refers to at most kG of them, and the last one posed
+  // stays for the next group (its run of rows goes on).
+  pairs::WorldPotential As[kG + 1], Bs[kG];
   const pairs::WorldPotential* Ap[kG];
   const pairs::WorldPotential* Bp[kG];
   ContactGeom* gp[kG];
   pairs::PairWarm warm[kG];
   bool touch[kG];
   std::size_t row[kG];
-  int m = 0, na = 0;
+  int m = 0, cur = -1;  // cur: the ring slot of the last A posed
   std::uint32_t posed_a = ~0u;
   auto flush = [&] {
     pairs::potential_pairs(Ap, Bp, m, gp, warm, touch, total);
@@ -72,8 +74,7 @@ void batch_pair(const NarrowInput& in, ContactSet& s, std::size_t begin, std::si
         st[3] = warm[j].w;
       }
     }
-    m = na = 0;
-    posed_a = ~0u;
+    m = 0;
   };
   for (std::size_t i = begin; i < end; ++i) {
     const std::uint32_t a = s.a[i], b = s.b[i];
@@ -86,11 +87,11 @@ void batch_pair(const NarrowInput& in, ContactSet& s, std::size_t begin, std::si
       continue;
     }
     if (a != posed_a) {
+      cur = (cur + 1) % (kG + 1);
       if (kSphereA)
-        pairs::pose_sphere_potential(in.elem_pos[a], in.elem_radius[a], As[na]);
+        pairs::pose_sphere_potential(in.elem_pos[a], in.elem_radius[a], As[cur]);
       else
-        pose_element(in, a, As[na]);
-      ++na;
+        pose_element(in, a, As[cur]);
       posed_a = a;
     }
     pose_element(in, b, Bs[m]);
@@ -100,7 +101,7 @@ void batch_pair(const NarrowInput& in, ContactSet& s, std::size_t begin, std::si
       warm[m].x = in.body_x[body_b] + in.body_R[body_b] * Vec3(st[0], st[1], st[2]);
       warm[m].w = st[3];
     }
-    Ap[m] = &As[na - 1];
+    Ap[m] = &As[cur];
     Bp[m] = &Bs[m];
     gp[m] = &s.geom[i];
     row[m] = i;
