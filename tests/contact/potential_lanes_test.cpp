@@ -1,6 +1,7 @@
-// The potential pair's two paths, one pair at a time (potential_pair) and up to 8 at once
-// (potential_pairs: the warm-started KKT Newton in AVX-512 lanes), give the same bits: touching
-// flag, normal, overlap, point, R*, warm start and every counter. The pairs are TC105 potentials
+// The potential pair's paths, one pair at a time (potential_pair) and up to 8 at once
+// (potential_pairs: the warm-started KKT Newton and most contacts' geometry in AVX-512 lanes,
+// with B posed, or given unposed and posed by the lanes), give the same bits: touching flag,
+// normal, overlap, point, R*, warm start and every counter. The pairs are TC105 potentials
 // (4 planes), rounded cubes (6 planes, k = 0.3), rounded 12-plane and 20-plane bodies and spheres
 // posed as potentials, mixed in one group, along random walks from apart to deep overlap with
 // the warm starts a run carries (lanes that converge, are proved apart, fail to the nested solve
@@ -89,15 +90,15 @@ TEST(PotentialLanes, GroupsGiveTheOnePairBitsForEveryKindOfPair) {
     int sa, sb;
     Mat3 Ra, Rb;
     Vec3 xb, drift;
-    PairWarm warm_one, warm_lanes;
+    PairWarm warm_one, warm_lanes, warm_pose;
   };
   auto rotation = [&](double angle) { return Mat3(Eigen::AngleAxisd(angle, random_unit(rng))); };
   std::vector<Walk> walks;
   for (int k = 0; k < 64; ++k) {
     Walk w;
     w.sa = static_cast<int>(rng() % shapes.size());
-    w.sb = static_cast<int>(rng() % shapes.size());
-    if (shapes[w.sa].sphere && shapes[w.sb].sphere) w.sb = 0;  // two spheres are not a potential pair
+    // B is a potential (the canonical order of a sphere-potential pair puts the sphere first).
+    w.sb = static_cast<int>(rng() % (shapes.size() - 1));
     w.Ra = rotation(kPi * U(rng));
     w.Rb = rotation(kPi * U(rng));
     const Vec3 dir = random_unit(rng);
@@ -106,7 +107,7 @@ TEST(PotentialLanes, GroupsGiveTheOnePairBitsForEveryKindOfPair) {
     walks.push_back(w);
   }
   int touching = 0, apart = 0, groups = 0;
-  PotentialStats total_one, total_lanes;
+  PotentialStats total_one, total_lanes, total_pose;
   for (int step = 0; step < 70; ++step) {
     // This step's pairs, in groups of 1 to 8.
     std::size_t k0 = 0;
@@ -131,6 +132,22 @@ TEST(PotentialLanes, GroupsGiveTheOnePairBitsForEveryKindOfPair) {
       PotentialStats s_lanes;
       pairs::potential_pairs(Ap, Bp, m, gp, warm, t_lanes, s_lanes, true);
       ++groups;
+      // The same group with B unposed.
+      pairs::PotentialPose Bu[pairs::kPairLanes];
+      WorldPotential Bs[pairs::kPairLanes];
+      ContactGeom g_pose[pairs::kPairLanes];
+      ContactGeom* gq[pairs::kPairLanes];
+      PairWarm warm_pose[pairs::kPairLanes];
+      bool t_pose[pairs::kPairLanes];
+      for (int j = 0; j < m; ++j) {
+        const Walk& w = walks[k0 + static_cast<std::size_t>(j)];
+        Bu[j] = {&shapes[static_cast<std::size_t>(w.sb)].geom, w.xb, &w.Rb};
+        gq[j] = &g_pose[j];
+        warm_pose[j] = w.warm_pose;
+      }
+      PotentialStats s_pose;
+      pairs::potential_pairs(Ap, Bu, Bs, m, gq, warm_pose, t_pose, s_pose, true);
+      total_pose += s_pose;
       for (int j = 0; j < m; ++j) {
         Walk& w = walks[k0 + static_cast<std::size_t>(j)];
         PotentialStats s_one;
@@ -148,6 +165,15 @@ TEST(PotentialLanes, GroupsGiveTheOnePairBitsForEveryKindOfPair) {
           ++apart;
         }
         w.warm_lanes = warm[j];
+        ASSERT_EQ(t_one, t_pose[j]) << "B unposed, step " << step;
+        ASSERT_TRUE(same_bits(w.warm_one.x, warm_pose[j].x) && same_bits(w.warm_one.w, warm_pose[j].w))
+            << "B unposed, step " << step;
+        if (t_one) {
+          ASSERT_TRUE(same_bits(g_one[j].normal, g_pose[j].normal) && same_bits(g_one[j].point, g_pose[j].point) &&
+                      same_bits(g_one[j].overlap, g_pose[j].overlap) && same_bits(g_one[j].r_eff, g_pose[j].r_eff))
+              << "B unposed, step " << step;
+        }
+        w.warm_pose = warm_pose[j];
       }
       total_lanes += s_lanes;
       k0 += static_cast<std::size_t>(m);
@@ -162,6 +188,10 @@ TEST(PotentialLanes, GroupsGiveTheOnePairBitsForEveryKindOfPair) {
   EXPECT_EQ(total_one.iterations, total_lanes.iterations);
   EXPECT_EQ(total_one.fallbacks, total_lanes.fallbacks);
   EXPECT_EQ(total_one.nonconverged, total_lanes.nonconverged);
+  EXPECT_EQ(total_one.solves, total_pose.solves);
+  EXPECT_EQ(total_one.fast, total_pose.fast);
+  EXPECT_EQ(total_one.iterations, total_pose.iterations);
+  EXPECT_EQ(total_one.fallbacks, total_pose.fallbacks);
   std::cout << groups << " groups: " << touching << " touching, " << apart << " not; "
             << total_one.solves << " solves, " << total_one.fast << " by the KKT Newton alone, "
             << total_one.solves - total_one.fast << " by the nested solve, "

@@ -14,6 +14,7 @@
 #include <cmath>
 #include <cstring>
 #include <limits>
+#include <type_traits>
 #include <utility>
 
 namespace ss::pairs {
@@ -569,6 +570,10 @@ struct KktLanes {
   // normal, overlap and point (out), and 1 where the lanes made them (fin), 0 where pair_finish
   // must (a line root past a switch point of its piecewise quadratic).
   alignas(64) double dcx[8], dcy[8], dcz[8];
+  // B given unposed (PotentialPose): its rotation matrix, position and plane count; its planes
+  // and blend centre come in the body frame and pose_b_lanes poses them.
+  alignas(64) double r00[8], r01[8], r02[8], r10[8], r11[8], r12[8], r20[8], r21[8], r22[8];
+  alignas(64) double bxp[8], byp[8], bzp[8], bcount[8];
   alignas(64) double nx[8], ny[8], nz[8], ovl[8], ptx[8], pty[8], ptz[8], fin[8];
 };
 
@@ -850,16 +855,92 @@ void put_side(const WorldPotential& P, int j, double (&nx)[NP][8], double (&ny)[
 
 // The pairs idx[0..nl) of (A, B) through kkt_lanes; their results into in, w and s, and for
 // those whose contact the lanes finished (fin) its geometry into g.
+// An unposed B's body-frame planes, blend and pose into lane j (pose_b_lanes poses them).
 template <int NP>
-void kkt_group(const WorldPotential* const A[], const WorldPotential* const B[], const int* idx,
+void put_pose(const PotentialPose& P, int j, KktLanes<NP>& K) {
+  const PotentialGeometry& g = *P.g;
+  const int n = static_cast<int>(g.normals.size());
+  for (int i = 0; i < NP; ++i) {
+    const bool real = i < n;
+    const auto ui = static_cast<std::size_t>(real ? i : 0);
+    K.bnx[i][j] = real ? g.normals[ui].x() : 0.0;
+    K.bny[i][j] = real ? g.normals[ui].y() : 0.0;
+    K.bnz[i][j] = real ? g.normals[ui].z() : 0.0;
+    K.bd[i][j] = real ? g.offsets[ui] : 1.0;
+  }
+  K.bk[j] = g.k;
+  K.br[j] = g.r;
+  K.bR[j] = g.R;
+  K.box[j] = g.o.x();
+  K.boy[j] = g.o.y();
+  K.boz[j] = g.o.z();
+  const Mat3& R = *P.R;
+  K.r00[j] = R(0, 0);
+  K.r01[j] = R(0, 1);
+  K.r02[j] = R(0, 2);
+  K.r10[j] = R(1, 0);
+  K.r11[j] = R(1, 1);
+  K.r12[j] = R(1, 2);
+  K.r20[j] = R(2, 0);
+  K.r21[j] = R(2, 1);
+  K.r22[j] = R(2, 2);
+  K.bxp[j] = P.x.x();
+  K.byp[j] = P.x.y();
+  K.bzp[j] = P.x.z();
+  K.bcount[j] = n;
+}
+
+// pose_potential of B's planes and blend centre in the lanes. Eigen's product of a 3x3 matrix and
+// a 3-vector sums rows 0 and 1 as (c0 + c1) + c2 and row 2 as c0 + (c1 + c2) (its packets of two
+// rows and the scalar tail), and so do these; PotentialLanes compares the whole contact with the
+// one-pair form on poses made by pose_potential.
+template <int NP>
+SS_LANES_TARGET void pose_b_lanes(KktLanes<NP>& K) {
+  const V8 r00 = ld(K.r00), r01 = ld(K.r01), r02 = ld(K.r02), r10 = ld(K.r10), r11 = ld(K.r11),
+           r12 = ld(K.r12), r20 = ld(K.r20), r21 = ld(K.r21), r22 = ld(K.r22);
+  const V8 x = ld(K.bxp), y = ld(K.byp), z = ld(K.bzp), count = ld(K.bcount);
+  for (int i = 0; i < NP; ++i) {
+    const V8 u = ld(K.bnx[i]), v = ld(K.bny[i]), t = ld(K.bnz[i]);
+    const V8 nx = (r00 * u + r01 * v) + r02 * t;
+    const V8 ny = (r10 * u + r11 * v) + r12 * t;
+    const V8 nz = r20 * u + (r21 * v + r22 * t);
+    const M8 real = splat(static_cast<double>(i)) < count;
+    st8(K.bnx[i], sel(real, nx, V8{}));
+    st8(K.bny[i], sel(real, ny, V8{}));
+    st8(K.bnz[i], sel(real, nz, V8{}));
+    st8(K.bd[i], sel(real, ld(K.bd[i]) + ((nx * x + ny * y) + nz * z), splat(1.0)));
+  }
+  const V8 u = ld(K.box), v = ld(K.boy), t = ld(K.boz);
+  st8(K.box, x + ((r00 * u + r01 * v) + r02 * t));
+  st8(K.boy, y + ((r10 * u + r11 * v) + r12 * t));
+  st8(K.boz, z + (r20 * u + (r21 * v + r22 * t)));
+}
+
+// What potential_pairs reads of a B: a posed WorldPotential, or a PotentialPose posed on demand.
+inline const Vec3& centre_of(const WorldPotential* B) { return B->centre; }
+inline double bound_of(const WorldPotential* B) { return B->bound; }
+inline double tol_of(const WorldPotential* B) { return B->tol; }
+inline int planes_of(const WorldPotential* B) { return B->n; }
+inline const Vec3& centre_of(const PotentialPose& B) { return B.x; }  // pose_potential: centre = x
+inline double bound_of(const PotentialPose& B) { return B.g->bound_radius; }
+inline double tol_of(const PotentialPose& B) { return B.g->solve_tolerance; }
+inline int planes_of(const PotentialPose& B) { return static_cast<int>(B.g->normals.size()); }
+inline double curv_of(const WorldPotential* B) { return B->curv; }
+inline double curv_of(const PotentialPose& B) { return B.g->curvature_radius; }
+
+template <int NP, class BSide>
+void kkt_group(const WorldPotential* const A[], const BSide B[], const int* idx,
                int nl, const double* L, Inner* in, double* w, Solve* s, bool* fin,
                ContactGeom* const g[], std::uint64_t& iters) {
   KktLanes<NP> K;
   for (int j = 0; j < 8; ++j) {
     const int q = idx[j < nl ? j : 0];  // lanes past nl copy the first pair, and do not run
     put_side<NP>(*A[q], j, K.anx, K.any, K.anz, K.ad, K.ak, K.ar, K.aR, K.aox, K.aoy, K.aoz);
-    put_side<NP>(*B[q], j, K.bnx, K.bny, K.bnz, K.bd, K.bk, K.br, K.bR, K.box, K.boy, K.boz);
-    const SolveTol tol = solve_tol(A[q]->tol, B[q]->tol);
+    if constexpr (std::is_same_v<BSide, PotentialPose>)
+      put_pose<NP>(B[q], j, K);
+    else
+      put_side<NP>(*B[q], j, K.bnx, K.bny, K.bnz, K.bd, K.bk, K.br, K.bR, K.box, K.boy, K.boz);
+    const SolveTol tol = solve_tol(A[q]->tol, tol_of(B[q]));
     K.L[j] = L[q];
     K.tstep[j] = tol.step;
     K.tweight[j] = tol.weight;
@@ -868,11 +949,12 @@ void kkt_group(const WorldPotential* const A[], const WorldPotential* const B[],
     K.z[j] = in[q].x.z();
     K.w[j] = w[q];
     K.run[j] = j < nl ? 1.0 : 0.0;
-    const Vec3 dc = A[q]->centre - B[q]->centre;
+    const Vec3 dc = A[q]->centre - centre_of(B[q]);
     K.dcx[j] = dc.x();
     K.dcy[j] = dc.y();
     K.dcz[j] = dc.z();
   }
+  if constexpr (std::is_same_v<BSide, PotentialPose>) pose_b_lanes<NP>(K);
   kkt_lanes<NP>(K, iters);
   finish_lanes<NP>(K);
   for (int j = 0; j < nl; ++j) {
@@ -894,7 +976,85 @@ void kkt_group(const WorldPotential* const A[], const WorldPotential* const B[],
       gq.normal = Vec3(K.nx[j], K.ny[j], K.nz[j]);
       gq.overlap = K.ovl[j];
       gq.point = Vec3(K.ptx[j], K.pty[j], K.ptz[j]);
-      gq.r_eff = A[q]->curv * B[q]->curv / (A[q]->curv + B[q]->curv);
+      const double cb = curv_of(B[q]);
+      gq.r_eff = A[q]->curv * cb / (A[q]->curv + cb);
+    }
+  }
+}
+
+}  // namespace
+#endif  // SS_LANES
+
+#if SS_LANES
+namespace {
+
+// The whole of a B (pair_finish, the nested solves, the features of k = 0 bodies).
+// (Bs: where a PotentialPose is posed, Bs[j]; posing again gives the same pose.)
+inline const WorldPotential& whole(const WorldPotential* B, WorldPotential*, int) { return *B; }
+inline const WorldPotential& whole(const PotentialPose& B, WorldPotential* Bs, int j) {
+  pose_potential(*B.g, B.x, *B.R, Bs[j]);
+  return Bs[j];
+}
+
+template <class BSide>
+void pairs_in_lanes(const WorldPotential* const A[], const BSide B[], WorldPotential* Bs, int m,
+                    ContactGeom* const g[], PairWarm warm[], bool touching[], PotentialStats& st) {
+  double L[kPairLanes];
+  Vec3 cold[kPairLanes];
+  Inner in[kPairLanes];
+  double w[kPairLanes];
+  Solve s[kPairLanes];
+  bool fin[kPairLanes] = {};
+  int idx[kPairLanes];
+  int nl = 0, np = 0;
+  for (int j = 0; j < m; ++j) {
+    // pair_prologue on what it reads of B; two k = 0 bodies go the one-pair way.
+    const WorldPotential& a = *A[j];
+    const Vec3 dc = a.centre - centre_of(B[j]);
+    const double bb = bound_of(B[j]), rs = a.bound + bb;
+    if (dc.squaredNorm() >= rs * rs) {  // bounding spheres apart
+      warm[j].w = 0;
+      touching[j] = false;
+      continue;
+    }
+    if (a.nv > 0) {
+      const WorldPotential& b = whole(B[j], Bs, j);
+      if (b.nv > 0) {
+        touching[j] = potential_pair(a, b, *g[j], warm[j], st);
+        continue;
+      }
+    }
+    ++st.solves;
+    L[j] = std::max(a.bound, bb);
+    cold[j] = centre_of(B[j]) + dc * (bb / rs);
+    w[j] = warm[j].w > 0 ? warm[j].w : 0.5;
+    in[j].x = warm[j].w > 0 ? warm[j].x : cold[j];
+    idx[nl++] = j;
+    np = std::max({np, a.n, planes_of(B[j])});
+  }
+  if (nl == 1) {
+    const int j = idx[0];
+    s[j] = kkt_newton(*A[j], whole(B[j], Bs, j), L[j], in[j], w[j], st.iterations);
+  } else if (nl > 1) {
+    if (np <= 4)
+      kkt_group<4>(A, B, idx, nl, L, in, w, s, fin, g, st.iterations);
+    else if (np <= 8)
+      kkt_group<8>(A, B, idx, nl, L, in, w, s, fin, g, st.iterations);
+    else if (np <= 16)
+      kkt_group<16>(A, B, idx, nl, L, in, w, s, fin, g, st.iterations);
+    else
+      kkt_group<kMaxPotentialPlanes>(A, B, idx, nl, L, in, w, s, fin, g, st.iterations);
+  }
+  for (int q = 0; q < nl; ++q) {
+    const int j = idx[q];
+    if (fin[j]) {  // pair_finish of a fast overlap, its geometry made in the lanes
+      ++st.fast;
+      warm[j].x = in[j].x;
+      warm[j].w = std::max(w[j], 1e-12);
+      touching[j] = g[j]->overlap > 0;
+    } else {
+      const WorldPotential& b = whole(B[j], Bs, j);
+      touching[j] = pair_finish(*A[j], b, *g[j], warm[j], st, L[j], cold[j], s[j], in[j], w[j]);
     }
   }
 }
@@ -907,51 +1067,26 @@ void potential_pairs(const WorldPotential* const A[], const WorldPotential* cons
                      bool lanes) {
 #if SS_LANES
   if (lanes && m > 1 && cpu_has_lanes()) {
-    double L[kPairLanes];
-    Vec3 cold[kPairLanes];
-    Inner in[kPairLanes];
-    double w[kPairLanes];
-    Solve s[kPairLanes];
-    bool fin[kPairLanes] = {};
-    int idx[kPairLanes];
-    int nl = 0, np = 0;
-    for (int j = 0; j < m; ++j) {
-      bool done = false;
-      if (pair_prologue(*A[j], *B[j], *g[j], warm[j], st, done, L[j], cold[j], in[j], w[j])) {
-        touching[j] = done;
-        continue;
-      }
-      idx[nl++] = j;
-      np = std::max({np, A[j]->n, B[j]->n});
-    }
-    if (nl == 1) {
-      const int j = idx[0];
-      s[j] = kkt_newton(*A[j], *B[j], L[j], in[j], w[j], st.iterations);
-    } else if (nl > 1) {
-      if (np <= 4)
-        kkt_group<4>(A, B, idx, nl, L, in, w, s, fin, g, st.iterations);
-      else if (np <= 8)
-        kkt_group<8>(A, B, idx, nl, L, in, w, s, fin, g, st.iterations);
-      else if (np <= 16)
-        kkt_group<16>(A, B, idx, nl, L, in, w, s, fin, g, st.iterations);
-      else
-        kkt_group<kMaxPotentialPlanes>(A, B, idx, nl, L, in, w, s, fin, g, st.iterations);
-    }
-    for (int q = 0; q < nl; ++q) {
-      const int j = idx[q];
-      if (fin[j]) {  // pair_finish of a fast overlap, its geometry made in the lanes
-        ++st.fast;
-        warm[j].x = in[j].x;
-        warm[j].w = std::max(w[j], 1e-12);
-        touching[j] = g[j]->overlap > 0;
-      } else {
-        touching[j] = pair_finish(*A[j], *B[j], *g[j], warm[j], st, L[j], cold[j], s[j], in[j], w[j]);
-      }
-    }
+    pairs_in_lanes(A, B, nullptr, m, g, warm, touching, st);
     return;
   }
 #endif
   for (int j = 0; j < m; ++j) touching[j] = potential_pair(*A[j], *B[j], *g[j], warm[j], st);
+}
+
+void potential_pairs(const WorldPotential* const A[], const PotentialPose B[], WorldPotential Bs[],
+                     int m, ContactGeom* const g[], PairWarm warm[], bool touching[],
+                     PotentialStats& st, bool lanes) {
+#if SS_LANES
+  if (lanes && m > 1 && cpu_has_lanes()) {
+    pairs_in_lanes(A, B, Bs, m, g, warm, touching, st);
+    return;
+  }
+#endif
+  for (int j = 0; j < m; ++j) {
+    pose_potential(*B[j].g, B[j].x, *B[j].R, Bs[j]);
+    touching[j] = potential_pair(*A[j], Bs[j], *g[j], warm[j], st);
+  }
 }
 
 namespace {

@@ -104,6 +104,18 @@ constexpr int kPairLanes = 8;
 void potential_pairs(const WorldPotential* const A[], const WorldPotential* const B[], int m,
                      ContactGeom* const g[], PairWarm warm[], bool touching[], PotentialStats& st,
                      bool lanes = true);
+/// A potential not yet posed: its geometry at pose (x, R), as pose_potential takes them.
+struct PotentialPose {
+  const PotentialGeometry* g = nullptr;
+  Vec3 x = Vec3::Zero();
+  const Mat3* R = nullptr;
+};
+/// The same with each B given unposed: the lanes pose its planes themselves (pose_potential's
+/// operations), and B is posed whole into Bs[j] only where a pair needs all of it (its contact
+/// finished one pair at a time, two k = 0 bodies, a group of one, no lanes).
+void potential_pairs(const WorldPotential* const A[], const PotentialPose B[], WorldPotential Bs[],
+                     int m, ContactGeom* const g[], PairWarm warm[], bool touching[],
+                     PotentialStats& st, bool lanes = true);
 
 /// Warm start of a wall solve (world points): q* on the wall (valid), and the deepest point p of
 /// the particle with its multiplier mu (valid when mu > 0).

@@ -45,14 +45,15 @@ void batch_pair(const NarrowInput& in, ContactSet& s, std::size_t begin, std::si
   const auto ks = static_cast<std::size_t>(s.kernel_stride);
   pairs::PotentialStats total;
   // The candidates whose bounding spheres overlap are solved pairs::kPairLanes at a time
-  // (pairs::potential_pairs: their KKT Newton in vector lanes). Candidates come grouped by a (the
+  // (pairs::potential_pairs: their KKT Newton, and the geometry of most contacts, in vector
+  // lanes, which pose B themselves). Candidates come grouped by a (the
   // broad phase's order): A is posed once per run of rows in a group.
   constexpr int kG = pairs::kPairLanes;
   // A's poses in a ring of kG + 1: a group refers to at most kG of them, and the last one posed
   // stays for the next group (its run of rows goes on).
   pairs::WorldPotential As[kG + 1], Bs[kG];
   const pairs::WorldPotential* Ap[kG];
-  const pairs::WorldPotential* Bp[kG];
+  pairs::PotentialPose Bp[kG];  // B unposed: the lanes pose what they need, Bs the rest
   ContactGeom* gp[kG];
   pairs::PairWarm warm[kG];
   bool touch[kG];
@@ -60,7 +61,7 @@ void batch_pair(const NarrowInput& in, ContactSet& s, std::size_t begin, std::si
   int m = 0, cur = -1;  // cur: the ring slot of the last A posed
   std::uint32_t posed_a = ~0u;
   auto flush = [&] {
-    pairs::potential_pairs(Ap, Bp, m, gp, warm, touch, total);
+    pairs::potential_pairs(Ap, Bp, Bs, m, gp, warm, touch, total);
     for (int j = 0; j < m; ++j) {
       const std::size_t i = row[j];
       s.touching[i] = touch[j];
@@ -94,7 +95,7 @@ void batch_pair(const NarrowInput& in, ContactSet& s, std::size_t begin, std::si
         pose_element(in, a, As[cur]);
       posed_a = a;
     }
-    pose_element(in, b, Bs[m]);
+    Bp[m] = {&geometry_of(in, b), in.body_x[body_b], &in.body_R[body_b]};
     warm[m] = pairs::PairWarm{};
     const double* st = ks >= 4 ? &s.kernel_state[i * ks] : nullptr;
     if (st && st[3] > 0) {
@@ -102,7 +103,6 @@ void batch_pair(const NarrowInput& in, ContactSet& s, std::size_t begin, std::si
       warm[m].w = st[3];
     }
     Ap[m] = &As[cur];
-    Bp[m] = &Bs[m];
     gp[m] = &s.geom[i];
     row[m] = i;
     if (++m == kG) flush();
