@@ -66,16 +66,127 @@ struct Shape {
   }
 };
 
-TEST(PotentialLanes, GroupsGiveTheOnePairBitsForEveryKindOfPair) {
-  if (!cpu_has_lanes()) GTEST_SKIP() << "this CPU has no AVX-512: only the one-pair path runs";
-  std::mt19937_64 rng(17);
+// Every form of a group against the one-pair form, bit for bit.
+struct Forms {
+  int touching = 0, apart = 0, groups = 0;
+  PotentialStats one, posed, b_unposed, unposed;
+};
+
+bool same_contact(const ContactGeom& a, const ContactGeom& b) {
+  return same_bits(a.normal, b.normal) && same_bits(a.point, b.point) &&
+         same_bits(a.overlap, b.overlap) && same_bits(a.r_eff, b.r_eff);
+}
+
+/// Walks of `walks` pairs from apart (bounding spheres 10 % clear) to deep overlap in 60 steps,
+/// A of shapes[sa], B of shapes[sb] (sa, sb drawn from the given lists), each step's pairs in
+/// groups of 1 to 8 through every form, with the warm starts each form carried.
+void run_walks(const std::vector<Shape>& shapes, const std::vector<int>& a_shapes,
+               const std::vector<int>& b_shapes, std::uint64_t seed, Forms& F) {
+  constexpr int kG = pairs::kPairLanes;
+  constexpr int kForms = 3;  // posed, B unposed, both unposed
+  std::mt19937_64 rng(seed);
   std::uniform_real_distribution<double> U(-1, 1);
-  std::vector<Shape> shapes;
-  {
-    Config c = test::tc105_case("II");
-    const ShapeTemplate t = build_potential(c);
-    shapes.push_back({t.geometry.as<PotentialGeometry>()});
+  const double L = shapes[0].geom.bound_radius;
+  struct Walk {
+    int sa, sb;
+    Mat3 Ra, Rb;
+    Vec3 xa, xb, drift;
+    PairWarm warm_one, warm[kForms];
+  };
+  auto rotation = [&](double angle) { return Mat3(Eigen::AngleAxisd(angle, random_unit(rng))); };
+  std::vector<Walk> walks;
+  for (int k = 0; k < 64; ++k) {
+    Walk w;
+    w.sa = a_shapes[rng() % a_shapes.size()];
+    w.sb = b_shapes[rng() % b_shapes.size()];
+    w.Ra = rotation(kPi * U(rng));
+    w.Rb = rotation(kPi * U(rng));
+    w.xa = Vec3(U(rng), U(rng), U(rng)) * L;
+    const Vec3 dir = random_unit(rng);
+    w.xb = w.xa + dir * (2.2 * L);
+    w.drift = -dir * (2.0 * L / 60);
+    walks.push_back(w);
   }
+  PotentialStats* totals[kForms] = {&F.posed, &F.b_unposed, &F.unposed};
+  for (int step = 0; step < 70; ++step) {
+    std::size_t k0 = 0;
+    while (k0 < walks.size()) {
+      const int m = std::min<int>(1 + static_cast<int>(rng() % kG), static_cast<int>(walks.size() - k0));
+      Walk* W[kG];
+      WorldPotential A[kG], B[kG], As[kG], Bs[kG];
+      const WorldPotential* Ap[kG];
+      const WorldPotential* Bp[kG];
+      pairs::PotentialPose Au[kG], Bu[kG];
+      bool a_potential = true;
+      for (int j = 0; j < m; ++j) {
+        W[j] = &walks[k0 + static_cast<std::size_t>(j)];
+        const Shape& sa = shapes[static_cast<std::size_t>(W[j]->sa)];
+        const Shape& sb = shapes[static_cast<std::size_t>(W[j]->sb)];
+        A[j] = sa.pose(W[j]->xa, W[j]->Ra);
+        B[j] = sb.pose(W[j]->xb, W[j]->Rb);
+        Ap[j] = &A[j];
+        Bp[j] = &B[j];
+        Au[j] = {&sa.geom, W[j]->xa, &W[j]->Ra};
+        Bu[j] = {&sb.geom, W[j]->xb, &W[j]->Rb};
+        a_potential = a_potential && !sa.sphere;
+      }
+      // The one-pair form.
+      ContactGeom g_one[kG];
+      bool t_one[kG];
+      for (int j = 0; j < m; ++j) t_one[j] = pairs::potential_pair(*Ap[j], *Bp[j], g_one[j], W[j]->warm_one, F.one);
+      for (int f = 0; f < kForms; ++f) {
+        if (f == 2 && !a_potential) continue;  // a sphere A is only ever given posed
+        ContactGeom g[kG];
+        ContactGeom* gp[kG];
+        PairWarm warm[kG];
+        bool t[kG];
+        for (int j = 0; j < m; ++j) {
+          gp[j] = &g[j];
+          warm[j] = W[j]->warm[f];
+        }
+        if (f == 0) pairs::potential_pairs(Ap, Bp, m, gp, warm, t, *totals[f], true);
+        if (f == 1) pairs::potential_pairs(Ap, Bu, Bs, m, gp, warm, t, *totals[f], true);
+        if (f == 2) pairs::potential_pairs(Au, As, Bu, Bs, m, gp, warm, t, *totals[f], true);
+        for (int j = 0; j < m; ++j) {
+          ASSERT_EQ(t_one[j], t[j]) << "form " << f << " step " << step << " pair " << k0 + static_cast<std::size_t>(j);
+          ASSERT_TRUE(same_bits(W[j]->warm_one.x, warm[j].x) && same_bits(W[j]->warm_one.w, warm[j].w))
+              << "form " << f << " step " << step << " pair " << k0 + static_cast<std::size_t>(j);
+          if (t_one[j]) {
+            ASSERT_TRUE(same_contact(g_one[j], g[j]))
+                << "form " << f << " step " << step << " pair " << k0 + static_cast<std::size_t>(j);
+          }
+          W[j]->warm[f] = warm[j];
+        }
+      }
+      for (int j = 0; j < m; ++j) (t_one[j] ? F.touching : F.apart) += 1;
+      // A group whose A is a sphere skips the both-unposed form: keep its warm starts in step.
+      if (!a_potential)
+        for (int j = 0; j < m; ++j) W[j]->warm[2] = W[j]->warm_one;
+      ++F.groups;
+      k0 += static_cast<std::size_t>(m);
+    }
+    for (Walk& w : walks) {
+      w.xb += w.drift + random_unit(rng) * (2e-3 * L);
+      w.Rb = rotation(5e-3) * w.Rb;
+      w.Ra = rotation(2e-3) * w.Ra;
+    }
+  }
+}
+
+void expect_same_counts(const PotentialStats& a, const PotentialStats& b) {
+  EXPECT_EQ(a.solves, b.solves);
+  EXPECT_EQ(a.fast, b.fast);
+  EXPECT_EQ(a.iterations, b.iterations);
+  EXPECT_EQ(a.fallbacks, b.fallbacks);
+  EXPECT_EQ(a.nonconverged, b.nonconverged);
+}
+
+std::vector<Shape> test_shapes() {
+  std::mt19937_64 rng(17);
+  std::vector<Shape> shapes;
+  Config c = test::tc105_case("II");
+  const ShapeTemplate t = build_potential(c);
+  shapes.push_back({t.geometry.as<PotentialGeometry>()});
   const double L = shapes[0].geom.bound_radius;
   shapes.push_back({test::geometry(test::cube_spec(0.4 * L, 0.1 * L, 0.3), 1.01 * (std::sqrt(3.0) * 0.4 + 0.1) * L)});
   shapes.push_back({random_body(rng, 6, 0.5 * L, 0.08 * L, 0.2)});   // 12 planes
@@ -83,123 +194,36 @@ TEST(PotentialLanes, GroupsGiveTheOnePairBitsForEveryKindOfPair) {
   Shape sphere;
   sphere.sphere = true;
   sphere.radius = 0.6 * L;
-  shapes.push_back(sphere);
+  shapes.push_back(sphere);  // last: only ever A (a sphere-potential pair puts the sphere first)
+  return shapes;
+}
 
-  // Walks of pairs: each has its two shapes, poses and warm start, moved a little every step.
-  struct Walk {
-    int sa, sb;
-    Mat3 Ra, Rb;
-    Vec3 xb, drift;
-    PairWarm warm_one, warm_lanes, warm_pose;
-  };
-  auto rotation = [&](double angle) { return Mat3(Eigen::AngleAxisd(angle, random_unit(rng))); };
-  std::vector<Walk> walks;
-  for (int k = 0; k < 64; ++k) {
-    Walk w;
-    w.sa = static_cast<int>(rng() % shapes.size());
-    // B is a potential (the canonical order of a sphere-potential pair puts the sphere first).
-    w.sb = static_cast<int>(rng() % (shapes.size() - 1));
-    w.Ra = rotation(kPi * U(rng));
-    w.Rb = rotation(kPi * U(rng));
-    const Vec3 dir = random_unit(rng);
-    w.xb = dir * (2.2 * L);
-    w.drift = -dir * (2.0 * L / 60);  // from apart to deep overlap in 60 steps
-    walks.push_back(w);
-  }
-  int touching = 0, apart = 0, groups = 0;
-  PotentialStats total_one, total_lanes, total_pose;
-  for (int step = 0; step < 70; ++step) {
-    // This step's pairs, in groups of 1 to 8.
-    std::size_t k0 = 0;
-    while (k0 < walks.size()) {
-      const int m = std::min<int>(1 + static_cast<int>(rng() % pairs::kPairLanes), static_cast<int>(walks.size() - k0));
-      std::vector<WorldPotential> A(static_cast<std::size_t>(m)), B(static_cast<std::size_t>(m));
-      const WorldPotential* Ap[pairs::kPairLanes];
-      const WorldPotential* Bp[pairs::kPairLanes];
-      ContactGeom g_one[pairs::kPairLanes], g_lanes[pairs::kPairLanes];
-      ContactGeom* gp[pairs::kPairLanes];
-      PairWarm warm[pairs::kPairLanes];
-      bool t_lanes[pairs::kPairLanes];
-      for (int j = 0; j < m; ++j) {
-        Walk& w = walks[k0 + static_cast<std::size_t>(j)];
-        A[static_cast<std::size_t>(j)] = shapes[static_cast<std::size_t>(w.sa)].pose(Vec3::Zero(), w.Ra);
-        B[static_cast<std::size_t>(j)] = shapes[static_cast<std::size_t>(w.sb)].pose(w.xb, w.Rb);
-        Ap[j] = &A[static_cast<std::size_t>(j)];
-        Bp[j] = &B[static_cast<std::size_t>(j)];
-        gp[j] = &g_lanes[j];
-        warm[j] = w.warm_lanes;
-      }
-      PotentialStats s_lanes;
-      pairs::potential_pairs(Ap, Bp, m, gp, warm, t_lanes, s_lanes, true);
-      ++groups;
-      // The same group with B unposed.
-      pairs::PotentialPose Bu[pairs::kPairLanes];
-      WorldPotential Bs[pairs::kPairLanes];
-      ContactGeom g_pose[pairs::kPairLanes];
-      ContactGeom* gq[pairs::kPairLanes];
-      PairWarm warm_pose[pairs::kPairLanes];
-      bool t_pose[pairs::kPairLanes];
-      for (int j = 0; j < m; ++j) {
-        const Walk& w = walks[k0 + static_cast<std::size_t>(j)];
-        Bu[j] = {&shapes[static_cast<std::size_t>(w.sb)].geom, w.xb, &w.Rb};
-        gq[j] = &g_pose[j];
-        warm_pose[j] = w.warm_pose;
-      }
-      PotentialStats s_pose;
-      pairs::potential_pairs(Ap, Bu, Bs, m, gq, warm_pose, t_pose, s_pose, true);
-      total_pose += s_pose;
-      for (int j = 0; j < m; ++j) {
-        Walk& w = walks[k0 + static_cast<std::size_t>(j)];
-        PotentialStats s_one;
-        const bool t_one = pairs::potential_pair(*Ap[j], *Bp[j], g_one[j], w.warm_one, s_one);
-        total_one += s_one;
-        ASSERT_EQ(t_one, t_lanes[j]) << "step " << step << " pair " << k0 + static_cast<std::size_t>(j);
-        ASSERT_TRUE(same_bits(w.warm_one.x, warm[j].x) && same_bits(w.warm_one.w, warm[j].w))
-            << "step " << step << " pair " << k0 + static_cast<std::size_t>(j);
-        if (t_one) {
-          ++touching;
-          ASSERT_TRUE(same_bits(g_one[j].normal, g_lanes[j].normal) && same_bits(g_one[j].point, g_lanes[j].point) &&
-                      same_bits(g_one[j].overlap, g_lanes[j].overlap) && same_bits(g_one[j].r_eff, g_lanes[j].r_eff))
-              << "step " << step << " pair " << k0 + static_cast<std::size_t>(j);
-        } else {
-          ++apart;
-        }
-        w.warm_lanes = warm[j];
-        ASSERT_EQ(t_one, t_pose[j]) << "B unposed, step " << step;
-        ASSERT_TRUE(same_bits(w.warm_one.x, warm_pose[j].x) && same_bits(w.warm_one.w, warm_pose[j].w))
-            << "B unposed, step " << step;
-        if (t_one) {
-          ASSERT_TRUE(same_bits(g_one[j].normal, g_pose[j].normal) && same_bits(g_one[j].point, g_pose[j].point) &&
-                      same_bits(g_one[j].overlap, g_pose[j].overlap) && same_bits(g_one[j].r_eff, g_pose[j].r_eff))
-              << "B unposed, step " << step;
-        }
-        w.warm_pose = warm_pose[j];
-      }
-      total_lanes += s_lanes;
-      k0 += static_cast<std::size_t>(m);
-    }
-    for (Walk& w : walks) {
-      w.xb += w.drift + random_unit(rng) * (2e-3 * L);
-      w.Rb = rotation(5e-3) * w.Rb;
-    }
-  }
-  EXPECT_EQ(total_one.solves, total_lanes.solves);
-  EXPECT_EQ(total_one.fast, total_lanes.fast);
-  EXPECT_EQ(total_one.iterations, total_lanes.iterations);
-  EXPECT_EQ(total_one.fallbacks, total_lanes.fallbacks);
-  EXPECT_EQ(total_one.nonconverged, total_lanes.nonconverged);
-  EXPECT_EQ(total_one.solves, total_pose.solves);
-  EXPECT_EQ(total_one.fast, total_pose.fast);
-  EXPECT_EQ(total_one.iterations, total_pose.iterations);
-  EXPECT_EQ(total_one.fallbacks, total_pose.fallbacks);
-  std::cout << groups << " groups: " << touching << " touching, " << apart << " not; "
-            << total_one.solves << " solves, " << total_one.fast << " by the KKT Newton alone, "
-            << total_one.solves - total_one.fast << " by the nested solve, "
-            << total_one.iterations << " iterations\n";
+TEST(PotentialLanes, GroupsGiveTheOnePairBitsForEveryKindOfPair) {
+  if (!cpu_has_lanes()) GTEST_SKIP() << "this CPU has no AVX-512: only the one-pair path runs";
+  const std::vector<Shape> shapes = test_shapes();
+  Forms F;
+  run_walks(shapes, {0, 1, 2, 3, 4}, {0, 1, 2, 3}, 17, F);
+  for (const PotentialStats* s : {&F.posed, &F.b_unposed}) expect_same_counts(F.one, *s);
+  std::cout << F.groups << " groups: " << F.touching << " touching, " << F.apart << " not; "
+            << F.one.solves << " solves, " << F.one.fast << " by the KKT Newton alone, "
+            << F.one.solves - F.one.fast << " by the nested solve, " << F.one.iterations << " iterations\n";
   // Every outcome occurs: contacts, pairs proved apart, and KKT solves that fail to the nested one.
-  EXPECT_GT(touching, 1000);
-  EXPECT_GT(apart, 500);
-  EXPECT_GT(total_one.solves - total_one.fast, 10u);
+  EXPECT_GT(F.touching, 1000);
+  EXPECT_GT(F.apart, 500);
+  EXPECT_GT(F.one.solves - F.one.fast, 10u);
+}
+
+// A scene of one shape: every group has one geometry per side (its planes given to all lanes at
+// once), as in a TC105 pile.
+TEST(PotentialLanes, GroupsOfOneShapeGiveTheOnePairBits) {
+  if (!cpu_has_lanes()) GTEST_SKIP() << "this CPU has no AVX-512: only the one-pair path runs";
+  const std::vector<Shape> shapes = test_shapes();
+  Forms F;
+  run_walks(shapes, {0}, {0}, 23, F);
+  for (const PotentialStats* s : {&F.posed, &F.b_unposed, &F.unposed}) expect_same_counts(F.one, *s);
+  std::cout << F.groups << " groups: " << F.touching << " touching, " << F.apart << " not\n";
+  EXPECT_GT(F.touching, 1000);
+  EXPECT_GT(F.apart, 500);
 }
 
 }  // namespace

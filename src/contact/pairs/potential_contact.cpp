@@ -552,12 +552,20 @@ namespace {
 // that does not hold the point adds an exact +0 to the sums instead of nothing, which leaves them
 // as they are (they start at +0 and never become -0). The bodies' planes are padded to NP with
 // planes no point is outside of (n = 0, d = 1).
+// One side of the lanes: its planes (padded with planes no point is outside of: n = 0, d = 1) and
+// blend; for a side given unposed (PotentialPose) they come in the body frame with the rotation
+// matrix, position and plane count, and pose_lanes poses them.
+template <int NP>
+struct SideLanes {
+  alignas(64) double nx[NP][8], ny[NP][8], nz[NP][8], d[NP][8];
+  alignas(64) double k[8], r[8], R[8], ox[8], oy[8], oz[8];
+  alignas(64) double r00[8], r01[8], r02[8], r10[8], r11[8], r12[8], r20[8], r21[8], r22[8];
+  alignas(64) double px[8], py[8], pz[8], count[8];
+};
+
 template <int NP>
 struct KktLanes {
-  alignas(64) double anx[NP][8], any[NP][8], anz[NP][8], ad[NP][8];
-  alignas(64) double bnx[NP][8], bny[NP][8], bnz[NP][8], bd[NP][8];
-  alignas(64) double ak[8], ar[8], aR[8], aox[8], aoy[8], aoz[8];
-  alignas(64) double bk[8], br[8], bR[8], box[8], boy[8], boz[8];
+  SideLanes<NP> a, b;
   alignas(64) double L[8], tstep[8], tweight[8];
   // The iterate (in), and the values and gradients kkt_newton's `in` holds after the lane's last
   // iteration (out).
@@ -570,10 +578,6 @@ struct KktLanes {
   // normal, overlap and point (out), and 1 where the lanes made them (fin), 0 where pair_finish
   // must (a line root past a switch point of its piecewise quadratic).
   alignas(64) double dcx[8], dcy[8], dcz[8];
-  // B given unposed (PotentialPose): its rotation matrix, position and plane count; its planes
-  // and blend centre come in the body frame and pose_b_lanes poses them.
-  alignas(64) double r00[8], r01[8], r02[8], r10[8], r11[8], r12[8], r20[8], r21[8], r22[8];
-  alignas(64) double bxp[8], byp[8], bzp[8], bcount[8];
   alignas(64) double nx[8], ny[8], nz[8], ovl[8], ptx[8], pty[8], ptz[8], fin[8];
 };
 
@@ -724,10 +728,10 @@ SS_LANES_TARGET void finish_lanes(KktLanes<NP>& K) {
   ny = sel(pos, ny / zn, ny);
   nz = sel(pos, nz / zn, nz);
   M8 ok_b, ok_a;
-  const V8 sB = root8<NP>(K.bnx, K.bny, K.bnz, K.bd, ld(K.bk), ld(K.br), ld(K.bR), ld(K.box), ld(K.boy),
-                          ld(K.boz), X, Y, Z, nx, ny, nz, ok_b);
-  const V8 sA = root8<NP>(K.anx, K.any, K.anz, K.ad, ld(K.ak), ld(K.ar), ld(K.aR), ld(K.aox), ld(K.aoy),
-                          ld(K.aoz), X, Y, Z, -nx, -ny, -nz, ok_a);
+  const V8 sB = root8<NP>(K.b.nx, K.b.ny, K.b.nz, K.b.d, ld(K.b.k), ld(K.b.r), ld(K.b.R), ld(K.b.ox), ld(K.b.oy),
+                          ld(K.b.oz), X, Y, Z, nx, ny, nz, ok_b);
+  const V8 sA = root8<NP>(K.a.nx, K.a.ny, K.a.nz, K.a.d, ld(K.a.k), ld(K.a.r), ld(K.a.R), ld(K.a.ox), ld(K.a.oy),
+                          ld(K.a.oz), X, Y, Z, -nx, -ny, -nz, ok_a);
   const V8 half = 0.5 * (sB - sA);
   st8(K.nx, nx);
   st8(K.ny, ny);
@@ -741,8 +745,8 @@ SS_LANES_TARGET void finish_lanes(KktLanes<NP>& K) {
 
 template <int NP>
 SS_LANES_TARGET void kkt_lanes(KktLanes<NP>& K, std::uint64_t& iters) {
-  const V8 ak = ld(K.ak), ar = ld(K.ar), aR = ld(K.aR), aox = ld(K.aox), aoy = ld(K.aoy), aoz = ld(K.aoz);
-  const V8 bk = ld(K.bk), br = ld(K.br), bR = ld(K.bR), box = ld(K.box), boy = ld(K.boy), boz = ld(K.boz);
+  const V8 ak = ld(K.a.k), ar = ld(K.a.r), aR = ld(K.a.R), aox = ld(K.a.ox), aoy = ld(K.a.oy), aoz = ld(K.a.oz);
+  const V8 bk = ld(K.b.k), br = ld(K.b.r), bR = ld(K.b.R), box = ld(K.b.ox), boy = ld(K.b.oy), boz = ld(K.b.oz);
   const V8 L = ld(K.L), tstep = ld(K.tstep), tweight = ld(K.tweight);
   V8 X = ld(K.x), Y = ld(K.y), Z = ld(K.z), W = ld(K.w);
   // Every running lane sets these in its first iteration; the others are not read back.
@@ -754,8 +758,8 @@ SS_LANES_TARGET void kkt_lanes(KktLanes<NP>& K, std::uint64_t& iters) {
     if (running == 0) break;
     iters += static_cast<std::uint64_t>(running);
     V8 gax, gay, gaz, gbx, gby, gbz, HA[6], HB[6];
-    const V8 fa = eval8<NP, true>(K.anx, K.any, K.anz, K.ad, ak, ar, aR, aox, aoy, aoz, X, Y, Z, gax, gay, gaz, HA);
-    const V8 fb = eval8<NP, true>(K.bnx, K.bny, K.bnz, K.bd, bk, br, bR, box, boy, boz, X, Y, Z, gbx, gby, gbz, HB);
+    const V8 fa = eval8<NP, true>(K.a.nx, K.a.ny, K.a.nz, K.a.d, ak, ar, aR, aox, aoy, aoz, X, Y, Z, gax, gay, gaz, HA);
+    const V8 fb = eval8<NP, true>(K.b.nx, K.b.ny, K.b.nz, K.b.d, bk, br, bR, box, boy, boz, X, Y, Z, gbx, gby, gbz, HB);
     const V8 w1 = 1.0 - W;
     V8 H[6];
     for (int e = 0; e < 6; ++e) H[e] = w1 * HA[e] + W * HB[e];
@@ -811,8 +815,8 @@ SS_LANES_TARGET void kkt_lanes(KktLanes<NP>& K, std::uint64_t& iters) {
     if (any8(fin)) {
       // Values and gradients at the final point, as kkt_newton (no Hessian).
       V8 ga2x, ga2y, ga2z, gb2x, gb2y, gb2z;
-      const V8 fa2 = eval8<NP, false>(K.anx, K.any, K.anz, K.ad, ak, ar, aR, aox, aoy, aoz, X, Y, Z, ga2x, ga2y, ga2z, nullptr);
-      const V8 fb2 = eval8<NP, false>(K.bnx, K.bny, K.bnz, K.bd, bk, br, bR, box, boy, boz, X, Y, Z, gb2x, gb2y, gb2z, nullptr);
+      const V8 fa2 = eval8<NP, false>(K.a.nx, K.a.ny, K.a.nz, K.a.d, ak, ar, aR, aox, aoy, aoz, X, Y, Z, ga2x, ga2y, ga2z, nullptr);
+      const V8 fb2 = eval8<NP, false>(K.b.nx, K.b.ny, K.b.nz, K.b.d, bk, br, bR, box, boy, boz, X, Y, Z, gb2x, gb2y, gb2z, nullptr);
       FA = sel(fin, fa2, FA);
       FB = sel(fin, fb2, FB);
       GAX = sel(fin, ga2x, GAX);
@@ -833,114 +837,165 @@ SS_LANES_TARGET void kkt_lanes(KktLanes<NP>& K, std::uint64_t& iters) {
   st8(K.code, code);
 }
 
-// One side's planes and blend into lane j.
+// A posed side's planes and blend into lane j.
 template <int NP>
-void put_side(const WorldPotential& P, int j, double (&nx)[NP][8], double (&ny)[NP][8],
-              double (&nz)[NP][8], double (&d)[NP][8], double* k, double* r, double* R, double* ox,
-              double* oy, double* oz) {
+void put_side(const WorldPotential& P, int j, SideLanes<NP>& S) {
   for (int i = 0; i < NP; ++i) {
     const bool real = i < P.n;
-    nx[i][j] = real ? P.nrm[i].x() : 0.0;
-    ny[i][j] = real ? P.nrm[i].y() : 0.0;
-    nz[i][j] = real ? P.nrm[i].z() : 0.0;
-    d[i][j] = real ? P.d[i] : 1.0;
+    S.nx[i][j] = real ? P.nrm[i].x() : 0.0;
+    S.ny[i][j] = real ? P.nrm[i].y() : 0.0;
+    S.nz[i][j] = real ? P.nrm[i].z() : 0.0;
+    S.d[i][j] = real ? P.d[i] : 1.0;
   }
-  k[j] = P.k;
-  r[j] = P.r;
-  R[j] = P.R;
-  ox[j] = P.o.x();
-  oy[j] = P.o.y();
-  oz[j] = P.o.z();
+  S.k[j] = P.k;
+  S.r[j] = P.r;
+  S.R[j] = P.R;
+  S.ox[j] = P.o.x();
+  S.oy[j] = P.o.y();
+  S.oz[j] = P.o.z();
+}
+template <int NP>
+void put_side(const WorldPotential* P, int j, SideLanes<NP>& S) {
+  put_side<NP>(*P, j, S);
 }
 
-// The pairs idx[0..nl) of (A, B) through kkt_lanes; their results into in, w and s, and for
-// those whose contact the lanes finished (fin) its geometry into g.
-// An unposed B's body-frame planes, blend and pose into lane j (pose_b_lanes poses them).
+// An unposed side's pose into lane j, and with `shape` its body-frame planes and blend too
+// (pose_lanes poses them); without, fill_shape has given every lane the same ones.
 template <int NP>
-void put_pose(const PotentialPose& P, int j, KktLanes<NP>& K) {
+void put_side(const PotentialPose& P, int j, SideLanes<NP>& S, bool shape) {
   const PotentialGeometry& g = *P.g;
+  const int n = static_cast<int>(g.normals.size());
+  if (shape) {
+    for (int i = 0; i < NP; ++i) {
+      const bool real = i < n;
+      const auto ui = static_cast<std::size_t>(real ? i : 0);
+      S.nx[i][j] = real ? g.normals[ui].x() : 0.0;
+      S.ny[i][j] = real ? g.normals[ui].y() : 0.0;
+      S.nz[i][j] = real ? g.normals[ui].z() : 0.0;
+      S.d[i][j] = real ? g.offsets[ui] : 1.0;
+    }
+    S.k[j] = g.k;
+    S.r[j] = g.r;
+    S.R[j] = g.R;
+    S.ox[j] = g.o.x();
+    S.oy[j] = g.o.y();
+    S.oz[j] = g.o.z();
+  }
+  const Mat3& R = *P.R;
+  S.r00[j] = R(0, 0);
+  S.r01[j] = R(0, 1);
+  S.r02[j] = R(0, 2);
+  S.r10[j] = R(1, 0);
+  S.r11[j] = R(1, 1);
+  S.r12[j] = R(1, 2);
+  S.r20[j] = R(2, 0);
+  S.r21[j] = R(2, 1);
+  S.r22[j] = R(2, 2);
+  S.px[j] = P.x.x();
+  S.py[j] = P.x.y();
+  S.pz[j] = P.x.z();
+  S.count[j] = n;
+}
+
+// One geometry's body-frame planes and blend into all 8 lanes (a group whose side has one shape,
+// as in a scene of one).
+template <int NP>
+SS_LANES_TARGET void fill_shape(const PotentialGeometry& g, SideLanes<NP>& S) {
   const int n = static_cast<int>(g.normals.size());
   for (int i = 0; i < NP; ++i) {
     const bool real = i < n;
     const auto ui = static_cast<std::size_t>(real ? i : 0);
-    K.bnx[i][j] = real ? g.normals[ui].x() : 0.0;
-    K.bny[i][j] = real ? g.normals[ui].y() : 0.0;
-    K.bnz[i][j] = real ? g.normals[ui].z() : 0.0;
-    K.bd[i][j] = real ? g.offsets[ui] : 1.0;
+    st8(S.nx[i], splat(real ? g.normals[ui].x() : 0.0));
+    st8(S.ny[i], splat(real ? g.normals[ui].y() : 0.0));
+    st8(S.nz[i], splat(real ? g.normals[ui].z() : 0.0));
+    st8(S.d[i], splat(real ? g.offsets[ui] : 1.0));
   }
-  K.bk[j] = g.k;
-  K.br[j] = g.r;
-  K.bR[j] = g.R;
-  K.box[j] = g.o.x();
-  K.boy[j] = g.o.y();
-  K.boz[j] = g.o.z();
-  const Mat3& R = *P.R;
-  K.r00[j] = R(0, 0);
-  K.r01[j] = R(0, 1);
-  K.r02[j] = R(0, 2);
-  K.r10[j] = R(1, 0);
-  K.r11[j] = R(1, 1);
-  K.r12[j] = R(1, 2);
-  K.r20[j] = R(2, 0);
-  K.r21[j] = R(2, 1);
-  K.r22[j] = R(2, 2);
-  K.bxp[j] = P.x.x();
-  K.byp[j] = P.x.y();
-  K.bzp[j] = P.x.z();
-  K.bcount[j] = n;
+  st8(S.k, splat(g.k));
+  st8(S.r, splat(g.r));
+  st8(S.R, splat(g.R));
+  st8(S.ox, splat(g.o.x()));
+  st8(S.oy, splat(g.o.y()));
+  st8(S.oz, splat(g.o.z()));
 }
 
-// pose_potential of B's planes and blend centre in the lanes. Eigen's product of a 3x3 matrix and
-// a 3-vector sums rows 0 and 1 as (c0 + c1) + c2 and row 2 as c0 + (c1 + c2) (its packets of two
-// rows and the scalar tail), and so do these; PotentialLanes compares the whole contact with the
-// one-pair form on poses made by pose_potential.
+// Whether every lane's pair has the same geometry on this side.
+template <class Side>
+bool one_shape(const Side P[], const int* idx, int nl) {
+  if constexpr (std::is_same_v<Side, PotentialPose>) {
+    for (int j = 1; j < nl; ++j)
+      if (P[idx[j]].g != P[idx[0]].g) return false;
+    return true;
+  } else {
+    return false;
+  }
+}
+
+// pose_potential of an unposed side's planes and blend centre in the lanes. Eigen's product of a
+// 3x3 matrix and a 3-vector sums rows 0 and 1 as (c0 + c1) + c2 and row 2 as c0 + (c1 + c2) (its
+// packets of two rows and the scalar tail), and so do these; PotentialLanes compares the whole
+// contact with the one-pair form on poses made by pose_potential.
 template <int NP>
-SS_LANES_TARGET void pose_b_lanes(KktLanes<NP>& K) {
-  const V8 r00 = ld(K.r00), r01 = ld(K.r01), r02 = ld(K.r02), r10 = ld(K.r10), r11 = ld(K.r11),
-           r12 = ld(K.r12), r20 = ld(K.r20), r21 = ld(K.r21), r22 = ld(K.r22);
-  const V8 x = ld(K.bxp), y = ld(K.byp), z = ld(K.bzp), count = ld(K.bcount);
+SS_LANES_TARGET void pose_lanes(SideLanes<NP>& S) {
+  const V8 r00 = ld(S.r00), r01 = ld(S.r01), r02 = ld(S.r02), r10 = ld(S.r10), r11 = ld(S.r11),
+           r12 = ld(S.r12), r20 = ld(S.r20), r21 = ld(S.r21), r22 = ld(S.r22);
+  const V8 x = ld(S.px), y = ld(S.py), z = ld(S.pz), count = ld(S.count);
   for (int i = 0; i < NP; ++i) {
-    const V8 u = ld(K.bnx[i]), v = ld(K.bny[i]), t = ld(K.bnz[i]);
+    const V8 u = ld(S.nx[i]), v = ld(S.ny[i]), t = ld(S.nz[i]);
     const V8 nx = (r00 * u + r01 * v) + r02 * t;
     const V8 ny = (r10 * u + r11 * v) + r12 * t;
     const V8 nz = r20 * u + (r21 * v + r22 * t);
     const M8 real = splat(static_cast<double>(i)) < count;
-    st8(K.bnx[i], sel(real, nx, V8{}));
-    st8(K.bny[i], sel(real, ny, V8{}));
-    st8(K.bnz[i], sel(real, nz, V8{}));
-    st8(K.bd[i], sel(real, ld(K.bd[i]) + ((nx * x + ny * y) + nz * z), splat(1.0)));
+    st8(S.nx[i], sel(real, nx, V8{}));
+    st8(S.ny[i], sel(real, ny, V8{}));
+    st8(S.nz[i], sel(real, nz, V8{}));
+    st8(S.d[i], sel(real, ld(S.d[i]) + ((nx * x + ny * y) + nz * z), splat(1.0)));
   }
-  const V8 u = ld(K.box), v = ld(K.boy), t = ld(K.boz);
-  st8(K.box, x + ((r00 * u + r01 * v) + r02 * t));
-  st8(K.boy, y + ((r10 * u + r11 * v) + r12 * t));
-  st8(K.boz, z + (r20 * u + (r21 * v + r22 * t)));
+  const V8 u = ld(S.ox), v = ld(S.oy), t = ld(S.oz);
+  st8(S.ox, x + ((r00 * u + r01 * v) + r02 * t));
+  st8(S.oy, y + ((r10 * u + r11 * v) + r12 * t));
+  st8(S.oz, z + (r20 * u + (r21 * v + r22 * t)));
 }
 
-// What potential_pairs reads of a B: a posed WorldPotential, or a PotentialPose posed on demand.
-inline const Vec3& centre_of(const WorldPotential* B) { return B->centre; }
-inline double bound_of(const WorldPotential* B) { return B->bound; }
-inline double tol_of(const WorldPotential* B) { return B->tol; }
-inline int planes_of(const WorldPotential* B) { return B->n; }
-inline const Vec3& centre_of(const PotentialPose& B) { return B.x; }  // pose_potential: centre = x
-inline double bound_of(const PotentialPose& B) { return B.g->bound_radius; }
-inline double tol_of(const PotentialPose& B) { return B.g->solve_tolerance; }
-inline int planes_of(const PotentialPose& B) { return static_cast<int>(B.g->normals.size()); }
-inline double curv_of(const WorldPotential* B) { return B->curv; }
-inline double curv_of(const PotentialPose& B) { return B.g->curvature_radius; }
+// What the lanes read of a side: a posed WorldPotential, or a PotentialPose posed on demand.
+inline const Vec3& centre_of(const WorldPotential* P) { return P->centre; }
+inline double bound_of(const WorldPotential* P) { return P->bound; }
+inline double tol_of(const WorldPotential* P) { return P->tol; }
+inline int planes_of(const WorldPotential* P) { return P->n; }
+inline double curv_of(const WorldPotential* P) { return P->curv; }
+inline bool features_of(const WorldPotential* P) { return P->nv > 0; }
+inline const Vec3& centre_of(const PotentialPose& P) { return P.x; }  // pose_potential: centre = x
+inline double bound_of(const PotentialPose& P) { return P.g->bound_radius; }
+inline double tol_of(const PotentialPose& P) { return P.g->solve_tolerance; }
+inline int planes_of(const PotentialPose& P) { return static_cast<int>(P.g->normals.size()); }
+inline double curv_of(const PotentialPose& P) { return P.g->curvature_radius; }
+// pose_potential gives a k = 0 body its polytope's vertices (nv > 0).
+inline bool features_of(const PotentialPose& P) {
+  return P.g->k == 0.0 && !P.g->normals.empty() && !P.g->vertices.empty();
+}
 
-template <int NP, class BSide>
-void kkt_group(const WorldPotential* const A[], const BSide B[], const int* idx,
-               int nl, const double* L, Inner* in, double* w, Solve* s, bool* fin,
-               ContactGeom* const g[], std::uint64_t& iters) {
+template <int NP, class ASide, class BSide>
+void kkt_group(const ASide A[], const BSide B[], const int* idx, int nl, const double* L,
+               Inner* in, double* w, Solve* s, bool* fin, ContactGeom* const g[],
+               std::uint64_t& iters) {
+  constexpr bool kPoseA = std::is_same_v<ASide, PotentialPose>;
+  constexpr bool kPoseB = std::is_same_v<BSide, PotentialPose>;
   KktLanes<NP> K;
+  const bool one_a = one_shape(A, idx, nl), one_b = one_shape(B, idx, nl);
+  if constexpr (kPoseA)
+    if (one_a) fill_shape<NP>(*A[idx[0]].g, K.a);
+  if constexpr (kPoseB)
+    if (one_b) fill_shape<NP>(*B[idx[0]].g, K.b);
   for (int j = 0; j < 8; ++j) {
     const int q = idx[j < nl ? j : 0];  // lanes past nl copy the first pair, and do not run
-    put_side<NP>(*A[q], j, K.anx, K.any, K.anz, K.ad, K.ak, K.ar, K.aR, K.aox, K.aoy, K.aoz);
-    if constexpr (std::is_same_v<BSide, PotentialPose>)
-      put_pose<NP>(B[q], j, K);
+    if constexpr (kPoseA)
+      put_side<NP>(A[q], j, K.a, !one_a);
     else
-      put_side<NP>(*B[q], j, K.bnx, K.bny, K.bnz, K.bd, K.bk, K.br, K.bR, K.box, K.boy, K.boz);
-    const SolveTol tol = solve_tol(A[q]->tol, tol_of(B[q]));
+      put_side<NP>(A[q], j, K.a);
+    if constexpr (kPoseB)
+      put_side<NP>(B[q], j, K.b, !one_b);
+    else
+      put_side<NP>(B[q], j, K.b);
+    const SolveTol tol = solve_tol(tol_of(A[q]), tol_of(B[q]));
     K.L[j] = L[q];
     K.tstep[j] = tol.step;
     K.tweight[j] = tol.weight;
@@ -949,12 +1004,13 @@ void kkt_group(const WorldPotential* const A[], const BSide B[], const int* idx,
     K.z[j] = in[q].x.z();
     K.w[j] = w[q];
     K.run[j] = j < nl ? 1.0 : 0.0;
-    const Vec3 dc = A[q]->centre - centre_of(B[q]);
+    const Vec3 dc = centre_of(A[q]) - centre_of(B[q]);
     K.dcx[j] = dc.x();
     K.dcy[j] = dc.y();
     K.dcz[j] = dc.z();
   }
-  if constexpr (std::is_same_v<BSide, PotentialPose>) pose_b_lanes<NP>(K);
+  if constexpr (kPoseA) pose_lanes<NP>(K.a);
+  if constexpr (kPoseB) pose_lanes<NP>(K.b);
   kkt_lanes<NP>(K, iters);
   finish_lanes<NP>(K);
   for (int j = 0; j < nl; ++j) {
@@ -976,8 +1032,8 @@ void kkt_group(const WorldPotential* const A[], const BSide B[], const int* idx,
       gq.normal = Vec3(K.nx[j], K.ny[j], K.nz[j]);
       gq.overlap = K.ovl[j];
       gq.point = Vec3(K.ptx[j], K.pty[j], K.ptz[j]);
-      const double cb = curv_of(B[q]);
-      gq.r_eff = A[q]->curv * cb / (A[q]->curv + cb);
+      const double ca = curv_of(A[q]), cb = curv_of(B[q]);
+      gq.r_eff = ca * cb / (ca + cb);
     }
   }
 }
@@ -988,16 +1044,16 @@ void kkt_group(const WorldPotential* const A[], const BSide B[], const int* idx,
 #if SS_LANES
 namespace {
 
-// The whole of a B (pair_finish, the nested solves, the features of k = 0 bodies).
-// (Bs: where a PotentialPose is posed, Bs[j]; posing again gives the same pose.)
-inline const WorldPotential& whole(const WorldPotential* B, WorldPotential*, int) { return *B; }
-inline const WorldPotential& whole(const PotentialPose& B, WorldPotential* Bs, int j) {
-  pose_potential(*B.g, B.x, *B.R, Bs[j]);
-  return Bs[j];
+// The whole of a side (pair_finish, the nested solves, the features of k = 0 bodies); Ps: where
+// a PotentialPose is posed, Ps[j] (posing it again gives the same pose).
+inline const WorldPotential& whole(const WorldPotential* P, WorldPotential*, int) { return *P; }
+inline const WorldPotential& whole(const PotentialPose& P, WorldPotential* Ps, int j) {
+  pose_potential(*P.g, P.x, *P.R, Ps[j]);
+  return Ps[j];
 }
 
-template <class BSide>
-void pairs_in_lanes(const WorldPotential* const A[], const BSide B[], WorldPotential* Bs, int m,
+template <class ASide, class BSide>
+void pairs_in_lanes(const ASide A[], WorldPotential* As, const BSide B[], WorldPotential* Bs, int m,
                     ContactGeom* const g[], PairWarm warm[], bool touching[], PotentialStats& st) {
   double L[kPairLanes];
   Vec3 cold[kPairLanes];
@@ -1008,33 +1064,29 @@ void pairs_in_lanes(const WorldPotential* const A[], const BSide B[], WorldPoten
   int idx[kPairLanes];
   int nl = 0, np = 0;
   for (int j = 0; j < m; ++j) {
-    // pair_prologue on what it reads of B; two k = 0 bodies go the one-pair way.
-    const WorldPotential& a = *A[j];
-    const Vec3 dc = a.centre - centre_of(B[j]);
-    const double bb = bound_of(B[j]), rs = a.bound + bb;
+    // pair_prologue on what it reads of the sides; two k = 0 bodies go the one-pair way.
+    const Vec3 dc = centre_of(A[j]) - centre_of(B[j]);
+    const double ba = bound_of(A[j]), bb = bound_of(B[j]), rs = ba + bb;
     if (dc.squaredNorm() >= rs * rs) {  // bounding spheres apart
       warm[j].w = 0;
       touching[j] = false;
       continue;
     }
-    if (a.nv > 0) {
-      const WorldPotential& b = whole(B[j], Bs, j);
-      if (b.nv > 0) {
-        touching[j] = potential_pair(a, b, *g[j], warm[j], st);
-        continue;
-      }
+    if (features_of(A[j]) && features_of(B[j])) {
+      touching[j] = potential_pair(whole(A[j], As, j), whole(B[j], Bs, j), *g[j], warm[j], st);
+      continue;
     }
     ++st.solves;
-    L[j] = std::max(a.bound, bb);
+    L[j] = std::max(ba, bb);
     cold[j] = centre_of(B[j]) + dc * (bb / rs);
     w[j] = warm[j].w > 0 ? warm[j].w : 0.5;
     in[j].x = warm[j].w > 0 ? warm[j].x : cold[j];
     idx[nl++] = j;
-    np = std::max({np, a.n, planes_of(B[j])});
+    np = std::max({np, planes_of(A[j]), planes_of(B[j])});
   }
   if (nl == 1) {
     const int j = idx[0];
-    s[j] = kkt_newton(*A[j], whole(B[j], Bs, j), L[j], in[j], w[j], st.iterations);
+    s[j] = kkt_newton(whole(A[j], As, j), whole(B[j], Bs, j), L[j], in[j], w[j], st.iterations);
   } else if (nl > 1) {
     if (np <= 4)
       kkt_group<4>(A, B, idx, nl, L, in, w, s, fin, g, st.iterations);
@@ -1047,14 +1099,17 @@ void pairs_in_lanes(const WorldPotential* const A[], const BSide B[], WorldPoten
   }
   for (int q = 0; q < nl; ++q) {
     const int j = idx[q];
-    if (fin[j]) {  // pair_finish of a fast overlap, its geometry made in the lanes
+    const bool apart = s[j] == Solve::kApart || (s[j] == Solve::kOverlap && !(std::max(in[j].fA, in[j].fB) < 0));
+    if (fin[j] || apart) {
+      // pair_finish of a fast solve that found the bodies apart (it reads neither body), or of
+      // a fast overlap whose geometry the lanes made.
       ++st.fast;
       warm[j].x = in[j].x;
       warm[j].w = std::max(w[j], 1e-12);
-      touching[j] = g[j]->overlap > 0;
+      touching[j] = fin[j] && g[j]->overlap > 0;
     } else {
-      const WorldPotential& b = whole(B[j], Bs, j);
-      touching[j] = pair_finish(*A[j], b, *g[j], warm[j], st, L[j], cold[j], s[j], in[j], w[j]);
+      touching[j] = pair_finish(whole(A[j], As, j), whole(B[j], Bs, j), *g[j], warm[j], st, L[j],
+                                cold[j], s[j], in[j], w[j]);
     }
   }
 }
@@ -1067,7 +1122,7 @@ void potential_pairs(const WorldPotential* const A[], const WorldPotential* cons
                      bool lanes) {
 #if SS_LANES
   if (lanes && m > 1 && cpu_has_lanes()) {
-    pairs_in_lanes(A, B, nullptr, m, g, warm, touching, st);
+    pairs_in_lanes(A, nullptr, B, nullptr, m, g, warm, touching, st);
     return;
   }
 #endif
@@ -1079,13 +1134,29 @@ void potential_pairs(const WorldPotential* const A[], const PotentialPose B[], W
                      PotentialStats& st, bool lanes) {
 #if SS_LANES
   if (lanes && m > 1 && cpu_has_lanes()) {
-    pairs_in_lanes(A, B, Bs, m, g, warm, touching, st);
+    pairs_in_lanes(A, nullptr, B, Bs, m, g, warm, touching, st);
     return;
   }
 #endif
   for (int j = 0; j < m; ++j) {
     pose_potential(*B[j].g, B[j].x, *B[j].R, Bs[j]);
     touching[j] = potential_pair(*A[j], Bs[j], *g[j], warm[j], st);
+  }
+}
+
+void potential_pairs(const PotentialPose A[], WorldPotential As[], const PotentialPose B[],
+                     WorldPotential Bs[], int m, ContactGeom* const g[], PairWarm warm[],
+                     bool touching[], PotentialStats& st, bool lanes) {
+#if SS_LANES
+  if (lanes && m > 1 && cpu_has_lanes()) {
+    pairs_in_lanes(A, As, B, Bs, m, g, warm, touching, st);
+    return;
+  }
+#endif
+  for (int j = 0; j < m; ++j) {
+    pose_potential(*A[j].g, A[j].x, *A[j].R, As[j]);
+    pose_potential(*B[j].g, B[j].x, *B[j].R, Bs[j]);
+    touching[j] = potential_pair(As[j], Bs[j], *g[j], warm[j], st);
   }
 }
 

@@ -116,6 +116,10 @@ struct PotentialPose {
 void potential_pairs(const WorldPotential* const A[], const PotentialPose B[], WorldPotential Bs[],
                      int m, ContactGeom* const g[], PairWarm warm[], bool touching[],
                      PotentialStats& st, bool lanes = true);
+/// The same with both sides given unposed (A posed whole into As[j] where needed).
+void potential_pairs(const PotentialPose A[], WorldPotential As[], const PotentialPose B[],
+                     WorldPotential Bs[], int m, ContactGeom* const g[], PairWarm warm[],
+                     bool touching[], PotentialStats& st, bool lanes = true);
 
 /// Warm start of a wall solve (world points): q* on the wall (valid), and the deepest point p of
 /// the particle with its multiplier mu (valid when mu > 0).

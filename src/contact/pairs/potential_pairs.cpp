@@ -35,33 +35,31 @@ const PotentialGeometry& geometry_of(const NarrowInput& in, std::uint32_t elem) 
   return in.templates[in.body_tmpl[body]].geometry.as<PotentialGeometry>();
 }
 
-void pose_element(const NarrowInput& in, std::uint32_t elem, pairs::WorldPotential& P) {
-  const std::uint32_t body = in.elem_body[elem];
-  pairs::pose_potential(geometry_of(in, elem), in.body_x[body], in.body_R[body], P);
-}
-
 template <bool kSphereA>
 void batch_pair(const NarrowInput& in, ContactSet& s, std::size_t begin, std::size_t end) {
   const auto ks = static_cast<std::size_t>(s.kernel_stride);
   pairs::PotentialStats total;
   // The candidates whose bounding spheres overlap are solved pairs::kPairLanes at a time
   // (pairs::potential_pairs: their KKT Newton, and the geometry of most contacts, in vector
-  // lanes, which pose B themselves). Candidates come grouped by a (the
-  // broad phase's order): A is posed once per run of rows in a group.
+  // lanes). Both bodies go in unposed: the lanes pose their planes, and a body is posed whole
+  // only for the pairs finished one at a time. A sphere A is posed as a potential, once per run
+  // of rows (candidates come grouped by a, the broad phase's order), in a ring of kG + 1: a
+  // group refers to at most kG of them, and the last one stays for the next group.
   constexpr int kG = pairs::kPairLanes;
-  // A's poses in a ring of kG + 1: a group refers to at most kG of them, and the last one posed
-  // stays for the next group (its run of rows goes on).
   pairs::WorldPotential As[kG + 1], Bs[kG];
-  const pairs::WorldPotential* Ap[kG];
-  pairs::PotentialPose Bp[kG];  // B unposed: the lanes pose what they need, Bs the rest
+  const pairs::WorldPotential* Aw[kG];
+  pairs::PotentialPose Ap[kG], Bp[kG];
   ContactGeom* gp[kG];
   pairs::PairWarm warm[kG];
   bool touch[kG];
   std::size_t row[kG];
-  int m = 0, cur = -1;  // cur: the ring slot of the last A posed
+  int m = 0, cur = -1;  // cur: the ring slot of the last sphere A posed
   std::uint32_t posed_a = ~0u;
   auto flush = [&] {
-    pairs::potential_pairs(Ap, Bp, Bs, m, gp, warm, touch, total);
+    if constexpr (kSphereA)
+      pairs::potential_pairs(Aw, Bp, Bs, m, gp, warm, touch, total);
+    else
+      pairs::potential_pairs(Ap, As, Bp, Bs, m, gp, warm, touch, total);
     for (int j = 0; j < m; ++j) {
       const std::size_t i = row[j];
       s.touching[i] = touch[j];
@@ -87,13 +85,16 @@ void batch_pair(const NarrowInput& in, ContactSet& s, std::size_t begin, std::si
       if (ks >= 4) s.kernel_state[i * ks + 3] = 0;
       continue;
     }
-    if (a != posed_a) {
-      cur = (cur + 1) % (kG + 1);
-      if (kSphereA)
+    if constexpr (kSphereA) {
+      if (a != posed_a) {
+        cur = (cur + 1) % (kG + 1);
         pairs::pose_sphere_potential(in.elem_pos[a], in.elem_radius[a], As[cur]);
-      else
-        pose_element(in, a, As[cur]);
-      posed_a = a;
+        posed_a = a;
+      }
+      Aw[m] = &As[cur];
+    } else {
+      const std::uint32_t body_a = in.elem_body[a];
+      Ap[m] = {&geometry_of(in, a), in.body_x[body_a], &in.body_R[body_a]};
     }
     Bp[m] = {&geometry_of(in, b), in.body_x[body_b], &in.body_R[body_b]};
     warm[m] = pairs::PairWarm{};
@@ -102,7 +103,6 @@ void batch_pair(const NarrowInput& in, ContactSet& s, std::size_t begin, std::si
       warm[m].x = in.body_x[body_b] + in.body_R[body_b] * Vec3(st[0], st[1], st[2]);
       warm[m].w = st[3];
     }
-    Ap[m] = &As[cur];
     gp[m] = &s.geom[i];
     row[m] = i;
     if (++m == kG) flush();
