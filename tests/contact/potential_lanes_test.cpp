@@ -1,7 +1,8 @@
 // The potential pair's paths, one pair at a time (potential_pair) and up to 8 at once
 // (potential_pairs: the warm-started KKT Newton and most contacts' geometry in AVX-512 lanes,
-// with B posed, or given unposed and posed by the lanes), give the same bits: touching flag,
-// normal, overlap, point, R*, warm start and every counter. The pairs are TC105 potentials
+// with both bodies posed, B or both given unposed and posed by the lanes, and the unposed forms
+// without lanes too), give the same bits: touching flag, normal, overlap, point, R*, warm start
+// and every counter. The pairs are TC105 potentials
 // (4 planes), rounded cubes (6 planes, k = 0.3), rounded 12-plane and 20-plane bodies and spheres
 // posed as potentials, mixed in one group, along random walks from apart to deep overlap with
 // the warm starts a run carries (lanes that converge, are proved apart, fail to the nested solve
@@ -69,7 +70,7 @@ struct Shape {
 // Every form of a group against the one-pair form, bit for bit.
 struct Forms {
   int touching = 0, apart = 0, groups = 0;
-  PotentialStats one, posed, b_unposed, unposed;
+  PotentialStats one, posed, b_unposed, unposed, b_unposed_scalar, unposed_scalar;
 };
 
 bool same_contact(const ContactGeom& a, const ContactGeom& b) {
@@ -83,7 +84,7 @@ bool same_contact(const ContactGeom& a, const ContactGeom& b) {
 void run_walks(const std::vector<Shape>& shapes, const std::vector<int>& a_shapes,
                const std::vector<int>& b_shapes, std::uint64_t seed, Forms& F) {
   constexpr int kG = pairs::kPairLanes;
-  constexpr int kForms = 3;  // posed, B unposed, both unposed
+  constexpr int kForms = 5;  // posed, B unposed, both unposed; the last two without lanes
   std::mt19937_64 rng(seed);
   std::uniform_real_distribution<double> U(-1, 1);
   const double L = shapes[0].geom.bound_radius;
@@ -107,7 +108,7 @@ void run_walks(const std::vector<Shape>& shapes, const std::vector<int>& a_shape
     w.drift = -dir * (2.0 * L / 60);
     walks.push_back(w);
   }
-  PotentialStats* totals[kForms] = {&F.posed, &F.b_unposed, &F.unposed};
+  PotentialStats* totals[kForms] = {&F.posed, &F.b_unposed, &F.unposed, &F.b_unposed_scalar, &F.unposed_scalar};
   for (int step = 0; step < 70; ++step) {
     std::size_t k0 = 0;
     while (k0 < walks.size()) {
@@ -135,7 +136,7 @@ void run_walks(const std::vector<Shape>& shapes, const std::vector<int>& a_shape
       bool t_one[kG];
       for (int j = 0; j < m; ++j) t_one[j] = pairs::potential_pair(*Ap[j], *Bp[j], g_one[j], W[j]->warm_one, F.one);
       for (int f = 0; f < kForms; ++f) {
-        if (f == 2 && !a_potential) continue;  // a sphere A is only ever given posed
+        if ((f == 2 || f == 4) && !a_potential) continue;  // a sphere A is only ever given posed
         ContactGeom g[kG];
         ContactGeom* gp[kG];
         PairWarm warm[kG];
@@ -147,6 +148,8 @@ void run_walks(const std::vector<Shape>& shapes, const std::vector<int>& a_shape
         if (f == 0) pairs::potential_pairs(Ap, Bp, m, gp, warm, t, *totals[f], true);
         if (f == 1) pairs::potential_pairs(Ap, Bu, Bs, m, gp, warm, t, *totals[f], true);
         if (f == 2) pairs::potential_pairs(Au, As, Bu, Bs, m, gp, warm, t, *totals[f], true);
+        if (f == 3) pairs::potential_pairs(Ap, Bu, Bs, m, gp, warm, t, *totals[f], false);
+        if (f == 4) pairs::potential_pairs(Au, As, Bu, Bs, m, gp, warm, t, *totals[f], false);
         for (int j = 0; j < m; ++j) {
           ASSERT_EQ(t_one[j], t[j]) << "form " << f << " step " << step << " pair " << k0 + static_cast<std::size_t>(j);
           ASSERT_TRUE(same_bits(W[j]->warm_one.x, warm[j].x) && same_bits(W[j]->warm_one.w, warm[j].w))
@@ -161,7 +164,7 @@ void run_walks(const std::vector<Shape>& shapes, const std::vector<int>& a_shape
       for (int j = 0; j < m; ++j) (t_one[j] ? F.touching : F.apart) += 1;
       // A group whose A is a sphere skips the both-unposed form: keep its warm starts in step.
       if (!a_potential)
-        for (int j = 0; j < m; ++j) W[j]->warm[2] = W[j]->warm_one;
+        for (int j = 0; j < m; ++j) W[j]->warm[2] = W[j]->warm[4] = W[j]->warm_one;
       ++F.groups;
       k0 += static_cast<std::size_t>(m);
     }
@@ -203,7 +206,7 @@ TEST(PotentialLanes, GroupsGiveTheOnePairBitsForEveryKindOfPair) {
   const std::vector<Shape> shapes = test_shapes();
   Forms F;
   run_walks(shapes, {0, 1, 2, 3, 4}, {0, 1, 2, 3}, 17, F);
-  for (const PotentialStats* s : {&F.posed, &F.b_unposed}) expect_same_counts(F.one, *s);
+  for (const PotentialStats* s : {&F.posed, &F.b_unposed, &F.b_unposed_scalar}) expect_same_counts(F.one, *s);
   std::cout << F.groups << " groups: " << F.touching << " touching, " << F.apart << " not; "
             << F.one.solves << " solves, " << F.one.fast << " by the KKT Newton alone, "
             << F.one.solves - F.one.fast << " by the nested solve, " << F.one.iterations << " iterations\n";
@@ -220,7 +223,8 @@ TEST(PotentialLanes, GroupsOfOneShapeGiveTheOnePairBits) {
   const std::vector<Shape> shapes = test_shapes();
   Forms F;
   run_walks(shapes, {0}, {0}, 23, F);
-  for (const PotentialStats* s : {&F.posed, &F.b_unposed, &F.unposed}) expect_same_counts(F.one, *s);
+  for (const PotentialStats* s : {&F.posed, &F.b_unposed, &F.unposed, &F.b_unposed_scalar, &F.unposed_scalar})
+    expect_same_counts(F.one, *s);
   std::cout << F.groups << " groups: " << F.touching << " touching, " << F.apart << " not\n";
   EXPECT_GT(F.touching, 1000);
   EXPECT_GT(F.apart, 500);

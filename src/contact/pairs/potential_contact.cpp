@@ -1153,10 +1153,14 @@ void potential_pairs(const PotentialPose A[], WorldPotential As[], const Potenti
     return;
   }
 #endif
+  int posed = -1;  // the slot of the last A posed: a run of pairs with one A poses it once
   for (int j = 0; j < m; ++j) {
-    pose_potential(*A[j].g, A[j].x, *A[j].R, As[j]);
+    if (posed < 0 || A[j].g != A[posed].g || A[j].R != A[posed].R || A[j].x != A[posed].x) {
+      pose_potential(*A[j].g, A[j].x, *A[j].R, As[j]);
+      posed = j;
+    }
     pose_potential(*B[j].g, B[j].x, *B[j].R, Bs[j]);
-    touching[j] = potential_pair(As[j], Bs[j], *g[j], warm[j], st);
+    touching[j] = potential_pair(As[posed], Bs[j], *g[j], warm[j], st);
   }
 }
 
