@@ -3,7 +3,7 @@
 // case's step it would fly apart), so a step and a neighbour-list rebuild are timed apart, each
 // against the number of bodies, with the memory the scene takes.
 //
-//   ss_bench_size --n 46 [--steps K] [--threads T]
+//   ss_bench_size --n 46 [--steps K] [--threads T] [--order row|morton]
 //
 // Prints one line of key=value pairs: bodies, spheres, candidates and touching contacts, the
 // wall time per step (no rebuild due), body-steps/s and sphere-steps/s, the best of three
@@ -34,13 +34,15 @@ double resident_bytes() {
 int main(int argc, char** argv) {
   int n = 10, threads = 1;
   long steps = 50;
+  bool morton = false;
   for (int i = 1; i + 1 < argc; i += 2) {
     const std::string a = argv[i], v = argv[i + 1];
     if (a == "--n") n = std::stoi(v);
     else if (a == "--steps") steps = std::stol(v);
     else if (a == "--threads") threads = std::stoi(v);
+    else if (a == "--order" && (v == "row" || v == "morton")) morton = v == "morton";
     else {
-      std::fprintf(stderr, "usage: %s [--n N] [--steps K] [--threads T]\n", argv[0]);
+      std::fprintf(stderr, "usage: %s [--n N] [--steps K] [--threads T] [--order row|morton]\n", argv[0]);
       return 2;
     }
   }
@@ -54,7 +56,7 @@ int main(int argc, char** argv) {
     (void)ss::resolve_case(o);
     const double rss0 = resident_bytes();
     const auto t_build = std::chrono::steady_clock::now();
-    ss::bench::Packing p(n);
+    ss::bench::Packing p(n, "spring", "clump", {}, morton);
     const double build_s =
         std::chrono::duration<double>(std::chrono::steady_clock::now() - t_build).count();
     p.w.dt = 1e-9;  // the packing stays in place: no rebuild falls due
@@ -80,12 +82,12 @@ int main(int argc, char** argv) {
     std::printf("n=%d bodies=%.0f spheres=%.0f candidates=%zu touching=%zu threads=%d steps=%ld "
                 "ms_per_step=%.6g body_steps_per_s=%.6g sphere_steps_per_s=%.6g rebuilds=%lld "
                 "rebuild_ms=%.6g build_s=%.3g bytes_per_body=%.6g bytes_per_sphere=%.6g "
-                "contacts_ms=%.6g bodies_ms=%.6g\n",
+                "contacts_ms=%.6g bodies_ms=%.6g morton=%d\n",
                 n, bodies, spheres, candidates, touching, threads, steps,
                 1e3 * s / static_cast<double>(steps), bodies * static_cast<double>(steps) / s,
                 spheres * static_cast<double>(steps) / s,
                 static_cast<long long>(p.sim->broad_phase().rebuilds() - reb0) - 3, 1e3 * rebuild_s, build_s,
-                added / bodies, added / spheres, contacts_ms, bodies_ms);
+                added / bodies, added / spheres, contacts_ms, bodies_ms, morton ? 1 : 0);
   } catch (const std::exception& e) {
     std::fprintf(stderr, "ss_bench_size: %s\n", e.what());
     return 1;

@@ -4,7 +4,7 @@ and thread count), prints a table, fits the log-log slope of the time per step a
 against the number of bodies, and draws both with the memory per sphere element.
 
   bench/size_scaling.py [--app build/release/bench/ss_bench_size] [--n 10,22,46,100]
-                        [--threads 1,2] [--png size_scaling.png]
+                        [--threads 1,2] [--png size_scaling.png] [--order row|morton]
 
 Each size runs max(10, 2e6 / bodies) steps. The slope is the least-squares fit of
 log(ms per step) on log(bodies) over all sizes (1.00: the cost per body does not grow).
@@ -15,10 +15,10 @@ import subprocess
 import sys
 
 
-def run(app, n, threads):
+def run(app, n, threads, order="row"):
     bodies = n ** 3
     steps = max(10, int(2e6 / bodies))
-    out = subprocess.run([app, "--n", str(n), "--steps", str(steps), "--threads", str(threads)],
+    out = subprocess.run([app, "--n", str(n), "--steps", str(steps), "--threads", str(threads), "--order", order],
                          capture_output=True, text=True)
     if out.returncode != 0:
         sys.exit(f"size_scaling.py: {app} --n {n} failed: {out.stderr.strip()}")
@@ -41,6 +41,8 @@ def main():
     ap.add_argument("--n", default="10,22,46,100", help="lattice edges: n^3 clumps each")
     ap.add_argument("--threads", default="1")
     ap.add_argument("--png")
+    ap.add_argument("--order", default="row", choices=["row", "morton"],
+                    help="body numbering of the lattice: row by row, or along the Z-order curve")
     a = ap.parse_args()
     ns = [int(x) for x in a.n.split(",")]
     results = {}
@@ -50,7 +52,7 @@ def main():
     for t in (int(x) for x in a.threads.split(",")):
         rows = []
         for n in ns:
-            r = run(a.app, n, t)
+            r = run(a.app, n, t, a.order)
             rows.append(r)
             print(f"| {t} | {r['bodies']:.0f} | {r['spheres']:.0f} | {r['touching']:.0f} | {r['ms_per_step']:.4g} | "
                   f"{r['body_steps_per_s']:.3g} | {r['sphere_steps_per_s']:.3g} | {r['rebuild_ms']:.4g} | "
