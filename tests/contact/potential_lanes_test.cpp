@@ -10,6 +10,7 @@
 #include "contact/pairs/potential_contact.h"
 #include "core/config.h"
 #include "core/lanes.h"
+#include "contact/wall.h"
 #include "support/potential_util.h"
 #include "support/test_util.h"
 
@@ -26,6 +27,14 @@ namespace {
 using pairs::PairWarm;
 using pairs::PotentialStats;
 using pairs::WorldPotential;
+
+// On a CPU without AVX-512 every form runs one pair at a time, and the tests check that path.
+// Under -march=native with FMA, Eigen fuses its own products in the one-pair path: not bit for bit.
+#ifdef __FMA__
+constexpr bool kFused = true;
+#else
+constexpr bool kFused = false;
+#endif
 
 bool same_bits(double a, double b) { return std::memcmp(&a, &b, sizeof a) == 0; }
 bool same_bits(const Vec3& a, const Vec3& b) {
@@ -93,6 +102,7 @@ void run_walks(const std::vector<Shape>& shapes, const std::vector<int>& a_shape
     Mat3 Ra, Rb;
     Vec3 xa, xb, drift;
     PairWarm warm_one, warm[kForms];
+    int a_of = -1;  // a walk whose A is the one of walk a_of (its geometry, position and matrix)
   };
   auto rotation = [&](double angle) { return Mat3(Eigen::AngleAxisd(angle, random_unit(rng))); };
   std::vector<Walk> walks;
@@ -104,6 +114,11 @@ void run_walks(const std::vector<Shape>& shapes, const std::vector<int>& a_shape
     w.Rb = rotation(kPi * U(rng));
     w.xa = Vec3(U(rng), U(rng), U(rng)) * L;
     const Vec3 dir = random_unit(rng);
+    if (k % 4 == 1) {  // the same A as the walk before: a run of rows with one first element
+      w.a_of = k - 1;
+      w.sa = walks[static_cast<std::size_t>(k - 1)].sa;
+      w.xa = walks[static_cast<std::size_t>(k - 1)].xa;
+    }
     w.xb = w.xa + dir * (2.2 * L);
     w.drift = -dir * (2.0 * L / 60);
     walks.push_back(w);
@@ -121,13 +136,14 @@ void run_walks(const std::vector<Shape>& shapes, const std::vector<int>& a_shape
       bool a_potential = true;
       for (int j = 0; j < m; ++j) {
         W[j] = &walks[k0 + static_cast<std::size_t>(j)];
-        const Shape& sa = shapes[static_cast<std::size_t>(W[j]->sa)];
+        const Walk& owner = W[j]->a_of >= 0 ? walks[static_cast<std::size_t>(W[j]->a_of)] : *W[j];
+        const Shape& sa = shapes[static_cast<std::size_t>(owner.sa)];
         const Shape& sb = shapes[static_cast<std::size_t>(W[j]->sb)];
-        A[j] = sa.pose(W[j]->xa, W[j]->Ra);
+        A[j] = sa.pose(owner.xa, owner.Ra);
         B[j] = sb.pose(W[j]->xb, W[j]->Rb);
         Ap[j] = &A[j];
         Bp[j] = &B[j];
-        Au[j] = {&sa.geom, W[j]->xa, &W[j]->Ra};
+        Au[j] = {&sa.geom, owner.xa, &owner.Ra};
         Bu[j] = {&sb.geom, W[j]->xb, &W[j]->Rb};
         a_potential = a_potential && !sa.sphere;
       }
@@ -192,6 +208,9 @@ std::vector<Shape> test_shapes() {
   shapes.push_back({t.geometry.as<PotentialGeometry>()});
   const double L = shapes[0].geom.bound_radius;
   shapes.push_back({test::geometry(test::cube_spec(0.4 * L, 0.1 * L, 0.3), 1.01 * (std::sqrt(3.0) * 0.4 + 0.1) * L)});
+  // k = 0: two of them meet by their features; against a blended body its Hessian may be
+  // singular (a failed pivot in the lanes).
+  shapes.push_back({test::geometry(test::cube_spec(0.4 * L, 0.1 * L, 0.0), 1.01 * (std::sqrt(3.0) * 0.4 + 0.1) * L)});
   shapes.push_back({random_body(rng, 6, 0.5 * L, 0.08 * L, 0.2)});   // 12 planes
   shapes.push_back({random_body(rng, 14, 0.5 * L, 0.08 * L, 0.4)});  // 20 planes
   Shape sphere;
@@ -202,11 +221,12 @@ std::vector<Shape> test_shapes() {
 }
 
 TEST(PotentialLanes, GroupsGiveTheOnePairBitsForEveryKindOfPair) {
-  if (!cpu_has_lanes()) GTEST_SKIP() << "this CPU has no AVX-512: only the one-pair path runs";
+  if (kFused) GTEST_SKIP() << "a build with fused multiply-add (SS_NATIVE): Eigen's products may fuse";
   const std::vector<Shape> shapes = test_shapes();
   Forms F;
-  run_walks(shapes, {0, 1, 2, 3, 4}, {0, 1, 2, 3}, 17, F);
+  run_walks(shapes, {0, 1, 2, 3, 4, 5}, {0, 1, 2, 3, 4}, 17, F);
   for (const PotentialStats* s : {&F.posed, &F.b_unposed, &F.b_unposed_scalar}) expect_same_counts(F.one, *s);
+  expect_same_counts(F.unposed, F.unposed_scalar);  // both skip the groups with a sphere A
   std::cout << F.groups << " groups: " << F.touching << " touching, " << F.apart << " not; "
             << F.one.solves << " solves, " << F.one.fast << " by the KKT Newton alone, "
             << F.one.solves - F.one.fast << " by the nested solve, " << F.one.iterations << " iterations\n";
@@ -216,10 +236,46 @@ TEST(PotentialLanes, GroupsGiveTheOnePairBitsForEveryKindOfPair) {
   EXPECT_GT(F.one.solves - F.one.fast, 10u);
 }
 
+// More pairs than lanes in one call: taken kPairLanes at a time, in order.
+TEST(PotentialLanes, MorePairsThanLanesGoInGroups) {
+  const std::vector<Shape> shapes = test_shapes();
+  const double L = shapes[0].geom.bound_radius;
+  std::mt19937_64 rng(5);
+  constexpr int m = 21;
+  std::vector<WorldPotential> A(m), B(m);
+  std::vector<const WorldPotential*> Ap(m), Bp(m);
+  std::vector<ContactGeom> g1(m), g2(m);
+  std::vector<ContactGeom*> gp(m);
+  std::vector<PairWarm> w1(m), w2(m);
+  bool t2[m];
+  PotentialStats s1, s2;
+  for (int j = 0; j < m; ++j) {
+    A[static_cast<std::size_t>(j)] = shapes[0].pose(Vec3::Zero(), Mat3(Eigen::AngleAxisd(0.1 * j, random_unit(rng))));
+    B[static_cast<std::size_t>(j)] = shapes[0].pose(random_unit(rng) * (1.2 * L), Mat3(Eigen::AngleAxisd(0.2 * j, random_unit(rng))));
+    Ap[static_cast<std::size_t>(j)] = &A[static_cast<std::size_t>(j)];
+    Bp[static_cast<std::size_t>(j)] = &B[static_cast<std::size_t>(j)];
+    gp[static_cast<std::size_t>(j)] = &g2[static_cast<std::size_t>(j)];
+  }
+  pairs::potential_pairs(Ap.data(), Bp.data(), m, gp.data(), w2.data(), t2, s2, true);
+  int touching = 0;
+  for (int j = 0; j < m; ++j) {
+    const auto u = static_cast<std::size_t>(j);
+    const bool t1 = pairs::potential_pair(A[u], B[u], g1[u], w1[u], s1);
+    ASSERT_EQ(t1, t2[j]) << j;
+    ASSERT_TRUE(same_bits(w1[u].x, w2[u].x) && same_bits(w1[u].w, w2[u].w)) << j;
+    if (t1) {
+      ASSERT_TRUE(same_contact(g1[u], g2[u])) << j;
+      ++touching;
+    }
+  }
+  expect_same_counts(s1, s2);
+  EXPECT_GT(touching, 5);
+}
+
 // A scene of one shape: every group has one geometry per side (its planes given to all lanes at
 // once), as in a TC105 pile.
 TEST(PotentialLanes, GroupsOfOneShapeGiveTheOnePairBits) {
-  if (!cpu_has_lanes()) GTEST_SKIP() << "this CPU has no AVX-512: only the one-pair path runs";
+  if (kFused) GTEST_SKIP() << "a build with fused multiply-add (SS_NATIVE): Eigen's products may fuse";
   const std::vector<Shape> shapes = test_shapes();
   Forms F;
   run_walks(shapes, {0}, {0}, 23, F);
@@ -228,6 +284,125 @@ TEST(PotentialLanes, GroupsOfOneShapeGiveTheOnePairBits) {
   std::cout << F.groups << " groups: " << F.touching << " touching, " << F.apart << " not\n";
   EXPECT_GT(F.touching, 1000);
   EXPECT_GT(F.apart, 500);
+}
+
+
+// The wall minima on a cylinder shell 8 at once (potential_walls) against potential_wall one
+// particle at a time: particles inside and outside a cylinder, some by its ends (the axial
+// parameter at its bound), walked into the shell with rotations; a disk and a nearly flat
+// potential (its tie-break term not 0: one at a time) in the same groups.
+TEST(PotentialLanes, CylinderWallMinimaGiveTheOneParticleBits) {
+  if (kFused) GTEST_SKIP() << "a build with fused multiply-add (SS_NATIVE): Eigen's products may fuse";
+  std::vector<Shape> shapes = test_shapes();
+  shapes.pop_back();  // no sphere
+  const double L = shapes[0].geom.bound_radius;
+  {
+    std::mt19937_64 g(3);
+    shapes.push_back({random_body(g, 4, 0.5 * L, 0.08 * L, 0.005)});  // nearly flat: tie-break > 0
+  }
+  Wall cyl;
+  cyl.kind = kWallCylinder;
+  cyl.origin = Vec3(0.3, -0.2, 0.1) * L;
+  cyl.normal = Vec3(0.1, 0.2, 1.0).normalized();
+  cyl.u = Vec3::UnitX();
+  cyl.radius = 12 * L;
+  cyl.axial_min = -3 * L;
+  cyl.axial_max = 3 * L;
+  // A narrow cylinder about as wide as a particle: its shell curves faster than the particle's
+  // surface, so the reduced Hessian of the wall minimum is indefinite and its diagonal is shifted.
+  Wall narrow = cyl;
+  narrow.radius = 1.3 * L;
+  Wall disk;
+  disk.kind = kWallDisk;
+  disk.origin = cyl.origin + cyl.normal * cyl.axial_min;
+  disk.normal = cyl.normal;
+  disk.radius = cyl.radius;
+  const Vec3 e1 = (cyl.u - cyl.normal * cyl.normal.dot(cyl.u)).normalized(), e2 = cyl.normal.cross(e1);
+  std::mt19937_64 rng(29);
+  std::uniform_real_distribution<double> U(-1, 1);
+  auto rotation = [&](double angle) { return Mat3(Eigen::AngleAxisd(angle, random_unit(rng))); };
+  struct Walk {
+    int shape;
+    const Wall* wall;
+    Mat3 R;
+    Vec3 x, drift;
+    pairs::WallWarm warm_one, warm_lanes;
+  };
+  std::vector<Walk> walks;
+  for (int k = 0; k < 64; ++k) {
+    Walk w;
+    w.shape = static_cast<int>(rng() % shapes.size());
+    w.wall = k % 7 == 6 ? &disk : &cyl;
+    w.R = rotation(kPi * U(rng));
+    const double phi = kPi * U(rng);
+    const Vec3 radial = std::cos(phi) * e1 + std::sin(phi) * e2;
+    const bool outside = k % 5 == 4;
+    // Axial place: mostly within the shell, some by or past its ends.
+    const double z = (k % 3 == 0 ? 3.6 * U(rng) : 2.5 * U(rng)) * L;
+    const double r0 = outside ? cyl.radius + 2.2 * L : cyl.radius - 2.2 * L;
+    w.x = cyl.origin + cyl.normal * z + radial * r0;
+    w.drift = radial * ((outside ? -2.0 : 2.0) * L / 60);
+    if (w.wall == &disk) {
+      w.x = disk.origin + radial * (U(rng) * 8 * L) + disk.normal * (2.2 * L);
+      w.drift = -disk.normal * (2.0 * L / 60);
+    }
+    if (k % 11 == 10) {  // inside the narrow cylinder, from near its axis outward
+      w.wall = &narrow;
+      w.x = cyl.origin + cyl.normal * z + radial * (0.1 * L);
+      w.drift = radial * (0.6 * L / 60);
+    }
+    walks.push_back(w);
+  }
+  PotentialStats s_one, s_lanes;
+  int touching = 0, apart = 0;
+  for (int step = 0; step < 70; ++step) {
+    std::size_t k0 = 0;
+    while (k0 < walks.size()) {
+      const int m = std::min<int>(1 + static_cast<int>(rng() % pairs::kPairLanes), static_cast<int>(walks.size() - k0));
+      WorldPotential A[pairs::kPairLanes];
+      const WorldPotential* Ap[pairs::kPairLanes];
+      const Wall* Wp[pairs::kPairLanes];
+      ContactGeom g_one[pairs::kPairLanes], g_lanes[pairs::kPairLanes];
+      ContactGeom* gp[pairs::kPairLanes];
+      pairs::WallWarm warm[pairs::kPairLanes];
+      bool t_lanes[pairs::kPairLanes];
+      for (int j = 0; j < m; ++j) {
+        Walk& w = walks[k0 + static_cast<std::size_t>(j)];
+        A[j] = shapes[static_cast<std::size_t>(w.shape)].pose(w.x, w.R);
+        Ap[j] = &A[j];
+        Wp[j] = w.wall;
+        gp[j] = &g_lanes[j];
+        warm[j] = w.warm_lanes;
+      }
+      pairs::potential_walls(Ap, Wp, m, gp, warm, t_lanes, s_lanes, true);
+      for (int j = 0; j < m; ++j) {
+        Walk& w = walks[k0 + static_cast<std::size_t>(j)];
+        const bool t_one = pairs::potential_wall(A[j], *w.wall, g_one[j], w.warm_one, s_one);
+        const std::size_t id = k0 + static_cast<std::size_t>(j);
+        ASSERT_EQ(t_one, t_lanes[j]) << "step " << step << " particle " << id;
+        ASSERT_TRUE(same_bits(w.warm_one.q, warm[j].q) && w.warm_one.valid == warm[j].valid &&
+                    same_bits(w.warm_one.p, warm[j].p) && same_bits(w.warm_one.mu, warm[j].mu))
+            << "step " << step << " particle " << id;
+        if (t_one) {
+          ASSERT_TRUE(same_contact(g_one[j], g_lanes[j])) << "step " << step << " particle " << id;
+          ++touching;
+        } else {
+          ++apart;
+        }
+        w.warm_lanes = warm[j];
+      }
+      k0 += static_cast<std::size_t>(m);
+    }
+    for (Walk& w : walks) {
+      w.x += w.drift + random_unit(rng) * (2e-3 * L);
+      w.R = rotation(5e-3) * w.R;
+    }
+  }
+  expect_same_counts(s_one, s_lanes);
+  std::cout << touching << " touching, " << apart << " not; " << s_one.solves << " solves, "
+            << s_one.iterations << " iterations, " << s_one.fallbacks << " fallbacks\n";
+  EXPECT_GT(touching, 1500);
+  EXPECT_GT(apart, 300);
 }
 
 }  // namespace

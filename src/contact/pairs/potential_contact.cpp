@@ -545,13 +545,15 @@ bool potential_pair(const WorldPotential& A, const WorldPotential& B, ContactGeo
 #if SS_LANES
 namespace {
 
-// kkt_newton for up to 8 pairs at once, one per lane of AVX-512 registers: every operation of the
-// one-pair form on plain doubles, in the same order, with no branch (both sides of a test computed
-// and one kept), so each lane ends on the one-pair form's bits (no fused multiply-add: the project
-// builds with -ffp-contract=off; tests/contact/potential_lanes_test.cpp compares both). A plane
-// that does not hold the point adds an exact +0 to the sums instead of nothing, which leaves them
-// as they are (they start at +0 and never become -0). The bodies' planes are padded to NP with
-// planes no point is outside of (n = 0, d = 1).
+// The potential's solves for up to 8 pairs (or particles against a wall) at once, one per lane of
+// AVX-512 registers: every operation of the one-pair form on plain doubles, in the same order,
+// with no branch (both sides of a test computed and one kept), so each lane ends on the one-pair
+// form's bits (no fused multiply-add: the project builds with -ffp-contract=off, and an
+// SS_NATIVE build, where Eigen's own products may fuse, is not bit for bit;
+// tests/contact/potential_lanes_test.cpp compares both). A plane that does not hold the point
+// adds an exact +0 to the evaluation's sums instead of nothing, which leaves them as they are
+// (they start at +0 and never become -0), and -0 to the line root's (x + -0 is x for every x).
+
 // One side of the lanes: its planes (padded with planes no point is outside of: n = 0, d = 1) and
 // blend; for a side given unposed (PotentialPose) they come in the body frame with the rotation
 // matrix, position and plane count, and pose_lanes poses them.
@@ -593,7 +595,7 @@ SS_LANES_TARGET [[gnu::always_inline]] inline V8 ld(const double* p) {
   return v;
 }
 SS_LANES_TARGET [[gnu::always_inline]] inline void st8(double* p, V8 v) { std::memcpy(p, &v, sizeof v); }
-SS_LANES_TARGET [[gnu::always_inline]] inline V8 splat(double x) { return V8{} + x; }
+SS_LANES_TARGET [[gnu::always_inline]] inline V8 splat(double x) { return V8{x, x, x, x, x, x, x, x}; }
 SS_LANES_TARGET [[gnu::always_inline]] inline V8 sel(M8 m, V8 a, V8 b) { return m ? a : b; }
 SS_LANES_TARGET [[gnu::always_inline]] inline V8 vsqrt(V8 x) {
 #if defined(__clang__)
@@ -1051,6 +1053,9 @@ inline const WorldPotential& whole(const PotentialPose& P, WorldPotential* Ps, i
   pose_potential(*P.g, P.x, *P.R, Ps[j]);
   return Ps[j];
 }
+// A side whole() has posed already.
+inline const WorldPotential& posed_side(const WorldPotential* P, WorldPotential*, int) { return *P; }
+inline const WorldPotential& posed_side(const PotentialPose&, WorldPotential* Ps, int j) { return Ps[j]; }
 
 template <class ASide, class BSide>
 void pairs_in_lanes(const ASide A[], WorldPotential* As, const BSide B[], WorldPotential* Bs, int m,
@@ -1084,9 +1089,11 @@ void pairs_in_lanes(const ASide A[], WorldPotential* As, const BSide B[], WorldP
     idx[nl++] = j;
     np = std::max({np, planes_of(A[j]), planes_of(B[j])});
   }
+  bool posed[kPairLanes] = {};  // both sides posed whole into As[j] and Bs[j] (or given so)
   if (nl == 1) {
     const int j = idx[0];
     s[j] = kkt_newton(whole(A[j], As, j), whole(B[j], Bs, j), L[j], in[j], w[j], st.iterations);
+    posed[j] = true;
   } else if (nl > 1) {
     if (np <= 4)
       kkt_group<4>(A, B, idx, nl, L, in, w, s, fin, g, st.iterations);
@@ -1108,8 +1115,9 @@ void pairs_in_lanes(const ASide A[], WorldPotential* As, const BSide B[], WorldP
       warm[j].w = std::max(w[j], 1e-12);
       touching[j] = fin[j] && g[j]->overlap > 0;
     } else {
-      touching[j] = pair_finish(whole(A[j], As, j), whole(B[j], Bs, j), *g[j], warm[j], st, L[j],
-                                cold[j], s[j], in[j], w[j]);
+      const WorldPotential& a = posed[j] ? posed_side(A[j], As, j) : whole(A[j], As, j);
+      const WorldPotential& b = posed[j] ? posed_side(B[j], Bs, j) : whole(B[j], Bs, j);
+      touching[j] = pair_finish(a, b, *g[j], warm[j], st, L[j], cold[j], s[j], in[j], w[j]);
     }
   }
 }
@@ -1120,6 +1128,11 @@ void pairs_in_lanes(const ASide A[], WorldPotential* As, const BSide B[], WorldP
 void potential_pairs(const WorldPotential* const A[], const WorldPotential* const B[], int m,
                      ContactGeom* const g[], PairWarm warm[], bool touching[], PotentialStats& st,
                      bool lanes) {
+  if (m > kPairLanes) {  // groups of kPairLanes, in order
+    for (int j = 0; j < m; j += kPairLanes)
+      potential_pairs(A + j, B + j, std::min(kPairLanes, m - j), g + j, warm + j, touching + j, st, lanes);
+    return;
+  }
 #if SS_LANES
   if (lanes && m > 1 && cpu_has_lanes()) {
     pairs_in_lanes(A, nullptr, B, nullptr, m, g, warm, touching, st);
@@ -1132,6 +1145,11 @@ void potential_pairs(const WorldPotential* const A[], const WorldPotential* cons
 void potential_pairs(const WorldPotential* const A[], const PotentialPose B[], WorldPotential Bs[],
                      int m, ContactGeom* const g[], PairWarm warm[], bool touching[],
                      PotentialStats& st, bool lanes) {
+  if (m > kPairLanes) {
+    for (int j = 0; j < m; j += kPairLanes)
+      potential_pairs(A + j, B + j, Bs + j, std::min(kPairLanes, m - j), g + j, warm + j, touching + j, st, lanes);
+    return;
+  }
 #if SS_LANES
   if (lanes && m > 1 && cpu_has_lanes()) {
     pairs_in_lanes(A, nullptr, B, Bs, m, g, warm, touching, st);
@@ -1147,6 +1165,12 @@ void potential_pairs(const WorldPotential* const A[], const PotentialPose B[], W
 void potential_pairs(const PotentialPose A[], WorldPotential As[], const PotentialPose B[],
                      WorldPotential Bs[], int m, ContactGeom* const g[], PairWarm warm[],
                      bool touching[], PotentialStats& st, bool lanes) {
+  if (m > kPairLanes) {
+    for (int j = 0; j < m; j += kPairLanes)
+      potential_pairs(A + j, As + j, B + j, Bs + j, std::min(kPairLanes, m - j), g + j, warm + j,
+                      touching + j, st, lanes);
+    return;
+  }
 #if SS_LANES
   if (lanes && m > 1 && cpu_has_lanes()) {
     pairs_in_lanes(A, As, B, Bs, m, g, warm, touching, st);
@@ -1631,6 +1655,91 @@ bool potential_mesh(const WorldPotential& A, const Wall& w, ContactGeom& g, Wall
   return edge_contact(A, qe, away, L, g);
 }
 
+namespace {
+
+/// The cylinder shell's contact in three parts: the map and start of its wall minimum, the
+/// minimum (wall_min, or its lanes), and the contact from q*.
+struct CylinderSolve {
+  WallMap m;
+  double p[2] = {0, 0};
+  double eps = 0;
+  Vec3 cref = Vec3::Zero();
+};
+
+void cylinder_setup(const WorldPotential& A, const Wall& w, const WallWarm& warm, CylinderSolve& c) {
+  const Vec3 start = warm.valid ? warm.q : A.centre;
+  const Vec3 rel = start - w.origin;
+  WallMap& m = c.m;
+  m.kind = WallMap::kCylinder;
+  m.o = w.origin;
+  m.axis = w.normal;
+  m.radius = w.radius;
+  m.put_e1_through(start, (w.u - w.normal * w.normal.dot(w.u)).normalized());
+  m.lo[1] = w.axial_min;
+  m.hi[1] = w.axial_max;
+  c.p[0] = 0;
+  c.p[1] = rel.dot(w.normal);
+  // Tie-break reference: the wall point nearest the centre (a flat face along the axis touches
+  // the shell along a whole segment).
+  c.eps = kEdgeTieBreak * flatness(A);
+  c.cref = wall_closest_point(w, A.centre);
+}
+
+bool cylinder_finish(const WorldPotential& A, const Wall& w, ContactGeom& g, WallWarm& warm,
+                     PotentialStats& st, const CylinderSolve& c, const Vec3& q) {
+  const double L = A.bound;
+  const double* p = c.p;
+  const WallMap& m = c.m;
+  const bool interior = p[1] > w.axial_min && p[1] < w.axial_max;
+  const Vec3 radial = (A.centre - w.origin) - w.normal * (A.centre - w.origin).dot(w.normal);
+  const Vec3 dir = radial.norm() > 1e-14 * w.radius ? Vec3(radial.normalized()) : m.e1;
+  const Vec3 fallback_n = radial.norm() < w.radius ? Vec3(-dir) : dir;
+  Vec3 grad;
+  const double fq = A.eval(q, &grad);
+  warm.q = q;
+  warm.valid = true;
+  if (!(fq < 0)) {
+    warm.mu = 0;
+    return false;
+  }
+  const double gn = grad.norm();
+  const Vec3 n = gn > 1e-12 * L ? Vec3(-grad / gn) : fallback_n;
+  if (interior) {
+    // On the shell the wall is locally the plane through q* with normal n: the overlap is the
+    // depth of A's deepest point p below it (a conservative force: d delta / dx = n).
+    // Warm: last step's deepest point and multiplier; cold: from q* with mu = |grad f(q*)| (the
+    // multiplier's value if q* were the deepest point).
+    SupportObj o;
+    o.n = n;
+    o.c = A.centre;
+    o.eps = kSupportTieBreak * flatness(A) / L;
+    Vec3 pt = warm.mu > 0 ? warm.p : q;
+    double mu = warm.mu > 0 ? warm.mu : gn;
+    bool found = mu > 0 && support_newton(A, o, L, pt, mu, st.iterations);
+    if (found) {
+      ++st.fast;
+    } else {
+      pt = q;
+      found = support_point(A, o, L, pt, mu, st.iterations);
+    }
+    warm.p = pt;
+    warm.mu = found ? mu : 0;
+    if (found) {
+      const double delta = n.dot(q - pt);
+      if (!(delta > 0)) return false;
+      g.normal = n;
+      g.overlap = delta;
+      g.point = pt + n * (0.5 * delta);
+      g.r_eff = A.curv;
+      return true;
+    }
+    ++st.fallbacks;  // the line root below is the fallback
+  }
+  return edge_contact(A, q, n, L, g);
+}
+
+}  // namespace
+
 bool potential_wall(const WorldPotential& A, const Wall& w, ContactGeom& g, WallWarm& warm,
                     PotentialStats& st) {
   if (!wall_within(w, A.centre, A.bound)) {
@@ -1716,67 +1825,244 @@ bool potential_wall(const WorldPotential& A, const Wall& w, ContactGeom& g, Wall
     return edge_contact(A, q, ns, L, g);
   }
   // Cylinder shell.
-  const Vec3 start = warm.valid ? warm.q : A.centre;
-  const Vec3 rel = start - w.origin;
-  WallMap m;
-  m.kind = WallMap::kCylinder;
-  m.o = w.origin;
-  m.axis = w.normal;
-  m.radius = w.radius;
-  m.put_e1_through(start, (w.u - w.normal * w.normal.dot(w.u)).normalized());
-  m.lo[1] = w.axial_min;
-  m.hi[1] = w.axial_max;
-  double p[2] = {0, rel.dot(w.normal)};
-  // Tie-break reference: the wall point nearest the centre (a flat face along the axis touches
-  // the shell along a whole segment).
-  const Vec3 cref = wall_closest_point(w, A.centre);
-  const Vec3 q = wall_min(A, m, p, L, st.iterations, kEdgeTieBreak * flatness(A), cref);
-  const bool interior = p[1] > w.axial_min && p[1] < w.axial_max;
-  const Vec3 radial = (A.centre - w.origin) - w.normal * (A.centre - w.origin).dot(w.normal);
-  const Vec3 dir = radial.norm() > 1e-14 * w.radius ? Vec3(radial.normalized()) : m.e1;
-  const Vec3 fallback_n = radial.norm() < w.radius ? Vec3(-dir) : dir;
-  Vec3 grad;
-  const double fq = A.eval(q, &grad);
-  warm.q = q;
-  warm.valid = true;
-  if (!(fq < 0)) {
-    warm.mu = 0;
-    return false;
-  }
-  const double gn = grad.norm();
-  const Vec3 n = gn > 1e-12 * L ? Vec3(-grad / gn) : fallback_n;
-  if (interior) {
-    // On the shell the wall is locally the plane through q* with normal n: the overlap is the
-    // depth of A's deepest point p below it (a conservative force: d delta / dx = n).
-    // Warm: last step's deepest point and multiplier; cold: from q* with mu = |grad f(q*)| (the
-    // multiplier's value if q* were the deepest point).
-    SupportObj o;
-    o.n = n;
-    o.c = A.centre;
-    o.eps = kSupportTieBreak * flatness(A) / L;
-    Vec3 pt = warm.mu > 0 ? warm.p : q;
-    double mu = warm.mu > 0 ? warm.mu : gn;
-    bool found = mu > 0 && support_newton(A, o, L, pt, mu, st.iterations);
-    if (found) {
-      ++st.fast;
-    } else {
-      pt = q;
-      found = support_point(A, o, L, pt, mu, st.iterations);
+  CylinderSolve c;
+  cylinder_setup(A, w, warm, c);
+  const Vec3 q = wall_min(A, c.m, c.p, L, st.iterations, c.eps, c.cref);
+  return cylinder_finish(A, w, g, warm, st, c, q);
+}
+
+#if SS_LANES
+namespace {
+
+// wall_min on the cylinder shell for up to 8 particles at once, one per lane, where the tie-break
+// term is 0 (every potential that is not nearly flat, TC105's included): its operations on plain
+// doubles in its order, both sides of each test computed and one kept, so each lane ends on the
+// one-particle form's point and parameters (tests/contact/potential_lanes_test.cpp).
+template <int NP>
+struct WallLanes {
+  SideLanes<NP> a;
+  alignas(64) double ox[8], oy[8], oz[8], e1x[8], e1y[8], e1z[8], e2x[8], e2y[8], e2z[8];
+  alignas(64) double ax[8], ay[8], az[8], rad[8], lo0[8], hi0[8], lo1[8], hi1[8], L[8];
+  // The parameters (in and out), the point q* (out), 1 for a lane that runs (in).
+  alignas(64) double p0[8], p1[8], qx[8], qy[8], qz[8], run[8];
+};
+
+SS_LANES_TARGET [[gnu::always_inline]] inline V8 abs8(V8 x) {  // std::abs: the sign bit cleared
+  return reinterpret_cast<V8>(reinterpret_cast<M8>(x) & (M8{} + 0x7fffffffffffffffLL));
+}
+SS_LANES_TARGET [[gnu::always_inline]] inline V8 clamp8(V8 v, V8 lo, V8 hi) {
+  return sel(v < lo, lo, sel(hi < v, hi, v));  // std::clamp
+}
+
+// Eigen's product of a symmetric 3x3 matrix (lower triangle 00, 10, 20, 11, 21, 22) and a
+// 3-vector: rows 0 and 1 summed as (c0 + c1) + c2, row 2 as c0 + (c1 + c2).
+SS_LANES_TARGET [[gnu::always_inline]] inline void matvec8(const V8* H, V8 x, V8 y, V8 z, V8& rx, V8& ry, V8& rz) {
+  rx = (H[0] * x + H[1] * y) + H[2] * z;
+  ry = (H[1] * x + H[3] * y) + H[4] * z;
+  rz = H[2] * x + (H[4] * y + H[5] * z);
+}
+
+template <int NP>
+SS_LANES_TARGET void wall_min_lanes(WallLanes<NP>& K, std::uint64_t& iters) {
+  const SideLanes<NP>& S = K.a;
+  const V8 k = ld(S.k), r = ld(S.r), R = ld(S.R), box = ld(S.ox), boy = ld(S.oy), boz = ld(S.oz);
+  const V8 ox = ld(K.ox), oy = ld(K.oy), oz = ld(K.oz), e1x = ld(K.e1x), e1y = ld(K.e1y), e1z = ld(K.e1z);
+  const V8 e2x = ld(K.e2x), e2y = ld(K.e2y), e2z = ld(K.e2z), ax = ld(K.ax), ay = ld(K.ay), az = ld(K.az);
+  const V8 rad = ld(K.rad), lo0 = ld(K.lo0), hi0 = ld(K.hi0), lo1 = ld(K.lo1), hi1 = ld(K.hi1), L = ld(K.L);
+  // WallMap::at on the cylinder.
+  auto at = [&](V8 p0, V8 p1, V8& x, V8& y, V8& z, V8& t, V8& h) {
+    t = p0;
+    const V8 t2 = t * t;
+    h = 1.0 / (1.0 + t2);
+    const V8 c = (1.0 - t2) * h, s = 2.0 * t * h;
+    x = (ox + p1 * ax) + rad * (c * e1x + s * e2x);
+    y = (oy + p1 * ay) + rad * (c * e1y + s * e2y);
+    z = (oz + p1 * az) + rad * (c * e1z + s * e2z);
+  };
+  V8 P0 = clamp8(ld(K.p0), lo0, hi0), P1 = clamp8(ld(K.p1), lo1, hi1);
+  V8 X, Y, Z, T, Hh;
+  at(P0, P1, X, Y, Z, T, Hh);
+  V8 gx, gy, gz, H[6];
+  V8 f = eval8<NP, true>(S.nx, S.ny, S.nz, S.d, k, r, R, box, boy, boz, X, Y, Z, gx, gy, gz, H);
+  M8 run = ld(K.run) > 0.0;
+  for (int it = 0; it < 60; ++it) {
+    int running = 0;
+    for (int j = 0; j < 8; ++j) running += run[j] != 0;
+    if (running == 0) break;
+    iters += static_cast<std::uint64_t>(running);
+    // WallMap::jac.
+    const V8 t2 = T * T, h2 = Hh * Hh, h3 = h2 * Hh;
+    const V8 a1 = -4.0 * T * h2, b1 = 2.0 * (1.0 - t2) * h2;
+    const V8 j0x = rad * (a1 * e1x + b1 * e2x), j0y = rad * (a1 * e1y + b1 * e2y), j0z = rad * (a1 * e1z + b1 * e2z);
+    const V8 s1 = (12.0 * t2 - 4.0) * h3, s2 = 4.0 * T * (t2 - 3.0) * h3;
+    const V8 vx = s1 * e1x + s2 * e2x, vy = s1 * e1y + s2 * e2y, vz = s1 * e1z + s2 * e2z;
+    const V8 c00 = rad * ((vx * gx + vy * gy) + vz * gz);
+    const V8 g20 = (j0x * gx + j0y * gy) + j0z * gz, g21 = (ax * gx + ay * gy) + az * gz;
+    V8 hx, hy, hz;
+    matvec8(H, j0x, j0y, j0z, hx, hy, hz);
+    const V8 h00 = ((j0x * hx + j0y * hy) + j0z * hz) + c00;
+    matvec8(H, ax, ay, az, hx, hy, hz);
+    const V8 h01 = (j0x * hx + j0y * hy) + j0z * hz, h11 = (ax * hx + ay * hy) + az * hz;
+    const M8 fixed0 = ((P0 <= lo0) & (g20 > 0.0)) | ((P0 >= hi0) & (g20 < 0.0)) | (lo0 == hi0);
+    const M8 fixed1 = ((P1 <= lo1) & (g21 > 0.0)) | ((P1 >= hi1) & (g21 < 0.0)) | (lo1 == hi1);
+    const V8 sa = abs8(h00) + abs8(h11);
+    const V8 sc = sel(sa < 1e-300, splat(1e-300), sa);
+    // Both free: the 2x2 Newton step, its diagonal shifted until it is positive definite.
+    V8 n0{}, n1{}, shift{};
+    M8 done = V8{} != V8{};
+    for (int tr = 0; tr < 10; ++tr) {
+      const V8 a = h00 + shift, c = h11 + shift;
+      const V8 det = a * c - h01 * h01;
+      const M8 take = ~done & (a > 0.0) & (det > 0.0);
+      n0 = sel(take, -(c * g20 - h01 * g21) / det, n0);
+      n1 = sel(take, -(a * g21 - h01 * g20) / det, n1);
+      done |= take;
+      shift = sel(shift == 0.0, 1e-8 * sc, shift * 100.0);
     }
-    warm.p = pt;
-    warm.mu = found ? mu : 0;
-    if (found) {
-      const double delta = n.dot(q - pt);
-      if (!(delta > 0)) return false;
-      g.normal = n;
-      g.overlap = delta;
-      g.point = pt + n * (0.5 * delta);
-      g.r_eff = A.curv;
-      return true;
+    // Else each free parameter on its own.
+    const V8 d0 = sel(h00 > 1e-8 * sc, h00, sc), d1 = sel(h11 > 1e-8 * sc, h11, sc);
+    const M8 free = ~fixed0 & ~fixed1;
+    const V8 st0 = sel(free, n0, sel(fixed0, V8{}, -g20 / d0));
+    const V8 st1 = sel(free, n1, sel(fixed1, V8{}, -g21 / d1));
+    // The line search on values alone.
+    V8 tt = splat(1.0), Q0 = P0, Q1 = P1, QX = X, QY = Y, QZ = Z, QT = T, QH = Hh, fn = f;
+    M8 searching = run, ok = V8{} != V8{};
+    for (int ls = 0; ls < 40; ++ls) {
+      if (!any8(searching)) break;
+      const V8 c0 = clamp8(P0 + tt * st0, lo0, hi0), c1 = clamp8(P1 + tt * st1, lo1, hi1);
+      V8 cx, cy, cz, ct, ch, g_unused_x, g_unused_y, g_unused_z;
+      at(c0, c1, cx, cy, cz, ct, ch);
+      const V8 fc = eval8<NP, false>(S.nx, S.ny, S.nz, S.d, k, r, R, box, boy, boz, cx, cy, cz,
+                                     g_unused_x, g_unused_y, g_unused_z, nullptr);
+      const V8 dec = g20 * (c0 - P0) + g21 * (c1 - P1);
+      const M8 acc = searching & (fc <= f + 1e-4 * dec);
+      Q0 = sel(acc, c0, Q0);
+      Q1 = sel(acc, c1, Q1);
+      QX = sel(acc, cx, QX);
+      QY = sel(acc, cy, QY);
+      QZ = sel(acc, cz, QZ);
+      QT = sel(acc, ct, QT);
+      QH = sel(acc, ch, QH);
+      fn = sel(acc, fc, fn);
+      ok |= acc;
+      searching &= ~acc;
+      tt = sel(searching, tt * 0.5, tt);
     }
-    ++st.fallbacks;  // the line root below is the fallback
+    const M8 go = run & ok;  // lanes without an accepted point stop where they are
+    const V8 mx = QX - X, my = QY - Y, mz = QZ - Z;
+    const V8 move = vsqrt((mx * mx + my * my) + mz * mz);
+    P0 = sel(go, Q0, P0);
+    P1 = sel(go, Q1, P1);
+    X = sel(go, QX, X);
+    Y = sel(go, QY, Y);
+    Z = sel(go, QZ, Z);
+    T = sel(go, QT, T);
+    Hh = sel(go, QH, Hh);
+    f = sel(go, fn, f);
+    run = go & ~(move <= 1e-14 * L);
+    if (any8(run)) {  // the gradient and Hessian at the new point, for the next iteration
+      V8 ex, ey, ez, E[6];
+      (void)eval8<NP, true>(S.nx, S.ny, S.nz, S.d, k, r, R, box, boy, boz, X, Y, Z, ex, ey, ez, E);
+      gx = sel(run, ex, gx);
+      gy = sel(run, ey, gy);
+      gz = sel(run, ez, gz);
+      for (int e = 0; e < 6; ++e) H[e] = sel(run, E[e], H[e]);
+    }
   }
-  return edge_contact(A, q, n, L, g);
+  st8(K.p0, P0);
+  st8(K.p1, P1);
+  st8(K.qx, X);
+  st8(K.qy, Y);
+  st8(K.qz, Z);
+}
+
+template <int NP>
+void wall_group(const WorldPotential* const A[], CylinderSolve* c, const int* idx, int nl,
+                Vec3* q, std::uint64_t& iters) {
+  WallLanes<NP> K;
+  for (int j = 0; j < 8; ++j) {
+    const int i = idx[j < nl ? j : 0];  // lanes past nl copy the first particle, and do not run
+    put_side<NP>(*A[i], j, K.a);
+    const WallMap& m = c[i].m;
+    K.ox[j] = m.o.x();
+    K.oy[j] = m.o.y();
+    K.oz[j] = m.o.z();
+    K.e1x[j] = m.e1.x();
+    K.e1y[j] = m.e1.y();
+    K.e1z[j] = m.e1.z();
+    K.e2x[j] = m.e2.x();
+    K.e2y[j] = m.e2.y();
+    K.e2z[j] = m.e2.z();
+    K.ax[j] = m.axis.x();
+    K.ay[j] = m.axis.y();
+    K.az[j] = m.axis.z();
+    K.rad[j] = m.radius;
+    K.lo0[j] = m.lo[0];
+    K.hi0[j] = m.hi[0];
+    K.lo1[j] = m.lo[1];
+    K.hi1[j] = m.hi[1];
+    K.L[j] = A[i]->bound;
+    K.p0[j] = c[i].p[0];
+    K.p1[j] = c[i].p[1];
+    K.run[j] = j < nl ? 1.0 : 0.0;
+  }
+  wall_min_lanes<NP>(K, iters);
+  for (int j = 0; j < nl; ++j) {
+    const int i = idx[j];
+    c[i].p[0] = K.p0[j];
+    c[i].p[1] = K.p1[j];
+    q[i] = Vec3(K.qx[j], K.qy[j], K.qz[j]);
+  }
+}
+
+}  // namespace
+#endif  // SS_LANES
+
+void potential_walls(const WorldPotential* const A[], const Wall* const W[], int m,
+                     ContactGeom* const g[], WallWarm warm[], bool touching[], PotentialStats& st,
+                     bool lanes) {
+  if (m > kPairLanes) {
+    for (int j = 0; j < m; j += kPairLanes)
+      potential_walls(A + j, W + j, std::min(kPairLanes, m - j), g + j, warm + j, touching + j, st, lanes);
+    return;
+  }
+#if SS_LANES
+  if (lanes && m > 1 && cpu_has_lanes()) {
+    CylinderSolve c[kPairLanes];
+    Vec3 q[kPairLanes];
+    int idx[kPairLanes];
+    bool mine[kPairLanes] = {};
+    int nl = 0, np = 0;
+    for (int j = 0; j < m; ++j) {
+      const WorldPotential& a = *A[j];
+      const Wall& w = *W[j];
+      // potential_wall up to the cylinder's wall minimum; the rest one particle at a time.
+      if (w.kind != kWallCylinder || !wall_within(w, a.centre, a.bound) || flatness(a) != 0.0) {
+        touching[j] = potential_wall(a, w, *g[j], warm[j], st);
+        continue;
+      }
+      ++st.solves;
+      cylinder_setup(a, w, warm[j], c[j]);
+      mine[j] = true;
+      idx[nl++] = j;
+      np = std::max(np, a.n);
+    }
+    if (nl > 0) {
+      if (np <= 4)
+        wall_group<4>(A, c, idx, nl, q, st.iterations);
+      else if (np <= 8)
+        wall_group<8>(A, c, idx, nl, q, st.iterations);
+      else if (np <= 16)
+        wall_group<16>(A, c, idx, nl, q, st.iterations);
+      else
+        wall_group<kMaxPotentialPlanes>(A, c, idx, nl, q, st.iterations);
+    }
+    for (int j = 0; j < m; ++j)
+      if (mine[j]) touching[j] = cylinder_finish(*A[j], *W[j], *g[j], warm[j], st, c[j], q[j]);
+    return;
+  }
+#endif
+  for (int j = 0; j < m; ++j) touching[j] = potential_wall(*A[j], *W[j], *g[j], warm[j], st);
 }
 
 }  // namespace ss::pairs

@@ -98,9 +98,10 @@ bool potential_pair(const WorldPotential& A, const WorldPotential& B, ContactGeo
 
 /// The most pairs potential_pairs takes at once.
 constexpr int kPairLanes = 8;
-/// potential_pair of the m <= kPairLanes pairs (A[j], B[j]) in turn, with the same results, warm
-/// starts and counts to the bit; with `lanes` and a CPU with AVX-512 their warm-started KKT Newton
-/// solves run together, one pair per lane (core/lanes.h).
+/// potential_pair of the m pairs (A[j], B[j]) in turn, with the same results, warm starts and
+/// counts to the bit; with `lanes` and a CPU with AVX-512 their warm-started KKT Newton solves,
+/// and the geometry of most of their contacts, run kPairLanes at a time, one pair per lane
+/// (core/lanes.h).
 void potential_pairs(const WorldPotential* const A[], const WorldPotential* const B[], int m,
                      ContactGeom* const g[], PairWarm warm[], bool touching[], PotentialStats& st,
                      bool lanes = true);
@@ -112,11 +113,14 @@ struct PotentialPose {
 };
 /// The same with each B given unposed: the lanes pose its planes themselves (pose_potential's
 /// operations), and B is posed whole into Bs[j] only where a pair needs all of it (its contact
-/// finished one pair at a time, two k = 0 bodies, a group of one, no lanes).
+/// finished one pair at a time, two k = 0 bodies, a group with one pair to solve, no lanes).
+/// Any m: the pairs go kPairLanes at a time, in order.
 void potential_pairs(const WorldPotential* const A[], const PotentialPose B[], WorldPotential Bs[],
                      int m, ContactGeom* const g[], PairWarm warm[], bool touching[],
                      PotentialStats& st, bool lanes = true);
-/// The same with both sides given unposed (A posed whole into As[j] where needed).
+/// The same with both sides given unposed (A posed whole into As[j] where needed; As and Bs are
+/// distinct arrays of m each). Without lanes, a run of pairs with one A (the same geometry,
+/// position and rotation matrix) poses it once.
 void potential_pairs(const PotentialPose A[], WorldPotential As[], const PotentialPose B[],
                      WorldPotential Bs[], int m, ContactGeom* const g[], PairWarm warm[],
                      bool touching[], PotentialStats& st, bool lanes = true);
@@ -133,6 +137,12 @@ struct WallWarm {
 /// A against a wall: true and g filled when they overlap. `warm` is read and updated.
 bool potential_wall(const WorldPotential& A, const Wall& w, ContactGeom& g, WallWarm& warm,
                     PotentialStats& st);
+/// potential_wall of the m particles A[j] against walls W[j] in turn, with the same results, warm
+/// starts and counts to the bit; with `lanes` and a CPU with AVX-512 the wall minima of those
+/// against a cylinder shell (tie-break term 0) run kPairLanes at a time, one particle per lane.
+void potential_walls(const WorldPotential* const A[], const Wall* const W[], int m,
+                     ContactGeom* const g[], WallWarm warm[], bool touching[], PotentialStats& st,
+                     bool lanes = true);
 
 /// Distance s > 0 from x0 (inside P) to P's surface along the direction u (0 when x0 is not
 /// inside), in closed form: f is piecewise quadratic along a line.

@@ -114,8 +114,46 @@ void batch_pair(const NarrowInput& in, ContactSet& s, std::size_t begin, std::si
 void batch_wall(const NarrowInput& in, ContactSet& s, std::size_t begin, std::size_t end) {
   const auto ks = static_cast<std::size_t>(s.kernel_stride);
   pairs::PotentialStats total;
-  pairs::WorldPotential A;
-  std::uint32_t posed_a = ~0u;  // rows come grouped by particle: one pose per run
+  // The candidates within reach of their wall go to pairs::potential_walls kPairLanes at a time
+  // (a cylinder shell's wall minima in vector lanes). Rows come grouped by particle: one pose
+  // per run, in a ring of kG + 1 (a group refers to at most kG, and the last stays for the next).
+  constexpr int kG = pairs::kPairLanes;
+  pairs::WorldPotential As[kG + 1];
+  const pairs::WorldPotential* Ap[kG];
+  const Wall* Wp[kG];
+  ContactGeom* gp[kG];
+  pairs::WallWarm warm[kG];
+  bool touch[kG];
+  std::size_t row[kG];
+  int m = 0, cur = -1;
+  std::uint32_t posed_a = ~0u;
+  auto flush = [&] {
+    pairs::PotentialStats ps;
+    pairs::potential_walls(Ap, Wp, m, gp, warm, touch, ps);
+    for (int j = 0; j < m; ++j) {
+      const std::size_t i = row[j];
+      s.touching[i] = touch[j];
+      if (ks >= kWallState) {
+        const std::uint32_t body = in.elem_body[s.a[i]];
+        const Mat3& R = in.body_R[body];
+        const Vec3 x = in.body_x[body];
+        const Vec3 lq = R.transpose() * (warm[j].q - x), lp = R.transpose() * (warm[j].p - x);
+        double* st = &s.kernel_state[i * ks];
+        st[0] = lq.x();
+        st[1] = lq.y();
+        st[2] = lq.z();
+        st[3] = warm[j].valid ? 1.0 : 0.0;
+        st[4] = lp.x();
+        st[5] = lp.y();
+        st[6] = lp.z();
+        st[7] = warm[j].mu;
+      }
+    }
+    ps.wall_fallbacks = ps.fallbacks;  // a wall's support-point fallback (line root)
+    ps.fallbacks = 0;
+    total += ps;
+    m = 0;
+  };
   for (std::size_t i = begin; i < end; ++i) {
     const std::uint32_t a = s.a[i];
     const Wall& w = in.walls[s.b[i]];
@@ -131,36 +169,27 @@ void batch_wall(const NarrowInput& in, ContactSet& s, std::size_t begin, std::si
     const Mat3& R = in.body_R[body];
     const Vec3 x = in.body_x[body];
     if (a != posed_a) {
-      pairs::pose_potential(geometry_of(in, a), x, R, A);
+      cur = (cur + 1) % (kG + 1);
+      pairs::pose_potential(geometry_of(in, a), x, R, As[cur]);
       posed_a = a;
     }
-    double* st = ks >= kWallState ? &s.kernel_state[i * ks] : nullptr;
-    pairs::WallWarm warm;
+    const double* st = ks >= kWallState ? &s.kernel_state[i * ks] : nullptr;
+    warm[m] = pairs::WallWarm{};
     if (st && st[3] > 0) {
-      warm.q = x + R * Vec3(st[0], st[1], st[2]);
-      warm.valid = true;
+      warm[m].q = x + R * Vec3(st[0], st[1], st[2]);
+      warm[m].valid = true;
     }
     if (st && st[7] > 0) {
-      warm.p = x + R * Vec3(st[4], st[5], st[6]);
-      warm.mu = st[7];
+      warm[m].p = x + R * Vec3(st[4], st[5], st[6]);
+      warm[m].mu = st[7];
     }
-    pairs::PotentialStats ps;
-    s.touching[i] = pairs::potential_wall(A, w, s.geom[i], warm, ps);
-    if (st) {
-      const Vec3 lq = R.transpose() * (warm.q - x), lp = R.transpose() * (warm.p - x);
-      st[0] = lq.x();
-      st[1] = lq.y();
-      st[2] = lq.z();
-      st[3] = warm.valid ? 1.0 : 0.0;
-      st[4] = lp.x();
-      st[5] = lp.y();
-      st[6] = lp.z();
-      st[7] = warm.mu;
-    }
-    ps.wall_fallbacks = ps.fallbacks;  // a wall's support-point fallback (line root)
-    ps.fallbacks = 0;
-    total += ps;
+    Ap[m] = &As[cur];
+    Wp[m] = &w;
+    gp[m] = &s.geom[i];
+    row[m] = i;
+    if (++m == kG) flush();
   }
+  if (m > 0) flush();
   add(total);
 }
 
