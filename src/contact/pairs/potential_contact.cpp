@@ -1682,7 +1682,7 @@ void cylinder_setup(const WorldPotential& A, const Wall& w, const WallWarm& warm
   // Tie-break reference: the wall point nearest the centre (a flat face along the axis touches
   // the shell along a whole segment).
   c.eps = kEdgeTieBreak * flatness(A);
-  c.cref = wall_closest_point(w, A.centre);
+  if (c.eps > 0) c.cref = wall_closest_point(w, A.centre);  // wall_min reads it only then
 }
 
 bool cylinder_finish(const WorldPotential& A, const Wall& w, ContactGeom& g, WallWarm& warm,
