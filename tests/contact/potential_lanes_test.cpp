@@ -78,7 +78,7 @@ struct Shape {
 
 // Every form of a group against the one-pair form, bit for bit.
 struct Forms {
-  int touching = 0, apart = 0, groups = 0;
+  int touching = 0, apart = 0, groups = 0, in_lanes = 0;
   PotentialStats one, posed, b_unposed, unposed, b_unposed_scalar, unposed_scalar;
 };
 
@@ -161,9 +161,9 @@ void run_walks(const std::vector<Shape>& shapes, const std::vector<int>& a_shape
           gp[j] = &g[j];
           warm[j] = W[j]->warm[f];
         }
-        if (f == 0) pairs::potential_pairs(Ap, Bp, m, gp, warm, t, *totals[f], true);
-        if (f == 1) pairs::potential_pairs(Ap, Bu, Bs, m, gp, warm, t, *totals[f], true);
-        if (f == 2) pairs::potential_pairs(Au, As, Bu, Bs, m, gp, warm, t, *totals[f], true);
+        if (f == 0) F.in_lanes += pairs::potential_pairs(Ap, Bp, m, gp, warm, t, *totals[f], true);
+        if (f == 1) F.in_lanes += pairs::potential_pairs(Ap, Bu, Bs, m, gp, warm, t, *totals[f], true);
+        if (f == 2) F.in_lanes += pairs::potential_pairs(Au, As, Bu, Bs, m, gp, warm, t, *totals[f], true);
         if (f == 3) pairs::potential_pairs(Ap, Bu, Bs, m, gp, warm, t, *totals[f], false);
         if (f == 4) pairs::potential_pairs(Au, As, Bu, Bs, m, gp, warm, t, *totals[f], false);
         for (int j = 0; j < m; ++j) {
@@ -234,6 +234,9 @@ TEST(PotentialLanes, GroupsGiveTheOnePairBitsForEveryKindOfPair) {
   EXPECT_GT(F.touching, 1000);
   EXPECT_GT(F.apart, 500);
   EXPECT_GT(F.one.solves - F.one.fast, 10u);
+  if (cpu_has_lanes()) {
+    EXPECT_GT(F.in_lanes, 5000);  // the lanes ran (not only the one-pair path)
+  }
 }
 
 // More pairs than lanes in one call: taken kPairLanes at a time, in order.
@@ -284,6 +287,9 @@ TEST(PotentialLanes, GroupsOfOneShapeGiveTheOnePairBits) {
   std::cout << F.groups << " groups: " << F.touching << " touching, " << F.apart << " not\n";
   EXPECT_GT(F.touching, 1000);
   EXPECT_GT(F.apart, 500);
+  if (cpu_has_lanes()) {
+    EXPECT_GT(F.in_lanes, 5000);
+  }
 }
 
 
@@ -291,15 +297,14 @@ TEST(PotentialLanes, GroupsOfOneShapeGiveTheOnePairBits) {
 // particle at a time: particles inside and outside a cylinder, some by its ends (the axial
 // parameter at its bound), walked into the shell with rotations; a disk and a nearly flat
 // potential (its tie-break term not 0: one at a time) in the same groups.
-TEST(PotentialLanes, CylinderWallMinimaGiveTheOneParticleBits) {
-  if (kFused) GTEST_SKIP() << "a build with fused multiply-add (SS_NATIVE): Eigen's products may fuse";
-  std::vector<Shape> shapes = test_shapes();
-  shapes.pop_back();  // no sphere
+struct WallCounts {
+  int touching = 0, apart = 0, in_lanes = 0;
+  PotentialStats one, lanes;
+};
+
+/// The walks into the walls, `max_group` particles at most per potential_walls call.
+void run_wall_walks(const std::vector<Shape>& shapes, int max_group, std::uint64_t seed, WallCounts& C) {
   const double L = shapes[0].geom.bound_radius;
-  {
-    std::mt19937_64 g(3);
-    shapes.push_back({random_body(g, 4, 0.5 * L, 0.08 * L, 0.005)});  // nearly flat: tie-break > 0
-  }
   Wall cyl;
   cyl.kind = kWallCylinder;
   cyl.origin = Vec3(0.3, -0.2, 0.1) * L;
@@ -318,7 +323,7 @@ TEST(PotentialLanes, CylinderWallMinimaGiveTheOneParticleBits) {
   disk.normal = cyl.normal;
   disk.radius = cyl.radius;
   const Vec3 e1 = (cyl.u - cyl.normal * cyl.normal.dot(cyl.u)).normalized(), e2 = cyl.normal.cross(e1);
-  std::mt19937_64 rng(29);
+  std::mt19937_64 rng(seed);
   std::uniform_real_distribution<double> U(-1, 1);
   auto rotation = [&](double angle) { return Mat3(Eigen::AngleAxisd(angle, random_unit(rng))); };
   struct Walk {
@@ -353,19 +358,23 @@ TEST(PotentialLanes, CylinderWallMinimaGiveTheOneParticleBits) {
     }
     walks.push_back(w);
   }
-  PotentialStats s_one, s_lanes;
-  int touching = 0, apart = 0;
+  PotentialStats& s_one = C.one;
+  PotentialStats& s_lanes = C.lanes;
+  int& touching = C.touching;
+  int& apart = C.apart;
   for (int step = 0; step < 70; ++step) {
     std::size_t k0 = 0;
     while (k0 < walks.size()) {
-      const int m = std::min<int>(1 + static_cast<int>(rng() % pairs::kPairLanes), static_cast<int>(walks.size() - k0));
-      WorldPotential A[pairs::kPairLanes];
-      const WorldPotential* Ap[pairs::kPairLanes];
-      const Wall* Wp[pairs::kPairLanes];
-      ContactGeom g_one[pairs::kPairLanes], g_lanes[pairs::kPairLanes];
-      ContactGeom* gp[pairs::kPairLanes];
-      pairs::WallWarm warm[pairs::kPairLanes];
-      bool t_lanes[pairs::kPairLanes];
+      const int m = std::min<int>(1 + static_cast<int>(rng() % static_cast<std::uint64_t>(max_group)),
+                                  static_cast<int>(walks.size() - k0));
+      constexpr int kMax = 64;
+      WorldPotential A[kMax];
+      const WorldPotential* Ap[kMax];
+      const Wall* Wp[kMax];
+      ContactGeom g_one[kMax], g_lanes[kMax];
+      ContactGeom* gp[kMax];
+      pairs::WallWarm warm[kMax];
+      bool t_lanes[kMax];
       for (int j = 0; j < m; ++j) {
         Walk& w = walks[k0 + static_cast<std::size_t>(j)];
         A[j] = shapes[static_cast<std::size_t>(w.shape)].pose(w.x, w.R);
@@ -374,7 +383,7 @@ TEST(PotentialLanes, CylinderWallMinimaGiveTheOneParticleBits) {
         gp[j] = &g_lanes[j];
         warm[j] = w.warm_lanes;
       }
-      pairs::potential_walls(Ap, Wp, m, gp, warm, t_lanes, s_lanes, true);
+      C.in_lanes += pairs::potential_walls(Ap, Wp, m, gp, warm, t_lanes, s_lanes, true);
       for (int j = 0; j < m; ++j) {
         Walk& w = walks[k0 + static_cast<std::size_t>(j)];
         const bool t_one = pairs::potential_wall(A[j], *w.wall, g_one[j], w.warm_one, s_one);
@@ -398,11 +407,44 @@ TEST(PotentialLanes, CylinderWallMinimaGiveTheOneParticleBits) {
       w.R = rotation(5e-3) * w.R;
     }
   }
-  expect_same_counts(s_one, s_lanes);
-  std::cout << touching << " touching, " << apart << " not; " << s_one.solves << " solves, "
-            << s_one.iterations << " iterations, " << s_one.fallbacks << " fallbacks\n";
-  EXPECT_GT(touching, 1500);
-  EXPECT_GT(apart, 300);
+}
+
+TEST(PotentialLanes, CylinderWallMinimaGiveTheOneParticleBits) {
+  if (kFused) GTEST_SKIP() << "a build with fused multiply-add (SS_NATIVE): Eigen's products may fuse";
+  std::vector<Shape> shapes = test_shapes();
+  shapes.pop_back();  // no sphere
+  {
+    std::mt19937_64 g(3);
+    const double L = shapes[0].geom.bound_radius;
+    shapes.push_back({random_body(g, 4, 0.5 * L, 0.08 * L, 0.005)});  // nearly flat: tie-break > 0
+  }
+  WallCounts C;
+  run_wall_walks(shapes, pairs::kPairLanes, 29, C);
+  expect_same_counts(C.one, C.lanes);
+  std::cout << C.touching << " touching, " << C.apart << " not; " << C.one.solves << " solves, "
+            << C.one.iterations << " iterations, " << C.one.fallbacks << " fallbacks; "
+            << C.in_lanes << " minima in lanes\n";
+  EXPECT_GT(C.touching, 1500);
+  EXPECT_GT(C.apart, 300);
+  if (cpu_has_lanes()) {
+    EXPECT_GT(C.in_lanes, 1000);  // the lanes ran (not only the one-particle path)
+  }
+}
+
+// TC105 potentials alone (every lane group of 4 planes), up to 64 particles per call (taken 8 at
+// a time).
+TEST(PotentialLanes, CylinderWallMinimaOfOneShapeInLargeCalls) {
+  if (kFused) GTEST_SKIP() << "a build with fused multiply-add (SS_NATIVE): Eigen's products may fuse";
+  std::vector<Shape> shapes = test_shapes();
+  shapes.resize(1);
+  WallCounts C;
+  run_wall_walks(shapes, 64, 31, C);
+  expect_same_counts(C.one, C.lanes);
+  std::cout << C.touching << " touching, " << C.apart << " not; " << C.in_lanes << " minima in lanes\n";
+  EXPECT_GT(C.touching, 1500);
+  if (cpu_has_lanes()) {
+    EXPECT_GT(C.in_lanes, 1500);
+  }
 }
 
 }  // namespace

@@ -1058,7 +1058,7 @@ inline const WorldPotential& posed_side(const WorldPotential* P, WorldPotential*
 inline const WorldPotential& posed_side(const PotentialPose&, WorldPotential* Ps, int j) { return Ps[j]; }
 
 template <class ASide, class BSide>
-void pairs_in_lanes(const ASide A[], WorldPotential* As, const BSide B[], WorldPotential* Bs, int m,
+int pairs_in_lanes(const ASide A[], WorldPotential* As, const BSide B[], WorldPotential* Bs, int m,
                     ContactGeom* const g[], PairWarm warm[], bool touching[], PotentialStats& st) {
   double L[kPairLanes];
   Vec3 cold[kPairLanes];
@@ -1120,61 +1120,64 @@ void pairs_in_lanes(const ASide A[], WorldPotential* As, const BSide B[], WorldP
       touching[j] = pair_finish(a, b, *g[j], warm[j], st, L[j], cold[j], s[j], in[j], w[j]);
     }
   }
+  return nl > 1 ? nl : 0;
 }
 
 }  // namespace
 #endif  // SS_LANES
 
-void potential_pairs(const WorldPotential* const A[], const WorldPotential* const B[], int m,
+int potential_pairs(const WorldPotential* const A[], const WorldPotential* const B[], int m,
                      ContactGeom* const g[], PairWarm warm[], bool touching[], PotentialStats& st,
                      bool lanes) {
   if (m > kPairLanes) {  // groups of kPairLanes, in order
+    int n = 0;
     for (int j = 0; j < m; j += kPairLanes)
-      potential_pairs(A + j, B + j, std::min(kPairLanes, m - j), g + j, warm + j, touching + j, st, lanes);
-    return;
+      n += potential_pairs(A + j, B + j, std::min(kPairLanes, m - j), g + j, warm + j, touching + j, st, lanes);
+    return n;
   }
 #if SS_LANES
   if (lanes && m > 1 && cpu_has_lanes()) {
-    pairs_in_lanes(A, nullptr, B, nullptr, m, g, warm, touching, st);
-    return;
+    return pairs_in_lanes(A, nullptr, B, nullptr, m, g, warm, touching, st);
   }
 #endif
   for (int j = 0; j < m; ++j) touching[j] = potential_pair(*A[j], *B[j], *g[j], warm[j], st);
+  return 0;
 }
 
-void potential_pairs(const WorldPotential* const A[], const PotentialPose B[], WorldPotential Bs[],
+int potential_pairs(const WorldPotential* const A[], const PotentialPose B[], WorldPotential Bs[],
                      int m, ContactGeom* const g[], PairWarm warm[], bool touching[],
                      PotentialStats& st, bool lanes) {
   if (m > kPairLanes) {
+    int n = 0;
     for (int j = 0; j < m; j += kPairLanes)
-      potential_pairs(A + j, B + j, Bs + j, std::min(kPairLanes, m - j), g + j, warm + j, touching + j, st, lanes);
-    return;
+      n += potential_pairs(A + j, B + j, Bs + j, std::min(kPairLanes, m - j), g + j, warm + j, touching + j, st, lanes);
+    return n;
   }
 #if SS_LANES
   if (lanes && m > 1 && cpu_has_lanes()) {
-    pairs_in_lanes(A, nullptr, B, Bs, m, g, warm, touching, st);
-    return;
+    return pairs_in_lanes(A, nullptr, B, Bs, m, g, warm, touching, st);
   }
 #endif
   for (int j = 0; j < m; ++j) {
     pose_potential(*B[j].g, B[j].x, *B[j].R, Bs[j]);
     touching[j] = potential_pair(*A[j], Bs[j], *g[j], warm[j], st);
   }
+  return 0;
 }
 
-void potential_pairs(const PotentialPose A[], WorldPotential As[], const PotentialPose B[],
+int potential_pairs(const PotentialPose A[], WorldPotential As[], const PotentialPose B[],
                      WorldPotential Bs[], int m, ContactGeom* const g[], PairWarm warm[],
                      bool touching[], PotentialStats& st, bool lanes) {
   if (m > kPairLanes) {
+    int n = 0;
     for (int j = 0; j < m; j += kPairLanes)
-      potential_pairs(A + j, As + j, B + j, Bs + j, std::min(kPairLanes, m - j), g + j, warm + j,
-                      touching + j, st, lanes);
-    return;
+      n += potential_pairs(A + j, As + j, B + j, Bs + j, std::min(kPairLanes, m - j), g + j, warm + j,
+                           touching + j, st, lanes);
+    return n;
   }
 #if SS_LANES
   if (lanes && m > 1 && cpu_has_lanes()) {
-    pairs_in_lanes(A, As, B, Bs, m, g, warm, touching, st);
-    return;
+    return pairs_in_lanes(A, As, B, Bs, m, g, warm, touching, st);
   }
 #endif
   int posed = -1;  // the slot of the last A posed: a run of pairs with one A poses it once
@@ -1186,6 +1189,7 @@ void potential_pairs(const PotentialPose A[], WorldPotential As[], const Potenti
     pose_potential(*B[j].g, B[j].x, *B[j].R, Bs[j]);
     touching[j] = potential_pair(As[posed], Bs[j], *g[j], warm[j], st);
   }
+  return 0;
 }
 
 namespace {
@@ -2018,13 +2022,14 @@ void wall_group(const WorldPotential* const A[], CylinderSolve* c, const int* id
 }  // namespace
 #endif  // SS_LANES
 
-void potential_walls(const WorldPotential* const A[], const Wall* const W[], int m,
+int potential_walls(const WorldPotential* const A[], const Wall* const W[], int m,
                      ContactGeom* const g[], WallWarm warm[], bool touching[], PotentialStats& st,
                      bool lanes) {
   if (m > kPairLanes) {
+    int n = 0;
     for (int j = 0; j < m; j += kPairLanes)
-      potential_walls(A + j, W + j, std::min(kPairLanes, m - j), g + j, warm + j, touching + j, st, lanes);
-    return;
+      n += potential_walls(A + j, W + j, std::min(kPairLanes, m - j), g + j, warm + j, touching + j, st, lanes);
+    return n;
   }
 #if SS_LANES
   if (lanes && m > 1 && cpu_has_lanes()) {
@@ -2047,7 +2052,10 @@ void potential_walls(const WorldPotential* const A[], const Wall* const W[], int
       idx[nl++] = j;
       np = std::max(np, a.n);
     }
-    if (nl > 0) {
+    if (nl == 1) {  // one particle: the one-particle minimum
+      const int j = idx[0];
+      q[j] = wall_min(*A[j], c[j].m, c[j].p, A[j]->bound, st.iterations, c[j].eps, c[j].cref);
+    } else if (nl > 1) {
       if (np <= 4)
         wall_group<4>(A, c, idx, nl, q, st.iterations);
       else if (np <= 8)
@@ -2059,10 +2067,11 @@ void potential_walls(const WorldPotential* const A[], const Wall* const W[], int
     }
     for (int j = 0; j < m; ++j)
       if (mine[j]) touching[j] = cylinder_finish(*A[j], *W[j], *g[j], warm[j], st, c[j], q[j]);
-    return;
+    return nl > 1 ? nl : 0;
   }
 #endif
   for (int j = 0; j < m; ++j) touching[j] = potential_wall(*A[j], *W[j], *g[j], warm[j], st);
+  return 0;
 }
 
 }  // namespace ss::pairs

@@ -98,13 +98,14 @@ bool potential_pair(const WorldPotential& A, const WorldPotential& B, ContactGeo
 
 /// The most pairs potential_pairs takes at once.
 constexpr int kPairLanes = 8;
-/// potential_pair of the m pairs (A[j], B[j]) in turn, with the same results, warm starts and
-/// counts to the bit; with `lanes` and a CPU with AVX-512 their warm-started KKT Newton solves,
-/// and the geometry of most of their contacts, run kPairLanes at a time, one pair per lane
-/// (core/lanes.h).
-void potential_pairs(const WorldPotential* const A[], const WorldPotential* const B[], int m,
-                     ContactGeom* const g[], PairWarm warm[], bool touching[], PotentialStats& st,
-                     bool lanes = true);
+/// potential_pair of the m pairs (A[j], B[j]), with the same results, warm starts and counts to
+/// the bit (except in an SS_NATIVE build, where Eigen's own products may fuse); with `lanes` and
+/// a CPU with AVX-512 their warm-started KKT Newton solves, and the geometry of most of their
+/// contacts, run kPairLanes at a time, one pair per lane (core/lanes.h). Each entry's g and warm
+/// are its own (the pairs are not taken in order). Returns how many pairs were solved in lanes.
+int potential_pairs(const WorldPotential* const A[], const WorldPotential* const B[], int m,
+                    ContactGeom* const g[], PairWarm warm[], bool touching[], PotentialStats& st,
+                    bool lanes = true);
 /// A potential not yet posed: its geometry at pose (x, R), as pose_potential takes them.
 struct PotentialPose {
   const PotentialGeometry* g = nullptr;
@@ -115,15 +116,15 @@ struct PotentialPose {
 /// operations), and B is posed whole into Bs[j] only where a pair needs all of it (its contact
 /// finished one pair at a time, two k = 0 bodies, a group with one pair to solve, no lanes).
 /// Any m: the pairs go kPairLanes at a time, in order.
-void potential_pairs(const WorldPotential* const A[], const PotentialPose B[], WorldPotential Bs[],
-                     int m, ContactGeom* const g[], PairWarm warm[], bool touching[],
-                     PotentialStats& st, bool lanes = true);
+int potential_pairs(const WorldPotential* const A[], const PotentialPose B[], WorldPotential Bs[],
+                    int m, ContactGeom* const g[], PairWarm warm[], bool touching[],
+                    PotentialStats& st, bool lanes = true);
 /// The same with both sides given unposed (A posed whole into As[j] where needed; As and Bs are
 /// distinct arrays of m each). Without lanes, a run of pairs with one A (the same geometry,
 /// position and rotation matrix) poses it once.
-void potential_pairs(const PotentialPose A[], WorldPotential As[], const PotentialPose B[],
-                     WorldPotential Bs[], int m, ContactGeom* const g[], PairWarm warm[],
-                     bool touching[], PotentialStats& st, bool lanes = true);
+int potential_pairs(const PotentialPose A[], WorldPotential As[], const PotentialPose B[],
+                    WorldPotential Bs[], int m, ContactGeom* const g[], PairWarm warm[],
+                    bool touching[], PotentialStats& st, bool lanes = true);
 
 /// Warm start of a wall solve (world points): q* on the wall (valid), and the deepest point p of
 /// the particle with its multiplier mu (valid when mu > 0).
@@ -137,12 +138,14 @@ struct WallWarm {
 /// A against a wall: true and g filled when they overlap. `warm` is read and updated.
 bool potential_wall(const WorldPotential& A, const Wall& w, ContactGeom& g, WallWarm& warm,
                     PotentialStats& st);
-/// potential_wall of the m particles A[j] against walls W[j] in turn, with the same results, warm
-/// starts and counts to the bit; with `lanes` and a CPU with AVX-512 the wall minima of those
-/// against a cylinder shell (tie-break term 0) run kPairLanes at a time, one particle per lane.
-void potential_walls(const WorldPotential* const A[], const Wall* const W[], int m,
-                     ContactGeom* const g[], WallWarm warm[], bool touching[], PotentialStats& st,
-                     bool lanes = true);
+/// potential_wall of the m particles A[j] against walls W[j], with the same results, warm starts
+/// and counts to the bit (except in an SS_NATIVE build); with `lanes` and a CPU with AVX-512 the
+/// wall minima of those against a cylinder shell (tie-break term 0) run kPairLanes at a time, one
+/// particle per lane. Each entry's g and warm are its own (the particles are not taken in
+/// order). Returns how many wall minima ran in lanes.
+int potential_walls(const WorldPotential* const A[], const Wall* const W[], int m,
+                    ContactGeom* const g[], WallWarm warm[], bool touching[], PotentialStats& st,
+                    bool lanes = true);
 
 /// Distance s > 0 from x0 (inside P) to P's surface along the direction u (0 when x0 is not
 /// inside), in closed form: f is piecewise quadratic along a line.
