@@ -839,22 +839,30 @@ SS_LANES_TARGET void kkt_lanes(KktLanes<NP>& K, std::uint64_t& iters) {
   st8(K.code, code);
 }
 
+// n planes (padded to NP) and a blend into lane j.
+template <int NP>
+void put_planes(const Vec3* normals, const double* offsets, int n, double k, double r, double R,
+                const Vec3& o, int j, SideLanes<NP>& S) {
+  for (int i = 0; i < NP; ++i) {
+    const bool real = i < n;
+    const int ui = real ? i : 0;
+    S.nx[i][j] = real ? normals[ui].x() : 0.0;
+    S.ny[i][j] = real ? normals[ui].y() : 0.0;
+    S.nz[i][j] = real ? normals[ui].z() : 0.0;
+    S.d[i][j] = real ? offsets[ui] : 1.0;
+  }
+  S.k[j] = k;
+  S.r[j] = r;
+  S.R[j] = R;
+  S.ox[j] = o.x();
+  S.oy[j] = o.y();
+  S.oz[j] = o.z();
+}
+
 // A posed side's planes and blend into lane j.
 template <int NP>
 void put_side(const WorldPotential& P, int j, SideLanes<NP>& S) {
-  for (int i = 0; i < NP; ++i) {
-    const bool real = i < P.n;
-    S.nx[i][j] = real ? P.nrm[i].x() : 0.0;
-    S.ny[i][j] = real ? P.nrm[i].y() : 0.0;
-    S.nz[i][j] = real ? P.nrm[i].z() : 0.0;
-    S.d[i][j] = real ? P.d[i] : 1.0;
-  }
-  S.k[j] = P.k;
-  S.r[j] = P.r;
-  S.R[j] = P.R;
-  S.ox[j] = P.o.x();
-  S.oy[j] = P.o.y();
-  S.oz[j] = P.o.z();
+  put_planes<NP>(P.nrm, P.d, P.n, P.k, P.r, P.R, P.o, j, S);
 }
 template <int NP>
 void put_side(const WorldPotential* P, int j, SideLanes<NP>& S) {
@@ -867,22 +875,7 @@ template <int NP>
 void put_side(const PotentialPose& P, int j, SideLanes<NP>& S, bool shape) {
   const PotentialGeometry& g = *P.g;
   const int n = static_cast<int>(g.normals.size());
-  if (shape) {
-    for (int i = 0; i < NP; ++i) {
-      const bool real = i < n;
-      const auto ui = static_cast<std::size_t>(real ? i : 0);
-      S.nx[i][j] = real ? g.normals[ui].x() : 0.0;
-      S.ny[i][j] = real ? g.normals[ui].y() : 0.0;
-      S.nz[i][j] = real ? g.normals[ui].z() : 0.0;
-      S.d[i][j] = real ? g.offsets[ui] : 1.0;
-    }
-    S.k[j] = g.k;
-    S.r[j] = g.r;
-    S.R[j] = g.R;
-    S.ox[j] = g.o.x();
-    S.oy[j] = g.o.y();
-    S.oz[j] = g.o.z();
-  }
+  if (shape) put_planes<NP>(g.normals.data(), g.offsets.data(), n, g.k, g.r, g.R, g.o, j, S);
   const Mat3& R = *P.R;
   S.r00[j] = R(0, 0);
   S.r01[j] = R(0, 1);
@@ -1126,15 +1119,24 @@ int pairs_in_lanes(const ASide A[], WorldPotential* As, const BSide B[], WorldPo
 }  // namespace
 #endif  // SS_LANES
 
+namespace {
+// f(j, n) for the groups [j, j + n) of at most kPairLanes entries, in order; the sum of what it
+// returns.
+template <class F>
+int in_groups(int m, F&& f) {
+  int done = 0;
+  for (int j = 0; j < m; j += kPairLanes) done += f(j, std::min(kPairLanes, m - j));
+  return done;
+}
+}  // namespace
+
 int potential_pairs(const WorldPotential* const A[], const WorldPotential* const B[], int m,
-                     ContactGeom* const g[], PairWarm warm[], bool touching[], PotentialStats& st,
-                     bool lanes) {
-  if (m > kPairLanes) {  // groups of kPairLanes, in order
-    int n = 0;
-    for (int j = 0; j < m; j += kPairLanes)
-      n += potential_pairs(A + j, B + j, std::min(kPairLanes, m - j), g + j, warm + j, touching + j, st, lanes);
-    return n;
-  }
+                    ContactGeom* const g[], PairWarm warm[], bool touching[], PotentialStats& st,
+                    bool lanes) {
+  if (m > kPairLanes)
+    return in_groups(m, [&](int j, int n) {
+      return potential_pairs(A + j, B + j, n, g + j, warm + j, touching + j, st, lanes);
+    });
 #if SS_LANES
   if (lanes && m > 1 && cpu_has_lanes()) {
     return pairs_in_lanes(A, nullptr, B, nullptr, m, g, warm, touching, st);
@@ -1145,14 +1147,12 @@ int potential_pairs(const WorldPotential* const A[], const WorldPotential* const
 }
 
 int potential_pairs(const WorldPotential* const A[], const PotentialPose B[], WorldPotential Bs[],
-                     int m, ContactGeom* const g[], PairWarm warm[], bool touching[],
-                     PotentialStats& st, bool lanes) {
-  if (m > kPairLanes) {
-    int n = 0;
-    for (int j = 0; j < m; j += kPairLanes)
-      n += potential_pairs(A + j, B + j, Bs + j, std::min(kPairLanes, m - j), g + j, warm + j, touching + j, st, lanes);
-    return n;
-  }
+                    int m, ContactGeom* const g[], PairWarm warm[], bool touching[],
+                    PotentialStats& st, bool lanes) {
+  if (m > kPairLanes)
+    return in_groups(m, [&](int j, int n) {
+      return potential_pairs(A + j, B + j, Bs + j, n, g + j, warm + j, touching + j, st, lanes);
+    });
 #if SS_LANES
   if (lanes && m > 1 && cpu_has_lanes()) {
     return pairs_in_lanes(A, nullptr, B, Bs, m, g, warm, touching, st);
@@ -1166,15 +1166,12 @@ int potential_pairs(const WorldPotential* const A[], const PotentialPose B[], Wo
 }
 
 int potential_pairs(const PotentialPose A[], WorldPotential As[], const PotentialPose B[],
-                     WorldPotential Bs[], int m, ContactGeom* const g[], PairWarm warm[],
-                     bool touching[], PotentialStats& st, bool lanes) {
-  if (m > kPairLanes) {
-    int n = 0;
-    for (int j = 0; j < m; j += kPairLanes)
-      n += potential_pairs(A + j, As + j, B + j, Bs + j, std::min(kPairLanes, m - j), g + j, warm + j,
-                           touching + j, st, lanes);
-    return n;
-  }
+                    WorldPotential Bs[], int m, ContactGeom* const g[], PairWarm warm[],
+                    bool touching[], PotentialStats& st, bool lanes) {
+  if (m > kPairLanes)
+    return in_groups(m, [&](int j, int n) {
+      return potential_pairs(A + j, As + j, B + j, Bs + j, n, g + j, warm + j, touching + j, st, lanes);
+    });
 #if SS_LANES
   if (lanes && m > 1 && cpu_has_lanes()) {
     return pairs_in_lanes(A, As, B, Bs, m, g, warm, touching, st);
@@ -2023,14 +2020,12 @@ void wall_group(const WorldPotential* const A[], CylinderSolve* c, const int* id
 #endif  // SS_LANES
 
 int potential_walls(const WorldPotential* const A[], const Wall* const W[], int m,
-                     ContactGeom* const g[], WallWarm warm[], bool touching[], PotentialStats& st,
-                     bool lanes) {
-  if (m > kPairLanes) {
-    int n = 0;
-    for (int j = 0; j < m; j += kPairLanes)
-      n += potential_walls(A + j, W + j, std::min(kPairLanes, m - j), g + j, warm + j, touching + j, st, lanes);
-    return n;
-  }
+                    ContactGeom* const g[], WallWarm warm[], bool touching[], PotentialStats& st,
+                    bool lanes) {
+  if (m > kPairLanes)
+    return in_groups(m, [&](int j, int n) {
+      return potential_walls(A + j, W + j, n, g + j, warm + j, touching + j, st, lanes);
+    });
 #if SS_LANES
   if (lanes && m > 1 && cpu_has_lanes()) {
     CylinderSolve c[kPairLanes];
