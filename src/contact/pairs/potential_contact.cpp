@@ -458,27 +458,47 @@ bool feature_pair_contact(const WorldPotential& A, const WorldPotential& B, Cont
 
 namespace {
 
+// What a pair's solve reads of a side: a posed WorldPotential, or a PotentialPose (posed in the
+// lanes, or whole on demand).
+inline const Vec3& centre_of(const WorldPotential* P) { return P->centre; }
+inline double bound_of(const WorldPotential* P) { return P->bound; }
+inline double tol_of(const WorldPotential* P) { return P->tol; }
+inline int planes_of(const WorldPotential* P) { return P->n; }
+inline double curv_of(const WorldPotential* P) { return P->curv; }
+inline bool features_of(const WorldPotential* P) { return P->nv > 0; }
+inline const Vec3& centre_of(const PotentialPose& P) { return P.x; }  // pose_potential: centre = x
+inline double bound_of(const PotentialPose& P) { return P.g->bound_radius; }
+inline double tol_of(const PotentialPose& P) { return P.g->solve_tolerance; }
+inline int planes_of(const PotentialPose& P) { return static_cast<int>(P.g->normals.size()); }
+inline double curv_of(const PotentialPose& P) { return P.g->curvature_radius; }
+// pose_potential gives a k = 0 body its polytope's vertices (nv > 0).
+inline bool features_of(const PotentialPose& P) {
+  return P.g->k == 0.0 && !P.g->normals.empty() && !P.g->vertices.empty();
+}
+
 /// potential_pair up to its iterative solve: true (and `done` the pair's result) when the
-/// bounding spheres or the features of two k = 0 bodies settle it; false when the KKT Newton is
-/// to run from `in.x` and `w` (set here, with L and the cold start).
-bool pair_prologue(const WorldPotential& A, const WorldPotential& B, ContactGeom& g, PairWarm& warm,
+/// bounding spheres or the features of two k = 0 bodies settle it (`features()`, which needs both
+/// bodies posed whole); false when the KKT Newton is to run from `in.x` and `w` (set here, with L
+/// and the cold start).
+template <class ASide, class BSide, class Features>
+bool pair_prologue(const ASide& A, const BSide& B, Features&& features, PairWarm& warm,
                    PotentialStats& st, bool& done, double& L, Vec3& cold_x, Inner& in, double& w) {
-  const Vec3 dc = A.centre - B.centre;
-  const double rs = A.bound + B.bound;
+  const Vec3 dc = centre_of(A) - centre_of(B);
+  const double ba = bound_of(A), bb = bound_of(B), rs = ba + bb;
   if (dc.squaredNorm() >= rs * rs) {  // bounding spheres apart
     warm.w = 0;
     done = false;
     return true;
   }
-  if (A.nv > 0 && B.nv > 0) {  // two rounded polytopes (k = 0): features, no iteration
+  if (features_of(A) && features_of(B)) {  // two rounded polytopes (k = 0): features, no iteration
     ++st.solves;
     warm.w = 0;
-    done = feature_pair_contact(A, B, g);
+    done = features();
     return true;
   }
   ++st.solves;
-  L = std::max(A.bound, B.bound);
-  cold_x = B.centre + dc * (B.bound / rs);
+  L = std::max(ba, bb);
+  cold_x = centre_of(B) + dc * (bb / rs);
   w = warm.w > 0 ? warm.w : 0.5;
   in.x = warm.w > 0 ? warm.x : cold_x;
   return false;
@@ -537,7 +557,9 @@ bool potential_pair(const WorldPotential& A, const WorldPotential& B, ContactGeo
   double L = 0, w = 0;
   Vec3 cold_x;
   Inner in;
-  if (pair_prologue(A, B, g, warm, st, done, L, cold_x, in, w)) return done;
+  if (pair_prologue(&A, &B, [&] { return feature_pair_contact(A, B, g); }, warm, st, done, L, cold_x,
+                    in, w))
+    return done;
   const Solve s = kkt_newton(A, B, L, in, w, st.iterations);
   return pair_finish(A, B, g, warm, st, L, cold_x, s, in, w);
 }
@@ -839,17 +861,25 @@ SS_LANES_TARGET void kkt_lanes(KktLanes<NP>& K, std::uint64_t& iters) {
   st8(K.code, code);
 }
 
+// Plane i of n (normal and offset), or past n the padding plane no point is outside of.
+struct LanePlane {
+  double nx, ny, nz, d;
+};
+inline LanePlane plane_or_pad(const Vec3* normals, const double* offsets, int n, int i) {
+  if (i >= n) return {0.0, 0.0, 0.0, 1.0};
+  return {normals[i].x(), normals[i].y(), normals[i].z(), offsets[i]};
+}
+
 // n planes (padded to NP) and a blend into lane j.
 template <int NP>
 void put_planes(const Vec3* normals, const double* offsets, int n, double k, double r, double R,
                 const Vec3& o, int j, SideLanes<NP>& S) {
   for (int i = 0; i < NP; ++i) {
-    const bool real = i < n;
-    const int ui = real ? i : 0;
-    S.nx[i][j] = real ? normals[ui].x() : 0.0;
-    S.ny[i][j] = real ? normals[ui].y() : 0.0;
-    S.nz[i][j] = real ? normals[ui].z() : 0.0;
-    S.d[i][j] = real ? offsets[ui] : 1.0;
+    const LanePlane q = plane_or_pad(normals, offsets, n, i);
+    S.nx[i][j] = q.nx;
+    S.ny[i][j] = q.ny;
+    S.nz[i][j] = q.nz;
+    S.d[i][j] = q.d;
   }
   S.k[j] = k;
   S.r[j] = r;
@@ -898,12 +928,11 @@ template <int NP>
 SS_LANES_TARGET void fill_shape(const PotentialGeometry& g, SideLanes<NP>& S) {
   const int n = static_cast<int>(g.normals.size());
   for (int i = 0; i < NP; ++i) {
-    const bool real = i < n;
-    const auto ui = static_cast<std::size_t>(real ? i : 0);
-    st8(S.nx[i], splat(real ? g.normals[ui].x() : 0.0));
-    st8(S.ny[i], splat(real ? g.normals[ui].y() : 0.0));
-    st8(S.nz[i], splat(real ? g.normals[ui].z() : 0.0));
-    st8(S.d[i], splat(real ? g.offsets[ui] : 1.0));
+    const LanePlane q = plane_or_pad(g.normals.data(), g.offsets.data(), n, i);
+    st8(S.nx[i], splat(q.nx));
+    st8(S.ny[i], splat(q.ny));
+    st8(S.nz[i], splat(q.nz));
+    st8(S.d[i], splat(q.d));
   }
   st8(S.k, splat(g.k));
   st8(S.r, splat(g.r));
@@ -951,22 +980,6 @@ SS_LANES_TARGET void pose_lanes(SideLanes<NP>& S) {
   st8(S.oz, z + (r20 * u + (r21 * v + r22 * t)));
 }
 
-// What the lanes read of a side: a posed WorldPotential, or a PotentialPose posed on demand.
-inline const Vec3& centre_of(const WorldPotential* P) { return P->centre; }
-inline double bound_of(const WorldPotential* P) { return P->bound; }
-inline double tol_of(const WorldPotential* P) { return P->tol; }
-inline int planes_of(const WorldPotential* P) { return P->n; }
-inline double curv_of(const WorldPotential* P) { return P->curv; }
-inline bool features_of(const WorldPotential* P) { return P->nv > 0; }
-inline const Vec3& centre_of(const PotentialPose& P) { return P.x; }  // pose_potential: centre = x
-inline double bound_of(const PotentialPose& P) { return P.g->bound_radius; }
-inline double tol_of(const PotentialPose& P) { return P.g->solve_tolerance; }
-inline int planes_of(const PotentialPose& P) { return static_cast<int>(P.g->normals.size()); }
-inline double curv_of(const PotentialPose& P) { return P.g->curvature_radius; }
-// pose_potential gives a k = 0 body its polytope's vertices (nv > 0).
-inline bool features_of(const PotentialPose& P) {
-  return P.g->k == 0.0 && !P.g->normals.empty() && !P.g->vertices.empty();
-}
 
 template <int NP, class ASide, class BSide>
 void kkt_group(const ASide A[], const BSide B[], const int* idx, int nl, const double* L,
@@ -1046,9 +1059,6 @@ inline const WorldPotential& whole(const PotentialPose& P, WorldPotential* Ps, i
   pose_potential(*P.g, P.x, *P.R, Ps[j]);
   return Ps[j];
 }
-// A side whole() has posed already.
-inline const WorldPotential& posed_side(const WorldPotential* P, WorldPotential*, int) { return *P; }
-inline const WorldPotential& posed_side(const PotentialPose&, WorldPotential* Ps, int j) { return Ps[j]; }
 
 template <class ASide, class BSide>
 int pairs_in_lanes(const ASide A[], WorldPotential* As, const BSide B[], WorldPotential* Bs, int m,
@@ -1062,32 +1072,24 @@ int pairs_in_lanes(const ASide A[], WorldPotential* As, const BSide B[], WorldPo
   int idx[kPairLanes];
   int nl = 0, np = 0;
   for (int j = 0; j < m; ++j) {
-    // pair_prologue on what it reads of the sides; two k = 0 bodies go the one-pair way.
-    const Vec3 dc = centre_of(A[j]) - centre_of(B[j]);
-    const double ba = bound_of(A[j]), bb = bound_of(B[j]), rs = ba + bb;
-    if (dc.squaredNorm() >= rs * rs) {  // bounding spheres apart
-      warm[j].w = 0;
-      touching[j] = false;
+    bool done = false;
+    auto features = [&] { return feature_pair_contact(whole(A[j], As, j), whole(B[j], Bs, j), *g[j]); };
+    if (pair_prologue(A[j], B[j], features, warm[j], st, done, L[j], cold[j], in[j], w[j])) {
+      touching[j] = done;
       continue;
     }
-    if (features_of(A[j]) && features_of(B[j])) {
-      touching[j] = potential_pair(whole(A[j], As, j), whole(B[j], Bs, j), *g[j], warm[j], st);
-      continue;
-    }
-    ++st.solves;
-    L[j] = std::max(ba, bb);
-    cold[j] = centre_of(B[j]) + dc * (bb / rs);
-    w[j] = warm[j].w > 0 ? warm[j].w : 0.5;
-    in[j].x = warm[j].w > 0 ? warm[j].x : cold[j];
     idx[nl++] = j;
     np = std::max({np, planes_of(A[j]), planes_of(B[j])});
   }
-  bool posed[kPairLanes] = {};  // both sides posed whole into As[j] and Bs[j] (or given so)
-  if (nl == 1) {
+  if (nl == 1) {  // one pair to solve: the one-pair form, both bodies posed whole once
     const int j = idx[0];
-    s[j] = kkt_newton(whole(A[j], As, j), whole(B[j], Bs, j), L[j], in[j], w[j], st.iterations);
-    posed[j] = true;
-  } else if (nl > 1) {
+    const WorldPotential& a = whole(A[j], As, j);
+    const WorldPotential& b = whole(B[j], Bs, j);
+    const Solve sj = kkt_newton(a, b, L[j], in[j], w[j], st.iterations);
+    touching[j] = pair_finish(a, b, *g[j], warm[j], st, L[j], cold[j], sj, in[j], w[j]);
+    return 0;
+  }
+  if (nl > 1) {
     if (np <= 4)
       kkt_group<4>(A, B, idx, nl, L, in, w, s, fin, g, st.iterations);
     else if (np <= 8)
@@ -1108,12 +1110,11 @@ int pairs_in_lanes(const ASide A[], WorldPotential* As, const BSide B[], WorldPo
       warm[j].w = std::max(w[j], 1e-12);
       touching[j] = fin[j] && g[j]->overlap > 0;
     } else {
-      const WorldPotential& a = posed[j] ? posed_side(A[j], As, j) : whole(A[j], As, j);
-      const WorldPotential& b = posed[j] ? posed_side(B[j], Bs, j) : whole(B[j], Bs, j);
-      touching[j] = pair_finish(a, b, *g[j], warm[j], st, L[j], cold[j], s[j], in[j], w[j]);
+      touching[j] = pair_finish(whole(A[j], As, j), whole(B[j], Bs, j), *g[j], warm[j], st, L[j],
+                                cold[j], s[j], in[j], w[j]);
     }
   }
-  return nl > 1 ? nl : 0;
+  return nl;
 }
 
 }  // namespace
