@@ -293,12 +293,13 @@ TEST(PotentialLanes, GroupsOfOneShapeGiveTheOnePairBits) {
 }
 
 
-// The wall minima on a cylinder shell 8 at once (potential_walls) against potential_wall one
-// particle at a time: particles inside and outside a cylinder, some by its ends (the axial
-// parameter at its bound), walked into the shell with rotations; a disk and a nearly flat
-// potential (its tie-break term not 0: one at a time) in the same groups.
+// The wall minima on a cylinder shell and the deepest points 8 at once (potential_walls) against
+// potential_wall one particle at a time: particles inside and outside a cylinder, some by its
+// ends (the axial parameter at its bound), walked into the shell with rotations; a disk, a panel
+// (over its middle, its sides and corners) and a nearly flat potential (its tie-break term not 0:
+// its cylinder minimum one at a time, its deepest points in lanes) in the same groups.
 struct WallCounts {
-  int touching = 0, apart = 0, in_lanes = 0;
+  int touching = 0, apart = 0, in_lanes = 0, supports_in_lanes = 0;
   PotentialStats one, lanes;
 };
 
@@ -323,6 +324,16 @@ void run_wall_walks(const std::vector<Shape>& shapes, int max_group, std::uint64
   disk.normal = cyl.normal;
   disk.radius = cyl.radius;
   const Vec3 e1 = (cyl.u - cyl.normal * cyl.normal.dot(cyl.u)).normalized(), e2 = cyl.normal.cross(e1);
+  // A panel across the cylinder's other end, smaller than the disk: particles over its middle
+  // and by its sides and corners.
+  Wall panel;
+  panel.kind = kWallPanel;
+  panel.origin = cyl.origin + cyl.normal * cyl.axial_max;
+  panel.normal = -cyl.normal;
+  panel.u = e1;
+  panel.v = e2;
+  panel.half_u = 4 * L;
+  panel.half_v = 3 * L;
   std::mt19937_64 rng(seed);
   std::uniform_real_distribution<double> U(-1, 1);
   auto rotation = [&](double angle) { return Mat3(Eigen::AngleAxisd(angle, random_unit(rng))); };
@@ -350,6 +361,11 @@ void run_wall_walks(const std::vector<Shape>& shapes, int max_group, std::uint64
     if (w.wall == &disk) {
       w.x = disk.origin + radial * (U(rng) * 8 * L) + disk.normal * (2.2 * L);
       w.drift = -disk.normal * (2.0 * L / 60);
+    }
+    if (k % 7 == 3) {  // over the panel, some beyond its sides
+      w.wall = &panel;
+      w.x = panel.origin + e1 * (5 * L * U(rng)) + e2 * (4 * L * U(rng)) + panel.normal * (2.2 * L);
+      w.drift = -panel.normal * (2.0 * L / 60);
     }
     if (k % 11 == 10) {  // inside the narrow cylinder, from near its axis outward
       w.wall = &narrow;
@@ -383,7 +399,7 @@ void run_wall_walks(const std::vector<Shape>& shapes, int max_group, std::uint64
         gp[j] = &g_lanes[j];
         warm[j] = w.warm_lanes;
       }
-      C.in_lanes += pairs::potential_walls(Ap, Wp, m, gp, warm, t_lanes, s_lanes, true);
+      C.in_lanes += pairs::potential_walls(Ap, Wp, m, gp, warm, t_lanes, s_lanes, true, &C.supports_in_lanes);
       for (int j = 0; j < m; ++j) {
         Walk& w = walks[k0 + static_cast<std::size_t>(j)];
         const bool t_one = pairs::potential_wall(A[j], *w.wall, g_one[j], w.warm_one, s_one);
@@ -423,11 +439,12 @@ TEST(PotentialLanes, CylinderWallMinimaGiveTheOneParticleBits) {
   expect_same_counts(C.one, C.lanes);
   std::cout << C.touching << " touching, " << C.apart << " not; " << C.one.solves << " solves, "
             << C.one.iterations << " iterations, " << C.one.fallbacks << " fallbacks; "
-            << C.in_lanes << " minima in lanes\n";
+            << C.in_lanes << " minima and " << C.supports_in_lanes << " deepest points in lanes\n";
   EXPECT_GT(C.touching, 1500);
   EXPECT_GT(C.apart, 300);
   if (cpu_has_lanes()) {
     EXPECT_GT(C.in_lanes, 1000);  // the lanes ran (not only the one-particle path)
+    EXPECT_GT(C.supports_in_lanes, 1000);
   }
 }
 
@@ -440,10 +457,12 @@ TEST(PotentialLanes, CylinderWallMinimaOfOneShapeInLargeCalls) {
   WallCounts C;
   run_wall_walks(shapes, 64, 31, C);
   expect_same_counts(C.one, C.lanes);
-  std::cout << C.touching << " touching, " << C.apart << " not; " << C.in_lanes << " minima in lanes\n";
+  std::cout << C.touching << " touching, " << C.apart << " not; " << C.in_lanes << " minima and "
+            << C.supports_in_lanes << " deepest points in lanes\n";
   EXPECT_GT(C.touching, 1500);
   if (cpu_has_lanes()) {
     EXPECT_GT(C.in_lanes, 1500);
+    EXPECT_GT(C.supports_in_lanes, 1500);
   }
 }
 

@@ -1467,22 +1467,22 @@ namespace {
 constexpr double kFlatK = 0.01;
 double flatness(const WorldPotential& P) { return P.n > 0 ? std::max(0.0, 1.0 - P.k / kFlatK) : 0.0; }
 
-/// The deepest point of A below a plane with unit normal ns (pointing to A's side): support
-/// problem with the tie-break towards A's centre line; warm start (p, mu) updated. Returns false
-/// when neither solve converged.
-bool plane_support(const WorldPotential& A, const Vec3& ns, double L, WallWarm& warm, Vec3& p,
-                   PotentialStats& st) {
+/// The support objective of the deepest point of A below a plane with unit normal ns (pointing
+/// to A's side): the tie-break towards A's centre line.
+SupportObj plane_objective(const WorldPotential& A, const Vec3& ns, double L) {
   SupportObj o;
   o.n = ns;
   o.c = A.centre;
   o.eps = kSupportTieBreak * flatness(A) / L;
-  double mu = 0;
-  bool found = false;
-  if (warm.mu > 0) {
-    p = warm.p;
-    mu = warm.mu;
-    found = support_newton(A, o, L, p, mu, st.iterations);
-  }
+  return o;
+}
+
+/// plane_support after its warm solve: `found`, p and mu are that solve's result where it ran
+/// (warm.mu > 0), else found is false; the cold solves where it did not converge, and the warm
+/// start (p, mu) updated.
+bool plane_support_rest(const WorldPotential& A, const SupportObj& o, double L, WallWarm& warm,
+                        Vec3& p, double mu, bool found, PotentialStats& st) {
+  const Vec3& ns = o.n;
   if (!found) {
     // Cold: the surface point under the centre, mu from g + mu a = 0 there.
     p = A.centre - ns * potential_line_root(A, A.centre, -ns);
@@ -1502,6 +1502,22 @@ bool plane_support(const WorldPotential& A, const Vec3& ns, double L, WallWarm& 
   warm.p = p;
   warm.mu = found ? mu : 0;
   return found;
+}
+
+/// The deepest point of A below a plane with unit normal ns (pointing to A's side): support
+/// problem with the tie-break towards A's centre line; warm start (p, mu) updated. Returns false
+/// when neither solve converged.
+bool plane_support(const WorldPotential& A, const Vec3& ns, double L, WallWarm& warm, Vec3& p,
+                   PotentialStats& st) {
+  const SupportObj o = plane_objective(A, ns, L);
+  double mu = 0;
+  bool found = false;
+  if (warm.mu > 0) {
+    p = warm.p;
+    mu = warm.mu;
+    found = support_newton(A, o, L, p, mu, st.iterations);
+  }
+  return plane_support_rest(A, o, L, warm, p, mu, found, st);
 }
 
 bool edge_contact(const WorldPotential& A, const Vec3& q, const Vec3& fallback_n, double L,
@@ -1687,8 +1703,19 @@ void cylinder_setup(const WorldPotential& A, const Wall& w, const WallWarm& warm
   if (c.eps > 0) c.cref = wall_closest_point(w, A.centre);  // wall_min reads it only then
 }
 
-bool cylinder_finish(const WorldPotential& A, const Wall& w, ContactGeom& g, WallWarm& warm,
-                     PotentialStats& st, const CylinderSolve& c, const Vec3& q) {
+/// cylinder_finish's support problem: A's deepest point below the plane through q* with normal n,
+/// from pt and mu (mu <= 0: the solve does not run).
+struct CylinderTail {
+  SupportObj o;
+  Vec3 pt = Vec3::Zero();
+  double mu = 0;
+};
+
+/// cylinder_finish up to the deepest point's solve: true (and `touching` the result) when it is
+/// settled before it (q* outside A; by the shell's ends, the edge contact), else the support
+/// problem in t.
+bool cylinder_settled(const WorldPotential& A, const Wall& w, ContactGeom& g, WallWarm& warm,
+                      const CylinderSolve& c, const Vec3& q, CylinderTail& t, bool& touching) {
   const double L = A.bound;
   const double* p = c.p;
   const WallMap& m = c.m;
@@ -1702,129 +1729,179 @@ bool cylinder_finish(const WorldPotential& A, const Wall& w, ContactGeom& g, Wal
   warm.valid = true;
   if (!(fq < 0)) {
     warm.mu = 0;
-    return false;
+    touching = false;
+    return true;
   }
   const double gn = grad.norm();
   const Vec3 n = gn > 1e-12 * L ? Vec3(-grad / gn) : fallback_n;
-  if (interior) {
-    // On the shell the wall is locally the plane through q* with normal n: the overlap is the
-    // depth of A's deepest point p below it (a conservative force: d delta / dx = n).
-    // Warm: last step's deepest point and multiplier; cold: from q* with mu = |grad f(q*)| (the
-    // multiplier's value if q* were the deepest point).
-    SupportObj o;
-    o.n = n;
-    o.c = A.centre;
-    o.eps = kSupportTieBreak * flatness(A) / L;
-    Vec3 pt = warm.mu > 0 ? warm.p : q;
-    double mu = warm.mu > 0 ? warm.mu : gn;
-    bool found = mu > 0 && support_newton(A, o, L, pt, mu, st.iterations);
-    if (found) {
-      ++st.fast;
-    } else {
-      pt = q;
-      found = support_point(A, o, L, pt, mu, st.iterations);
-    }
-    warm.p = pt;
-    warm.mu = found ? mu : 0;
-    if (found) {
-      const double delta = n.dot(q - pt);
-      if (!(delta > 0)) return false;
-      g.normal = n;
-      g.overlap = delta;
-      g.point = pt + n * (0.5 * delta);
-      g.r_eff = A.curv;
-      return true;
-    }
-    ++st.fallbacks;  // the line root below is the fallback
+  if (!interior) {
+    touching = edge_contact(A, q, n, L, g);
+    return true;
   }
+  // On the shell the wall is locally the plane through q* with normal n: the overlap is the
+  // depth of A's deepest point p below it (a conservative force: d delta / dx = n).
+  // Warm: last step's deepest point and multiplier; cold: from q* with mu = |grad f(q*)| (the
+  // multiplier's value if q* were the deepest point).
+  t.o.n = n;
+  t.o.c = A.centre;
+  t.o.eps = kSupportTieBreak * flatness(A) / L;
+  t.pt = warm.mu > 0 ? warm.p : q;
+  t.mu = warm.mu > 0 ? warm.mu : gn;
+  return false;
+}
+
+/// cylinder_finish after the deepest point's Newton solve (`found`: it ran and converged, t.pt
+/// and t.mu its result): the bisection where it did not, and the contact.
+bool cylinder_rest(const WorldPotential& A, ContactGeom& g, WallWarm& warm, PotentialStats& st,
+                   const Vec3& q, CylinderTail& t, bool found) {
+  const double L = A.bound;
+  Vec3& pt = t.pt;
+  double& mu = t.mu;
+  if (found) {
+    ++st.fast;
+  } else {
+    pt = q;
+    found = support_point(A, t.o, L, pt, mu, st.iterations);
+  }
+  warm.p = pt;
+  warm.mu = found ? mu : 0;
+  const Vec3& n = t.o.n;
+  if (found) {
+    const double delta = n.dot(q - pt);
+    if (!(delta > 0)) return false;
+    g.normal = n;
+    g.overlap = delta;
+    g.point = pt + n * (0.5 * delta);
+    g.r_eff = A.curv;
+    return true;
+  }
+  ++st.fallbacks;  // the line root below is the fallback
   return edge_contact(A, q, n, L, g);
+}
+
+bool cylinder_finish(const WorldPotential& A, const Wall& w, ContactGeom& g, WallWarm& warm,
+                     PotentialStats& st, const CylinderSolve& c, const Vec3& q) {
+  CylinderTail t;
+  bool touching = false;
+  if (cylinder_settled(A, w, g, warm, c, q, t, touching)) return touching;
+  const bool found = t.mu > 0 && support_newton(A, t.o, A.bound, t.pt, t.mu, st.iterations);
+  return cylinder_rest(A, g, warm, st, q, t, found);
 }
 
 }  // namespace
 
-bool potential_wall(const WorldPotential& A, const Wall& w, ContactGeom& g, WallWarm& warm,
-                    PotentialStats& st) {
+namespace {
+
+/// potential_wall's start on every wall: false (and the warm start cleared) when the wall misses
+/// A's bounding sphere; else the solve is counted.
+bool wall_reached(const WorldPotential& A, const Wall& w, WallWarm& warm, PotentialStats& st) {
   if (!wall_within(w, A.centre, A.bound)) {
     warm.valid = false;
     warm.mu = 0;
     return false;
   }
   ++st.solves;
+  return true;
+}
+
+/// potential_wall on a panel or disk up to the deepest point: true (and `touching` the result)
+/// when it is settled before it, else ns (the plane's normal towards A's centre) for the support
+/// problem.
+bool plane_settled(const WorldPotential& A, const Wall& w, ContactGeom& g, WallWarm& warm, Vec3& ns,
+                   bool& touching) {
+  // A plane wall: the contact is the deepest point p of A below the wall's plane (on the side
+  // of A's centre), n the plane's normal, delta the depth of p; when p lies beyond the wall's
+  // extent the wall meets A at its edge or rim instead.
+  ns = (A.centre - w.origin).dot(w.normal) < 0 ? Vec3(-w.normal) : w.normal;
+  if (ns.dot(A.centre - w.origin) >= A.bound) {  // the plane misses the bounding sphere
+    warm.mu = 0;
+    touching = false;
+    return true;
+  }
+  if (A.nv > 0) {  // k = 0: the vertex spheres (exact for orthogonal planes, no iteration)
+    warm.valid = false;
+    touching = vertex_wall_contact(A, w, ns, g);
+    return true;
+  }
+  return false;
+}
+
+/// potential_wall on a panel or disk from A's deepest point p below the plane (found: its solve
+/// converged): the face contact, or the edge's or the rim's.
+bool plane_contact(const WorldPotential& A, const Wall& w, const Vec3& ns, double L, const Vec3& p,
+                   bool found, ContactGeom& g, WallWarm& warm, PotentialStats& st) {
+  if (!found) ++st.fallbacks;  // p is the last iterate (the depth below is then approximate)
+  const double delta = ns.dot(w.origin - p);
+  if (!(delta > 0)) return false;
+  const Vec3 rel = p - w.origin;
+  WallMap m;
+  m.o = w.origin;
+  double pp[2];
+  bool inside;
+  if (w.kind == kWallPanel) {
+    m.e1 = w.u;
+    m.e2 = w.v;
+    pp[0] = rel.dot(w.u);
+    pp[1] = rel.dot(w.v);
+    inside = std::abs(pp[0]) <= w.half_u && std::abs(pp[1]) <= w.half_v;
+  } else {
+    m.e1 = any_perpendicular(w.normal);
+    m.e2 = w.normal.cross(m.e1);
+    pp[0] = rel.dot(m.e1);
+    pp[1] = rel.dot(m.e2);
+    inside = pp[0] * pp[0] + pp[1] * pp[1] <= w.radius * w.radius;
+  }
+  if (inside) {
+    g.normal = ns;
+    g.overlap = delta;
+    g.point = p + ns * (0.5 * delta);
+    g.r_eff = A.curv;
+    return true;
+  }
+  // The edge (panel: the sides p lies beyond, fixed; a corner when both) or the rim.
+  const double eps = kEdgeTieBreak * flatness(A);
+  Vec3 q;
+  if (w.kind == kWallPanel) {
+    m.lo[0] = -w.half_u;
+    m.hi[0] = w.half_u;
+    m.lo[1] = -w.half_v;
+    m.hi[1] = w.half_v;
+    for (int i = 0; i < 2; ++i) {
+      const double hi = i == 0 ? w.half_u : w.half_v;
+      pp[i] = std::clamp(pp[i], -hi, hi);
+      if (std::abs(pp[i]) >= hi) m.lo[i] = m.hi[i] = pp[i];
+    }
+    q = wall_min(A, m, pp, L, st.iterations, eps, m.x(pp));
+  } else {
+    WallMap rim;
+    rim.kind = WallMap::kCylinder;
+    rim.o = w.origin;
+    rim.axis = w.normal;
+    rim.radius = w.radius;
+    rim.put_e1_through(p, m.e1);
+    rim.lo[1] = rim.hi[1] = 0;
+    double pr[2] = {0, 0};
+    q = wall_min(A, rim, pr, L, st.iterations, eps, rim.x(pr));
+  }
+  warm.q = q;
+  warm.valid = true;
+  return edge_contact(A, q, ns, L, g);
+}
+
+}  // namespace
+
+bool potential_wall(const WorldPotential& A, const Wall& w, ContactGeom& g, WallWarm& warm,
+                    PotentialStats& st) {
+  if (!wall_reached(A, w, warm, st)) return false;
   if (w.kind == kWallMesh) return potential_mesh(A, w, g, warm, st);
   const double L = A.bound;
   if (w.kind == kWallPanel || w.kind == kWallDisk) {
-    // A plane wall: the contact is the deepest point p of A below the wall's plane (on the side
-    // of A's centre), n the plane's normal, delta the depth of p; when p lies beyond the wall's
-    // extent the wall meets A at its edge or rim instead.
-    const Vec3 ns = (A.centre - w.origin).dot(w.normal) < 0 ? Vec3(-w.normal) : w.normal;
-    if (ns.dot(A.centre - w.origin) >= A.bound) {  // the plane misses the bounding sphere
-      warm.mu = 0;
-        return false;
-    }
-    if (A.nv > 0) {  // k = 0: the vertex spheres (exact for orthogonal planes, no iteration)
-      warm.valid = false;
-      return vertex_wall_contact(A, w, ns, g);
-    }
+    Vec3 ns;
+    bool touching = false;
+    if (plane_settled(A, w, g, warm, ns, touching)) return touching;
     Vec3 p;
     const bool found = plane_support(A, ns, L, warm, p, st);
-    if (!found) ++st.fallbacks;  // p is the last iterate (the depth below is then approximate)
-    const double delta = ns.dot(w.origin - p);
-    if (!(delta > 0)) {
-        return false;
-    }
-    const Vec3 rel = p - w.origin;
-    WallMap m;
-    m.o = w.origin;
-    double pp[2];
-    bool inside;
-    if (w.kind == kWallPanel) {
-      m.e1 = w.u;
-      m.e2 = w.v;
-      pp[0] = rel.dot(w.u);
-      pp[1] = rel.dot(w.v);
-      inside = std::abs(pp[0]) <= w.half_u && std::abs(pp[1]) <= w.half_v;
-    } else {
-      m.e1 = any_perpendicular(w.normal);
-      m.e2 = w.normal.cross(m.e1);
-      pp[0] = rel.dot(m.e1);
-      pp[1] = rel.dot(m.e2);
-      inside = pp[0] * pp[0] + pp[1] * pp[1] <= w.radius * w.radius;
-    }
-    if (inside) {
-      g.normal = ns;
-      g.overlap = delta;
-      g.point = p + ns * (0.5 * delta);
-      g.r_eff = A.curv;
-      return true;
-    }
-    // The edge (panel: the sides p lies beyond, fixed; a corner when both) or the rim.
-    const double eps = kEdgeTieBreak * flatness(A);
-    Vec3 q;
-    if (w.kind == kWallPanel) {
-      m.lo[0] = -w.half_u;
-      m.hi[0] = w.half_u;
-      m.lo[1] = -w.half_v;
-      m.hi[1] = w.half_v;
-      for (int i = 0; i < 2; ++i) {
-        const double hi = i == 0 ? w.half_u : w.half_v;
-        pp[i] = std::clamp(pp[i], -hi, hi);
-        if (std::abs(pp[i]) >= hi) m.lo[i] = m.hi[i] = pp[i];
-      }
-      q = wall_min(A, m, pp, L, st.iterations, eps, m.x(pp));
-    } else {
-      WallMap rim;
-      rim.kind = WallMap::kCylinder;
-      rim.o = w.origin;
-      rim.axis = w.normal;
-      rim.radius = w.radius;
-      rim.put_e1_through(p, m.e1);
-      rim.lo[1] = rim.hi[1] = 0;
-      double pr[2] = {0, 0};
-      q = wall_min(A, rim, pr, L, st.iterations, eps, rim.x(pr));
-    }
-    warm.q = q;
-    warm.valid = true;
-    return edge_contact(A, q, ns, L, g);
+    return plane_contact(A, w, ns, L, p, found, g, warm, st);
   }
   // Cylinder shell.
   CylinderSolve c;
@@ -2017,34 +2094,165 @@ void wall_group(const WorldPotential* const A[], CylinderSolve* c, const int* id
   }
 }
 
+// support_newton for up to 8 particles at once, one per lane (each with its own objective, any
+// tie-break weight): its operations on plain doubles in its order, every test computed and the
+// lane stopped where the one-particle form returns, so each lane ends on that form's point and
+// multiplier (tests/contact/potential_lanes_test.cpp).
+template <int NP>
+struct SupportLanes {
+  SideLanes<NP> a;
+  // The objective (n, c, eps), L and the tolerances (in); the point and multiplier (in and out),
+  // 1 for a lane that runs (in), 1 where the solve converged (out).
+  alignas(64) double nx[8], ny[8], nz[8], cx[8], cy[8], cz[8], eps[8], L[8], tstep[8], tweight[8];
+  alignas(64) double x[8], y[8], z[8], mu[8], run[8], found[8];
+};
+
+template <int NP>
+SS_LANES_TARGET void support_lanes(SupportLanes<NP>& K, std::uint64_t& iters) {
+  const SideLanes<NP>& S = K.a;
+  const V8 k = ld(S.k), r = ld(S.r), R = ld(S.R), box = ld(S.ox), boy = ld(S.oy), boz = ld(S.oz);
+  const V8 nx = ld(K.nx), ny = ld(K.ny), nz = ld(K.nz), cx = ld(K.cx), cy = ld(K.cy), cz = ld(K.cz);
+  const V8 eps = ld(K.eps), L = ld(K.L), tstep = ld(K.tstep), tweight = ld(K.tweight);
+  // SupportObj::hess: eps (I - n n^T), its lower triangle.
+  const V8 o00 = eps * (1.0 - nx * nx), o10 = eps * (0.0 - ny * nx), o20 = eps * (0.0 - nz * nx);
+  const V8 o11 = eps * (1.0 - ny * ny), o21 = eps * (0.0 - nz * ny), o22 = eps * (1.0 - nz * nz);
+  V8 X = ld(K.x), Y = ld(K.y), Z = ld(K.z), MU = ld(K.mu);
+  M8 run = ld(K.run) > 0.0, found = V8{} != V8{};
+  for (int it = 0; it < 12; ++it) {
+    int running = 0;
+    for (int j = 0; j < 8; ++j) running += run[j] != 0;
+    if (running == 0) break;
+    iters += static_cast<std::uint64_t>(running);
+    V8 gx, gy, gz, H[6];
+    const V8 f = eval8<NP, true>(S.nx, S.ny, S.nz, S.d, k, r, R, box, boy, boz, X, Y, Z, gx, gy, gz, H);
+    // SupportObj::grad.
+    const V8 dx = X - cx, dy = Y - cy, dz = Z - cz;
+    const V8 dn = (nx * dx + ny * dy) + nz * dz;
+    const V8 ax = nx + eps * (dx - nx * dn), ay = ny + eps * (dy - ny * dn), az = nz + eps * (dz - nz * dn);
+    const V8 r1x = gx + MU * ax, r1y = gy + MU * ay, r1z = gz + MU * az;
+    // Chol3 of H + mu hess, every pivot computed (a lane whose pivot fails keeps none of it).
+    const V8 x0 = H[0] + MU * o00;
+    const V8 l00 = vsqrt(x0), l10 = (H[1] + MU * o10) / l00, l20 = (H[2] + MU * o20) / l00;
+    const V8 x1 = (H[3] + MU * o11) - l10 * l10;
+    const V8 l11 = vsqrt(x1), l21 = ((H[4] + MU * o21) - l20 * l10) / l11;
+    const V8 x2 = (H[5] + MU * o22) - (l20 * l20 + l21 * l21);
+    const V8 l22 = vsqrt(x2);
+    const M8 ok = ~(x0 <= 0.0) & ~(x1 <= 0.0) & ~(x2 <= 0.0);
+    auto solve = [&](V8 bx, V8 by, V8 bz, V8& ox, V8& oy, V8& oz) {
+      const V8 y0 = bx / l00;
+      const V8 y1 = (by - l10 * y0) / l11;
+      const V8 y2 = (bz - (l20 * y0 + l21 * y1)) / l22;
+      oz = y2 / l22;
+      oy = (y1 - l21 * oz) / l11;
+      ox = (y0 - (l10 * oy + l20 * oz)) / l00;
+    };
+    V8 hrx, hry, hrz, hax, hay, haz;
+    solve(r1x, r1y, r1z, hrx, hry, hrz);
+    solve(ax, ay, az, hax, hay, haz);
+    const V8 s = (gx * hax + gy * hay) + gz * haz;
+    const M8 s_ok = (s < 0.0) & finite8(s);
+    const V8 dmu = (f - ((gx * hrx + gy * hry) + gz * hrz)) / s;
+    const V8 px = -(hrx + hax * dmu), py = -(hry + hay * dmu), pz = -(hrz + haz * dmu);
+    const V8 mun = MU + dmu;
+    const M8 mu_ok = (mun > 0.0) & finite8(px) & finite8(py) & finite8(pz);
+    const M8 step = run & ok & s_ok & mu_ok;
+    X = sel(step, X + px, X);
+    Y = sel(step, Y + py, Y);
+    Z = sel(step, Z + pz, Z);
+    MU = sel(step, mun, MU);
+    const M8 conv = step & (vsqrt((px * px + py * py) + pz * pz) <= tstep * L) & (abs8(dmu) <= tweight * MU);
+    found |= conv;
+    run = step & ~conv;  // a failed test ends a lane as the one-particle form returns false
+  }
+  st8(K.x, X);
+  st8(K.y, Y);
+  st8(K.z, Z);
+  st8(K.mu, MU);
+  st8(K.found, sel(found, splat(1.0), V8{}));
+}
+
+// support_newton of the nl particles A[idx[q]] from x[q], mu[q] (updated where found[q]).
+template <int NP>
+void support_group(const WorldPotential* const A[], const SupportObj* o, const int* idx, int nl,
+                   Vec3* x, double* mu, bool* found, std::uint64_t& iters) {
+  SupportLanes<NP> K;
+  for (int j = 0; j < 8; ++j) {
+    const int q = j < nl ? j : 0;  // lanes past nl copy the first particle, and do not run
+    const WorldPotential& a = *A[idx[q]];
+    put_side<NP>(a, j, K.a);
+    const SolveTol tol = solve_tol(a.tol);
+    K.nx[j] = o[q].n.x();
+    K.ny[j] = o[q].n.y();
+    K.nz[j] = o[q].n.z();
+    K.cx[j] = o[q].c.x();
+    K.cy[j] = o[q].c.y();
+    K.cz[j] = o[q].c.z();
+    K.eps[j] = o[q].eps;
+    K.L[j] = a.bound;
+    K.tstep[j] = tol.step;
+    K.tweight[j] = tol.weight;
+    K.x[j] = x[q].x();
+    K.y[j] = x[q].y();
+    K.z[j] = x[q].z();
+    K.mu[j] = mu[q];
+    K.run[j] = j < nl ? 1.0 : 0.0;
+  }
+  support_lanes<NP>(K, iters);
+  for (int q = 0; q < nl; ++q) {
+    found[q] = K.found[q] > 0;
+    if (found[q]) {
+      x[q] = Vec3(K.x[q], K.y[q], K.z[q]);
+      mu[q] = K.mu[q];
+    }
+  }
+}
+
 }  // namespace
 #endif  // SS_LANES
 
 int potential_walls(const WorldPotential* const A[], const Wall* const W[], int m,
                     ContactGeom* const g[], WallWarm warm[], bool touching[], PotentialStats& st,
-                    bool lanes) {
+                    bool lanes, int* supports_in_lanes) {
   if (m > kPairLanes)
     return in_groups(m, [&](int j, int n) {
-      return potential_walls(A + j, W + j, n, g + j, warm + j, touching + j, st, lanes);
+      return potential_walls(A + j, W + j, n, g + j, warm + j, touching + j, st, lanes, supports_in_lanes);
     });
 #if SS_LANES
   if (lanes && m > 1 && cpu_has_lanes()) {
+    // potential_wall in three parts. Up to the cylinder's wall minimum and the planes' support
+    // problem; the minima in lanes; the cylinders' support problem set up from them; the warm
+    // support solves of both in lanes; the rest one particle at a time. Mesh walls, cold plane
+    // solves and nearly flat potentials against a cylinder (tie-break term not 0) go one
+    // particle at a time whole.
+    enum Part : std::uint8_t { kWhole, kCylinder, kPlane };
+    Part part[kPairLanes] = {};
     CylinderSolve c[kPairLanes];
-    Vec3 q[kPairLanes];
+    CylinderTail tail[kPairLanes];
+    Vec3 q[kPairLanes], ns[kPairLanes];
     int idx[kPairLanes];
-    bool mine[kPairLanes] = {};
     int nl = 0, np = 0;
     for (int j = 0; j < m; ++j) {
       const WorldPotential& a = *A[j];
       const Wall& w = *W[j];
-      // potential_wall up to the cylinder's wall minimum; the rest one particle at a time.
-      if (w.kind != kWallCylinder || !wall_within(w, a.centre, a.bound) || flatness(a) != 0.0) {
+      const bool plane = w.kind == kWallPanel || w.kind == kWallDisk;
+      if (!(plane || (w.kind == kWallCylinder && flatness(a) == 0.0))) {
         touching[j] = potential_wall(a, w, *g[j], warm[j], st);
         continue;
       }
-      ++st.solves;
+      if (!wall_reached(a, w, warm[j], st)) {
+        touching[j] = false;
+        continue;
+      }
+      if (plane) {
+        if (plane_settled(a, w, *g[j], warm[j], ns[j], touching[j])) continue;
+        part[j] = kPlane;
+        tail[j].o = plane_objective(a, ns[j], a.bound);
+        tail[j].pt = warm[j].p;
+        tail[j].mu = warm[j].mu;  // > 0: the warm solve runs
+        continue;
+      }
       cylinder_setup(a, w, warm[j], c[j]);
-      mine[j] = true;
+      part[j] = kCylinder;
       idx[nl++] = j;
       np = std::max(np, a.n);
     }
@@ -2061,8 +2269,58 @@ int potential_walls(const WorldPotential* const A[], const Wall* const W[], int 
       else
         wall_group<kMaxPotentialPlanes>(A, c, idx, nl, q, st.iterations);
     }
-    for (int j = 0; j < m; ++j)
-      if (mine[j]) touching[j] = cylinder_finish(*A[j], *W[j], *g[j], warm[j], st, c[j], q[j]);
+    // The support solves that run: the planes' warm ones, the cylinders' with mu > 0.
+    SupportObj so[kPairLanes];
+    Vec3 sx[kPairLanes];
+    double smu[kPairLanes];
+    bool sfound[kPairLanes] = {}, found[kPairLanes] = {};
+    int sidx[kPairLanes];
+    int ns_run = 0, nps = 0;
+    for (int j = 0; j < m; ++j) {
+      if (part[j] == kCylinder &&
+          cylinder_settled(*A[j], *W[j], *g[j], warm[j], c[j], q[j], tail[j], touching[j])) {
+        part[j] = kWhole;
+        continue;
+      }
+      if (part[j] == kWhole || !(tail[j].mu > 0)) continue;
+      so[ns_run] = tail[j].o;
+      sx[ns_run] = tail[j].pt;
+      smu[ns_run] = tail[j].mu;
+      sidx[ns_run++] = j;
+      nps = std::max(nps, A[j]->n);
+    }
+    if (ns_run == 1) {
+      const int j = sidx[0];
+      found[j] = support_newton(*A[j], tail[j].o, A[j]->bound, tail[j].pt, tail[j].mu, st.iterations);
+    } else if (ns_run > 1) {
+      if (nps <= 4)
+        support_group<4>(A, so, sidx, ns_run, sx, smu, sfound, st.iterations);
+      else if (nps <= 8)
+        support_group<8>(A, so, sidx, ns_run, sx, smu, sfound, st.iterations);
+      else if (nps <= 16)
+        support_group<16>(A, so, sidx, ns_run, sx, smu, sfound, st.iterations);
+      else
+        support_group<kMaxPotentialPlanes>(A, so, sidx, ns_run, sx, smu, sfound, st.iterations);
+      for (int qn = 0; qn < ns_run; ++qn) {
+        const int j = sidx[qn];
+        found[j] = sfound[qn];
+        if (found[j]) {
+          tail[j].pt = sx[qn];
+          tail[j].mu = smu[qn];
+        }
+      }
+    }
+    for (int j = 0; j < m; ++j) {
+      if (part[j] == kCylinder) {
+        touching[j] = cylinder_rest(*A[j], *g[j], warm[j], st, q[j], tail[j], found[j]);
+      } else if (part[j] == kPlane) {
+        const WorldPotential& a = *A[j];
+        Vec3 p = tail[j].pt;
+        const bool f = plane_support_rest(a, tail[j].o, a.bound, warm[j], p, tail[j].mu, found[j], st);
+        touching[j] = plane_contact(a, *W[j], ns[j], a.bound, p, f, *g[j], warm[j], st);
+      }
+    }
+    if (supports_in_lanes && ns_run > 1) *supports_in_lanes += ns_run;
     return nl > 1 ? nl : 0;
   }
 #endif

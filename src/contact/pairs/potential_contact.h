@@ -140,12 +140,14 @@ bool potential_wall(const WorldPotential& A, const Wall& w, ContactGeom& g, Wall
                     PotentialStats& st);
 /// potential_wall of the m particles A[j] against walls W[j], with the same results, warm starts
 /// and counts to the bit (except in an SS_NATIVE build); with `lanes` and a CPU with AVX-512 the
-/// wall minima of those against a cylinder shell (tie-break term 0) run kPairLanes at a time, one
-/// particle per lane. Each entry's g and warm are its own (the particles are not taken in
-/// order). Returns how many wall minima ran in lanes.
+/// wall minima of those against a cylinder shell (tie-break term 0), and the warm-started Newton
+/// solves of the deepest point (below a panel or disk, and on the shell), run kPairLanes at a
+/// time, one particle per lane. Each entry's g and warm are its own (the particles are not taken
+/// in order). Returns how many wall minima ran in lanes, and adds to *supports_in_lanes (where
+/// given) how many deepest-point solves did.
 int potential_walls(const WorldPotential* const A[], const Wall* const W[], int m,
                     ContactGeom* const g[], WallWarm warm[], bool touching[], PotentialStats& st,
-                    bool lanes = true);
+                    bool lanes = true, int* supports_in_lanes = nullptr);
 
 /// Distance s > 0 from x0 (inside P) to P's surface along the direction u (0 when x0 is not
 /// inside), in closed form: f is piecewise quadratic along a line.
