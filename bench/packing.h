@@ -1,7 +1,8 @@
 // The benchmark scene: a cubic lattice of n^3 particles with random orientations, spaced so that
 // neighbouring members overlap slightly as in a settled pile; no gravity. The bodies are numbered
 // row by row (k fastest), or with `morton` along the Z-order curve of their lattice cells (the
-// order a space-filling-curve sort of the bodies would give; bench/size_scaling.py --order).
+// order a space-filling-curve sort of the bodies would give; bench/size_scaling.py --order), or
+// with `pencil` P > 0 in columns of P x P cells (k fastest within a column).
 #pragma once
 
 #include "core/rng.h"
@@ -21,7 +22,7 @@ struct Packing {
   World w;
   std::unique_ptr<Simulation> sim;
   explicit Packing(int n, const std::string& tangential = "spring", const std::string& shape = "clump",
-                   const std::vector<std::string>& sets = {}, bool morton = false) {
+                   const std::vector<std::string>& sets = {}, bool morton = false, int pencil = 0) {
     CaseOverrides o;
     o.shape = shape;
     o.sets = sets;
@@ -45,6 +46,12 @@ struct Packing {
         return m;
       };
       std::sort(cells.begin(), cells.end(), [&](const auto& x, const auto& y) { return code(x) < code(y); });
+    }
+    if (pencil > 0) {
+      auto key = [&](const std::array<int, 3>& cell) {
+        return std::array<int, 5>{cell[0] / pencil, cell[1] / pencil, cell[0] % pencil, cell[1] % pencil, cell[2]};
+      };
+      std::sort(cells.begin(), cells.end(), [&](const auto& x, const auto& y) { return key(x) < key(y); });
     }
     for (const auto& ijk : cells) w.add_body(t, Vec3(ijk[0] * a, ijk[1] * a, ijk[2] * a), rng.rotation());
     w.dt = c.dt;

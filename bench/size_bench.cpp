@@ -3,7 +3,10 @@
 // case's step it would fly apart), so a step and a neighbour-list rebuild are timed apart, each
 // against the number of bodies, with the memory the scene takes.
 //
-//   ss_bench_size --n 46 [--steps K] [--threads T] [--order row|morton]
+//   ss_bench_size --n 46 [--steps K] [--threads T] [--order row|morton] [--pencil P]
+//
+// --pencil P numbers the lattice in columns of P x P cells (the third index fastest within each):
+// a body's neighbours then lie 1, n and P n bodies away instead of 1, n and n^2.
 //
 // Prints one line of key=value pairs: bodies, spheres, candidates and touching contacts, the
 // wall time per step (no rebuild due), body-steps/s and sphere-steps/s, the best of three
@@ -35,19 +38,21 @@ int main(int argc, char** argv) {
   int n = 10, threads = 1;
   long steps = 50;
   bool morton = false;
+  int pencil = 0;
   for (int i = 1; i + 1 < argc; i += 2) {
     const std::string a = argv[i], v = argv[i + 1];
     if (a == "--n") n = std::stoi(v);
     else if (a == "--steps") steps = std::stol(v);
     else if (a == "--threads") threads = std::stoi(v);
     else if (a == "--order" && (v == "row" || v == "morton")) morton = v == "morton";
+    else if (a == "--pencil") pencil = std::stoi(v);
     else {
-      std::fprintf(stderr, "usage: %s [--n N] [--steps K] [--threads T] [--order row|morton]\n", argv[0]);
+      std::fprintf(stderr, "usage: %s [--n N] [--steps K] [--threads T] [--order row|morton] [--pencil P]\n", argv[0]);
       return 2;
     }
   }
-  if (argc % 2 == 0 || n < 2 || steps < 1 || threads < 1) {
-    std::fprintf(stderr, "usage: %s [--n N >= 2] [--steps K >= 1] [--threads T >= 1]\n", argv[0]);
+  if (argc % 2 == 0 || n < 2 || steps < 1 || threads < 1 || pencil < 0 || (morton && pencil > 0)) {
+    std::fprintf(stderr, "usage: %s [--n N >= 2] [--steps K >= 1] [--threads T >= 1] [--order row|morton | --pencil P >= 1]\n", argv[0]);
     return 2;
   }
   omp_set_num_threads(threads);
@@ -56,7 +61,7 @@ int main(int argc, char** argv) {
     (void)ss::resolve_case(o);
     const double rss0 = resident_bytes();
     const auto t_build = std::chrono::steady_clock::now();
-    ss::bench::Packing p(n, "spring", "clump", {}, morton);
+    ss::bench::Packing p(n, "spring", "clump", {}, morton, pencil);
     const double build_s =
         std::chrono::duration<double>(std::chrono::steady_clock::now() - t_build).count();
     p.w.dt = 1e-9;  // the packing stays in place: no rebuild falls due
@@ -82,12 +87,12 @@ int main(int argc, char** argv) {
     std::printf("n=%d bodies=%.0f spheres=%.0f candidates=%zu touching=%zu threads=%d steps=%ld "
                 "ms_per_step=%.6g body_steps_per_s=%.6g sphere_steps_per_s=%.6g rebuilds=%lld "
                 "rebuild_ms=%.6g build_s=%.3g bytes_per_body=%.6g bytes_per_sphere=%.6g "
-                "contacts_ms=%.6g bodies_ms=%.6g morton=%d\n",
+                "contacts_ms=%.6g bodies_ms=%.6g morton=%d pencil=%d\n",
                 n, bodies, spheres, candidates, touching, threads, steps,
                 1e3 * s / static_cast<double>(steps), bodies * static_cast<double>(steps) / s,
                 spheres * static_cast<double>(steps) / s,
                 static_cast<long long>(p.sim->broad_phase().rebuilds() - reb0) - 3, 1e3 * rebuild_s, build_s,
-                added / bodies, added / spheres, contacts_ms, bodies_ms, morton ? 1 : 0);
+                added / bodies, added / spheres, contacts_ms, bodies_ms, morton ? 1 : 0, pencil);
   } catch (const std::exception& e) {
     std::fprintf(stderr, "ss_bench_size: %s\n", e.what());
     return 1;
