@@ -735,6 +735,10 @@ SS_LANES_TARGET void finish_lanes(KktLanes<NP>& K) {
   const V8 gbx = ld(K.gbx), gby = ld(K.gby), gbz = ld(K.gbz);
   const V8 fa = ld(K.fa), fb = ld(K.fb);
   const M8 overlap = (ld(K.code) == 3.0) & (sel(fa < fb, fb, fa) < 0.0);
+  if (!any8(overlap)) {  // no lane to finish (a group of pairs apart)
+    st8(K.fin, V8{});
+    return;
+  }
   const V8 na = vsqrt((gax * gax + gay * gay) + gaz * gaz), nb = vsqrt((gbx * gbx + gby * gby) + gbz * gbz);
   const V8 gtiny = 1e-12 * L;
   const M8 ha = na > gtiny, hb = nb > gtiny;
@@ -792,6 +796,21 @@ SS_LANES_TARGET void kkt_lanes(KktLanes<NP>& K, std::uint64_t& iters) {
     const V8 m = 2.0 * ((1.0 - W) * ak + W * bk);
     const V8 lower = w1 * fa + W * fb - ((F1x * F1x + F1y * F1y) + F1z * F1z) / (2.0 * m);
     const M8 apart = (m > 0.0) & (lower > 1e-12 * L * L);
+    if (!any8(run & ~apart)) {
+      // Every running lane is proven apart (as most of a group of pairs apart at the last step
+      // are, by their warm start): what this iteration gives them, and no step.
+      FA = sel(run, fa, FA);
+      FB = sel(run, fb, FB);
+      GAX = sel(run, gax, GAX);
+      GAY = sel(run, gay, GAY);
+      GAZ = sel(run, gaz, GAZ);
+      GBX = sel(run, gbx, GBX);
+      GBY = sel(run, gby, GBY);
+      GBZ = sel(run, gbz, GBZ);
+      code = sel(run, splat(1.0), code);
+      run = V8{} != V8{};
+      break;
+    }
     const V8 ux = gbx - gax, uy = gby - gay, uz = gbz - gaz;
     // Chol3, every pivot computed (a lane whose pivot fails keeps none of it).
     const V8 x0 = H[0];

@@ -45,35 +45,42 @@ void batch_pair(const NarrowInput& in, ContactSet& s, std::size_t begin, std::si
   // only for the pairs finished one at a time. A sphere A is posed as a potential, once per run
   // of rows (candidates come grouped by a, the broad phase's order), in a ring of kG + 1: a
   // group refers to at most kG of them, and the last one stays for the next group.
+  // Two queues, by whether the pair touched at the last step: a group of lanes costs what its
+  // slowest lane does, and a group of pairs that stay apart ends at its first test (most do:
+  // their warm start proves them apart) when no lane in it is touching. Each pair's result is
+  // its own, so the order the groups run in changes nothing.
   constexpr int kG = pairs::kPairLanes;
-  pairs::WorldPotential As[kG + 1], Bs[kG];
-  const pairs::WorldPotential* Aw[kG];
-  pairs::PotentialPose Ap[kG], Bp[kG];
-  ContactGeom* gp[kG];
-  pairs::PairWarm warm[kG];
-  bool touch[kG];
-  std::size_t row[kG];
-  int m = 0, cur = -1;  // cur: the ring slot of the last sphere A posed
-  std::uint32_t posed_a = ~0u;
-  auto flush = [&] {
+  struct Queue {
+    pairs::WorldPotential As[kG + 1], Bs[kG];
+    const pairs::WorldPotential* Aw[kG];
+    pairs::PotentialPose Ap[kG], Bp[kG];
+    ContactGeom* gp[kG];
+    pairs::PairWarm warm[kG];
+    bool touch[kG];
+    std::size_t row[kG];
+    int m = 0, cur = -1;  // cur: the ring slot of the last sphere A posed
+    std::uint32_t posed_a = ~0u;
+  };
+  Queue queues[2];
+  auto flush = [&](Queue& q) {
     if constexpr (kSphereA)
-      pairs::potential_pairs(Aw, Bp, Bs, m, gp, warm, touch, total);
+      pairs::potential_pairs(q.Aw, q.Bp, q.Bs, q.m, q.gp, q.warm, q.touch, total);
     else
-      pairs::potential_pairs(Ap, As, Bp, Bs, m, gp, warm, touch, total);
-    for (int j = 0; j < m; ++j) {
-      const std::size_t i = row[j];
-      s.touching[i] = touch[j];
+      pairs::potential_pairs(q.Ap, q.As, q.Bp, q.Bs, q.m, q.gp, q.warm, q.touch, total);
+    for (int j = 0; j < q.m; ++j) {
+      const std::size_t i = q.row[j];
+      s.touching[i] = q.touch[j];
       if (ks >= 4) {
         const std::uint32_t body_b = in.elem_body[s.b[i]];
-        const Vec3 loc = in.body_R[body_b].transpose() * (warm[j].x - in.body_x[body_b]);
+        const Vec3 loc = in.body_R[body_b].transpose() * (q.warm[j].x - in.body_x[body_b]);
         double* st = &s.kernel_state[i * ks];
         st[0] = loc.x();
         st[1] = loc.y();
         st[2] = loc.z();
-        st[3] = warm[j].w;
+        st[3] = q.warm[j].w;
       }
     }
-    m = 0;
+    q.m = 0;
   };
   for (std::size_t i = begin; i < end; ++i) {
     const std::uint32_t a = s.a[i], b = s.b[i];
@@ -85,29 +92,32 @@ void batch_pair(const NarrowInput& in, ContactSet& s, std::size_t begin, std::si
       if (ks >= 4) s.kernel_state[i * ks + 3] = 0;
       continue;
     }
+    Queue& q = queues[s.touching[i] ? 1 : 0];
+    const int m = q.m;
     if constexpr (kSphereA) {
-      if (a != posed_a) {
-        cur = (cur + 1) % (kG + 1);
-        pairs::pose_sphere_potential(in.elem_pos[a], in.elem_radius[a], As[cur]);
-        posed_a = a;
+      if (a != q.posed_a) {
+        q.cur = (q.cur + 1) % (kG + 1);
+        pairs::pose_sphere_potential(in.elem_pos[a], in.elem_radius[a], q.As[q.cur]);
+        q.posed_a = a;
       }
-      Aw[m] = &As[cur];
+      q.Aw[m] = &q.As[q.cur];
     } else {
       const std::uint32_t body_a = in.elem_body[a];
-      Ap[m] = {&geometry_of(in, a), in.body_x[body_a], &in.body_R[body_a]};
+      q.Ap[m] = {&geometry_of(in, a), in.body_x[body_a], &in.body_R[body_a]};
     }
-    Bp[m] = {&geometry_of(in, b), in.body_x[body_b], &in.body_R[body_b]};
-    warm[m] = pairs::PairWarm{};
+    q.Bp[m] = {&geometry_of(in, b), in.body_x[body_b], &in.body_R[body_b]};
+    q.warm[m] = pairs::PairWarm{};
     const double* st = ks >= 4 ? &s.kernel_state[i * ks] : nullptr;
     if (st && st[3] > 0) {
-      warm[m].x = in.body_x[body_b] + in.body_R[body_b] * Vec3(st[0], st[1], st[2]);
-      warm[m].w = st[3];
+      q.warm[m].x = in.body_x[body_b] + in.body_R[body_b] * Vec3(st[0], st[1], st[2]);
+      q.warm[m].w = st[3];
     }
-    gp[m] = &s.geom[i];
-    row[m] = i;
-    if (++m == kG) flush();
+    q.gp[m] = &s.geom[i];
+    q.row[m] = i;
+    if (++q.m == kG) flush(q);
   }
-  if (m > 0) flush();
+  for (Queue& q : queues)
+    if (q.m > 0) flush(q);
   add(total);
 }
 
@@ -223,8 +233,10 @@ void register_potential_pairs(PairTable& t) {
   t.pp[kElemSphere][kElemPotential] = &batch_pair<true>;
   t.pp_name[kElemSphere][kElemPotential] = "sphere-potential";
   t.pp_state[kElemSphere][kElemPotential] = 4;
-  // About 0.3 us per touching candidate: 64 rows are some tens of microseconds of work.
-  t.pp_chunk[kElemPotential][kElemPotential] = t.pp_chunk[kElemSphere][kElemPotential] = 64;
+  // 256 rows a chunk: each call ends its two queues with groups part full, so fewer and longer
+  // calls fill more lanes (64 rows took 0.231 ms a settled 500-particle step, 256 rows 0.219);
+  // at about 0.1 us per candidate a chunk is still some tens of microseconds of work.
+  t.pp_chunk[kElemPotential][kElemPotential] = t.pp_chunk[kElemSphere][kElemPotential] = 256;
   for (int wk = 0; wk < kNumWallKinds; ++wk) {
     t.pw[kElemPotential][wk] = &batch_wall;
     t.pw_state[kElemPotential][wk] = kWallState;
