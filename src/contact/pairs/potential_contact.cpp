@@ -891,7 +891,7 @@ inline LanePlane plane_or_pad(const Vec3* normals, const double* offsets, int n,
 
 // n planes (padded to NP) and a blend into lane j.
 template <int NP>
-void put_planes(const Vec3* normals, const double* offsets, int n, double k, double r, double R,
+[[gnu::always_inline]] inline void put_planes(const Vec3* normals, const double* offsets, int n, double k, double r, double R,
                 const Vec3& o, int j, SideLanes<NP>& S) {
   for (int i = 0; i < NP; ++i) {
     const LanePlane q = plane_or_pad(normals, offsets, n, i);
@@ -910,18 +910,18 @@ void put_planes(const Vec3* normals, const double* offsets, int n, double k, dou
 
 // A posed side's planes and blend into lane j.
 template <int NP>
-void put_side(const WorldPotential& P, int j, SideLanes<NP>& S) {
+[[gnu::always_inline]] inline void put_side(const WorldPotential& P, int j, SideLanes<NP>& S) {
   put_planes<NP>(P.nrm, P.d, P.n, P.k, P.r, P.R, P.o, j, S);
 }
 template <int NP>
-void put_side(const WorldPotential* P, int j, SideLanes<NP>& S) {
+[[gnu::always_inline]] inline void put_side(const WorldPotential* P, int j, SideLanes<NP>& S) {
   put_side<NP>(*P, j, S);
 }
 
 // An unposed side's pose into lane j, and with `shape` its body-frame planes and blend too
 // (pose_lanes poses them); without, fill_shape has given every lane the same ones.
 template <int NP>
-void put_side(const PotentialPose& P, int j, SideLanes<NP>& S, bool shape) {
+[[gnu::always_inline]] inline void put_side(const PotentialPose& P, int j, SideLanes<NP>& S, bool shape) {
   const PotentialGeometry& g = *P.g;
   const int n = static_cast<int>(g.normals.size());
   if (shape) put_planes<NP>(g.normals.data(), g.offsets.data(), n, g.k, g.r, g.R, g.o, j, S);

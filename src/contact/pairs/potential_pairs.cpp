@@ -35,6 +35,22 @@ const PotentialGeometry& geometry_of(const NarrowInput& in, std::uint32_t elem) 
   return in.templates[in.body_tmpl[body]].geometry.as<PotentialGeometry>();
 }
 
+/// A body's potential geometry, the last template's kept (a scene has few, and its rows meet
+/// them in long runs).
+struct GeometryOf {
+  const NarrowInput& in;
+  std::uint16_t tmpl = 0;
+  const PotentialGeometry* g = nullptr;
+  const PotentialGeometry* operator()(std::uint32_t body) {
+    const std::uint16_t t = in.body_tmpl[body];
+    if (!g || t != tmpl) {
+      g = &in.templates[t].geometry.as<PotentialGeometry>();
+      tmpl = t;
+    }
+    return g;
+  }
+};
+
 template <bool kSphereA>
 void batch_pair(const NarrowInput& in, ContactSet& s, std::size_t begin, std::size_t end) {
   const auto ks = static_cast<std::size_t>(s.kernel_stride);
@@ -62,6 +78,9 @@ void batch_pair(const NarrowInput& in, ContactSet& s, std::size_t begin, std::si
     std::uint32_t posed_a = ~0u;
   };
   Queue queues[2];
+  GeometryOf geom_a{in}, geom_b{in};
+  std::uint32_t last_a = ~0u;
+  pairs::PotentialPose pose_a;
   auto flush = [&](Queue& q) {
     if constexpr (kSphereA)
       pairs::potential_pairs(q.Aw, q.Bp, q.Bs, q.m, q.gp, q.warm, q.touch, total);
@@ -102,10 +121,14 @@ void batch_pair(const NarrowInput& in, ContactSet& s, std::size_t begin, std::si
       }
       q.Aw[m] = &q.As[q.cur];
     } else {
-      const std::uint32_t body_a = in.elem_body[a];
-      q.Ap[m] = {&geometry_of(in, a), in.body_x[body_a], &in.body_R[body_a]};
+      if (a != last_a) {  // rows come grouped by a
+        const std::uint32_t body_a = in.elem_body[a];
+        pose_a = {geom_a(body_a), in.body_x[body_a], &in.body_R[body_a]};
+        last_a = a;
+      }
+      q.Ap[m] = pose_a;
     }
-    q.Bp[m] = {&geometry_of(in, b), in.body_x[body_b], &in.body_R[body_b]};
+    q.Bp[m] = {geom_b(body_b), in.body_x[body_b], &in.body_R[body_b]};
     q.warm[m] = pairs::PairWarm{};
     const double* st = ks >= 4 ? &s.kernel_state[i * ks] : nullptr;
     if (st && st[3] > 0) {
