@@ -21,16 +21,8 @@
 namespace ss {
 namespace {
 
-#ifdef __FMA__
-constexpr bool kFused = true;  // Eigen's own products may fuse: not bit for bit
-#else
-constexpr bool kFused = false;
-#endif
-
-bool same_bits(double a, double b) { return std::memcmp(&a, &b, sizeof a) == 0; }
-bool same_bits(const Vec3& a, const Vec3& b) {
-  return same_bits(a.x(), b.x()) && same_bits(a.y(), b.y()) && same_bits(a.z(), b.z());
-}
+constexpr bool kFused = test::kFusedBuild;  // Eigen's own products may fuse: not bit for bit
+using test::same_bits;
 
 Quat random_rotation(std::mt19937_64& g) {
   std::normal_distribution<double> n(0, 1);

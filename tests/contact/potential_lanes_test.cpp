@@ -29,17 +29,9 @@ using pairs::PotentialStats;
 using pairs::WorldPotential;
 
 // On a CPU without AVX-512 every form runs one pair at a time, and the tests check that path.
-// Under -march=native with FMA, Eigen fuses its own products in the one-pair path: not bit for bit.
-#ifdef __FMA__
-constexpr bool kFused = true;
-#else
-constexpr bool kFused = false;
-#endif
-
-bool same_bits(double a, double b) { return std::memcmp(&a, &b, sizeof a) == 0; }
-bool same_bits(const Vec3& a, const Vec3& b) {
-  return same_bits(a.x(), b.x()) && same_bits(a.y(), b.y()) && same_bits(a.z(), b.z());
-}
+// A build with fused multiply-add is not bit for bit (test::kFusedBuild).
+constexpr bool kFused = test::kFusedBuild;
+using test::same_bits;
 
 Vec3 random_unit(std::mt19937_64& g) {
   std::normal_distribution<double> n(0, 1);

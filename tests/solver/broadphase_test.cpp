@@ -777,7 +777,9 @@ TEST(BroadPhase, ContactSumsByPartsEqualTheOnePassWithRowsTurnedRound) {
         else into_run += ib == run;
       }
     }
-    if (parts < 5) EXPECT_GT(into_run, 0u) << parts << " parts";
+    if (parts < 5) {
+      EXPECT_GT(into_run, 0u) << parts << " parts";
+    }
     for (auto& f : w.bodies.f) f = Vec3::Constant(1.0);  // stale values must not leak in
     for (auto& t : w.bodies.t) t = Vec3::Constant(1.0);
     ss::scatter_contact_forces_by_parts(w, P);

@@ -9,6 +9,7 @@
 
 #include <omp.h>
 
+#include <cstring>
 #include <string>
 
 namespace ss::test {
@@ -25,6 +26,21 @@ class OneThread {
  private:
   int saved_;
 };
+
+/// Whether two values are equal to the bit.
+inline bool same_bits(double a, double b) { return std::memcmp(&a, &b, sizeof a) == 0; }
+inline bool same_bits(const Vec3& a, const Vec3& b) {
+  return same_bits(a.x(), b.x()) && same_bits(a.y(), b.y()) && same_bits(a.z(), b.z());
+}
+
+/// A build with fused multiply-add (-march=native on a CPU with FMA: SS_NATIVE), where Eigen's own
+/// products may fuse a multiply and an add: the tests that compare the lanes with the one-pair
+/// forms bit for bit skip there.
+#ifdef __FMA__
+inline constexpr bool kFusedBuild = true;
+#else
+inline constexpr bool kFusedBuild = false;
+#endif
 
 /// A sphere template of radius r and density rho.
 ShapeTemplate sphere_template(double r, double rho);

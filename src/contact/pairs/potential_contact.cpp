@@ -638,6 +638,37 @@ SS_LANES_TARGET [[gnu::always_inline]] inline bool any8(M8 m) {
   return r;
 }
 
+// Chol3 in 8 lanes (the lower triangle 00, 10, 20, 11, 21, 22): every pivot computed; ok where
+// all three are > 0 (a NaN pivot passes, as in Chol3), and a lane that fails keeps none of it.
+struct Chol8 {
+  V8 l00, l10, l20, l11, l21, l22;
+  M8 ok;
+};
+SS_LANES_TARGET [[gnu::always_inline]] inline Chol8 chol8(V8 h00, V8 h10, V8 h20, V8 h11, V8 h21, V8 h22) {
+  Chol8 c;
+  const V8 x0 = h00;
+  c.l00 = vsqrt(x0);
+  c.l10 = h10 / c.l00;
+  c.l20 = h20 / c.l00;
+  const V8 x1 = h11 - c.l10 * c.l10;
+  c.l11 = vsqrt(x1);
+  c.l21 = (h21 - c.l20 * c.l10) / c.l11;
+  const V8 x2 = h22 - (c.l20 * c.l20 + c.l21 * c.l21);
+  c.l22 = vsqrt(x2);
+  c.ok = ~(x0 <= 0.0) & ~(x1 <= 0.0) & ~(x2 <= 0.0);
+  return c;
+}
+// Chol3::solve in 8 lanes.
+SS_LANES_TARGET [[gnu::always_inline]] inline void solve8(const Chol8& c, V8 bx, V8 by, V8 bz, V8& ox,
+                                                          V8& oy, V8& oz) {
+  const V8 y0 = bx / c.l00;
+  const V8 y1 = (by - c.l10 * y0) / c.l11;
+  const V8 y2 = (bz - (c.l20 * y0 + c.l21 * y1)) / c.l22;
+  oz = y2 / c.l22;
+  oy = (y1 - c.l21 * oz) / c.l11;
+  ox = (y0 - (c.l10 * oy + c.l20 * oz)) / c.l00;
+}
+
 // potential_eval in 8 lanes (the side's planes): the value, the gradient and, with kH, the
 // Hessian's lower triangle (00, 10, 20, 11, 21, 22).
 template <int NP, bool kH>
@@ -812,25 +843,11 @@ SS_LANES_TARGET void kkt_lanes(KktLanes<NP>& K, std::uint64_t& iters) {
       break;
     }
     const V8 ux = gbx - gax, uy = gby - gay, uz = gbz - gaz;
-    // Chol3, every pivot computed (a lane whose pivot fails keeps none of it).
-    const V8 x0 = H[0];
-    const V8 l00 = vsqrt(x0), l10 = H[1] / l00, l20 = H[2] / l00;
-    const V8 x1 = H[3] - l10 * l10;
-    const V8 l11 = vsqrt(x1), l21 = (H[4] - l20 * l10) / l11;
-    const V8 x2 = H[5] - (l20 * l20 + l21 * l21);
-    const V8 l22 = vsqrt(x2);
-    const M8 ok = ~(x0 <= 0.0) & ~(x1 <= 0.0) & ~(x2 <= 0.0);
-    auto solve = [&](V8 bx, V8 by, V8 bz, V8& ox, V8& oy, V8& oz) {
-      const V8 y0 = bx / l00;
-      const V8 y1 = (by - l10 * y0) / l11;
-      const V8 y2 = (bz - (l20 * y0 + l21 * y1)) / l22;
-      oz = y2 / l22;
-      oy = (y1 - l21 * oz) / l11;
-      ox = (y0 - (l10 * oy + l20 * oz)) / l00;
-    };
+    const Chol8 llt = chol8(H[0], H[1], H[2], H[3], H[4], H[5]);
+    const M8 ok = llt.ok;
     V8 hFx, hFy, hFz, hux, huy, huz;
-    solve(F1x, F1y, F1z, hFx, hFy, hFz);
-    solve(ux, uy, uz, hux, huy, huz);
+    solve8(llt, F1x, F1y, F1z, hFx, hFy, hFz);
+    solve8(llt, ux, uy, uz, hux, huy, huz);
     const V8 s = (ux * hux + uy * huy) + uz * huz;
     const M8 s_ok = (s > 0.0) & finite8(s);
     const V8 dw = (F2 - ((ux * hFx + uy * hFy) + uz * hFz)) / s;
@@ -2149,25 +2166,13 @@ SS_LANES_TARGET void support_lanes(SupportLanes<NP>& K, std::uint64_t& iters) {
     const V8 dn = (nx * dx + ny * dy) + nz * dz;
     const V8 ax = nx + eps * (dx - nx * dn), ay = ny + eps * (dy - ny * dn), az = nz + eps * (dz - nz * dn);
     const V8 r1x = gx + MU * ax, r1y = gy + MU * ay, r1z = gz + MU * az;
-    // Chol3 of H + mu hess, every pivot computed (a lane whose pivot fails keeps none of it).
-    const V8 x0 = H[0] + MU * o00;
-    const V8 l00 = vsqrt(x0), l10 = (H[1] + MU * o10) / l00, l20 = (H[2] + MU * o20) / l00;
-    const V8 x1 = (H[3] + MU * o11) - l10 * l10;
-    const V8 l11 = vsqrt(x1), l21 = ((H[4] + MU * o21) - l20 * l10) / l11;
-    const V8 x2 = (H[5] + MU * o22) - (l20 * l20 + l21 * l21);
-    const V8 l22 = vsqrt(x2);
-    const M8 ok = ~(x0 <= 0.0) & ~(x1 <= 0.0) & ~(x2 <= 0.0);
-    auto solve = [&](V8 bx, V8 by, V8 bz, V8& ox, V8& oy, V8& oz) {
-      const V8 y0 = bx / l00;
-      const V8 y1 = (by - l10 * y0) / l11;
-      const V8 y2 = (bz - (l20 * y0 + l21 * y1)) / l22;
-      oz = y2 / l22;
-      oy = (y1 - l21 * oz) / l11;
-      ox = (y0 - (l10 * oy + l20 * oz)) / l00;
-    };
+    // Chol3 of H + mu hess.
+    const Chol8 llt = chol8(H[0] + MU * o00, H[1] + MU * o10, H[2] + MU * o20, H[3] + MU * o11,
+                            H[4] + MU * o21, H[5] + MU * o22);
+    const M8 ok = llt.ok;
     V8 hrx, hry, hrz, hax, hay, haz;
-    solve(r1x, r1y, r1z, hrx, hry, hrz);
-    solve(ax, ay, az, hax, hay, haz);
+    solve8(llt, r1x, r1y, r1z, hrx, hry, hrz);
+    solve8(llt, ax, ay, az, hax, hay, haz);
     const V8 s = (gx * hax + gy * hay) + gz * haz;
     const M8 s_ok = (s < 0.0) & finite8(s);
     const V8 dmu = (f - ((gx * hrx + gy * hry) + gz * hrz)) / s;
