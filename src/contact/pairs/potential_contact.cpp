@@ -827,17 +827,18 @@ SS_LANES_TARGET void kkt_lanes(KktLanes<NP>& K, std::uint64_t& iters) {
     const V8 m = 2.0 * ((1.0 - W) * ak + W * bk);
     const V8 lower = w1 * fa + W * fb - ((F1x * F1x + F1y * F1y) + F1z * F1z) / (2.0 * m);
     const M8 apart = (m > 0.0) & (lower > 1e-12 * L * L);
+    // What kkt_newton's `in` holds after this iteration, for the lanes that run it.
+    FA = sel(run, fa, FA);
+    FB = sel(run, fb, FB);
+    GAX = sel(run, gax, GAX);
+    GAY = sel(run, gay, GAY);
+    GAZ = sel(run, gaz, GAZ);
+    GBX = sel(run, gbx, GBX);
+    GBY = sel(run, gby, GBY);
+    GBZ = sel(run, gbz, GBZ);
     if (!any8(run & ~apart)) {
       // Every running lane is proven apart (as most of a group of pairs apart at the last step
-      // are, by their warm start): what this iteration gives them, and no step.
-      FA = sel(run, fa, FA);
-      FB = sel(run, fb, FB);
-      GAX = sel(run, gax, GAX);
-      GAY = sel(run, gay, GAY);
-      GAZ = sel(run, gaz, GAZ);
-      GBX = sel(run, gbx, GBX);
-      GBY = sel(run, gby, GBY);
-      GBZ = sel(run, gbz, GBZ);
+      // are, by their warm start): no step.
       code = sel(run, splat(1.0), code);
       run = V8{} != V8{};
       break;
@@ -858,14 +859,6 @@ SS_LANES_TARGET void kkt_lanes(KktLanes<NP>& K, std::uint64_t& iters) {
     const M8 good = ok & s_ok & w_ok;
     const V8 c = sel(apart, splat(1.0), sel(good, sel(conv, splat(3.0), splat(0.0)), splat(2.0)));
     const M8 step = run & ~apart & good;
-    FA = sel(run, fa, FA);
-    FB = sel(run, fb, FB);
-    GAX = sel(run, gax, GAX);
-    GAY = sel(run, gay, GAY);
-    GAZ = sel(run, gaz, GAZ);
-    GBX = sel(run, gbx, GBX);
-    GBY = sel(run, gby, GBY);
-    GBZ = sel(run, gbz, GBZ);
     X = sel(step, X + px, X);
     Y = sel(step, Y + py, Y);
     Z = sel(step, Z + pz, Z);
