@@ -3,18 +3,24 @@
 // its pair from the warm start its row keeps (touching flag, normal, overlap, point, R* and the
 // kept warm start, bit for bit), whatever the touching flag it came in with (the kernel queues the
 // pairs that touched at the last step apart from the others), and wherever the calls' ranges end.
-// A cloud of TC105 potentials and spheres, many of them overlapping, moved a little between the
-// steps so that the warm starts carry over.
+// A cloud of TC105 potentials, rounded cubes (a second template, 6 planes against 4) and spheres,
+// many of them overlapping, moved a little between the steps so that the warm starts carry over;
+// and a sparse cloud of many spheres with a contact or two each, so that one group of 8 holds
+// pairs of up to 8 spheres (the kernel's ring of posed spheres). The kernels' counters are
+// compared with potential_pair's too.
 #include "contact/pair_table.h"
 #include "contact/pairs/potential_contact.h"
 #include "shapes/potential/potential_shape.h"
 #include "shapes/sphere/sphere_shape.h"
 #include "solver/simulation.h"
+#include "support/potential_util.h"
 #include "support/test_util.h"
 
 #include <gtest/gtest.h>
 
+#include <cmath>
 #include <cstring>
+#include <memory>
 #include <random>
 #include <vector>
 
@@ -35,18 +41,29 @@ struct Cloud {
   double L = 0;
 };
 
-Cloud make_cloud(std::uint64_t seed) {
+/// `potentials` bodies (every third a rounded cube) and `spheres` spheres at random in a box of
+/// `side` bounding radii.
+Cloud make_cloud(std::uint64_t seed, int potentials, int spheres, double side) {
   Cloud c;
   Config cfg = test::tc105_case("II");
-  const auto tp = c.w.add_template(build_potential(cfg));
+  const ShapeTemplate tc105 = build_potential(cfg);
+  c.L = tc105.geometry.as<PotentialGeometry>().bound_radius;
+  ShapeTemplate cube = tc105;  // mass properties as TC105's: the kernels do not read them
+  const double d = 0.45 * c.L, r = 0.15 * c.L;
+  const PotentialGeometry cg = test::geometry(test::cube_spec(d, r, 0.3), 1.01 * (std::sqrt(3.0) * d + r));
+  cube.bound_radius = cg.bound_radius;
+  cube.elements[0].radius = cg.bound_radius;
+  cube.geometry = TemplateGeometry(std::make_shared<const PotentialGeometry>(cg));
+  const auto tp = c.w.add_template(tc105);
+  const auto tc = c.w.add_template(cube);
   const auto ts = c.w.add_template(build_sphere(cfg));
-  c.L = c.w.templates[tp].geometry.as<PotentialGeometry>().bound_radius;
   std::mt19937_64 g(seed);
   std::uniform_real_distribution<double> U(0, 1);
-  // A box of 4 bounding radii a side: most bounding spheres overlap, many bodies touch.
-  auto place = [&]() -> Vec3 { return Vec3(U(g), U(g), U(g)) * (4 * c.L); };
-  for (int i = 0; i < 36; ++i) c.potentials.push_back(c.w.bodies.elem_begin[c.w.add_body(tp, place(), random_rotation(g))]);
-  for (int i = 0; i < 12; ++i) c.spheres.push_back(c.w.bodies.elem_begin[c.w.add_body(ts, place(), random_rotation(g))]);
+  auto place = [&]() -> Vec3 { return Vec3(U(g), U(g), U(g)) * (side * c.L); };
+  for (int i = 0; i < potentials; ++i)
+    c.potentials.push_back(c.w.bodies.elem_begin[c.w.add_body(i % 3 == 2 ? tc : tp, place(), random_rotation(g))]);
+  for (int i = 0; i < spheres; ++i)
+    c.spheres.push_back(c.w.bodies.elem_begin[c.w.add_body(ts, place(), random_rotation(g))]);
   return c;
 }
 
@@ -75,6 +92,7 @@ struct RowResult {
   ContactGeom g;
   double state[4] = {0, 0, 0, 0};
   bool solved = false;  // the elements' bounding spheres overlap
+  pairs::PotentialStats stats;
 };
 
 RowResult one_pair(const World& w, const ContactSet& s, std::size_t i, bool sphere_a) {
@@ -101,8 +119,7 @@ RowResult one_pair(const World& w, const ContactSet& s, std::size_t i, bool sphe
     warm.x = w.bodies.x[bb] + w.bodies.R[bb] * Vec3(st[0], st[1], st[2]);
     warm.w = st[3];
   }
-  pairs::PotentialStats ps;
-  r.touching = pairs::potential_pair(A, B, r.g, warm, ps);
+  r.touching = pairs::potential_pair(A, B, r.g, warm, r.stats);
   const Vec3 loc = w.bodies.R[bb].transpose() * (warm.x - w.bodies.x[bb]);
   r.state[0] = loc.x();
   r.state[1] = loc.y();
@@ -127,11 +144,21 @@ void expect_row(const ContactSet& s, std::size_t i, const RowResult& r, const st
   }
 }
 
-void run_steps(bool sphere_a, std::uint64_t seed) {
-  Cloud c = make_cloud(seed);
+void expect_counters(const pairs::PotentialStats& want, const std::string& what) {
+  const pairs::PotentialStats got = potential_counters();
+  EXPECT_EQ(got.solves, want.solves) << what;
+  EXPECT_EQ(got.fast, want.fast) << what;
+  EXPECT_EQ(got.fallbacks, want.fallbacks) << what;
+  EXPECT_EQ(got.nonconverged, want.nonconverged) << what;
+  EXPECT_EQ(got.iterations, want.iterations) << what;
+}
+
+/// 40 steps of the cloud; returns the touching and the solved row-steps.
+std::pair<int, int> run_steps(Cloud c, bool sphere_a, std::uint64_t seed) {
   World& w = c.w;
   const BatchKernel kernel = pair_table().pp[sphere_a ? kElemSphere : kElemPotential][kElemPotential];
-  ASSERT_NE(kernel, nullptr);
+  EXPECT_NE(kernel, nullptr);
+  if (!kernel) return {0, 0};
   // The same rows three ways: the touching flags as the kernel left them (as in a run), all
   // flags cleared before each step (one queue), and random flags with the range cut in two.
   ContactSet run = make_rows(c, sphere_a), one_queue = run, cut = run;
@@ -141,21 +168,31 @@ void run_steps(bool sphere_a, std::uint64_t seed) {
   for (int step = 0; step < 40; ++step) {
     // The one-pair results from the warm starts the rows keep (the same in all three sets).
     std::vector<RowResult> ref(run.size());
-    for (std::size_t i = 0; i < run.size(); ++i) ref[i] = one_pair(w, run, i, sphere_a);
+    pairs::PotentialStats want;
+    for (std::size_t i = 0; i < run.size(); ++i) {
+      ref[i] = one_pair(w, run, i, sphere_a);
+      want += ref[i].stats;
+    }
+    const std::string at = "step " + std::to_string(step);
     const NarrowInput in = narrow_input(w);
+    reset_potential_counters();
     kernel(in, run, 0, run.size());
+    expect_counters(want, at + ", flags as left");
     std::fill(one_queue.touching.begin(), one_queue.touching.end(), 0);
+    reset_potential_counters();
     kernel(in, one_queue, 0, one_queue.size());
-    for (auto& t : cut.touching) t = g() % 2;
+    expect_counters(want, at + ", one queue");
+    for (auto& t : cut.touching) t = static_cast<std::uint8_t>(g() % 2);
     const std::size_t k = static_cast<std::size_t>(g() % (cut.size() + 1));
+    reset_potential_counters();
     kernel(in, cut, 0, k);
     kernel(in, cut, k, cut.size());
+    expect_counters(want, at + ", random flags, cut");
     for (std::size_t i = 0; i < run.size(); ++i) {
-      const std::string at = "step " + std::to_string(step);
       expect_row(run, i, ref[i], at + ", flags as left");
       expect_row(one_queue, i, ref[i], at + ", one queue");
       expect_row(cut, i, ref[i], at + ", random flags, cut at " + std::to_string(k));
-      if (testing::Test::HasFatalFailure()) return;
+      if (testing::Test::HasFatalFailure() || testing::Test::HasNonfatalFailure()) return {0, 0};
       touching += ref[i].touching;
       solved += ref[i].solved;
     }
@@ -169,18 +206,42 @@ void run_steps(bool sphere_a, std::uint64_t seed) {
     }
   }
   std::cout << run.size() << " rows, " << solved << " solves, " << touching << " touching over 40 steps\n";
-  EXPECT_GT(touching, 2000);
-  EXPECT_GT(solved - touching, 400);  // pairs solved and found apart, in both queues
+  return {touching, solved};
 }
 
 TEST(PotentialBatch, PotentialRowsGetTheOnePairBitsWhateverTheirQueue) {
   if (kFused) GTEST_SKIP() << "a build with fused multiply-add (SS_NATIVE): Eigen's products may fuse";
-  run_steps(false, 3);
+  const auto [touching, solved] = run_steps(make_cloud(3, 36, 12, 4.0), false, 3);
+  EXPECT_GT(touching, 2000);
+  EXPECT_GT(solved - touching, 400);  // pairs solved and found apart, in both queues
 }
 
 TEST(PotentialBatch, SphereRowsGetTheOnePairBitsWhateverTheirQueue) {
   if (kFused) GTEST_SKIP() << "a build with fused multiply-add (SS_NATIVE): Eigen's products may fuse";
-  run_steps(true, 5);
+  const auto [touching, solved] = run_steps(make_cloud(5, 36, 12, 4.0), true, 5);
+  EXPECT_GT(touching, 1000);
+  EXPECT_GT(solved - touching, 300);
+}
+
+// Many spheres, each near one or two potentials: a group of 8 holds the pairs of up to 8 spheres.
+TEST(PotentialBatch, SparseSpheresFillTheRingOfPosedSpheres) {
+  if (kFused) GTEST_SKIP() << "a build with fused multiply-add (SS_NATIVE): Eigen's products may fuse";
+  Cloud c = make_cloud(7, 40, 120, 9.0);
+  // Rows per sphere (bounding spheres overlapping): most spheres have one or two.
+  int one_or_two = 0;
+  for (std::uint32_t a : c.spheres) {
+    int n = 0;
+    for (std::uint32_t b : c.potentials) {
+      const double rs = c.w.elems.radius[a] + c.w.elems.radius[b];
+      n += (c.w.elems.pos[a] - c.w.elems.pos[b]).squaredNorm() < rs * rs;
+    }
+    one_or_two += n == 1 || n == 2;
+  }
+  std::cout << one_or_two << " of " << c.spheres.size() << " spheres with one or two candidates\n";
+  EXPECT_GT(one_or_two, 40);
+  const auto [touching, solved] = run_steps(std::move(c), true, 9);
+  EXPECT_GT(touching, 500);
+  EXPECT_GT(solved - touching, 300);
 }
 
 }  // namespace

@@ -289,7 +289,8 @@ TEST(PotentialLanes, GroupsOfOneShapeGiveTheOnePairBits) {
 // potential_wall one particle at a time: particles inside and outside a cylinder, some by its
 // ends (the axial parameter at its bound), walked into the shell with rotations; a disk, a panel
 // (over its middle, its sides and corners) and a nearly flat potential (its tie-break term not 0:
-// its cylinder minimum one at a time, its deepest points in lanes) in the same groups.
+// its whole cylinder contact one at a time, its deepest points below the disk and the panel in
+// lanes) in the same groups.
 struct WallCounts {
   int touching = 0, apart = 0, in_lanes = 0, supports_in_lanes = 0;
   PotentialStats one, lanes;

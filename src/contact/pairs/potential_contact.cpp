@@ -610,6 +610,7 @@ struct KktLanes {
 // (GCC 12 left this loop scalar, its tests being too many branches to convert).
 typedef double V8 __attribute__((vector_size(64)));
 typedef long long M8 __attribute__((vector_size(64)));
+static_assert(kPairLanes == 8, "the lane code below fills and reads 8 lanes of V8 and M8");
 
 SS_LANES_TARGET [[gnu::always_inline]] inline V8 ld(const double* p) {
   V8 v;
