@@ -13,6 +13,7 @@
 #include <array>
 #include <cstdint>
 #include <memory>
+#include <stdexcept>
 #include <string>
 #include <vector>
 
@@ -23,6 +24,7 @@ struct Packing {
   std::unique_ptr<Simulation> sim;
   explicit Packing(int n, const std::string& tangential = "spring", const std::string& shape = "clump",
                    const std::vector<std::string>& sets = {}, bool morton = false, int pencil = 0) {
+    if (morton && pencil > 0) throw std::invalid_argument("Packing: the Z-order or columns, not both");
     CaseOverrides o;
     o.shape = shape;
     o.sets = sets;
