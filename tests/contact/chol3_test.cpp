@@ -4,6 +4,7 @@
 // twelve decades of scale, nearly singular ones (the Hessian of a flat potential with one active
 // plane plus a small sphere blend), indefinite ones and ones holding NaN.
 #include "core/chol3.h"
+#include "support/test_util.h"
 
 #include <Eigen/Cholesky>
 #include <gtest/gtest.h>
@@ -16,7 +17,7 @@
 namespace ss {
 namespace {
 
-bool same_bits(double a, double b) { return std::memcmp(&a, &b, sizeof a) == 0; }
+using test::same_bits;
 
 void expect_like_eigen(const Mat3& H, const Vec3& b, int& solved) {
   const Eigen::LLT<Mat3> llt(H);

@@ -638,6 +638,21 @@ SS_LANES_TARGET [[gnu::always_inline]] inline bool any8(M8 m) {
   for (int j = 0; j < 8; ++j) r |= m[j] != 0;
   return r;
 }
+// How many lanes of m are set.
+SS_LANES_TARGET [[gnu::always_inline]] inline int count8(M8 m) {
+  int n = 0;
+  for (int j = 0; j < 8; ++j) n += m[j] != 0;
+  return n;
+}
+
+// A side's blend in registers: k, r, R and the blend centre, one value per lane.
+struct Blend8 {
+  V8 k, r, R, ox, oy, oz;
+};
+template <int NP>
+SS_LANES_TARGET [[gnu::always_inline]] inline Blend8 blend8(const SideLanes<NP>& S) {
+  return {ld(S.k), ld(S.r), ld(S.R), ld(S.ox), ld(S.oy), ld(S.oz)};
+}
 
 // Chol3 in 8 lanes (the lower triangle 00, 10, 20, 11, 21, 22): every pivot computed; ok where
 // all three are > 0 (a NaN pivot passes, as in Chol3), and a lane that fails keeps none of it.
@@ -673,10 +688,10 @@ SS_LANES_TARGET [[gnu::always_inline]] inline void solve8(const Chol8& c, V8 bx,
 // potential_eval in 8 lanes (the side's planes): the value, the gradient and, with kH, the
 // Hessian's lower triangle (00, 10, 20, 11, 21, 22).
 template <int NP, bool kH>
-SS_LANES_TARGET [[gnu::always_inline]] inline V8 eval8(
-    const double (&nx)[NP][8], const double (&ny)[NP][8], const double (&nz)[NP][8],
-    const double (&d)[NP][8], V8 k, V8 r, V8 R, V8 ox, V8 oy, V8 oz, V8 x, V8 y, V8 z, V8& gx,
-    V8& gy, V8& gz, V8* H) {
+SS_LANES_TARGET [[gnu::always_inline]] inline V8 eval8(const SideLanes<NP>& S, const Blend8& bl, V8 x,
+                                                       V8 y, V8 z, V8& gx, V8& gy, V8& gz, V8* H) {
+  const auto &nx = S.nx, &ny = S.ny, &nz = S.nz, &d = S.d;
+  const V8 k = bl.k, r = bl.r, R = bl.R, ox = bl.ox, oy = bl.oy, oz = bl.oz;
   const V8 zero{};
   V8 s{}, px{}, py{}, pz{};
   V8 h00{}, h10{}, h20{}, h11{}, h21{}, h22{};
@@ -719,10 +734,10 @@ SS_LANES_TARGET [[gnu::always_inline]] inline V8 eval8(
 // terms in the planes' order, as the one-lane form's first pass; a plane off the line adds -0,
 // which leaves any sum as it is.
 template <int NP>
-SS_LANES_TARGET [[gnu::always_inline]] inline V8 root8(
-    const double (&nx)[NP][8], const double (&ny)[NP][8], const double (&nz)[NP][8],
-    const double (&d)[NP][8], V8 k, V8 r, V8 R, V8 ox, V8 oy, V8 oz, V8 x, V8 y, V8 z, V8 ux,
-    V8 uy, V8 uz, M8& ok) {
+SS_LANES_TARGET [[gnu::always_inline]] inline V8 root8(const SideLanes<NP>& S, const Blend8& bl, V8 x,
+                                                       V8 y, V8 z, V8 ux, V8 uy, V8 uz, M8& ok) {
+  const auto &nx = S.nx, &ny = S.ny, &nz = S.nz, &d = S.d;
+  const V8 k = bl.k, r = bl.r, R = bl.R, ox = bl.ox, oy = bl.oy, oz = bl.oz;
   const V8 neg0 = splat(-0.0), inf = splat(std::numeric_limits<double>::infinity());
   const V8 w = 1.0 - k;
   const V8 dx = x - ox, dy = y - oy, dz = z - oz;
@@ -788,10 +803,8 @@ SS_LANES_TARGET void finish_lanes(KktLanes<NP>& K) {
   ny = sel(pos, ny / zn, ny);
   nz = sel(pos, nz / zn, nz);
   M8 ok_b, ok_a;
-  const V8 sB = root8<NP>(K.b.nx, K.b.ny, K.b.nz, K.b.d, ld(K.b.k), ld(K.b.r), ld(K.b.R), ld(K.b.ox), ld(K.b.oy),
-                          ld(K.b.oz), X, Y, Z, nx, ny, nz, ok_b);
-  const V8 sA = root8<NP>(K.a.nx, K.a.ny, K.a.nz, K.a.d, ld(K.a.k), ld(K.a.r), ld(K.a.R), ld(K.a.ox), ld(K.a.oy),
-                          ld(K.a.oz), X, Y, Z, -nx, -ny, -nz, ok_a);
+  const V8 sB = root8<NP>(K.b, blend8(K.b), X, Y, Z, nx, ny, nz, ok_b);
+  const V8 sA = root8<NP>(K.a, blend8(K.a), X, Y, Z, -nx, -ny, -nz, ok_a);
   const V8 half = 0.5 * (sB - sA);
   st8(K.nx, nx);
   st8(K.ny, ny);
@@ -805,27 +818,25 @@ SS_LANES_TARGET void finish_lanes(KktLanes<NP>& K) {
 
 template <int NP>
 SS_LANES_TARGET void kkt_lanes(KktLanes<NP>& K, std::uint64_t& iters) {
-  const V8 ak = ld(K.a.k), ar = ld(K.a.r), aR = ld(K.a.R), aox = ld(K.a.ox), aoy = ld(K.a.oy), aoz = ld(K.a.oz);
-  const V8 bk = ld(K.b.k), br = ld(K.b.r), bR = ld(K.b.R), box = ld(K.b.ox), boy = ld(K.b.oy), boz = ld(K.b.oz);
+  const Blend8 ba = blend8(K.a), bb = blend8(K.b);
   const V8 L = ld(K.L), tstep = ld(K.tstep), tweight = ld(K.tweight);
   V8 X = ld(K.x), Y = ld(K.y), Z = ld(K.z), W = ld(K.w);
   // Every running lane sets these in its first iteration; the others are not read back.
   V8 FA{}, FB{}, GAX{}, GAY{}, GAZ{}, GBX{}, GBY{}, GBZ{}, code{};
   M8 run = ld(K.run) > 0.0;
   for (int it = 0; it < 12; ++it) {
-    int running = 0;
-    for (int j = 0; j < 8; ++j) running += run[j] != 0;
+    const int running = count8(run);
     if (running == 0) break;
     iters += static_cast<std::uint64_t>(running);
     V8 gax, gay, gaz, gbx, gby, gbz, HA[6], HB[6];
-    const V8 fa = eval8<NP, true>(K.a.nx, K.a.ny, K.a.nz, K.a.d, ak, ar, aR, aox, aoy, aoz, X, Y, Z, gax, gay, gaz, HA);
-    const V8 fb = eval8<NP, true>(K.b.nx, K.b.ny, K.b.nz, K.b.d, bk, br, bR, box, boy, boz, X, Y, Z, gbx, gby, gbz, HB);
+    const V8 fa = eval8<NP, true>(K.a, ba, X, Y, Z, gax, gay, gaz, HA);
+    const V8 fb = eval8<NP, true>(K.b, bb, X, Y, Z, gbx, gby, gbz, HB);
     const V8 w1 = 1.0 - W;
     V8 H[6];
     for (int e = 0; e < 6; ++e) H[e] = w1 * HA[e] + W * HB[e];
     const V8 F1x = w1 * gax + W * gbx, F1y = w1 * gay + W * gby, F1z = w1 * gaz + W * gbz;
     const V8 F2 = fb - fa;
-    const V8 m = 2.0 * ((1.0 - W) * ak + W * bk);
+    const V8 m = 2.0 * ((1.0 - W) * ba.k + W * bb.k);
     const V8 lower = w1 * fa + W * fb - ((F1x * F1x + F1y * F1y) + F1z * F1z) / (2.0 * m);
     const M8 apart = (m > 0.0) & (lower > 1e-12 * L * L);
     // What kkt_newton's `in` holds after this iteration, for the lanes that run it.
@@ -869,8 +880,8 @@ SS_LANES_TARGET void kkt_lanes(KktLanes<NP>& K, std::uint64_t& iters) {
     if (any8(fin)) {
       // Values and gradients at the final point, as kkt_newton (no Hessian).
       V8 ga2x, ga2y, ga2z, gb2x, gb2y, gb2z;
-      const V8 fa2 = eval8<NP, false>(K.a.nx, K.a.ny, K.a.nz, K.a.d, ak, ar, aR, aox, aoy, aoz, X, Y, Z, ga2x, ga2y, ga2z, nullptr);
-      const V8 fb2 = eval8<NP, false>(K.b.nx, K.b.ny, K.b.nz, K.b.d, bk, br, bR, box, boy, boz, X, Y, Z, gb2x, gb2y, gb2z, nullptr);
+      const V8 fa2 = eval8<NP, false>(K.a, ba, X, Y, Z, ga2x, ga2y, ga2z, nullptr);
+      const V8 fb2 = eval8<NP, false>(K.b, bb, X, Y, Z, gb2x, gb2y, gb2z, nullptr);
       FA = sel(fin, fa2, FA);
       FB = sel(fin, fb2, FB);
       GAX = sel(fin, ga2x, GAX);
@@ -889,6 +900,13 @@ SS_LANES_TARGET void kkt_lanes(KktLanes<NP>& K, std::uint64_t& iters) {
   st8(K.gax, GAX); st8(K.gay, GAY); st8(K.gaz, GAZ);
   st8(K.gbx, GBX); st8(K.gby, GBY); st8(K.gbz, GBZ);
   st8(K.code, code);
+}
+
+// v into lane j of the arrays of its three components.
+inline void put3(double* x, double* y, double* z, int j, const Vec3& v) {
+  x[j] = v.x();
+  y[j] = v.y();
+  z[j] = v.z();
 }
 
 // Plane i of n (normal and offset), or past n the padding plane no point is outside of.
@@ -914,9 +932,7 @@ template <int NP>
   S.k[j] = k;
   S.r[j] = r;
   S.R[j] = R;
-  S.ox[j] = o.x();
-  S.oy[j] = o.y();
-  S.oz[j] = o.z();
+  put3(S.ox, S.oy, S.oz, j, o);
 }
 
 // A posed side's planes and blend into lane j.
@@ -946,9 +962,7 @@ template <int NP>
   S.r20[j] = R(2, 0);
   S.r21[j] = R(2, 1);
   S.r22[j] = R(2, 2);
-  S.px[j] = P.x.x();
-  S.py[j] = P.x.y();
-  S.pz[j] = P.x.z();
+  put3(S.px, S.py, S.pz, j, P.x);
   S.count[j] = n;
 }
 
@@ -1037,15 +1051,11 @@ void kkt_group(const ASide A[], const BSide B[], const int* idx, int nl, const d
     K.L[j] = L[q];
     K.tstep[j] = tol.step;
     K.tweight[j] = tol.weight;
-    K.x[j] = in[q].x.x();
-    K.y[j] = in[q].x.y();
-    K.z[j] = in[q].x.z();
+    put3(K.x, K.y, K.z, j, in[q].x);
     K.w[j] = w[q];
     K.run[j] = j < nl ? 1.0 : 0.0;
     const Vec3 dc = centre_of(A[q]) - centre_of(B[q]);
-    K.dcx[j] = dc.x();
-    K.dcy[j] = dc.y();
-    K.dcz[j] = dc.z();
+    put3(K.dcx, K.dcy, K.dcz, j, dc);
   }
   if constexpr (kPoseA) pose_lanes<NP>(K.a);
   if constexpr (kPoseB) pose_lanes<NP>(K.b);
@@ -1974,7 +1984,7 @@ SS_LANES_TARGET [[gnu::always_inline]] inline void matvec8(const V8* H, V8 x, V8
 template <int NP>
 SS_LANES_TARGET void wall_min_lanes(WallLanes<NP>& K, std::uint64_t& iters) {
   const SideLanes<NP>& S = K.a;
-  const V8 k = ld(S.k), r = ld(S.r), R = ld(S.R), box = ld(S.ox), boy = ld(S.oy), boz = ld(S.oz);
+  const Blend8 sb = blend8(S);
   const V8 ox = ld(K.ox), oy = ld(K.oy), oz = ld(K.oz), e1x = ld(K.e1x), e1y = ld(K.e1y), e1z = ld(K.e1z);
   const V8 e2x = ld(K.e2x), e2y = ld(K.e2y), e2z = ld(K.e2z), ax = ld(K.ax), ay = ld(K.ay), az = ld(K.az);
   const V8 rad = ld(K.rad), lo0 = ld(K.lo0), hi0 = ld(K.hi0), lo1 = ld(K.lo1), hi1 = ld(K.hi1), L = ld(K.L);
@@ -1992,11 +2002,10 @@ SS_LANES_TARGET void wall_min_lanes(WallLanes<NP>& K, std::uint64_t& iters) {
   V8 X, Y, Z, T, Hh;
   at(P0, P1, X, Y, Z, T, Hh);
   V8 gx, gy, gz, H[6];
-  V8 f = eval8<NP, true>(S.nx, S.ny, S.nz, S.d, k, r, R, box, boy, boz, X, Y, Z, gx, gy, gz, H);
+  V8 f = eval8<NP, true>(S, sb, X, Y, Z, gx, gy, gz, H);
   M8 run = ld(K.run) > 0.0;
   for (int it = 0; it < 60; ++it) {
-    int running = 0;
-    for (int j = 0; j < 8; ++j) running += run[j] != 0;
+    const int running = count8(run);
     if (running == 0) break;
     iters += static_cast<std::uint64_t>(running);
     // WallMap::jac.
@@ -2041,8 +2050,7 @@ SS_LANES_TARGET void wall_min_lanes(WallLanes<NP>& K, std::uint64_t& iters) {
       const V8 c0 = clamp8(P0 + tt * st0, lo0, hi0), c1 = clamp8(P1 + tt * st1, lo1, hi1);
       V8 cx, cy, cz, ct, ch, g_unused_x, g_unused_y, g_unused_z;
       at(c0, c1, cx, cy, cz, ct, ch);
-      const V8 fc = eval8<NP, false>(S.nx, S.ny, S.nz, S.d, k, r, R, box, boy, boz, cx, cy, cz,
-                                     g_unused_x, g_unused_y, g_unused_z, nullptr);
+      const V8 fc = eval8<NP, false>(S, sb, cx, cy, cz, g_unused_x, g_unused_y, g_unused_z, nullptr);
       const V8 dec = g20 * (c0 - P0) + g21 * (c1 - P1);
       const M8 acc = searching & (fc <= f + 1e-4 * dec);
       Q0 = sel(acc, c0, Q0);
@@ -2071,7 +2079,7 @@ SS_LANES_TARGET void wall_min_lanes(WallLanes<NP>& K, std::uint64_t& iters) {
     run = go & ~(move <= 1e-14 * L);
     if (any8(run)) {  // the gradient and Hessian at the new point, for the next iteration
       V8 ex, ey, ez, E[6];
-      (void)eval8<NP, true>(S.nx, S.ny, S.nz, S.d, k, r, R, box, boy, boz, X, Y, Z, ex, ey, ez, E);
+      (void)eval8<NP, true>(S, sb, X, Y, Z, ex, ey, ez, E);
       gx = sel(run, ex, gx);
       gy = sel(run, ey, gy);
       gz = sel(run, ez, gz);
@@ -2093,18 +2101,10 @@ void wall_group(const WorldPotential* const A[], CylinderSolve* c, const int* id
     const int i = idx[j < nl ? j : 0];  // lanes past nl copy the first particle, and do not run
     put_side<NP>(*A[i], j, K.a);
     const WallMap& m = c[i].m;
-    K.ox[j] = m.o.x();
-    K.oy[j] = m.o.y();
-    K.oz[j] = m.o.z();
-    K.e1x[j] = m.e1.x();
-    K.e1y[j] = m.e1.y();
-    K.e1z[j] = m.e1.z();
-    K.e2x[j] = m.e2.x();
-    K.e2y[j] = m.e2.y();
-    K.e2z[j] = m.e2.z();
-    K.ax[j] = m.axis.x();
-    K.ay[j] = m.axis.y();
-    K.az[j] = m.axis.z();
+    put3(K.ox, K.oy, K.oz, j, m.o);
+    put3(K.e1x, K.e1y, K.e1z, j, m.e1);
+    put3(K.e2x, K.e2y, K.e2z, j, m.e2);
+    put3(K.ax, K.ay, K.az, j, m.axis);
     K.rad[j] = m.radius;
     K.lo0[j] = m.lo[0];
     K.hi0[j] = m.hi[0];
@@ -2140,7 +2140,7 @@ struct SupportLanes {
 template <int NP>
 SS_LANES_TARGET void support_lanes(SupportLanes<NP>& K, std::uint64_t& iters) {
   const SideLanes<NP>& S = K.a;
-  const V8 k = ld(S.k), r = ld(S.r), R = ld(S.R), box = ld(S.ox), boy = ld(S.oy), boz = ld(S.oz);
+  const Blend8 sb = blend8(S);
   const V8 nx = ld(K.nx), ny = ld(K.ny), nz = ld(K.nz), cx = ld(K.cx), cy = ld(K.cy), cz = ld(K.cz);
   const V8 eps = ld(K.eps), L = ld(K.L), tstep = ld(K.tstep), tweight = ld(K.tweight);
   // SupportObj::hess: eps (I - n n^T), its lower triangle.
@@ -2149,12 +2149,11 @@ SS_LANES_TARGET void support_lanes(SupportLanes<NP>& K, std::uint64_t& iters) {
   V8 X = ld(K.x), Y = ld(K.y), Z = ld(K.z), MU = ld(K.mu);
   M8 run = ld(K.run) > 0.0, found = V8{} != V8{};
   for (int it = 0; it < 12; ++it) {
-    int running = 0;
-    for (int j = 0; j < 8; ++j) running += run[j] != 0;
+    const int running = count8(run);
     if (running == 0) break;
     iters += static_cast<std::uint64_t>(running);
     V8 gx, gy, gz, H[6];
-    const V8 f = eval8<NP, true>(S.nx, S.ny, S.nz, S.d, k, r, R, box, boy, boz, X, Y, Z, gx, gy, gz, H);
+    const V8 f = eval8<NP, true>(S, sb, X, Y, Z, gx, gy, gz, H);
     // SupportObj::grad.
     const V8 dx = X - cx, dy = Y - cy, dz = Z - cz;
     const V8 dn = (nx * dx + ny * dy) + nz * dz;
@@ -2199,19 +2198,13 @@ void support_group(const WorldPotential* const A[], const SupportObj* o, const i
     const WorldPotential& a = *A[idx[q]];
     put_side<NP>(a, j, K.a);
     const SolveTol tol = solve_tol(a.tol);
-    K.nx[j] = o[q].n.x();
-    K.ny[j] = o[q].n.y();
-    K.nz[j] = o[q].n.z();
-    K.cx[j] = o[q].c.x();
-    K.cy[j] = o[q].c.y();
-    K.cz[j] = o[q].c.z();
+    put3(K.nx, K.ny, K.nz, j, o[q].n);
+    put3(K.cx, K.cy, K.cz, j, o[q].c);
     K.eps[j] = o[q].eps;
     K.L[j] = a.bound;
     K.tstep[j] = tol.step;
     K.tweight[j] = tol.weight;
-    K.x[j] = x[q].x();
-    K.y[j] = x[q].y();
-    K.z[j] = x[q].z();
+    put3(K.x, K.y, K.z, j, x[q]);
     K.mu[j] = mu[q];
     K.run[j] = j < nl ? 1.0 : 0.0;
   }

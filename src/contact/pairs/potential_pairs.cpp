@@ -30,8 +30,7 @@ void add(const pairs::PotentialStats& s) {
   g_wall_fallbacks.fetch_add(s.wall_fallbacks, std::memory_order_relaxed);
 }
 
-const PotentialGeometry& geometry_of(const NarrowInput& in, std::uint32_t elem) {
-  const std::uint32_t body = in.elem_body[elem];
+const PotentialGeometry& body_geometry(const NarrowInput& in, std::uint32_t body) {
   return in.templates[in.body_tmpl[body]].geometry.as<PotentialGeometry>();
 }
 
@@ -44,7 +43,7 @@ struct GeometryOf {
   const PotentialGeometry* operator()(std::uint32_t body) {
     const std::uint16_t t = in.body_tmpl[body];
     if (!g || t != tmpl) {
-      g = &in.templates[t].geometry.as<PotentialGeometry>();
+      g = &body_geometry(in, body);
       tmpl = t;
     }
     return g;
@@ -203,7 +202,7 @@ void batch_wall(const NarrowInput& in, ContactSet& s, std::size_t begin, std::si
     const Vec3 x = in.body_x[body];
     if (a != posed_a) {
       cur = (cur + 1) % (kG + 1);
-      pairs::pose_potential(geometry_of(in, a), x, R, As[cur]);
+      pairs::pose_potential(body_geometry(in, body), x, R, As[cur]);
       posed_a = a;
     }
     const double* st = ks >= kWallState ? &s.kernel_state[i * ks] : nullptr;
