@@ -38,6 +38,12 @@ struct ContactSet {
   /// 0 when no kernel of the scene needs any.
   std::vector<double> kernel_state;
   int kernel_stride = 0;
+  /// The arrays a rebuild's merge reads the old rows from (merge_candidates): the last rebuild's
+  /// rows, kept with their capacity so that the next rebuild reuses both buffers instead of
+  /// allocating fresh ones (a fresh buffer of some megabytes is faulted in page by page, which at
+  /// 20 doubles a row cost more than the merge). Their contents mean nothing between rebuilds.
+  std::vector<double> spare_hist, spare_kernel_state;
+  std::vector<Vec3> spare_couple;
   bool has_couple = false;
   std::vector<Batch> batches;
   /// Per-body gather lists (CSR): entries of body i in [offset[i], offset[i+1]); an entry
@@ -54,19 +60,37 @@ struct ContactSet {
     for (auto t : touching) n += t;
     return n;
   }
-  /// Resizes the per-candidate arrays to n (history zero-filled).
+  /// Resizes the per-candidate arrays to n (history zero-filled). An array that must grow gets a
+  /// quarter more room than asked: while a pile fills, every rebuild has a few more rows than the
+  /// last, and each would otherwise take a fresh buffer (faulted in page by page).
   void resize(std::size_t n) {
     version = next_version();
+    const std::size_t st = static_cast<std::size_t>(stride), ks = static_cast<std::size_t>(kernel_stride);
+    room(a, n);
+    room(b, n);
+    room(geom, n);
+    room(touching, n);
+    room(force, n);
+    room(live, n);
+    room(hist, n * st);
+    room(kernel_state, n * ks);
     a.resize(n);
     b.resize(n);
     geom.resize(n);
     touching.assign(n, 0);
     force.assign(n, Vec3::Zero());
-    if (has_couple) couple.assign(n, Vec3::Zero());
-    hist.assign(n * static_cast<std::size_t>(stride), 0.0);
+    if (has_couple) {
+      room(couple, n);
+      couple.assign(n, Vec3::Zero());
+    }
+    hist.assign(n * st, 0.0);
     live.assign(n, 1);  // history may be carried in: checked once on the next step
-    kernel_state.assign(n * static_cast<std::size_t>(kernel_stride), 0.0);
+    kernel_state.assign(n * ks, 0.0);
     frozen.clear();
+  }
+  template <class V>
+  static void room(V& v, std::size_t n) {
+    if (n > v.capacity()) v.reserve(n + n / 4);
   }
   static std::uint64_t next_version() {
     static std::atomic<std::uint64_t> counter{0};

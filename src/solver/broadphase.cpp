@@ -145,9 +145,13 @@ void merge_candidates(ContactSet& s, std::vector<std::uint32_t>&& na,
     og = std::move(s.geom);
   }
   std::vector<std::uint32_t> oa = std::move(s.a), ob = std::move(s.b);
-  std::vector<double> oh = std::move(s.hist);
-  std::vector<double> ok = std::move(s.kernel_state);
-  std::vector<Vec3> oc = std::move(s.couple);
+  // The old rows into the spares, the spares' buffers (capacity kept) into the set.
+  std::vector<double>& oh = s.spare_hist;
+  std::vector<double>& ok = s.spare_kernel_state;
+  std::vector<Vec3>& oc = s.spare_couple;
+  oh.swap(s.hist);
+  ok.swap(s.kernel_state);
+  oc.swap(s.couple);
   const std::size_t n = na.size();
   s.a = std::move(na);
   s.b = std::move(nb);
