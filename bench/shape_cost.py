@@ -13,8 +13,9 @@ same rotation after the --shapes, e.g. the level set at d/20 with 500 nodes:
 The first of the --shapes is the reference of the ratios.
 
 --against OTHER_BENCH: another build's ss_bench_run (e.g. the commit before a change) runs every
-shape too, in the same rotation (this build, the other, next shape, ...), on the same stored
-piles; printed are both builds' ratios to the reference shape and, per shape, this build's time
+shape too, in the same rotation (this build, the other, next shape, ...), each build on a pile it
+settled and stored itself (..._other.ckpt; the same pile where the two builds give the same
+bits); printed are both builds' ratios to the reference shape and, per shape, this build's time
 over the other's (a change that makes no difference gives 1 to within the noise).
 
 --cpu: compare the CPU time the process used per step (ss_bench_run prints it in brackets)
@@ -53,7 +54,10 @@ def main():
         for s in shapes:
             for b, exe in builds:
                 shape, sets = runs[s]
-                state = f"{a.dir}/shape_cost_{s}_{a.particles}.ckpt"
+                # Each build settles and keeps its own pile: a checkpoint holds the kernels' state,
+                # whose layout may differ between builds (a build refuses another's).
+                tag = "_other" if b else ""
+                state = f"{a.dir}/shape_cost_{s}_{a.particles}{tag}.ckpt"
                 cmd = [exe, "--device", "II", "--particles", str(a.particles), "--shape", shape,
                        "--threads", "1", "--steps", str(a.steps), "--state", state]
                 for kv in sets:

@@ -7,7 +7,9 @@
 // many of them overlapping, moved a little between the steps so that the warm starts carry over;
 // and a sparse cloud of many spheres with a contact or two each, so that one group of 8 holds
 // pairs of up to 8 spheres (the kernel's ring of posed spheres). The kernels' counters are
-// compared with potential_pair's too.
+// compared with potential_pair's too. Pairs proven apart keep their certificate, and the kernel
+// keeps them apart without a solve while it holds (pair_apart_kept): those rows, too, must get
+// what potential_pair gives them, with the same counts.
 #include "contact/pair_table.h"
 #include "contact/pairs/potential_contact.h"
 #include "shapes/potential/potential_shape.h"
@@ -71,7 +73,7 @@ Cloud make_cloud(std::uint64_t seed, int potentials, int spheres, double side) {
 /// pairs (a < b), or sphere-potential ones (a the sphere).
 ContactSet make_rows(const Cloud& c, bool sphere_a) {
   ContactSet s;
-  s.kernel_stride = 4;
+  s.kernel_stride = pair_table().pp_state[sphere_a ? kElemSphere : kElemPotential][kElemPotential];
   std::vector<std::pair<std::uint32_t, std::uint32_t>> rows;
   const auto& as = sphere_a ? c.spheres : c.potentials;
   for (std::uint32_t a : as)
@@ -101,7 +103,7 @@ RowResult one_pair(const World& w, const ContactSet& s, std::size_t i, bool sphe
   const Vec3& pa = w.elems.pos[a];
   const Vec3& pb = w.elems.pos[b];
   const double rs = w.elems.radius[a] + w.elems.radius[b];
-  const double* st = &s.kernel_state[i * 4];
+  const double* st = &s.kernel_state[i * static_cast<std::size_t>(s.kernel_stride)];
   r.state[0] = st[0];
   r.state[1] = st[1];
   r.state[2] = st[2];
@@ -130,7 +132,7 @@ RowResult one_pair(const World& w, const ContactSet& s, std::size_t i, bool sphe
 
 void expect_row(const ContactSet& s, std::size_t i, const RowResult& r, const std::string& what) {
   ASSERT_EQ(static_cast<bool>(s.touching[i]), r.touching) << what << " row " << i;
-  const double* st = &s.kernel_state[i * 4];
+  const double* st = &s.kernel_state[i * static_cast<std::size_t>(s.kernel_stride)];
   if (r.solved) {
     for (int k = 0; k < 4; ++k) ASSERT_TRUE(same_bits(st[k], r.state[k])) << what << " row " << i << " state " << k;
   } else {
@@ -153,18 +155,24 @@ void expect_counters(const pairs::PotentialStats& want, const std::string& what)
   EXPECT_EQ(got.iterations, want.iterations) << what;
 }
 
-/// 40 steps of the cloud; returns the touching and the solved row-steps.
-std::pair<int, int> run_steps(Cloud c, bool sphere_a, std::uint64_t seed) {
+struct Steps {
+  int touching = 0, solved = 0;
+  std::uint64_t kept = 0;  ///< rows the kernel kept apart by their certificate (flags as left)
+};
+
+/// 40 steps of the cloud, the bodies moved by up to `move` of the bounding radius and turned by up
+/// to `move` radians between them; returns the touching and the solved row-steps.
+Steps run_steps(Cloud c, bool sphere_a, std::uint64_t seed, double move = 0.01) {
   World& w = c.w;
   const BatchKernel kernel = pair_table().pp[sphere_a ? kElemSphere : kElemPotential][kElemPotential];
   EXPECT_NE(kernel, nullptr);
-  if (!kernel) return {0, 0};
+  if (!kernel) return {};
   // The same rows three ways: the touching flags as the kernel left them (as in a run), all
   // flags cleared before each step (one queue), and random flags with the range cut in two.
   ContactSet run = make_rows(c, sphere_a), one_queue = run, cut = run;
   std::mt19937_64 g(seed + 1);
   std::uniform_real_distribution<double> U(-1, 1);
-  int touching = 0, solved = 0;
+  Steps out;
   for (int step = 0; step < 40; ++step) {
     // The one-pair results from the warm starts the rows keep (the same in all three sets).
     std::vector<RowResult> ref(run.size());
@@ -178,6 +186,7 @@ std::pair<int, int> run_steps(Cloud c, bool sphere_a, std::uint64_t seed) {
     reset_potential_counters();
     kernel(in, run, 0, run.size());
     expect_counters(want, at + ", flags as left");
+    out.kept += potential_counters().kept_apart;
     std::fill(one_queue.touching.begin(), one_queue.touching.end(), 0);
     reset_potential_counters();
     kernel(in, one_queue, 0, one_queue.size());
@@ -192,35 +201,87 @@ std::pair<int, int> run_steps(Cloud c, bool sphere_a, std::uint64_t seed) {
       expect_row(run, i, ref[i], at + ", flags as left");
       expect_row(one_queue, i, ref[i], at + ", one queue");
       expect_row(cut, i, ref[i], at + ", random flags, cut at " + std::to_string(k));
-      if (testing::Test::HasFatalFailure() || testing::Test::HasNonfatalFailure()) return {0, 0};
-      touching += ref[i].touching;
-      solved += ref[i].solved;
+      if (testing::Test::HasFatalFailure() || testing::Test::HasNonfatalFailure()) return {};
+      out.touching += ref[i].touching;
+      out.solved += ref[i].solved;
     }
     // Every body moves and turns a little: the warm starts carry over.
     for (std::uint32_t b = 0; b < w.bodies.size(); ++b) {
-      w.bodies.x[b] += Vec3(U(g), U(g), U(g)) * (0.01 * c.L);
-      const Quat turn(Eigen::AngleAxisd(0.01 * U(g), Vec3(U(g), U(g), U(g)).normalized()));
+      w.bodies.x[b] += Vec3(U(g), U(g), U(g)) * (move * c.L);
+      const Quat turn(Eigen::AngleAxisd(move * U(g), Vec3(U(g), U(g), U(g)).normalized()));
       w.bodies.q[b] = (turn * w.bodies.q[b]).normalized();
       w.bodies.R[b] = w.bodies.q[b].toRotationMatrix();
       w.update_elements(b);
     }
   }
-  std::cout << run.size() << " rows, " << solved << " solves, " << touching << " touching over 40 steps\n";
-  return {touching, solved};
+  std::cout << run.size() << " rows, " << out.solved << " solves, " << out.touching
+            << " touching, " << out.kept << " kept apart by their certificate over 40 steps\n";
+  return out;
 }
 
 TEST(PotentialBatch, PotentialRowsGetTheOnePairBitsWhateverTheirQueue) {
   if (kFused) GTEST_SKIP() << "a build with fused multiply-add (SS_NATIVE): Eigen's products may fuse";
-  const auto [touching, solved] = run_steps(make_cloud(3, 36, 12, 4.0), false, 3);
-  EXPECT_GT(touching, 2000);
-  EXPECT_GT(solved - touching, 400);  // pairs solved and found apart, in both queues
+  const Steps s = run_steps(make_cloud(3, 36, 12, 4.0), false, 3);
+  EXPECT_GT(s.touching, 2000);
+  EXPECT_GT(s.solved - s.touching, 400);  // pairs solved and found apart, in both queues
+  // Some pairs apart kept so by their certificate, others solved again (it no longer held).
+  EXPECT_GT(s.kept, 50u);
+  EXPECT_LT(s.kept + 100, static_cast<std::uint64_t>(s.solved - s.touching));
+}
+
+// Bodies that move a hundred times less between the steps, as in a settled pile: most pairs
+// apart stay so by their certificate, and still get the one-pair bits.
+TEST(PotentialBatch, PairsApartKeptByTheirCertificateGetTheOnePairBits) {
+  if (kFused) GTEST_SKIP() << "a build with fused multiply-add (SS_NATIVE): Eigen's products may fuse";
+  const Steps s = run_steps(make_cloud(11, 36, 12, 4.0), false, 11, 1e-4);
+  EXPECT_GT(s.solved - s.touching, 400);
+  EXPECT_GT(s.kept, static_cast<std::uint64_t>(s.solved - s.touching) / 2);
 }
 
 TEST(PotentialBatch, SphereRowsGetTheOnePairBitsWhateverTheirQueue) {
   if (kFused) GTEST_SKIP() << "a build with fused multiply-add (SS_NATIVE): Eigen's products may fuse";
-  const auto [touching, solved] = run_steps(make_cloud(5, 36, 12, 4.0), true, 5);
-  EXPECT_GT(touching, 1000);
-  EXPECT_GT(solved - touching, 300);
+  const Steps s = run_steps(make_cloud(5, 36, 12, 4.0), true, 5);
+  EXPECT_GT(s.touching, 1000);
+  EXPECT_GT(s.solved - s.touching, 300);
+  EXPECT_EQ(s.kept, 0u);  // a sphere A keeps no certificate
+}
+
+// A certificate names the geometries it was proven for: with the shapes changed under the rows
+// (a checkpoint resumed with another potential), none is used, and every row gets what
+// potential_pair gives it with the new shapes.
+TEST(PotentialBatch, CertificatesOfAnotherShapeAreNotUsed) {
+  if (kFused) GTEST_SKIP() << "a build with fused multiply-add (SS_NATIVE): Eigen's products may fuse";
+  Cloud c = make_cloud(13, 36, 12, 4.0);
+  World& w = c.w;
+  const BatchKernel kernel = pair_table().pp[kElemPotential][kElemPotential];
+  ASSERT_NE(kernel, nullptr);
+  ContactSet run = make_rows(c, false);
+  std::uint64_t kept = 0;
+  for (int step = 0; step < 3; ++step) {
+    reset_potential_counters();
+    kernel(narrow_input(w), run, 0, run.size());
+    kept += potential_counters().kept_apart;
+  }
+  ASSERT_GT(kept, 100u);  // the bodies did not move: every pair apart is kept at steps 2 and 3
+  // Both potential templates rounded 2 % more.
+  for (auto& t : w.templates) {
+    if (!t.geometry.holds<PotentialGeometry>()) continue;
+    PotentialGeometry g = t.geometry.as<PotentialGeometry>();
+    g.r *= 1.02;
+    g.fingerprint = potential_fingerprint(g);
+    t.geometry = TemplateGeometry(std::make_shared<const PotentialGeometry>(g));
+  }
+  std::vector<RowResult> ref(run.size());
+  pairs::PotentialStats want;
+  for (std::size_t i = 0; i < run.size(); ++i) {
+    ref[i] = one_pair(w, run, i, false);
+    want += ref[i].stats;
+  }
+  reset_potential_counters();
+  kernel(narrow_input(w), run, 0, run.size());
+  EXPECT_EQ(potential_counters().kept_apart, 0u);
+  expect_counters(want, "new shapes");
+  for (std::size_t i = 0; i < run.size(); ++i) expect_row(run, i, ref[i], "new shapes");
 }
 
 // Many spheres, each near one or two potentials: a group of 8 holds the pairs of up to 8 spheres.
@@ -239,9 +300,9 @@ TEST(PotentialBatch, SparseSpheresFillTheRingOfPosedSpheres) {
   }
   std::cout << one_or_two << " of " << c.spheres.size() << " spheres with one or two candidates\n";
   EXPECT_GT(one_or_two, 40);
-  const auto [touching, solved] = run_steps(std::move(c), true, 9);
-  EXPECT_GT(touching, 500);
-  EXPECT_GT(solved - touching, 300);
+  const Steps s = run_steps(std::move(c), true, 9);
+  EXPECT_GT(s.touching, 500);
+  EXPECT_GT(s.solved - s.touching, 300);
 }
 
 }  // namespace

@@ -276,7 +276,7 @@ SolveTol solve_tol(double ta, double tb = 0) {
 /// Returns kFailed (the caller runs the nested solve) when w leaves (0, 1), H_w is not positive
 /// definite (k = 0 with fewer than three active planes), or 12 iterations do not converge.
 Solve kkt_newton(const WorldPotential& A, const WorldPotential& B, double L, Inner& in, double& w,
-                 std::uint64_t& iters) {
+                 std::uint64_t& iters, bool* certified = nullptr) {
   const SolveTol tol = solve_tol(A.tol, B.tol);
   Mat3 HA, HB;
   for (int it = 0; it < 12; ++it) {
@@ -289,7 +289,10 @@ Solve kkt_newton(const WorldPotential& A, const WorldPotential& B, double L, Inn
     const double m = 2.0 * ((1.0 - w) * A.k + w * B.k);
     if (m > 0) {
       const double lower = (1 - w) * in.fA + w * in.fB - F1.squaredNorm() / (2.0 * m);
-      if (lower > 1e-12 * L * L) return Solve::kApart;
+      if (lower > 1e-12 * L * L) {
+        if (certified) *certified = true;
+        return Solve::kApart;
+      }
     }
     const Vec3 u = in.gB - in.gA;
     const Chol3 llt(in.H);  // Eigen's LLT, inline (core/chol3.h)
@@ -485,6 +488,7 @@ bool pair_prologue(const ASide& A, const BSide& B, Features&& features, PairWarm
                    PotentialStats& st, bool& done, double& L, Vec3& cold_x, Inner& in, double& w) {
   const Vec3 dc = centre_of(A) - centre_of(B);
   const double ba = bound_of(A), bb = bound_of(B), rs = ba + bb;
+  warm.certified = false;
   if (dc.squaredNorm() >= rs * rs) {  // bounding spheres apart
     warm.w = 0;
     done = false;
@@ -504,10 +508,23 @@ bool pair_prologue(const ASide& A, const BSide& B, Features&& features, PairWarm
   return false;
 }
 
+/// The certificate of a pair the KKT Newton proved apart (`in`: its values and gradients at the
+/// point it proved it at), or none.
+inline void keep_certificate(PairWarm& warm, bool certified, const Inner& in) {
+  warm.certified = certified;
+  if (!certified) return;
+  warm.fA = in.fA;
+  warm.fB = in.fB;
+  warm.gA = in.gA;
+  warm.gB = in.gB;
+}
+
 /// potential_pair after the KKT Newton gave `s` (with `in` and `w`): the nested solves where it
 /// failed, the warm start kept, and the contact's normal, overlap and point.
 bool pair_finish(const WorldPotential& A, const WorldPotential& B, ContactGeom& g, PairWarm& warm,
-                 PotentialStats& st, double L, const Vec3& cold_x, Solve s, Inner& in, double w) {
+                 PotentialStats& st, double L, const Vec3& cold_x, Solve s, Inner& in, double w,
+                 bool certified = false) {
+  keep_certificate(warm, certified && s == Solve::kApart, in);
   if (s != Solve::kFailed) {
     ++st.fast;
   } else if (warm.w > 0) {
@@ -560,8 +577,9 @@ bool potential_pair(const WorldPotential& A, const WorldPotential& B, ContactGeo
   if (pair_prologue(&A, &B, [&] { return feature_pair_contact(A, B, g); }, warm, st, done, L, cold_x,
                     in, w))
     return done;
-  const Solve s = kkt_newton(A, B, L, in, w, st.iterations);
-  return pair_finish(A, B, g, warm, st, L, cold_x, s, in, w);
+  bool certified = false;
+  const Solve s = kkt_newton(A, B, L, in, w, st.iterations, &certified);
+  return pair_finish(A, B, g, warm, st, L, cold_x, s, in, w, certified);
 }
 
 #if SS_LANES
@@ -1027,7 +1045,7 @@ SS_LANES_TARGET void pose_lanes(SideLanes<NP>& S) {
 
 template <int NP, class ASide, class BSide>
 void kkt_group(const ASide A[], const BSide B[], const int* idx, int nl, const double* L,
-               Inner* in, double* w, Solve* s, bool* fin, ContactGeom* const g[],
+               Inner* in, double* w, Solve* s, bool* fin, bool* certified, ContactGeom* const g[],
                std::uint64_t& iters) {
   constexpr bool kPoseA = std::is_same_v<ASide, PotentialPose>;
   constexpr bool kPoseB = std::is_same_v<BSide, PotentialPose>;
@@ -1071,6 +1089,7 @@ void kkt_group(const ASide A[], const BSide B[], const int* idx, int nl, const d
     r.gB = Vec3(K.gbx[j], K.gby[j], K.gbz[j]);
     w[q] = K.w[j];
     const double c = K.code[j];
+    certified[q] = c == 1.0;
     s[q] = c == 1.0   ? Solve::kApart
            : c == 2.0 ? Solve::kFailed
                       : (std::max(r.fA, r.fB) < 0 ? Solve::kOverlap : Solve::kApart);
@@ -1108,7 +1127,7 @@ int pairs_in_lanes(const ASide A[], WorldPotential* As, const BSide B[], WorldPo
   Inner in[kPairLanes];
   double w[kPairLanes];
   Solve s[kPairLanes];
-  bool fin[kPairLanes] = {};
+  bool fin[kPairLanes] = {}, certified[kPairLanes] = {};
   int idx[kPairLanes];
   int nl = 0, np = 0;
   for (int j = 0; j < m; ++j) {
@@ -1125,19 +1144,19 @@ int pairs_in_lanes(const ASide A[], WorldPotential* As, const BSide B[], WorldPo
     const int j = idx[0];
     const WorldPotential& a = whole(A[j], As, j);
     const WorldPotential& b = whole(B[j], Bs, j);
-    const Solve sj = kkt_newton(a, b, L[j], in[j], w[j], st.iterations);
-    touching[j] = pair_finish(a, b, *g[j], warm[j], st, L[j], cold[j], sj, in[j], w[j]);
+    const Solve sj = kkt_newton(a, b, L[j], in[j], w[j], st.iterations, &certified[j]);
+    touching[j] = pair_finish(a, b, *g[j], warm[j], st, L[j], cold[j], sj, in[j], w[j], certified[j]);
     return 0;
   }
   if (nl > 1) {
     if (np <= 4)
-      kkt_group<4>(A, B, idx, nl, L, in, w, s, fin, g, st.iterations);
+      kkt_group<4>(A, B, idx, nl, L, in, w, s, fin, certified, g, st.iterations);
     else if (np <= 8)
-      kkt_group<8>(A, B, idx, nl, L, in, w, s, fin, g, st.iterations);
+      kkt_group<8>(A, B, idx, nl, L, in, w, s, fin, certified, g, st.iterations);
     else if (np <= 16)
-      kkt_group<16>(A, B, idx, nl, L, in, w, s, fin, g, st.iterations);
+      kkt_group<16>(A, B, idx, nl, L, in, w, s, fin, certified, g, st.iterations);
     else
-      kkt_group<kMaxPotentialPlanes>(A, B, idx, nl, L, in, w, s, fin, g, st.iterations);
+      kkt_group<kMaxPotentialPlanes>(A, B, idx, nl, L, in, w, s, fin, certified, g, st.iterations);
   }
   for (int q = 0; q < nl; ++q) {
     const int j = idx[q];
@@ -1148,10 +1167,11 @@ int pairs_in_lanes(const ASide A[], WorldPotential* As, const BSide B[], WorldPo
       ++st.fast;
       warm[j].x = in[j].x;
       warm[j].w = std::max(w[j], 1e-12);
+      keep_certificate(warm[j], certified[j], in[j]);
       touching[j] = fin[j] && g[j]->overlap > 0;
     } else {
       touching[j] = pair_finish(whole(A[j], As, j), whole(B[j], Bs, j), *g[j], warm[j], st, L[j],
-                                cold[j], s[j], in[j], w[j]);
+                                cold[j], s[j], in[j], w[j], certified[j]);
     }
   }
   return nl;

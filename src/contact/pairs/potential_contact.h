@@ -75,6 +75,9 @@ struct PotentialStats {
   std::uint64_t iterations = 0;    ///< inner Newton iterations
   std::uint64_t fast = 0;          ///< solves settled by the warm-started KKT Newton alone
   std::uint64_t wall_fallbacks = 0;  ///< totals only: the wall kernels' fallbacks
+  /// Of the solves, the pairs whose kept certificate proved them apart again without posing
+  /// either body (the batch kernel; pair_apart_kept).
+  std::uint64_t kept_apart = 0;
   PotentialStats& operator+=(const PotentialStats& o) {
     solves += o.solves;
     fallbacks += o.fallbacks;
@@ -82,6 +85,7 @@ struct PotentialStats {
     iterations += o.iterations;
     fast += o.fast;
     wall_fallbacks += o.wall_fallbacks;
+    kept_apart += o.kept_apart;
     return *this;
   }
 };
@@ -90,7 +94,62 @@ struct PotentialStats {
 struct PairWarm {
   Vec3 x = Vec3::Zero();
   double w = 0;
+  /// Out: true when the warm-started Newton proved the pair apart by its certificate at x (see
+  /// kkt_newton), with both sides' values and gradients there (world): what a batch kernel needs
+  /// to know, at later steps, that the same test would prove the pair apart again (pair_apart_kept).
+  bool certified = false;
+  double fA = 0, fB = 0;
+  Vec3 gA = Vec3::Zero(), gB = Vec3::Zero();
 };
+
+/// What a certificate of separation of a pair (A, B) at the point x with weight w says, kept in
+/// the bodies' frames: the point in each (yA, yB), each side's value and gradient (body frame).
+/// Later, with the bodies moved so that x (kept in B's frame) lies at yA' in A's frame and yB' in
+/// B's, convexity and the gradients' Lipschitz bound H (PotentialGeometry::hessian_bound) give
+///   f_A(x) >= fA - |gA| |yA' - yA|,   |grad f_A(x) - R_A gA| <= H_A |yA' - yA|   (and for B),
+/// hence a lower bound of the certificate (1 - w) f_A + w f_B - |(1 - w) g_A + w g_B|^2 / (2 m).
+struct PairApartCert {
+  Vec3 yA, gA, yB, gB;
+  double fA = 0, fB = 0;
+};
+/// |v|_1, an upper bound of |v| with no square root.
+inline double norm1(const Vec3& v) { return (std::abs(v.x()) + std::abs(v.y())) + std::abs(v.z()); }
+
+/// That lower bound at the bodies' poses now (xA, RA; B's frame given by yB, the point x in it),
+/// with the point x (world) and weight w, less the certificate's threshold 1e-12 L^2 and a margin
+/// far above the round-off of evaluating the certificate in world coordinates, times 2 m (m is
+/// kkt_newton's 2 ((1 - w) k_A + w k_B) > 0; HA and HB the sides' Hessian bounds): when positive,
+/// kkt_newton's first test at (x, w) proves the pair apart again. (It is never above 2 m times the
+/// certificate less its threshold; below a blend of m = 1e-6 it does not apply.) The norms of displacements and gradients are bounded above
+/// by their 1-norms (no square root; that only makes the bound a little more cautious), and
+/// |G + e|^2 <= |G|^2 + (2 |G|_1 + E) E for |e| <= E. NaN, or -1, where it does not apply.
+inline double pair_apart_bound(const PairApartCert& c, const Vec3& x, const Vec3& yB, double w,
+                               double L, double m, double HA, double HB, const Vec3& xA,
+                               const Mat3& RA, const Mat3& RB) {
+  if (!(m >= 1e-6) || !(HA > 0) || !(HB > 0) || !(w > 0 && w < 1)) return -1.0;
+  const Vec3 yA = RA.transpose() * (x - xA);
+  const double dA = norm1(yA - c.yA), dB = norm1(yB - c.yB);
+  const double w1 = 1.0 - w;
+  const Vec3 G = w1 * (RA * c.gA) + w * (RB * c.gB);
+  // |(1 - w) g_A + w g_B| at x is below |G| + E: the change of the gradients over the point's
+  // displacement, and their round-off in world coordinates (some units of it times |x|).
+  const double E = w1 * HA * dA + w * HB * dB + 1e-13 * (HA + HB) * (norm1(x) + L);
+  const double Q = G.squaredNorm() + (2.0 * norm1(G) + E) * E;  // bounds that squared
+  const double h = w1 * (c.fA - norm1(c.gA) * dA) + w * (c.fB - norm1(c.gB) * dB);
+  // The margin: the evaluation kkt_newton would make, in world coordinates, errs by some units of
+  // round-off of its terms and of |x|^2 (f is a sum of squares of n . x - d); 1e-9 of them is
+  // far above that.
+  const double L2 = L * L;
+  const double keep = h - 1e-12 * L2 - 1e-9 * (L2 + std::abs(w1 * c.fA) + std::abs(w * c.fB)) -
+                      1e-12 * x.squaredNorm();
+  return 2.0 * m * keep - Q * (1.0 + 1e-9);
+}
+/// pair_apart_bound > 0 (false for a NaN anywhere).
+inline bool pair_apart_kept(const PairApartCert& c, const Vec3& x, const Vec3& yB, double w, double L,
+                            double m, double HA, double HB, const Vec3& xA, const Mat3& RA,
+                            const Mat3& RB) {
+  return pair_apart_bound(c, x, yB, w, L, m, HA, HB, xA, RA, RB) > 0;
+}
 
 /// A-B contact: true and g filled when they overlap. `warm` is read and updated.
 bool potential_pair(const WorldPotential& A, const WorldPotential& B, ContactGeom& g,

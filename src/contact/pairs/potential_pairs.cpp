@@ -1,17 +1,48 @@
 // Batch kernels of the potential element: potential-potential, sphere-potential (canonical order:
 // a = the sphere element, b = the potential element) and potential against each wall kind. Each
-// candidate keeps a warm start in ContactSet::kernel_state: pairs (4 doubles) store x* in the
-// body frame of b's body and the dual weight w (0: none); walls (8 doubles) store q* in the
+// candidate keeps a warm start in ContactSet::kernel_state: pairs (kPairState doubles) store x*
+// in the body frame of b's body and the dual weight w (0: none), then the certificate of a pair
+// last proven apart (pairs::PairApartCert, with a flag); walls (8 doubles) store q* in the
 // particle's body frame with a validity flag, and the particle's deepest point (body frame) with
 // its multiplier.
 #include "contact/pair_table.h"
 #include "contact/pairs/potential_contact.h"
 
+#include <algorithm>
 #include <atomic>
 
 namespace ss {
 
 namespace {
+
+/// Kernel state of a pair candidate: x* in b's body frame (3) and w; then the kept certificate of
+/// a pair proven apart: the fingerprints of the two geometries it was proven for (0: none kept),
+/// the point in a's and b's body frames and the gradients there (body frames), and the values
+/// (pairs::PairApartCert). The fingerprints come first, next to the warm start: a row that keeps
+/// none is read and written there only.
+constexpr int kPairState = 20;
+constexpr int kCertFingerprints = 4;
+constexpr int kCertFrom = 6;
+
+/// The certificate of row state st.
+inline pairs::PairApartCert cert_of(const double* st) {
+  const double* c0 = st + kCertFrom;
+  pairs::PairApartCert c;
+  c.yA = Vec3(c0[0], c0[1], c0[2]);
+  c.gA = Vec3(c0[3], c0[4], c0[5]);
+  c.yB = Vec3(c0[6], c0[7], c0[8]);
+  c.gB = Vec3(c0[9], c0[10], c0[11]);
+  c.fA = c0[12];
+  c.fB = c0[13];
+  return c;
+}
+
+/// The warm start's point in the world (b at xb, Rb), and back: the one expression of each, so
+/// that a pair kept apart without a solve stores what its solve would have.
+inline Vec3 warm_to_world(const Vec3& xb, const Mat3& Rb, const double* st) {
+  return xb + Rb * Vec3(st[0], st[1], st[2]);
+}
+inline Vec3 warm_to_body(const Vec3& xb, const Mat3& Rb, const Vec3& x) { return Rb.transpose() * (x - xb); }
 
 /// Kernel state of a wall candidate: q* (3, body frame), its flag, the deepest point (3, body
 /// frame) and its multiplier mu (0: none).
@@ -19,7 +50,7 @@ constexpr int kWallState = 8;
 
 /// Process-wide totals; each call (a range of candidates) adds its own sum once.
 std::atomic<std::uint64_t> g_solves{0}, g_fallbacks{0}, g_nonconverged{0}, g_iterations{0},
-    g_fast{0}, g_wall_fallbacks{0};
+    g_fast{0}, g_wall_fallbacks{0}, g_kept_apart{0};
 
 void add(const pairs::PotentialStats& s) {
   g_solves.fetch_add(s.solves, std::memory_order_relaxed);
@@ -28,6 +59,7 @@ void add(const pairs::PotentialStats& s) {
   g_iterations.fetch_add(s.iterations, std::memory_order_relaxed);
   g_fast.fetch_add(s.fast, std::memory_order_relaxed);
   g_wall_fallbacks.fetch_add(s.wall_fallbacks, std::memory_order_relaxed);
+  g_kept_apart.fetch_add(s.kept_apart, std::memory_order_relaxed);
 }
 
 const PotentialGeometry& body_geometry(const NarrowInput& in, std::uint32_t body) {
@@ -90,12 +122,29 @@ void batch_pair(const NarrowInput& in, ContactSet& s, std::size_t begin, std::si
       s.touching[i] = q.touch[j];
       if (ks >= 4) {
         const std::uint32_t body_b = in.elem_body[s.b[i]];
-        const Vec3 loc = in.body_R[body_b].transpose() * (q.warm[j].x - in.body_x[body_b]);
+        const Mat3& Rb = in.body_R[body_b];
+        const Vec3 loc = warm_to_body(in.body_x[body_b], Rb, q.warm[j].x);
         double* st = &s.kernel_state[i * ks];
         st[0] = loc.x();
         st[1] = loc.y();
         st[2] = loc.z();
         st[3] = q.warm[j].w;
+        if (ks >= kPairState) {
+          // A pair proven apart by its certificate keeps it, in the bodies' frames (a sphere A
+          // keeps none: its side has no Hessian bound here).
+          const pairs::PairWarm& wm = q.warm[j];
+          st[kCertFingerprints] = 0;
+          if (!kSphereA && wm.certified) {
+            const Mat3& Ra = *q.Ap[j].R;
+            const Vec3 ya = Ra.transpose() * (wm.x - q.Ap[j].x), ga = Ra.transpose() * wm.gA;
+            const Vec3 gb = Rb.transpose() * wm.gB;
+            const double v[14] = {ya.x(), ya.y(), ya.z(), ga.x(),  ga.y(),  ga.z(),  loc.x(),
+                                  loc.y(), loc.z(), gb.x(), gb.y(), gb.z(), wm.fA, wm.fB};
+            std::copy(v, v + 14, st + kCertFrom);
+            st[kCertFingerprints] = q.Ap[j].g->fingerprint;
+            st[kCertFingerprints + 1] = q.Bp[j].g->fingerprint;
+          }
+        }
       }
     }
     q.m = 0;
@@ -108,7 +157,43 @@ void batch_pair(const NarrowInput& in, ContactSet& s, std::size_t begin, std::si
     if ((in.elem_pos[a] - in.elem_pos[b]).squaredNorm() >= rs * rs) {
       s.touching[i] = 0;
       if (ks >= 4) s.kernel_state[i * ks + 3] = 0;
+      if (ks >= kPairState) s.kernel_state[i * ks + kCertFingerprints] = 0;
       continue;
+    }
+    if constexpr (!kSphereA) {
+      // A pair proven apart whose certificate still holds at the bodies' poses now, by the
+      // bound pair_apart_kept proves: its solve would prove it apart at its first test and change
+      // nothing but its warm start's round trip through the world and the counters, so that is
+      // what is done, without posing either body. The same bits as the solve.
+      double* st = ks >= kPairState ? &s.kernel_state[i * ks] : nullptr;
+      if (st && st[kCertFingerprints] != 0 && st[3] > 0) {
+        const std::uint32_t body_a = in.elem_body[a];
+        const PotentialGeometry& ga = *geom_a(body_a);
+        const PotentialGeometry& gb = *geom_b(body_b);
+        const bool same_shapes =
+            st[kCertFingerprints] == ga.fingerprint && st[kCertFingerprints + 1] == gb.fingerprint;
+        const double w = st[3];
+        const double m = 2.0 * ((1.0 - w) * ga.k + w * gb.k);  // kkt_newton's, to the bit
+        const double L = std::max(ga.bound_radius, gb.bound_radius);
+        const Vec3& xb = in.body_x[body_b];
+        const Mat3& Rb = in.body_R[body_b];
+        const Vec3 x = warm_to_world(xb, Rb, st);
+        const Vec3 loc = warm_to_body(xb, Rb, x);
+        if (same_shapes && pairs::pair_apart_kept(cert_of(st), x, loc, w, L, m, ga.hessian_bound,
+                                                  gb.hessian_bound, in.body_x[body_a],
+                                                  in.body_R[body_a], Rb)) {
+          st[0] = loc.x();
+          st[1] = loc.y();
+          st[2] = loc.z();
+          st[3] = std::max(w, 1e-12);
+          s.touching[i] = 0;
+          ++total.solves;
+          ++total.fast;
+          ++total.iterations;
+          ++total.kept_apart;
+          continue;
+        }
+      }
     }
     Queue& q = queues[s.touching[i] ? 1 : 0];
     const int m = q.m;
@@ -131,7 +216,7 @@ void batch_pair(const NarrowInput& in, ContactSet& s, std::size_t begin, std::si
     q.warm[m] = pairs::PairWarm{};
     const double* st = ks >= 4 ? &s.kernel_state[i * ks] : nullptr;
     if (st && st[3] > 0) {
-      q.warm[m].x = in.body_x[body_b] + in.body_R[body_b] * Vec3(st[0], st[1], st[2]);
+      q.warm[m].x = warm_to_world(in.body_x[body_b], in.body_R[body_b], st);
       q.warm[m].w = st[3];
     }
     q.gp[m] = &s.geom[i];
@@ -235,6 +320,7 @@ pairs::PotentialStats potential_counters() {
   s.iterations = g_iterations.load();
   s.fast = g_fast.load();
   s.wall_fallbacks = g_wall_fallbacks.load();
+  s.kept_apart = g_kept_apart.load();
   return s;
 }
 
@@ -245,16 +331,17 @@ void reset_potential_counters() {
   g_iterations = 0;
   g_fast = 0;
   g_wall_fallbacks = 0;
+  g_kept_apart = 0;
 }
 
 void register_potential_pairs(PairTable& t) {
   t.add_element_kind(kElemPotential, "potential");
   t.pp[kElemPotential][kElemPotential] = &batch_pair<false>;
   t.pp_name[kElemPotential][kElemPotential] = "potential-potential";
-  t.pp_state[kElemPotential][kElemPotential] = 4;
+  t.pp_state[kElemPotential][kElemPotential] = kPairState;
   t.pp[kElemSphere][kElemPotential] = &batch_pair<true>;
   t.pp_name[kElemSphere][kElemPotential] = "sphere-potential";
-  t.pp_state[kElemSphere][kElemPotential] = 4;
+  t.pp_state[kElemSphere][kElemPotential] = 4;  // a sphere A keeps no certificate
   // 256 rows a chunk: each call ends its two queues with groups part full, so fewer and longer
   // calls fill more lanes (64 rows took 0.231 ms a settled 500-particle step, 256 rows 0.219);
   // at about 0.1 us per candidate a chunk is still some tens of microseconds of work.
@@ -270,12 +357,12 @@ void register_potential_pairs(PairTable& t) {
   t.pw_name[kElemPotential][kWallMesh] = "potential-mesh";
   KernelCounters c;
   c.family = "potential";
-  c.names = {"solves", "fast", "fallbacks", "wall_fallbacks", "nonconverged", "iterations"};
-  c.warn_if_nonzero = {false, false, true, true, true, false};
+  c.names = {"solves", "fast", "fallbacks", "wall_fallbacks", "nonconverged", "iterations", "kept_apart"};
+  c.warn_if_nonzero = {false, false, true, true, true, false, false};
   c.read = [] {
     const pairs::PotentialStats s = potential_counters();
-    return std::vector<std::uint64_t>{s.solves,         s.fast,         s.fallbacks,
-                                      s.wall_fallbacks, s.nonconverged, s.iterations};
+    return std::vector<std::uint64_t>{s.solves,       s.fast,       s.fallbacks, s.wall_fallbacks,
+                                      s.nonconverged, s.iterations, s.kept_apart};
   };
   c.reset = &reset_potential_counters;
   t.counters.push_back(c);

@@ -50,6 +50,15 @@ struct PotentialGeometry {
   /// solve_tolerance L (L: the larger bounding radius of the pair), and the step of the weight
   /// or multiplier below max(1e-9, 10 solve_tolerance) (relative to the multiplier for walls).
   double solve_tolerance = kPotentialSolveTolerance;
+  /// An upper bound of the Hessian's largest eigenvalue anywhere, 2 ((1 - k) lambda_max(sum_i
+  /// n_i n_i^T) + k) (a sum over every plane bounds the sum over the active ones): the gradient's
+  /// Lipschitz constant, which bounds how far a certificate of separation holds as the bodies
+  /// move (potential_pairs.cpp). 0: not known, and no such certificate is kept.
+  double hessian_bound = 0;
+  /// A hash of everything f depends on (planes, r, k, R, o), as an integer-valued double (0: none):
+  /// a kept certificate names the geometries it was proven for, so that it is never applied to
+  /// another (a checkpoint resumed with another shape).
+  double fingerprint = 0;
   /// k = 0 only: vertices of the inner polytope n_i . y <= d_i (body frame). With orthogonal
   /// planes the body is that polytope swept by a sphere of radius r; the contact kernels use its
   /// vertices and edges (potential_contact.cpp).
@@ -66,6 +75,13 @@ std::vector<Vec3> potential_vertices(const std::vector<Vec3>& normals,
 std::vector<std::array<int, 2>> potential_edges(const std::vector<Vec3>& normals,
                                                 const std::vector<double>& offsets,
                                                 const std::vector<Vec3>& vertices);
+
+/// hessian_bound's value for these planes and blend (a little above, so that round-off in the
+/// eigenvalue cannot make it low).
+double potential_hessian_bound(const std::vector<Vec3>& normals, double k);
+
+/// fingerprint's value for g (never 0).
+double potential_fingerprint(const PotentialGeometry& g);
 
 /// f, its gradient and Hessian at y (frame of the given planes). Always inlined: at each call
 /// the null or non-null g and H are known, so the branches on them go, and a Newton iteration

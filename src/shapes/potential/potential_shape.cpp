@@ -5,9 +5,12 @@
 #include "shapes/potential/potential_mass.h"
 #include "shapes/reference_particle.h"
 
+#include <Eigen/Eigenvalues>
 #include <Eigen/LU>
 
 #include <cmath>
+#include <cstdint>
+#include <cstring>
 #include <map>
 #include <sstream>
 
@@ -48,6 +51,28 @@ void fit_sphere_blend(PotentialSpec& s, const std::vector<Vec3>& points, double 
   const double A = sum - s.r * s.r, B = x.squaredNorm() - s.R * s.R;
   // (1 - k) A + k B = 0; without a sign change the pure rounded polytope is kept (k = 0).
   s.k = (A < 0 && B > 0) ? A / (A - B) : 0.0;
+}
+
+double potential_hessian_bound(const std::vector<Vec3>& normals, double k) {
+  Mat3 S = Mat3::Zero();
+  for (const Vec3& n : normals) S.noalias() += n * n.transpose();
+  const double lambda = normals.empty() ? 0.0 : Eigen::SelfAdjointEigenSolver<Mat3>(S, Eigen::EigenvaluesOnly).eigenvalues().maxCoeff();
+  // The eigenvalue to within a few units of round-off of the trace: 1e-9 of it above covers that.
+  return 2.0 * ((1.0 - k) * (lambda + 1e-9 * S.trace()) + k) * (1.0 + 1e-9);
+}
+
+double potential_fingerprint(const PotentialGeometry& g) {
+  std::uint64_t h = 1469598103934665603ULL;  // FNV-1a over the bytes of every value f reads
+  auto add = [&](double x) {
+    unsigned char b[sizeof x];
+    std::memcpy(b, &x, sizeof x);
+    for (unsigned char c : b) h = (h ^ c) * 1099511628211ULL;
+  };
+  for (const Vec3& n : g.normals) add(n.x()), add(n.y()), add(n.z());
+  for (double d : g.offsets) add(d);
+  for (double x : {g.r, g.k, g.R, g.o.x(), g.o.y(), g.o.z(), g.hessian_bound}) add(x);
+  add(static_cast<double>(g.normals.size()));
+  return static_cast<double>((h >> 12) | 1);  // below 2^53: exact as a double, and not 0
 }
 
 std::vector<Vec3> potential_vertices(const std::vector<Vec3>& n, const std::vector<double>& d) {
@@ -129,8 +154,10 @@ ShapeTemplate potential_template(const PotentialSpec& spec, double rho, double i
   g->k = in.k;
   g->R = in.R;
   g->solve_tolerance = spec.solve_tolerance;
+  g->hessian_bound = potential_hessian_bound(g->normals, g->k);
   g->o = Rm.transpose() * (-cm);
   g->bound_radius = potential_bound_radius(in, Vec3::Zero(), cm);
+  g->fingerprint = potential_fingerprint(*g);
   // Curvature radius for the contact law: the rounding radius r (edges and corners, where the
   // TC105 particles touch), or the radius of the surface when it is a sphere.
   const bool sphere = in.normals.empty() || in.k >= 1.0;
