@@ -268,7 +268,7 @@ TEST(PotentialBatch, CertificatesOfAnotherShapeAreNotUsed) {
     if (!t.geometry.holds<PotentialGeometry>()) continue;
     PotentialGeometry g = t.geometry.as<PotentialGeometry>();
     g.r *= 1.02;
-    g.fingerprint = potential_fingerprint(g);
+    finish_potential_geometry(g);
     t.geometry = TemplateGeometry(std::make_shared<const PotentialGeometry>(g));
   }
   std::vector<RowResult> ref(run.size());

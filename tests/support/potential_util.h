@@ -31,12 +31,11 @@ inline PotentialGeometry geometry(const PotentialSpec& s, double bound) {
   g.k = s.k;
   g.R = s.R;
   g.solve_tolerance = s.solve_tolerance;
-  g.hessian_bound = potential_hessian_bound(s.normals, s.k);
   g.bound_radius = bound;
   g.curvature_radius = s.r;
   g.vertices = potential_vertices(s.normals, s.offsets);
   g.edges = potential_edges(s.normals, s.offsets, g.vertices);
-  g.fingerprint = potential_fingerprint(g);
+  finish_potential_geometry(g);
   return g;
 }
 

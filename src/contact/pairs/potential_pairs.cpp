@@ -2,7 +2,7 @@
 // a = the sphere element, b = the potential element) and potential against each wall kind. Each
 // candidate keeps a warm start in ContactSet::kernel_state: pairs (kPairState doubles) store x*
 // in the body frame of b's body and the dual weight w (0: none), then the certificate of a pair
-// last proven apart (pairs::PairApartCert, with a flag); walls (8 doubles) store q* in the
+// last proven apart (pairs::PairApartCert, named by the fingerprints of its two geometries); walls (8 doubles) store q* in the
 // particle's body frame with a validity flag, and the particle's deepest point (body frame) with
 // its multiplier.
 #include "contact/pair_table.h"
@@ -166,22 +166,20 @@ void batch_pair(const NarrowInput& in, ContactSet& s, std::size_t begin, std::si
       // nothing but its warm start's round trip through the world and the counters, so that is
       // what is done, without posing either body. The same bits as the solve.
       double* st = ks >= kPairState ? &s.kernel_state[i * ks] : nullptr;
-      if (st && st[kCertFingerprints] != 0 && st[3] > 0) {
-        const std::uint32_t body_a = in.elem_body[a];
-        const PotentialGeometry& ga = *geom_a(body_a);
-        const PotentialGeometry& gb = *geom_b(body_b);
-        const bool same_shapes =
-            st[kCertFingerprints] == ga.fingerprint && st[kCertFingerprints + 1] == gb.fingerprint;
+      const std::uint32_t body_a = in.elem_body[a];
+      const PotentialGeometry* ga = st && st[kCertFingerprints] != 0 && st[3] > 0 ? geom_a(body_a) : nullptr;
+      const PotentialGeometry* gb = ga ? geom_b(body_b) : nullptr;
+      // (A fingerprint is never 0, so a row that keeps none matches no geometry.)
+      if (ga && st[kCertFingerprints] == ga->fingerprint && st[kCertFingerprints + 1] == gb->fingerprint) {
         const double w = st[3];
-        const double m = 2.0 * ((1.0 - w) * ga.k + w * gb.k);  // kkt_newton's, to the bit
-        const double L = std::max(ga.bound_radius, gb.bound_radius);
+        const double m = 2.0 * ((1.0 - w) * ga->k + w * gb->k);  // kkt_newton's, to the bit
+        const double L = std::max(ga->bound_radius, gb->bound_radius);
         const Vec3& xb = in.body_x[body_b];
         const Mat3& Rb = in.body_R[body_b];
         const Vec3 x = warm_to_world(xb, Rb, st);
         const Vec3 loc = warm_to_body(xb, Rb, x);
-        if (same_shapes && pairs::pair_apart_kept(cert_of(st), x, loc, w, L, m, ga.hessian_bound,
-                                                  gb.hessian_bound, in.body_x[body_a],
-                                                  in.body_R[body_a], Rb)) {
+        if (pairs::pair_apart_kept(cert_of(st), x, loc, w, L, m, ga->hessian_bound, gb->hessian_bound,
+                                   in.body_x[body_a], in.body_R[body_a], Rb)) {
           st[0] = loc.x();
           st[1] = loc.y();
           st[2] = loc.z();

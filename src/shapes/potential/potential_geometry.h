@@ -53,7 +53,8 @@ struct PotentialGeometry {
   /// An upper bound of the Hessian's largest eigenvalue anywhere, 2 ((1 - k) lambda_max(sum_i
   /// n_i n_i^T) + k) (a sum over every plane bounds the sum over the active ones): the gradient's
   /// Lipschitz constant, which bounds how far a certificate of separation holds as the bodies
-  /// move (potential_pairs.cpp). 0: not known, and no such certificate is kept.
+  /// move (potential_pairs.cpp). 0: not known, and no such certificate is kept. Set, with
+  /// fingerprint, by finish_potential_geometry.
   double hessian_bound = 0;
   /// A hash of everything f depends on (planes, r, k, R, o), as an integer-valued double (0: none):
   /// a kept certificate names the geometries it was proven for, so that it is never applied to
@@ -76,12 +77,10 @@ std::vector<std::array<int, 2>> potential_edges(const std::vector<Vec3>& normals
                                                 const std::vector<double>& offsets,
                                                 const std::vector<Vec3>& vertices);
 
-/// hessian_bound's value for these planes and blend (a little above, so that round-off in the
-/// eigenvalue cannot make it low).
-double potential_hessian_bound(const std::vector<Vec3>& normals, double k);
-
-/// fingerprint's value for g (never 0).
-double potential_fingerprint(const PotentialGeometry& g);
+/// Sets the fields of g derived from its planes and blend: hessian_bound (a little above the
+/// exact value, so that round-off in the eigenvalue cannot make it low) and then fingerprint
+/// (never 0). Whatever builds or changes a geometry calls it last.
+void finish_potential_geometry(PotentialGeometry& g);
 
 /// f, its gradient and Hessian at y (frame of the given planes). Always inlined: at each call
 /// the null or non-null g and H are known, so the branches on them go, and a Newton iteration

@@ -53,7 +53,9 @@ void fit_sphere_blend(PotentialSpec& s, const std::vector<Vec3>& points, double 
   s.k = (A < 0 && B > 0) ? A / (A - B) : 0.0;
 }
 
-double potential_hessian_bound(const std::vector<Vec3>& normals, double k) {
+namespace {
+
+double hessian_bound(const std::vector<Vec3>& normals, double k) {
   Mat3 S = Mat3::Zero();
   for (const Vec3& n : normals) S.noalias() += n * n.transpose();
   const double lambda = normals.empty() ? 0.0 : Eigen::SelfAdjointEigenSolver<Mat3>(S, Eigen::EigenvaluesOnly).eigenvalues().maxCoeff();
@@ -61,7 +63,7 @@ double potential_hessian_bound(const std::vector<Vec3>& normals, double k) {
   return 2.0 * ((1.0 - k) * (lambda + 1e-9 * S.trace()) + k) * (1.0 + 1e-9);
 }
 
-double potential_fingerprint(const PotentialGeometry& g) {
+double fingerprint(const PotentialGeometry& g) {
   std::uint64_t h = 1469598103934665603ULL;  // FNV-1a over the bytes of every value f reads
   auto add = [&](double x) {
     unsigned char b[sizeof x];
@@ -73,6 +75,13 @@ double potential_fingerprint(const PotentialGeometry& g) {
   for (double x : {g.r, g.k, g.R, g.o.x(), g.o.y(), g.o.z(), g.hessian_bound}) add(x);
   add(static_cast<double>(g.normals.size()));
   return static_cast<double>((h >> 12) | 1);  // below 2^53: exact as a double, and not 0
+}
+
+}  // namespace
+
+void finish_potential_geometry(PotentialGeometry& g) {
+  g.hessian_bound = hessian_bound(g.normals, g.k);
+  g.fingerprint = fingerprint(g);
 }
 
 std::vector<Vec3> potential_vertices(const std::vector<Vec3>& n, const std::vector<double>& d) {
@@ -154,10 +163,9 @@ ShapeTemplate potential_template(const PotentialSpec& spec, double rho, double i
   g->k = in.k;
   g->R = in.R;
   g->solve_tolerance = spec.solve_tolerance;
-  g->hessian_bound = potential_hessian_bound(g->normals, g->k);
   g->o = Rm.transpose() * (-cm);
   g->bound_radius = potential_bound_radius(in, Vec3::Zero(), cm);
-  g->fingerprint = potential_fingerprint(*g);
+  finish_potential_geometry(*g);
   // Curvature radius for the contact law: the rounding radius r (edges and corners, where the
   // TC105 particles touch), or the radius of the surface when it is a sphere.
   const bool sphere = in.normals.empty() || in.k >= 1.0;
