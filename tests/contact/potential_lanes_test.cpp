@@ -296,8 +296,12 @@ struct WallCounts {
   PotentialStats one, lanes;
 };
 
-/// The walks into the walls, `max_group` particles at most per potential_walls call.
-void run_wall_walks(const std::vector<Shape>& shapes, int max_group, std::uint64_t seed, WallCounts& C) {
+/// The walks into the walls, `max_group` particles at most per potential_walls call; then
+/// `rest_steps` steps of motions 1e-9 of the walks' (a settled pile: the warm starts are the
+/// minima, and the last Newton steps' decrease is lost in rounding, so their line searches halve
+/// many times).
+void run_wall_walks(const std::vector<Shape>& shapes, int max_group, std::uint64_t seed, WallCounts& C,
+                    int rest_steps = 0) {
   const double L = shapes[0].geom.bound_radius;
   Wall cyl;
   cyl.kind = kWallCylinder;
@@ -371,7 +375,8 @@ void run_wall_walks(const std::vector<Shape>& shapes, int max_group, std::uint64
   PotentialStats& s_lanes = C.lanes;
   int& touching = C.touching;
   int& apart = C.apart;
-  for (int step = 0; step < 70; ++step) {
+  for (int step = 0; step < 70 + rest_steps; ++step) {
+    const double motion = step < 70 ? 1.0 : 1e-9;
     std::size_t k0 = 0;
     while (k0 < walks.size()) {
       const int m = std::min<int>(1 + static_cast<int>(rng() % static_cast<std::uint64_t>(max_group)),
@@ -412,8 +417,8 @@ void run_wall_walks(const std::vector<Shape>& shapes, int max_group, std::uint64
       k0 += static_cast<std::size_t>(m);
     }
     for (Walk& w : walks) {
-      w.x += w.drift + random_unit(rng) * (2e-3 * L);
-      w.R = rotation(5e-3) * w.R;
+      w.x += (w.drift + random_unit(rng) * (2e-3 * L)) * motion;
+      w.R = rotation(5e-3 * motion) * w.R;
     }
   }
 }
@@ -456,6 +461,24 @@ TEST(PotentialLanes, CylinderWallMinimaOfOneShapeInLargeCalls) {
   if (cpu_has_lanes()) {
     EXPECT_GT(C.in_lanes, 1500);
     EXPECT_GT(C.supports_in_lanes, 1500);
+  }
+}
+
+// The same walks, then particles all but at rest against the walls: most of a group's lanes end
+// their line search at the first trial, and the one or two that halve on have their trials spread
+// over the lanes (wall_min_lanes), which must leave each lane where the one-particle form ends.
+TEST(PotentialLanes, CylinderWallMinimaAtRestGiveTheOneParticleBits) {
+  if (kFused) GTEST_SKIP() << "a build with fused multiply-add (SS_NATIVE): Eigen's products may fuse";
+  std::vector<Shape> shapes = test_shapes();
+  shapes.pop_back();  // no sphere
+  WallCounts C;
+  run_wall_walks(shapes, pairs::kPairLanes, 37, C, 60);
+  expect_same_counts(C.one, C.lanes);
+  std::cout << C.touching << " touching, " << C.apart << " not; " << C.one.iterations << " iterations; "
+            << C.in_lanes << " minima in lanes\n";
+  EXPECT_GT(C.touching, 3000);
+  if (cpu_has_lanes()) {
+    EXPECT_GT(C.in_lanes, 3000);
   }
 }
 

@@ -2001,6 +2001,20 @@ SS_LANES_TARGET [[gnu::always_inline]] inline void matvec8(const V8* H, V8 x, V8
   rz = H[2] * x + (H[4] * y + H[5] * z);
 }
 
+// WallMap::at on the cylinder in 8 lanes: the point at angle parameter p0 (t = tan(phi / 2)) and
+// height p1, with t and 1 / (1 + t^2).
+SS_LANES_TARGET [[gnu::always_inline]] inline void cyl_at8(V8 ox, V8 oy, V8 oz, V8 e1x, V8 e1y, V8 e1z, V8 e2x,
+                                                           V8 e2y, V8 e2z, V8 ax, V8 ay, V8 az, V8 rad, V8 p0,
+                                                           V8 p1, V8& x, V8& y, V8& z, V8& t, V8& h) {
+  t = p0;
+  const V8 t2 = t * t;
+  h = 1.0 / (1.0 + t2);
+  const V8 c = (1.0 - t2) * h, s = 2.0 * t * h;
+  x = (ox + p1 * ax) + rad * (c * e1x + s * e2x);
+  y = (oy + p1 * ay) + rad * (c * e1y + s * e2y);
+  z = (oz + p1 * az) + rad * (c * e1z + s * e2z);
+}
+
 template <int NP>
 SS_LANES_TARGET void wall_min_lanes(WallLanes<NP>& K, std::uint64_t& iters) {
   const SideLanes<NP>& S = K.a;
@@ -2009,18 +2023,9 @@ SS_LANES_TARGET void wall_min_lanes(WallLanes<NP>& K, std::uint64_t& iters) {
   const V8 e2x = ld(K.e2x), e2y = ld(K.e2y), e2z = ld(K.e2z), ax = ld(K.ax), ay = ld(K.ay), az = ld(K.az);
   const V8 rad = ld(K.rad), lo0 = ld(K.lo0), hi0 = ld(K.hi0), lo1 = ld(K.lo1), hi1 = ld(K.hi1), L = ld(K.L);
   // WallMap::at on the cylinder.
-  auto at = [&](V8 p0, V8 p1, V8& x, V8& y, V8& z, V8& t, V8& h) {
-    t = p0;
-    const V8 t2 = t * t;
-    h = 1.0 / (1.0 + t2);
-    const V8 c = (1.0 - t2) * h, s = 2.0 * t * h;
-    x = (ox + p1 * ax) + rad * (c * e1x + s * e2x);
-    y = (oy + p1 * ay) + rad * (c * e1y + s * e2y);
-    z = (oz + p1 * az) + rad * (c * e1z + s * e2z);
-  };
   V8 P0 = clamp8(ld(K.p0), lo0, hi0), P1 = clamp8(ld(K.p1), lo1, hi1);
   V8 X, Y, Z, T, Hh;
-  at(P0, P1, X, Y, Z, T, Hh);
+  cyl_at8(ox, oy, oz, e1x, e1y, e1z, e2x, e2y, e2z, ax, ay, az, rad, P0, P1, X, Y, Z, T, Hh);
   V8 gx, gy, gz, H[6];
   V8 f = eval8<NP, true>(S, sb, X, Y, Z, gx, gy, gz, H);
   M8 run = ld(K.run) > 0.0;
@@ -2055,6 +2060,7 @@ SS_LANES_TARGET void wall_min_lanes(WallLanes<NP>& K, std::uint64_t& iters) {
       n0 = sel(take, -(c * g20 - h01 * g21) / det, n0);
       n1 = sel(take, -(a * g21 - h01 * g20) / det, n1);
       done |= take;
+      if (!any8(~done)) break;  // the tries left would change no lane's step
       shift = sel(shift == 0.0, 1e-8 * sc, shift * 100.0);
     }
     // Else each free parameter on its own.
@@ -2062,28 +2068,114 @@ SS_LANES_TARGET void wall_min_lanes(WallLanes<NP>& K, std::uint64_t& iters) {
     const M8 free = ~fixed0 & ~fixed1;
     const V8 st0 = sel(free, n0, sel(fixed0, V8{}, -g20 / d0));
     const V8 st1 = sel(free, n1, sel(fixed1, V8{}, -g21 / d1));
-    // The line search on values alone.
+    // The line search on values alone: the trials t = 1, 1/2, ..., 2^-39, the first that
+    // decreases f enough taken.
     V8 tt = splat(1.0), Q0 = P0, Q1 = P1, QX = X, QY = Y, QZ = Z, QT = T, QH = Hh, fn = f;
     M8 searching = run, ok = V8{} != V8{};
-    for (int ls = 0; ls < 40; ++ls) {
-      if (!any8(searching)) break;
-      const V8 c0 = clamp8(P0 + tt * st0, lo0, hi0), c1 = clamp8(P1 + tt * st1, lo1, hi1);
+    const V8 t_last = splat(0x1p-39);
+    for (;;) {
+      searching &= tt >= t_last;
+      const int ns = count8(searching);
+      if (ns == 0) break;
+      if (ns > 2) {  // one trial per lane
+        const V8 c0 = clamp8(P0 + tt * st0, lo0, hi0), c1 = clamp8(P1 + tt * st1, lo1, hi1);
+        V8 cx, cy, cz, ct, ch, g_unused_x, g_unused_y, g_unused_z;
+        cyl_at8(ox, oy, oz, e1x, e1y, e1z, e2x, e2y, e2z, ax, ay, az, rad, c0, c1, cx, cy, cz, ct, ch);
+        const V8 fc = eval8<NP, false>(S, sb, cx, cy, cz, g_unused_x, g_unused_y, g_unused_z, nullptr);
+        const V8 dec = g20 * (c0 - P0) + g21 * (c1 - P1);
+        const M8 acc = searching & (fc <= f + 1e-4 * dec);
+        Q0 = sel(acc, c0, Q0);
+        Q1 = sel(acc, c1, Q1);
+        QX = sel(acc, cx, QX);
+        QY = sel(acc, cy, QY);
+        QZ = sel(acc, cz, QZ);
+        QT = sel(acc, ct, QT);
+        QH = sel(acc, ch, QH);
+        fn = sel(acc, fc, fn);
+        ok |= acc;
+        searching &= ~acc;
+        tt = sel(searching, tt * 0.5, tt);
+        continue;
+      }
+      // One or two lanes still search (a step whose decrease is lost in rounding halves many
+      // times): their next trials spread over all eight lanes, 8 / ns each, in one evaluation.
+      // Each trial is the one-lane trial's arithmetic at the same t (a power of 2, exact), and
+      // each lane takes the first of its trials that the one-lane search would accept.
+      alignas(64) long long perm[8];
+      alignas(64) double ts[8];
+      int first[8] = {}, lane_of[2] = {};
+      const int per = 8 / ns;
+      {
+        alignas(64) double tl[8];
+        st8(tl, tt);
+        int q = 0;
+        for (int l = 0; l < 8; ++l)
+          if (searching[l] != 0) lane_of[q++] = l;
+        for (int qi = 0; qi < ns; ++qi) {
+          const int l = lane_of[qi];
+          first[l] = qi * per;
+          double t = tl[l];
+          for (int mi = 0; mi < per; ++mi, t *= 0.5) {
+            perm[qi * per + mi] = l;
+            ts[qi * per + mi] = t;
+          }
+        }
+        for (int j = ns * per; j < 8; ++j) {  // unused slots repeat the first trial
+          perm[j] = perm[0];
+          ts[j] = ts[0];
+        }
+      }
+      M8 pv;
+      std::memcpy(&pv, perm, sizeof pv);
+#define sh(v) __builtin_shuffle(v, pv)
+      SideLanes<NP> TS;
+      for (int i = 0; i < NP; ++i) {
+        st8(TS.nx[i], sh(ld(S.nx[i])));
+        st8(TS.ny[i], sh(ld(S.ny[i])));
+        st8(TS.nz[i], sh(ld(S.nz[i])));
+        st8(TS.d[i], sh(ld(S.d[i])));
+      }
+      const Blend8 tb{sh(sb.k), sh(sb.r), sh(sb.R), sh(sb.ox), sh(sb.oy), sh(sb.oz)};
+      const V8 pP0 = sh(P0), pP1 = sh(P1), pst0 = sh(st0), pst1 = sh(st1);
+      const V8 pf = sh(f), pg20 = sh(g20), pg21 = sh(g21), vts = ld(ts);
+      const V8 c0 = clamp8(pP0 + vts * pst0, sh(lo0), sh(hi0)), c1 = clamp8(pP1 + vts * pst1, sh(lo1), sh(hi1));
       V8 cx, cy, cz, ct, ch, g_unused_x, g_unused_y, g_unused_z;
-      at(c0, c1, cx, cy, cz, ct, ch);
-      const V8 fc = eval8<NP, false>(S, sb, cx, cy, cz, g_unused_x, g_unused_y, g_unused_z, nullptr);
-      const V8 dec = g20 * (c0 - P0) + g21 * (c1 - P1);
-      const M8 acc = searching & (fc <= f + 1e-4 * dec);
-      Q0 = sel(acc, c0, Q0);
-      Q1 = sel(acc, c1, Q1);
-      QX = sel(acc, cx, QX);
-      QY = sel(acc, cy, QY);
-      QZ = sel(acc, cz, QZ);
-      QT = sel(acc, ct, QT);
-      QH = sel(acc, ch, QH);
-      fn = sel(acc, fc, fn);
-      ok |= acc;
-      searching &= ~acc;
-      tt = sel(searching, tt * 0.5, tt);
+      cyl_at8(sh(ox), sh(oy), sh(oz), sh(e1x), sh(e1y), sh(e1z), sh(e2x), sh(e2y), sh(e2z), sh(ax), sh(ay),
+              sh(az), sh(rad), c0, c1, cx, cy, cz, ct, ch);
+#undef sh
+      const V8 fc = eval8<NP, false>(TS, tb, cx, cy, cz, g_unused_x, g_unused_y, g_unused_z, nullptr);
+      const V8 dec = pg20 * (c0 - pP0) + pg21 * (c1 - pP1);
+      const M8 acc = fc <= pf + 1e-4 * dec;
+      alignas(64) double tc0[8], tc1[8], ax_[8], ay_[8], az_[8], at_[8], ah_[8], af[8];
+      alignas(64) double q0[8], q1[8], qx[8], qy[8], qz[8], qt[8], qh[8], qf[8], tl[8];
+      alignas(64) long long okl[8], srch[8], accl[8];
+      st8(tc0, c0), st8(tc1, c1), st8(ax_, cx), st8(ay_, cy), st8(az_, cz), st8(at_, ct), st8(ah_, ch);
+      st8(af, fc), st8(q0, Q0), st8(q1, Q1), st8(qx, QX), st8(qy, QY), st8(qz, QZ), st8(qt, QT);
+      st8(qh, QH), st8(qf, fn), st8(tl, tt);
+      std::memcpy(okl, &ok, sizeof okl);
+      std::memcpy(srch, &searching, sizeof srch);
+      std::memcpy(accl, &acc, sizeof accl);
+      for (int qi = 0; qi < ns; ++qi) {
+        const int l = lane_of[qi];
+        bool taken = false;
+        for (int mi = 0; mi < per; ++mi) {
+          const int j = first[l] + mi;
+          if (ts[j] < 0x1p-39) break;  // the one-lane search has stopped before this trial
+          if (accl[j] != 0) {
+            q0[l] = tc0[j], q1[l] = tc1[j], qx[l] = ax_[j], qy[l] = ay_[j], qz[l] = az_[j];
+            qt[l] = at_[j], qh[l] = ah_[j], qf[l] = af[j];
+            okl[l] = -1;
+            srch[l] = 0;
+            taken = true;
+            break;
+          }
+        }
+        if (!taken) tl[l] = ts[first[l] + per - 1] * 0.5;
+      }
+      Q0 = ld(q0), Q1 = ld(q1), QX = ld(qx), QY = ld(qy), QZ = ld(qz), QT = ld(qt), QH = ld(qh);
+      fn = ld(qf), tt = ld(tl);
+      std::memcpy(&ok, okl, sizeof ok);
+      std::memcpy(&searching, srch, sizeof searching);
     }
     const M8 go = run & ok;  // lanes without an accepted point stop where they are
     const V8 mx = QX - X, my = QY - Y, mz = QZ - Z;
