@@ -66,9 +66,7 @@ struct ContactSet {
   void resize(std::size_t n) {
     version = next_version();
     const std::size_t st = static_cast<std::size_t>(stride), ks = static_cast<std::size_t>(kernel_stride);
-    room(a, n);
-    room(b, n);
-    room(geom, n);
+    room(geom, n);  // (a and b come in whole from the broad phase's lists)
     room(touching, n);
     room(force, n);
     room(live, n);

@@ -541,7 +541,7 @@ bool pair_finish(const WorldPotential& A, const WorldPotential& B, ContactGeom& 
     }
   }
   warm.x = in.x;
-  warm.w = std::max(w, 1e-12);
+  warm.w = kept_weight(w);
   if (s == Solve::kApart || std::max(in.fA, in.fB) >= 0) return false;
   const Vec3 x = in.x;
   const double na = in.gA.norm(), nb = in.gB.norm();
@@ -1166,7 +1166,7 @@ int pairs_in_lanes(const ASide A[], WorldPotential* As, const BSide B[], WorldPo
       // a fast overlap whose geometry the lanes made.
       ++st.fast;
       warm[j].x = in[j].x;
-      warm[j].w = std::max(w[j], 1e-12);
+      warm[j].w = kept_weight(w[j]);
       keep_certificate(warm[j], certified[j], in[j]);
       touching[j] = fin[j] && g[j]->overlap > 0;
     } else {
@@ -2001,31 +2001,45 @@ SS_LANES_TARGET [[gnu::always_inline]] inline void matvec8(const V8* H, V8 x, V8
   rz = H[2] * x + (H[4] * y + H[5] * z);
 }
 
-// WallMap::at on the cylinder in 8 lanes: the point at angle parameter p0 (t = tan(phi / 2)) and
-// height p1, with t and 1 / (1 + t^2).
-SS_LANES_TARGET [[gnu::always_inline]] inline void cyl_at8(V8 ox, V8 oy, V8 oz, V8 e1x, V8 e1y, V8 e1z, V8 e2x,
-                                                           V8 e2y, V8 e2z, V8 ax, V8 ay, V8 az, V8 rad, V8 p0,
-                                                           V8 p1, V8& x, V8& y, V8& z, V8& t, V8& h) {
+// A cylinder shell's WallMap in 8 lanes: origin, the two radial directions, the axis, the radius.
+struct Cyl8 {
+  V8 ox, oy, oz, e1x, e1y, e1z, e2x, e2y, e2z, ax, ay, az, rad;
+};
+// WallMap::at on it: the point at angle parameter p0 (t = tan(phi / 2)) and height p1, with t and
+// 1 / (1 + t^2).
+SS_LANES_TARGET [[gnu::always_inline]] inline void cyl_at8(const Cyl8& m, V8 p0, V8 p1, V8& x, V8& y, V8& z,
+                                                           V8& t, V8& h) {
   t = p0;
   const V8 t2 = t * t;
   h = 1.0 / (1.0 + t2);
   const V8 c = (1.0 - t2) * h, s = 2.0 * t * h;
-  x = (ox + p1 * ax) + rad * (c * e1x + s * e2x);
-  y = (oy + p1 * ay) + rad * (c * e1y + s * e2y);
-  z = (oz + p1 * az) + rad * (c * e1z + s * e2z);
+  x = (m.ox + p1 * m.ax) + m.rad * (c * m.e1x + s * m.e2x);
+  y = (m.oy + p1 * m.ay) + m.rad * (c * m.e1y + s * m.e2y);
+  z = (m.oz + p1 * m.az) + m.rad * (c * m.e1z + s * m.e2z);
 }
+// Lane j of the result holds lane p[j] of v.
+SS_LANES_TARGET [[gnu::always_inline]] inline V8 shuf8(V8 v, M8 p) { return __builtin_shuffle(v, p); }
+SS_LANES_TARGET [[gnu::always_inline]] inline Cyl8 shuf8(const Cyl8& m, M8 p) {
+  return {shuf8(m.ox, p),  shuf8(m.oy, p),  shuf8(m.oz, p),  shuf8(m.e1x, p), shuf8(m.e1y, p),
+          shuf8(m.e1z, p), shuf8(m.e2x, p), shuf8(m.e2y, p), shuf8(m.e2z, p), shuf8(m.ax, p),
+          shuf8(m.ay, p),  shuf8(m.az, p),  shuf8(m.rad, p)};
+}
+
+// The last trial step of the wall minimum's line search: 40 trials, t = 1, 1/2, ..., 2^-39.
+constexpr double kLastTrial = 0x1p-39;
 
 template <int NP>
 SS_LANES_TARGET void wall_min_lanes(WallLanes<NP>& K, std::uint64_t& iters) {
   const SideLanes<NP>& S = K.a;
   const Blend8 sb = blend8(S);
-  const V8 ox = ld(K.ox), oy = ld(K.oy), oz = ld(K.oz), e1x = ld(K.e1x), e1y = ld(K.e1y), e1z = ld(K.e1z);
-  const V8 e2x = ld(K.e2x), e2y = ld(K.e2y), e2z = ld(K.e2z), ax = ld(K.ax), ay = ld(K.ay), az = ld(K.az);
-  const V8 rad = ld(K.rad), lo0 = ld(K.lo0), hi0 = ld(K.hi0), lo1 = ld(K.lo1), hi1 = ld(K.hi1), L = ld(K.L);
-  // WallMap::at on the cylinder.
+  const Cyl8 cyl{ld(K.ox),  ld(K.oy),  ld(K.oz),  ld(K.e1x), ld(K.e1y), ld(K.e1z), ld(K.e2x),
+                 ld(K.e2y), ld(K.e2z), ld(K.ax),  ld(K.ay),  ld(K.az),  ld(K.rad)};
+  const V8 e1x = cyl.e1x, e1y = cyl.e1y, e1z = cyl.e1z, e2x = cyl.e2x, e2y = cyl.e2y, e2z = cyl.e2z;
+  const V8 ax = cyl.ax, ay = cyl.ay, az = cyl.az, rad = cyl.rad;
+  const V8 lo0 = ld(K.lo0), hi0 = ld(K.hi0), lo1 = ld(K.lo1), hi1 = ld(K.hi1), L = ld(K.L);
   V8 P0 = clamp8(ld(K.p0), lo0, hi0), P1 = clamp8(ld(K.p1), lo1, hi1);
   V8 X, Y, Z, T, Hh;
-  cyl_at8(ox, oy, oz, e1x, e1y, e1z, e2x, e2y, e2z, ax, ay, az, rad, P0, P1, X, Y, Z, T, Hh);
+  cyl_at8(cyl, P0, P1, X, Y, Z, T, Hh);
   V8 gx, gy, gz, H[6];
   V8 f = eval8<NP, true>(S, sb, X, Y, Z, gx, gy, gz, H);
   M8 run = ld(K.run) > 0.0;
@@ -2072,15 +2086,14 @@ SS_LANES_TARGET void wall_min_lanes(WallLanes<NP>& K, std::uint64_t& iters) {
     // decreases f enough taken.
     V8 tt = splat(1.0), Q0 = P0, Q1 = P1, QX = X, QY = Y, QZ = Z, QT = T, QH = Hh, fn = f;
     M8 searching = run, ok = V8{} != V8{};
-    const V8 t_last = splat(0x1p-39);
     for (;;) {
-      searching &= tt >= t_last;
+      searching &= tt >= kLastTrial;
       const int ns = count8(searching);
       if (ns == 0) break;
       if (ns > 2) {  // one trial per lane
         const V8 c0 = clamp8(P0 + tt * st0, lo0, hi0), c1 = clamp8(P1 + tt * st1, lo1, hi1);
         V8 cx, cy, cz, ct, ch, g_unused_x, g_unused_y, g_unused_z;
-        cyl_at8(ox, oy, oz, e1x, e1y, e1z, e2x, e2y, e2z, ax, ay, az, rad, c0, c1, cx, cy, cz, ct, ch);
+        cyl_at8(cyl, c0, c1, cx, cy, cz, ct, ch);
         const V8 fc = eval8<NP, false>(S, sb, cx, cy, cz, g_unused_x, g_unused_y, g_unused_z, nullptr);
         const V8 dec = g20 * (c0 - P0) + g21 * (c1 - P1);
         const M8 acc = searching & (fc <= f + 1e-4 * dec);
@@ -2101,81 +2114,51 @@ SS_LANES_TARGET void wall_min_lanes(WallLanes<NP>& K, std::uint64_t& iters) {
       // times): their next trials spread over all eight lanes, 8 / ns each, in one evaluation.
       // Each trial is the one-lane trial's arithmetic at the same t (a power of 2, exact), and
       // each lane takes the first of its trials that the one-lane search would accept.
-      alignas(64) long long perm[8];
-      alignas(64) double ts[8];
-      int first[8] = {}, lane_of[2] = {};
       const int per = 8 / ns;
-      {
-        alignas(64) double tl[8];
-        st8(tl, tt);
-        int q = 0;
-        for (int l = 0; l < 8; ++l)
-          if (searching[l] != 0) lane_of[q++] = l;
-        for (int qi = 0; qi < ns; ++qi) {
-          const int l = lane_of[qi];
-          first[l] = qi * per;
-          double t = tl[l];
-          for (int mi = 0; mi < per; ++mi, t *= 0.5) {
-            perm[qi * per + mi] = l;
-            ts[qi * per + mi] = t;
-          }
-        }
-        for (int j = ns * per; j < 8; ++j) {  // unused slots repeat the first trial
-          perm[j] = perm[0];
-          ts[j] = ts[0];
-        }
-      }
+      int lane_of[2] = {};
+      for (int l = 0, q = 0; l < 8; ++l)
+        if (searching[l] != 0) lane_of[q++] = l;
+      // Slot j: trial j % per of lane lane_of[j / per]; the slots past ns * per repeat slot 0.
       M8 pv;
-      std::memcpy(&pv, perm, sizeof pv);
-#define sh(v) __builtin_shuffle(v, pv)
+      V8 ts;
+      for (int j = 0; j < 8; ++j) {
+        const int k = j < ns * per ? j : 0, l = lane_of[k / per];
+        double t = tt[l];
+        for (int h = 0; h < k % per; ++h) t *= 0.5;
+        pv[j] = l;
+        ts[j] = t;
+      }
       SideLanes<NP> TS;
       for (int i = 0; i < NP; ++i) {
-        st8(TS.nx[i], sh(ld(S.nx[i])));
-        st8(TS.ny[i], sh(ld(S.ny[i])));
-        st8(TS.nz[i], sh(ld(S.nz[i])));
-        st8(TS.d[i], sh(ld(S.d[i])));
+        st8(TS.nx[i], shuf8(ld(S.nx[i]), pv));
+        st8(TS.ny[i], shuf8(ld(S.ny[i]), pv));
+        st8(TS.nz[i], shuf8(ld(S.nz[i]), pv));
+        st8(TS.d[i], shuf8(ld(S.d[i]), pv));
       }
-      const Blend8 tb{sh(sb.k), sh(sb.r), sh(sb.R), sh(sb.ox), sh(sb.oy), sh(sb.oz)};
-      const V8 pP0 = sh(P0), pP1 = sh(P1), pst0 = sh(st0), pst1 = sh(st1);
-      const V8 pf = sh(f), pg20 = sh(g20), pg21 = sh(g21), vts = ld(ts);
-      const V8 c0 = clamp8(pP0 + vts * pst0, sh(lo0), sh(hi0)), c1 = clamp8(pP1 + vts * pst1, sh(lo1), sh(hi1));
+      const Blend8 tb{shuf8(sb.k, pv),  shuf8(sb.r, pv),  shuf8(sb.R, pv),
+                      shuf8(sb.ox, pv), shuf8(sb.oy, pv), shuf8(sb.oz, pv)};
+      const V8 pP0 = shuf8(P0, pv), pP1 = shuf8(P1, pv);
+      const V8 c0 = clamp8(pP0 + ts * shuf8(st0, pv), shuf8(lo0, pv), shuf8(hi0, pv));
+      const V8 c1 = clamp8(pP1 + ts * shuf8(st1, pv), shuf8(lo1, pv), shuf8(hi1, pv));
       V8 cx, cy, cz, ct, ch, g_unused_x, g_unused_y, g_unused_z;
-      cyl_at8(sh(ox), sh(oy), sh(oz), sh(e1x), sh(e1y), sh(e1z), sh(e2x), sh(e2y), sh(e2z), sh(ax), sh(ay),
-              sh(az), sh(rad), c0, c1, cx, cy, cz, ct, ch);
-#undef sh
+      cyl_at8(shuf8(cyl, pv), c0, c1, cx, cy, cz, ct, ch);
       const V8 fc = eval8<NP, false>(TS, tb, cx, cy, cz, g_unused_x, g_unused_y, g_unused_z, nullptr);
-      const V8 dec = pg20 * (c0 - pP0) + pg21 * (c1 - pP1);
-      const M8 acc = fc <= pf + 1e-4 * dec;
-      alignas(64) double tc0[8], tc1[8], ax_[8], ay_[8], az_[8], at_[8], ah_[8], af[8];
-      alignas(64) double q0[8], q1[8], qx[8], qy[8], qz[8], qt[8], qh[8], qf[8], tl[8];
-      alignas(64) long long okl[8], srch[8], accl[8];
-      st8(tc0, c0), st8(tc1, c1), st8(ax_, cx), st8(ay_, cy), st8(az_, cz), st8(at_, ct), st8(ah_, ch);
-      st8(af, fc), st8(q0, Q0), st8(q1, Q1), st8(qx, QX), st8(qy, QY), st8(qz, QZ), st8(qt, QT);
-      st8(qh, QH), st8(qf, fn), st8(tl, tt);
-      std::memcpy(okl, &ok, sizeof okl);
-      std::memcpy(srch, &searching, sizeof srch);
-      std::memcpy(accl, &acc, sizeof accl);
+      const V8 dec = shuf8(g20, pv) * (c0 - pP0) + shuf8(g21, pv) * (c1 - pP1);
+      const M8 acc = fc <= shuf8(f, pv) + 1e-4 * dec;
       for (int qi = 0; qi < ns; ++qi) {
         const int l = lane_of[qi];
         bool taken = false;
-        for (int mi = 0; mi < per; ++mi) {
-          const int j = first[l] + mi;
-          if (ts[j] < 0x1p-39) break;  // the one-lane search has stopped before this trial
-          if (accl[j] != 0) {
-            q0[l] = tc0[j], q1[l] = tc1[j], qx[l] = ax_[j], qy[l] = ay_[j], qz[l] = az_[j];
-            qt[l] = at_[j], qh[l] = ah_[j], qf[l] = af[j];
-            okl[l] = -1;
-            srch[l] = 0;
-            taken = true;
-            break;
-          }
+        for (int j = qi * per; j < (qi + 1) * per && ts[j] >= kLastTrial && !taken; ++j) {
+          if (acc[j] == 0) continue;
+          Q0[l] = c0[j], Q1[l] = c1[j], QX[l] = cx[j], QY[l] = cy[j], QZ[l] = cz[j];
+          QT[l] = ct[j], QH[l] = ch[j], fn[l] = fc[j];
+          ok[l] = -1;
+          searching[l] = 0;
+          taken = true;
         }
-        if (!taken) tl[l] = ts[first[l] + per - 1] * 0.5;
+        // Else its next trial (below kLastTrial where its search has run out).
+        if (!taken) tt[l] = ts[(qi + 1) * per - 1] * 0.5;
       }
-      Q0 = ld(q0), Q1 = ld(q1), QX = ld(qx), QY = ld(qy), QZ = ld(qz), QT = ld(qt), QH = ld(qh);
-      fn = ld(qf), tt = ld(tl);
-      std::memcpy(&ok, okl, sizeof ok);
-      std::memcpy(&searching, srch, sizeof searching);
     }
     const M8 go = run & ok;  // lanes without an accepted point stop where they are
     const V8 mx = QX - X, my = QY - Y, mz = QZ - Z;

@@ -32,6 +32,7 @@
 #include "contact/wall.h"
 #include "shapes/potential/potential_geometry.h"
 
+#include <algorithm>
 #include <cstdint>
 
 namespace ss::pairs {
@@ -101,6 +102,10 @@ struct PairWarm {
   double fA = 0, fB = 0;
   Vec3 gA = Vec3::Zero(), gB = Vec3::Zero();
 };
+
+/// The dual weight a pair's warm start keeps after a solve (never 0, which means "none"); the batch
+/// kernel keeps a pair apart with it too, so both store the same bits.
+inline double kept_weight(double w) { return std::max(w, 1e-12); }
 
 /// What a certificate of separation of a pair (A, B) at the point x with weight w says, kept in
 /// the bodies' frames: the point in each (yA, yB), each side's value and gradient (body frame).

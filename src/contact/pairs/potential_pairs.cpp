@@ -183,7 +183,7 @@ void batch_pair(const NarrowInput& in, ContactSet& s, std::size_t begin, std::si
           st[0] = loc.x();
           st[1] = loc.y();
           st[2] = loc.z();
-          st[3] = std::max(w, 1e-12);
+          st[3] = pairs::kept_weight(w);
           s.touching[i] = 0;
           ++total.solves;
           ++total.fast;
